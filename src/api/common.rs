@@ -1,0 +1,340 @@
+//! Types shared by many endpoints: frequencies, grids, limits.
+//!
+//! Request types are parsed leniently by serde (all optional fields, unknown
+//! fields rejected) and then checked field by field with [`Check`], so each
+//! 422 names the offending field. Their schemas (the `*Doc` types) state the
+//! same rules as `oneOf` alternatives for the OpenAPI document.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::validate::{Check, MAX_FREQUENCY, MAX_TIME};
+use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz};
+
+/// Limits on the size of computations, from the configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    pub max_samples: usize,
+    pub max_frequencies: usize,
+}
+
+/// A scalar frequency in a request: exactly one of `hz` or `rad_s`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Frequency {
+    pub hz: Option<f64>,
+    pub rad_s: Option<f64>,
+}
+
+/// A frequency in hertz.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Hz {
+    /// Cyclic frequency [Hz].
+    #[schema(minimum = 0, maximum = 1e9)]
+    pub hz: f64,
+}
+
+/// An angular frequency.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RadS {
+    /// Angular frequency [rad/s].
+    #[schema(minimum = 0, maximum = 1e9)]
+    pub rad_s: f64,
+}
+
+/// A frequency greater than 0 in hertz.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PositiveHz {
+    /// Cyclic frequency [Hz], > 0.
+    #[schema(exclusive_minimum = 0, maximum = 1e9)]
+    pub hz: f64,
+}
+
+/// An angular frequency greater than 0.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PositiveRadS {
+    /// Angular frequency [rad/s], > 0.
+    #[schema(exclusive_minimum = 0, maximum = 1e9)]
+    pub rad_s: f64,
+}
+
+/// A frequency (≥ 0): `{"hz": f}` or `{"rad_s": ω}`, exactly one key.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = Frequency)]
+pub enum FrequencyDoc {
+    Hz(Hz),
+    RadS(RadS),
+}
+
+/// A frequency greater than 0: `{"hz": f}` or `{"rad_s": ω}`, exactly one key.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = PositiveFrequency)]
+pub enum PositiveFrequencyDoc {
+    Hz(PositiveHz),
+    RadS(PositiveRadS),
+}
+
+impl Frequency {
+    /// The angular frequency [rad/s]; checks exactly one key and the range
+    /// [0, 1e9] (or (0, 1e9] when `positive`) in the unit given.
+    pub fn rad_s(&self, check: &mut Check, pointer: &str, positive: bool) -> f64 {
+        let (key, value, to_rad) = match (self.hz, self.rad_s) {
+            (Some(f), None) => ("hz", f, hz_to_rad_s(f)),
+            (None, Some(w)) => ("rad_s", w, w),
+            (Some(_), Some(_)) => {
+                check.fail(pointer, "give exactly one of `hz` or `rad_s`, not both");
+                return f64::NAN;
+            }
+            (None, None) => {
+                check.fail(pointer, "a frequency needs one key: `hz` or `rad_s`");
+                return f64::NAN;
+            }
+        };
+        check.range(&format!("{pointer}/{key}"), value, 0.0, positive, MAX_FREQUENCY);
+        to_rad
+    }
+}
+
+/// A frequency in a response, in both units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+pub struct FrequencyOut {
+    /// Angular frequency [rad/s].
+    pub rad_s: f64,
+    /// Cyclic frequency [Hz].
+    pub hz: f64,
+}
+
+impl FrequencyOut {
+    /// From an angular frequency [rad/s].
+    pub fn from_rad_s(w: f64) -> Self {
+        Self {
+            rad_s: w,
+            hz: rad_s_to_hz(w),
+        }
+    }
+}
+
+/// Unit of the numbers of a frequency grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum FrequencyUnit {
+    Hz,
+    RadS,
+}
+
+/// Spacing of a frequency range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Spacing {
+    #[default]
+    Linear,
+    Log,
+}
+
+/// A frequency grid: a range or an explicit list (see `FrequencyGridDoc`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrequencyGrid {
+    pub unit: FrequencyUnit,
+    pub start: Option<f64>,
+    pub end: Option<f64>,
+    pub points: Option<usize>,
+    pub spacing: Option<Spacing>,
+    pub values: Option<Vec<f64>>,
+}
+
+/// `points` frequencies from `start` to `end`, both included.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrequencyRange {
+    pub unit: FrequencyUnit,
+    /// First frequency, in `unit` (> 0 for log spacing).
+    #[schema(minimum = 0, maximum = 1e9)]
+    pub start: f64,
+    /// Last frequency, in `unit` (> 0 for log spacing).
+    #[schema(minimum = 0, maximum = 1e9)]
+    pub end: f64,
+    /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
+    #[schema(minimum = 1, maximum = 1_000_000)]
+    pub points: usize,
+    /// `linear` (default) or `log` (constant ratio).
+    pub spacing: Option<Spacing>,
+}
+
+/// An explicit list of frequencies.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrequencyList {
+    pub unit: FrequencyUnit,
+    /// Frequencies in `unit`, each in [0, 1e9].
+    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<f64>)]
+    pub values: Vec<FrequencyValue>,
+}
+
+/// One frequency of a list, in the grid's unit.
+#[derive(Deserialize, ToSchema)]
+#[schema(as = FrequencyValue, minimum = 0, maximum = 1e9)]
+pub struct FrequencyValue(pub f64);
+
+/// A frequency grid: a range `{unit, start, end, points, spacing?}` or a list
+/// `{unit, values}`.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = FrequencyGrid)]
+pub enum FrequencyGridDoc {
+    Range(FrequencyRange),
+    List(FrequencyList),
+}
+
+/// Checks `[start, end]` × `n` of a range and expands it.
+fn range_grid(
+    check: &mut Check,
+    pointer: &str,
+    (start, end, n): (Option<f64>, Option<f64>, Option<usize>),
+    (count, max_value, max_n): (&str, f64, usize),
+) -> Option<(f64, f64, usize)> {
+    let ok = check.is_ok();
+    let mut get = |name: &str, v: Option<f64>| match v {
+        Some(v) => Some(check.range(&format!("{pointer}/{name}"), v, 0.0, false, max_value)),
+        None => {
+            check.fail(format!("{pointer}/{name}"), "required with a range (or give `values`)");
+            None
+        }
+    };
+    let (a, b) = (get("start", start), get("end", end));
+    let n = match n {
+        Some(n) => {
+            check.len(&format!("{pointer}/{count}"), n, 1, max_n);
+            Some(n)
+        }
+        None => {
+            check.fail(format!("{pointer}/{count}"), "required with a range (or give `values`)");
+            None
+        }
+    };
+    match (a, b, n) {
+        (Some(a), Some(b), Some(n)) if ok && check.is_ok() => Some((a, b, n)),
+        _ => None,
+    }
+}
+
+/// Checks an explicit list of values in [0, max_value] with 1..=max_n entries.
+fn list_grid(check: &mut Check, pointer: &str, values: &[f64], max_value: f64, max_n: usize) {
+    check.len(pointer, values.len(), 1, max_n);
+    for (i, &v) in values.iter().enumerate() {
+        if !(0.0..=max_value).contains(&v) {
+            check.fail(format!("{pointer}/{i}"), format!("must be at least 0 and at most {max_value:e}"));
+            break;
+        }
+    }
+}
+
+impl FrequencyGrid {
+    /// The grid's angular frequencies [rad/s], ascending or as listed.
+    pub fn expand(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Vec<f64> {
+        let max_n = limits.max_frequencies;
+        let to_rad = |v: f64| match self.unit {
+            FrequencyUnit::Hz => hz_to_rad_s(v),
+            FrequencyUnit::RadS => v,
+        };
+        if let Some(values) = &self.values {
+            if self.start.is_some() || self.end.is_some() || self.points.is_some() || self.spacing.is_some() {
+                check.fail(pointer, "give either `values` or `start`, `end`, `points` (and `spacing`), not both");
+                return Vec::new();
+            }
+            list_grid(check, &format!("{pointer}/values"), values, MAX_FREQUENCY, max_n);
+            return values.iter().map(|&v| to_rad(v)).collect();
+        }
+        let Some((a, b, n)) =
+            range_grid(check, pointer, (self.start, self.end, self.points), ("points", MAX_FREQUENCY, max_n))
+        else {
+            return Vec::new();
+        };
+        let raw = match self.spacing.unwrap_or_default() {
+            Spacing::Linear => grid::linspace(a, b, n),
+            Spacing::Log => match grid::logspace(a, b, n) {
+                Ok(v) => v,
+                Err(_) => {
+                    check.fail(format!("{pointer}/start"), "a log grid needs start and end greater than 0");
+                    return Vec::new();
+                }
+            },
+        };
+        raw.into_iter().map(to_rad).collect()
+    }
+}
+
+/// A time grid: `{start, end, samples}` or `{values}` (seconds, ≥ 0).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeGrid {
+    pub start: Option<f64>,
+    pub end: Option<f64>,
+    pub samples: Option<usize>,
+    pub values: Option<Vec<f64>>,
+}
+
+/// `samples` instants from `start` to `end` (both included).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimeRange {
+    /// First instant [s].
+    #[schema(minimum = 0, maximum = 1e9)]
+    pub start: f64,
+    /// Last instant [s] (may be before `start`: the grid then runs backwards).
+    #[schema(minimum = 0, maximum = 1e9)]
+    pub end: f64,
+    /// Number of instants (limit: --max-samples, default 1 000 000).
+    #[schema(minimum = 1, maximum = 1_000_000)]
+    pub samples: usize,
+}
+
+/// An explicit list of instants.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimeList {
+    /// Instants [s], each in [0, 1e9].
+    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<f64>)]
+    pub values: Vec<TimeValue>,
+}
+
+/// One instant [s].
+#[derive(Deserialize, ToSchema)]
+#[schema(as = TimeValue, minimum = 0, maximum = 1e9)]
+pub struct TimeValue(pub f64);
+
+/// A time grid: `{start, end, samples}` or `{values}`; seconds from the
+/// initial conditions (t = 0).
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = TimeGrid)]
+pub enum TimeGridDoc {
+    Range(TimeRange),
+    List(TimeList),
+}
+
+impl TimeGrid {
+    /// The grid's instants [s].
+    pub fn expand(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Vec<f64> {
+        let max_n = limits.max_samples;
+        if let Some(values) = &self.values {
+            if self.start.is_some() || self.end.is_some() || self.samples.is_some() {
+                check.fail(pointer, "give either `values` or `start`, `end`, `samples`, not both");
+                return Vec::new();
+            }
+            list_grid(check, &format!("{pointer}/values"), values, MAX_TIME, max_n);
+            return values.clone();
+        }
+        let range = (self.start, self.end, self.samples);
+        match range_grid(check, pointer, range, ("samples", MAX_TIME, max_n)) {
+            Some((a, b, n)) => grid::linspace(a, b, n),
+            None => Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,216 @@
+//! The HTTP layer: routes, request/response types, problem details.
+//!
+//! Handlers are stateless: each checks its request (422 naming every bad
+//! field), runs the solver on the compute pool and maps the result.
+
+pub mod common;
+pub mod compute;
+pub mod harmonic;
+pub mod json;
+pub mod metrics;
+pub mod problem;
+pub mod render;
+pub mod sdof;
+pub mod service;
+pub mod validate;
+
+use std::sync::Arc;
+
+use axum::Router;
+use axum::extract::DefaultBodyLimit;
+use axum::http::{HeaderName, Method, Request, header};
+use tower::ServiceBuilder;
+use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::compression::CompressionLayer;
+use tower_http::compression::predicate::{NotForContentType, Predicate, SizeAbove};
+use tower_http::cors::{AllowOrigin, CorsLayer};
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::trace::TraceLayer;
+use utoipa::OpenApi;
+use utoipa::openapi::{self as oa, RefOr};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use utoipa_swagger_ui::SwaggerUi;
+
+use self::common::Limits;
+use self::compute::ComputePool;
+use self::metrics::Metrics;
+use self::problem::{ApiError, PROBLEM_JSON};
+use crate::config::ServeConfig;
+use crate::solver::Deadline;
+
+/// Shared state of the handlers (configuration and pools, no data).
+#[derive(Clone)]
+pub struct AppState {
+    pub limits: Limits,
+    pub pool: ComputePool,
+    pub metrics: Arc<Metrics>,
+}
+
+impl AppState {
+    /// State from the configuration.
+    pub fn new(config: &ServeConfig) -> Self {
+        let metrics = Arc::new(Metrics::new());
+        Self {
+            limits: Limits {
+                max_samples: config.max_samples,
+                max_frequencies: config.max_frequencies,
+            },
+            pool: ComputePool::new(
+                config.worker_count(),
+                config.queue,
+                config.deadline(),
+                metrics.clone(),
+            ),
+            metrics,
+        }
+    }
+
+    /// Runs `job` (checks and numerics) on the compute pool.
+    pub async fn compute<T, F>(&self, job: F) -> Result<T, ApiError>
+    where
+        T: Send + 'static,
+        F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
+    {
+        let limits = self.limits;
+        self.pool.run(move |deadline| job(&limits, deadline)).await
+    }
+}
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "vibration-service",
+        description = "Vibration computations for mechanical and structural engineers: \
+single-DOF properties, free and forced response, sweeps, and more. SI units; \
+angles in radians; frequencies as {\"hz\": f} or {\"rad_s\": ω}. Errors are RFC 9457 \
+problem details (application/problem+json)."
+    ),
+    components(schemas(problem::Problem, problem::FieldError)),
+    tags(
+        (name = "sdof", description = "Single degree of freedom (notes 5.1–5.5)"),
+        (name = "service", description = "Health, metrics and documentation")
+    )
+)]
+struct ApiDoc;
+
+fn api_routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(sdof::properties))
+        .routes(routes!(sdof::free_response))
+        .routes(routes!(sdof::forced_response))
+        .routes(routes!(sdof::sweep))
+        .routes(routes!(harmonic::harmonic))
+        .routes(routes!(service::health))
+        .routes(routes!(service::metrics))
+}
+
+/// Paths whose answers can also be SVG or CSV (and so 406).
+const NEGOTIATED: &[&str] = &["/v1/sdof/sweep"];
+
+fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response> {
+    let content = oa::ContentBuilder::new()
+        .schema(Some(oa::Ref::from_schema_name("Problem")))
+        .build();
+    let mut b = oa::ResponseBuilder::new()
+        .description(description)
+        .content(PROBLEM_JSON, content);
+    if retry_after {
+        b = b.header(
+            "Retry-After",
+            oa::HeaderBuilder::new()
+                .schema(Some(oa::ObjectBuilder::new().schema_type(oa::Type::Integer).minimum(Some(0))))
+                .description(Some("Seconds to wait before retrying"))
+                .build(),
+        );
+    }
+    RefOr::T(b.build())
+}
+
+/// Adds the error answers every operation shares.
+fn add_error_responses(doc: &mut oa::OpenApi) {
+    for (path, item) in doc.paths.paths.iter_mut() {
+        let negotiated = NEGOTIATED.contains(&path.as_str());
+        for op in [item.get.as_mut(), item.post.as_mut()].into_iter().flatten() {
+            let r = &mut op.responses.responses;
+            r.insert("405".into(), problem_response("Method not allowed", false));
+            if path.starts_with("/v1/") {
+                r.insert("400".into(), problem_response("The body is not valid JSON", false));
+                r.insert("413".into(), problem_response("The body exceeds the size limit", false));
+                r.insert("415".into(), problem_response("The body is not application/json", false));
+                r.insert(
+                    "422".into(),
+                    problem_response("The request is not valid; `errors` points at each bad field", false),
+                );
+                r.insert(
+                    "503".into(),
+                    problem_response("Overloaded, or the computation exceeded the deadline", true),
+                );
+            }
+            if negotiated {
+                r.insert("406".into(), problem_response("None of the Accept types is available", false));
+            }
+        }
+    }
+}
+
+/// The OpenAPI document of the service.
+pub fn openapi() -> oa::OpenApi {
+    let (_, mut doc) = api_routes().split_for_parts();
+    add_error_responses(&mut doc);
+    doc.info.version = env!("CARGO_PKG_VERSION").into();
+    doc
+}
+
+/// The OpenAPI document as pretty JSON (what `/openapi.json` serves).
+pub fn openapi_json() -> String {
+    openapi().to_pretty_json().unwrap_or_default() + "\n"
+}
+
+fn cors(config: &ServeConfig) -> CorsLayer {
+    let origins = if config.cors_origins.iter().any(|o| o.trim() == "*") {
+        AllowOrigin::any()
+    } else {
+        AllowOrigin::list(config.cors_origins.iter().filter_map(|o| o.trim().parse().ok()))
+    };
+    CorsLayer::new()
+        .allow_origin(origins)
+        .allow_methods([Method::GET, Method::POST, Method::OPTIONS])
+        .allow_headers([header::CONTENT_TYPE, header::ACCEPT])
+        .expose_headers([HeaderName::from_static("x-request-id"), header::RETRY_AFTER])
+}
+
+/// The whole application: API routes, docs, fallbacks and middleware.
+pub fn router(config: &ServeConfig) -> Router {
+    let state = AppState::new(config);
+    let (routes, _) = api_routes().split_for_parts();
+    let doc = openapi();
+    let x_request_id = HeaderName::from_static("x-request-id");
+    let middleware = ServiceBuilder::new()
+        .layer(SetRequestIdLayer::new(x_request_id.clone(), MakeRequestUuid))
+        .layer(
+            TraceLayer::new_for_http().make_span_with(|req: &Request<_>| {
+                let id = req
+                    .headers()
+                    .get("x-request-id")
+                    .and_then(|v| v.to_str().ok())
+                    .unwrap_or("-");
+                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+            }),
+        )
+        .layer(PropagateRequestIdLayer::new(x_request_id))
+        .layer(cors(config))
+        .layer(CompressionLayer::new().compress_when(SizeAbove::new(1024).and(NotForContentType::GRPC)))
+        .layer(CatchPanicLayer::custom(|_| {
+            use axum::response::IntoResponse;
+            ApiError::internal("the request failed unexpectedly").into_response()
+        }));
+    routes
+        .merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
+        .fallback(service::not_found)
+        .method_not_allowed_fallback(service::method_not_allowed)
+        .layer(axum::middleware::from_fn_with_state(state.metrics.clone(), metrics::track))
+        .layer(DefaultBodyLimit::max(config.max_body_bytes))
+        .layer(middleware)
+        .with_state(state)
+}

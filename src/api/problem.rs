@@ -1,0 +1,159 @@
+//! RFC 9457 problem details: the one error type of the API.
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::solver::SolverError;
+
+/// Media type of every error body.
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+/// One invalid part of a request.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FieldError {
+    /// JSON Pointer (RFC 6901) into the request body; "" is the whole body.
+    #[schema(example = "/system/mass")]
+    pub pointer: String,
+    /// What is wrong with it.
+    #[schema(example = "must be greater than 0")]
+    pub message: String,
+}
+
+/// An RFC 9457 problem details object.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Problem {
+    /// URI identifying the problem type.
+    #[serde(rename = "type")]
+    #[schema(example = "urn:vibration-service:problem:invalid-request")]
+    pub type_: String,
+    /// Short summary of the problem type.
+    pub title: String,
+    /// HTTP status code.
+    #[schema(minimum = 400, maximum = 599)]
+    pub status: u16,
+    /// Explanation specific to this occurrence.
+    pub detail: String,
+    /// The invalid parts of the request (422), empty otherwise.
+    pub errors: Vec<FieldError>,
+}
+
+/// An error answer: a problem plus an optional `Retry-After` (seconds).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApiError {
+    pub problem: Problem,
+    pub retry_after: Option<u64>,
+}
+
+impl ApiError {
+    /// A problem of `status` with a type slug, title and detail.
+    pub fn new(status: StatusCode, slug: &str, title: &str, detail: impl Into<String>) -> Self {
+        Self {
+            problem: Problem {
+                type_: format!("urn:vibration-service:problem:{slug}"),
+                title: title.to_owned(),
+                status: status.as_u16(),
+                detail: detail.into(),
+                errors: Vec::new(),
+            },
+            retry_after: None,
+        }
+    }
+
+    /// 422 with the listed field errors.
+    pub fn invalid(errors: Vec<FieldError>) -> Self {
+        let detail = match errors.as_slice() {
+            [one] if one.pointer.is_empty() => one.message.clone(),
+            [one] => format!("{}: {}", one.pointer, one.message),
+            many => format!("{} problems in the request", many.len()),
+        };
+        let mut e = Self::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid-request",
+            "The request is not valid",
+            detail,
+        );
+        e.problem.errors = errors;
+        e
+    }
+
+    /// 422 for one field.
+    pub fn field(pointer: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::invalid(vec![FieldError {
+            pointer: pointer.into(),
+            message: message.into(),
+        }])
+    }
+
+    /// 400: the body is not JSON.
+    pub fn malformed(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::BAD_REQUEST, "malformed-json", "The body is not valid JSON", detail)
+    }
+
+    /// 503 with Retry-After.
+    pub fn unavailable(slug: &str, title: &str, detail: impl Into<String>, retry: u64) -> Self {
+        let mut e = Self::new(StatusCode::SERVICE_UNAVAILABLE, slug, title, detail);
+        e.retry_after = Some(retry);
+        e
+    }
+
+    /// 503: the computation ran past the compute deadline.
+    pub fn deadline() -> Self {
+        Self::unavailable(
+            "deadline-exceeded",
+            "The computation exceeded its deadline",
+            "the computation took longer than the configured compute deadline; ask for fewer points or raise the deadline",
+            1,
+        )
+    }
+
+    /// 500: a bug.
+    pub fn internal(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "Internal error", detail)
+    }
+
+    /// Maps a solver error; `pointer_of` turns a solver parameter name into
+    /// a JSON pointer of the request, and `resonance` is where a resonance
+    /// frequency came from.
+    pub fn from_solver(err: SolverError, pointer_of: impl Fn(&str) -> String) -> Self {
+        match err {
+            SolverError::InvalidInput { parameter, message } => {
+                Self::field(pointer_of(parameter), message)
+            }
+            SolverError::Overflow { quantity } => Self::field(
+                "",
+                format!("the request overflows: {quantity} is not a finite number for these inputs"),
+            ),
+            SolverError::Resonance { omega_rad_s } => Self::field(
+                pointer_of("frequency"),
+                format!(
+                    "the undamped system is driven exactly at its natural frequency {omega_rad_s} rad/s ({} Hz): there is no steady state",
+                    omega_rad_s / std::f64::consts::TAU
+                ),
+            ),
+            SolverError::DeadlineExceeded => Self::deadline(),
+        }
+    }
+}
+
+impl From<SolverError> for ApiError {
+    fn from(err: SolverError) -> Self {
+        Self::from_solver(err, |p| format!("/{p}"))
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let status = StatusCode::from_u16(self.problem.status)
+            .unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+        let body = serde_json::to_vec(&self.problem).unwrap_or_default();
+        let mut res = (status, body).into_response();
+        let h = res.headers_mut();
+        h.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+        if let Some(secs) = self.retry_after {
+            h.insert(header::RETRY_AFTER, HeaderValue::from(secs));
+        }
+        res
+    }
+}

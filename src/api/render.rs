@@ -1,0 +1,300 @@
+//! Content negotiation and the CSV and SVG forms of sweep results.
+
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Json, Response};
+use plotters::prelude::*;
+use serde::Serialize;
+
+use super::problem::ApiError;
+
+/// Representation chosen from the `Accept` header.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Json,
+    Svg,
+    Csv,
+}
+
+/// Picks the representation with the highest `q` in `Accept`
+/// (`application/json` when absent or `*/*`); 406 when none is acceptable.
+pub fn negotiate(headers: &HeaderMap) -> Result<Format, ApiError> {
+    let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
+        return Ok(Format::Json);
+    };
+    let mut best: Option<(f32, Format)> = None;
+    for range in accept.split(',') {
+        let mut parts = range.split(';');
+        let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
+        let q = parts
+            .filter_map(|p| p.trim().strip_prefix("q="))
+            .find_map(|q| q.trim().parse::<f32>().ok())
+            .unwrap_or(1.0);
+        let format = match media.as_str() {
+            "application/json" | "application/*" | "*/*" => Format::Json,
+            "image/svg+xml" | "image/*" => Format::Svg,
+            "text/csv" | "text/*" => Format::Csv,
+            _ => continue,
+        };
+        if q > 0.0 && best.is_none_or(|(bq, _)| q > bq) {
+            best = Some((q, format));
+        }
+    }
+    best.map(|(_, f)| f).ok_or_else(|| {
+        ApiError::new(
+            StatusCode::NOT_ACCEPTABLE,
+            "not-acceptable",
+            "Not acceptable",
+            "this endpoint answers application/json, image/svg+xml or text/csv",
+        )
+    })
+}
+
+/// A table of equally long numeric columns (`None` is an empty cell).
+pub struct Table {
+    pub columns: Vec<(String, Vec<Option<f64>>)>,
+}
+
+impl Table {
+    /// A table from named columns.
+    pub fn new(columns: Vec<(String, Vec<Option<f64>>)>) -> Self {
+        Self { columns }
+    }
+
+    /// RFC 4180 CSV with a header row; numbers in shortest round-trip form.
+    pub fn to_csv(&self) -> String {
+        let rows = self.columns.iter().map(|c| c.1.len()).max().unwrap_or(0);
+        let mut out = String::with_capacity(rows * self.columns.len() * 20);
+        let names: Vec<&str> = self.columns.iter().map(|c| c.0.as_str()).collect();
+        out.push_str(&names.join(","));
+        out.push_str("\r\n");
+        for r in 0..rows {
+            for (i, (_, col)) in self.columns.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                if let Some(Some(v)) = col.get(r) {
+                    out.push_str(&v.to_string());
+                }
+            }
+            out.push_str("\r\n");
+        }
+        out
+    }
+}
+
+/// One curve of a plot panel.
+pub struct Curve {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A marked point (a peak, a resonance).
+pub struct Marker {
+    pub label: String,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// One panel: a y axis, its curves and markers.
+pub struct Panel {
+    pub y_label: String,
+    pub curves: Vec<Curve>,
+    pub markers: Vec<Marker>,
+    /// Logarithmic y axis (used when all values are > 0 and span decades).
+    pub log_y: bool,
+}
+
+/// A figure of stacked panels sharing the x axis.
+pub struct Figure {
+    pub title: String,
+    pub x_label: String,
+    pub log_x: bool,
+    pub panels: Vec<Panel>,
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+];
+
+fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if lo > hi {
+        None
+    } else if lo == hi {
+        let pad = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
+        Some((lo - pad, hi + pad))
+    } else {
+        Some((lo, hi))
+    }
+}
+
+/// Whether a positive range spans enough decades for a log axis.
+pub fn wants_log(values: &[f64]) -> bool {
+    let (lo, hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    lo > 0.0 && hi / lo >= 100.0
+}
+
+impl Figure {
+    /// Draws the figure as an SVG document.
+    pub fn to_svg(&self) -> Result<String, String> {
+        let mut buf = String::new();
+        {
+            let height = 60 + 320 * self.panels.len() as u32;
+            let root = SVGBackend::with_string(&mut buf, (960, height)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            let root = root
+                .titled(&self.title, ("sans-serif", 22))
+                .map_err(|e| e.to_string())?;
+            let areas = root.split_evenly((self.panels.len().max(1), 1));
+            for (panel, area) in self.panels.iter().zip(areas.iter()) {
+                self.draw_panel(panel, area).map_err(|e| e.to_string())?;
+            }
+            root.present().map_err(|e| e.to_string())?;
+        }
+        Ok(buf)
+    }
+
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        panel: &Panel,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let xs = || panel.curves.iter().flat_map(|c| c.points.iter().map(|p| p.0));
+        let ys = || panel.curves.iter().flat_map(|c| c.points.iter().map(|p| p.1));
+        let (x0, x1) = bounds(xs()).unwrap_or((0.0, 1.0));
+        let (y0, y1) = bounds(ys()).unwrap_or((0.0, 1.0));
+        let log_x = self.log_x && x0 > 0.0;
+        let log_y = panel.log_y && y0 > 0.0;
+        let mut builder = ChartBuilder::on(area);
+        builder.margin(12).x_label_area_size(45).y_label_area_size(80);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(self.x_label.as_str())
+                    .y_desc(panel.y_label.as_str())
+                    .label_style(("sans-serif", 14))
+                    .draw()?;
+                for (i, c) in panel.curves.iter().enumerate() {
+                    let color = PALETTE[i % PALETTE.len()];
+                    let pts = c.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite());
+                    chart
+                        .draw_series(LineSeries::new(pts, color.stroke_width(2)))?
+                        .label(c.name.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                }
+                for m in &panel.markers {
+                    chart.draw_series(std::iter::once(Circle::new((m.x, m.y), 5, RED.filled())))?;
+                    chart.draw_series(std::iter::once(Text::new(
+                        m.label.clone(),
+                        (m.x, m.y),
+                        ("sans-serif", 14).into_font().color(&RED),
+                    )))?;
+                }
+                if panel.curves.len() > 1 {
+                    chart
+                        .configure_series_labels()
+                        .background_style(WHITE.mix(0.8))
+                        .border_style(BLACK)
+                        .draw()?;
+                }
+            }};
+        }
+        match (log_x, log_y) {
+            (false, false) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
+            (true, false) => draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
+            (false, true) => draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
+            (true, true) => {
+                draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Answers `value` as JSON, or the table as CSV, or the figure as SVG.
+pub fn respond<T: Serialize>(
+    format: Format,
+    value: T,
+    table: impl FnOnce(&T) -> Table,
+    figure: impl FnOnce(&T) -> Figure,
+) -> Result<Response, ApiError> {
+    Ok(match format {
+        Format::Json => Json(value).into_response(),
+        Format::Csv => with_type(table(&value).to_csv(), "text/csv; charset=utf-8"),
+        Format::Svg => {
+            let svg = figure(&value).to_svg().map_err(ApiError::internal)?;
+            with_type(svg, "image/svg+xml")
+        }
+    })
+}
+
+fn with_type(body: String, ct: &'static str) -> Response {
+    let mut res = body.into_response();
+    res.headers_mut().insert(header::CONTENT_TYPE, HeaderValue::from_static(ct));
+    res
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn accept(v: &str) -> Result<Format, ApiError> {
+        let mut h = HeaderMap::new();
+        h.insert(header::ACCEPT, HeaderValue::from_str(v).unwrap());
+        negotiate(&h)
+    }
+
+    #[test]
+    fn negotiation_honours_q_values() {
+        assert_eq!(negotiate(&HeaderMap::new()).unwrap(), Format::Json);
+        assert_eq!(accept("image/svg+xml").unwrap(), Format::Svg);
+        assert_eq!(accept("text/csv;q=0.9, image/svg+xml;q=0.5").unwrap(), Format::Csv);
+        assert_eq!(accept("*/*").unwrap(), Format::Json);
+        assert_eq!(accept("text/html").unwrap_err().problem.status, 406);
+    }
+
+    #[test]
+    fn csv_has_header_and_empty_cells() {
+        let t = Table::new(vec![
+            ("a".into(), vec![Some(1.0), Some(2.5)]),
+            ("b".into(), vec![None, Some(-3.0)]),
+        ]);
+        assert_eq!(t.to_csv(), "a,b\r\n1,\r\n2.5,-3\r\n");
+    }
+
+    #[test]
+    fn svg_is_a_document_with_labels() {
+        let f = Figure {
+            title: "T".into(),
+            x_label: "Frequency [Hz]".into(),
+            log_x: false,
+            panels: vec![Panel {
+                y_label: "Magnification".into(),
+                curves: vec![Curve {
+                    name: "x".into(),
+                    points: vec![(0.0, 1.0), (1.0, 2.0)],
+                }],
+                markers: vec![Marker {
+                    label: "peak".into(),
+                    x: 1.0,
+                    y: 2.0,
+                }],
+                log_y: false,
+            }],
+        };
+        let svg = f.to_svg().unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("Frequency [Hz]") && svg.contains("peak"));
+    }
+}

@@ -1,0 +1,343 @@
+//! The SDOF system and excitation of a request, and their checks.
+
+use serde::Deserialize;
+use utoipa::ToSchema;
+
+use crate::api::common::{Frequency, PositiveFrequencyDoc};
+use crate::api::validate::{Check, MAX_DAMPING_RATIO, MAX_MAGNITUDE};
+use crate::solver::sdof::Sdof;
+use crate::solver::sdof::forced::{Drive, ExcitationKind};
+
+/// An SDOF system as sent: physical or modal form (see [`SdofDoc`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SdofInput {
+    pub mass: Option<f64>,
+    pub stiffness: Option<f64>,
+    pub damping: Option<f64>,
+    pub natural_frequency: Option<Frequency>,
+    pub damping_ratio: Option<f64>,
+}
+
+/// Physical form: m ẍ + c ẋ + k x = k C + F(t).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicalSdof {
+    /// Mass m [kg]. With rotor excitation, the mass without the rotor.
+    #[schema(exclusive_minimum = 0, maximum = 1e12)]
+    pub mass: f64,
+    /// Stiffness k [N/m].
+    #[schema(exclusive_minimum = 0, maximum = 1e12)]
+    pub stiffness: f64,
+    /// Dashpot coefficient c [N·s/m]; default 0.
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub damping: Option<f64>,
+}
+
+/// Modal form: (1/ωn²)ẍ + (2ζ/ωn)ẋ + x = C + K·F(t).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModalSdof {
+    /// Undamped natural frequency ωn (of the whole machine, rotor included).
+    #[schema(value_type = PositiveFrequencyDoc)]
+    pub natural_frequency: Frequency,
+    /// Damping ratio ζ (dimensionless); default 0.
+    #[schema(minimum = 0, maximum = 1e3)]
+    pub damping_ratio: Option<f64>,
+    /// Stiffness k [N/m]: needed to turn a force into a displacement
+    /// (K = 1/k) and for rotor excitation (K = m₀ωn²/k).
+    #[schema(exclusive_minimum = 0, maximum = 1e12)]
+    pub stiffness: Option<f64>,
+}
+
+/// A single-degree-of-freedom system: `{mass, stiffness, damping?}` or
+/// `{natural_frequency, damping_ratio?, stiffness?}`.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = Sdof)]
+pub enum SdofDoc {
+    Physical(PhysicalSdof),
+    Modal(ModalSdof),
+}
+
+/// A checked system with whatever physical parameters it determines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct System {
+    pub sdof: Sdof,
+    pub mass: Option<f64>,
+    pub stiffness: Option<f64>,
+    pub damping: Option<f64>,
+    pub physical: bool,
+}
+
+impl SdofInput {
+    /// Checks the form and ranges (pointer `p`, e.g. "/system").
+    pub fn check(&self, check: &mut Check, p: &str) -> Option<System> {
+        let modal = self.natural_frequency.is_some() || self.damping_ratio.is_some();
+        let physical = self.mass.is_some() || self.damping.is_some();
+        if modal && physical {
+            check.fail(
+                p,
+                "give either the physical form (mass, stiffness, damping) or the modal form (natural_frequency, damping_ratio, stiffness), not a mix",
+            );
+            return None;
+        }
+        let stiffness = self.stiffness.map(|k| check.positive(&format!("{p}/stiffness"), k));
+        if let Some(f) = &self.natural_frequency {
+            let wn = f.rad_s(check, &format!("{p}/natural_frequency"), true);
+            let z = self.damping_ratio.unwrap_or(0.0);
+            check.range(&format!("{p}/damping_ratio"), z, 0.0, false, MAX_DAMPING_RATIO);
+            let sdof = Sdof::new(wn, z).ok()?;
+            let mass = stiffness.map(|k| k / (wn * wn));
+            let damping = stiffness.zip(mass).map(|(k, m)| 2.0 * z * k.sqrt() * m.sqrt());
+            return check.is_ok().then_some(System {
+                sdof,
+                mass,
+                stiffness,
+                damping,
+                physical: false,
+            });
+        }
+        if modal {
+            check.fail(format!("{p}/natural_frequency"), "required in the modal form");
+            return None;
+        }
+        let Some(m) = self.mass else {
+            check.fail(
+                format!("{p}/mass"),
+                "required: give mass and stiffness (physical form) or natural_frequency (modal form)",
+            );
+            return None;
+        };
+        let m = check.positive(&format!("{p}/mass"), m);
+        if stiffness.is_none() {
+            check.fail(format!("{p}/stiffness"), "required in the physical form");
+        }
+        let c = check.non_negative(&format!("{p}/damping"), self.damping.unwrap_or(0.0));
+        let k = stiffness?;
+        if !check.is_ok() {
+            return None;
+        }
+        match Sdof::from_physical(m, k, c) {
+            Ok(sdof) => Some(System {
+                sdof,
+                mass: Some(m),
+                stiffness: Some(k),
+                damping: Some(c),
+                physical: true,
+            }),
+            Err(e) => {
+                check.fail(p, e.to_string());
+                None
+            }
+        }
+    }
+}
+
+/// Kind of excitation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    Force,
+    Base,
+    Rotor,
+}
+
+/// A harmonic excitation as sent (see [`ExcitationDoc`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExcitationInput {
+    pub kind: Kind,
+    pub amplitude: Option<f64>,
+    pub frequency: Option<Frequency>,
+    pub rotor_mass: Option<f64>,
+    pub eccentricity: Option<f64>,
+}
+
+/// A harmonic excitation F(t) = F₀ sin ωt, y(t) = Y₀ sin ωt or a rotor.
+#[derive(Deserialize, ToSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[schema(as = Excitation)]
+pub enum ExcitationDoc {
+    /// External force F₀ sin ωt on the mass (needs the stiffness).
+    Force {
+        /// Force amplitude F₀ [N].
+        #[schema(minimum = 0, maximum = 1e12)]
+        amplitude: f64,
+        #[schema(value_type = crate::api::common::FrequencyDoc)]
+        frequency: Frequency,
+    },
+    /// Base motion y = Y₀ sin ωt through the spring and dashpot.
+    Base {
+        /// Base displacement amplitude Y₀ [m].
+        #[schema(minimum = 0, maximum = 1e12)]
+        amplitude: f64,
+        #[schema(value_type = crate::api::common::FrequencyDoc)]
+        frequency: Frequency,
+    },
+    /// Rotating unbalance: mass m₀ on a crank of length Y₀ turning at ω.
+    Rotor {
+        /// Eccentric rotor mass m₀ [kg].
+        #[schema(exclusive_minimum = 0, maximum = 1e12)]
+        rotor_mass: f64,
+        /// Crank length Y₀ [m].
+        #[schema(minimum = 0, maximum = 1e12)]
+        eccentricity: f64,
+        #[schema(value_type = crate::api::common::FrequencyDoc)]
+        frequency: Frequency,
+    },
+}
+
+/// A harmonic excitation of a sweep (its frequency comes from the grid).
+#[derive(Deserialize, ToSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[schema(as = SweepExcitation)]
+pub enum SweepExcitationDoc {
+    /// External force of amplitude F₀ (needs the stiffness).
+    Force {
+        /// Force amplitude F₀ [N].
+        #[schema(minimum = 0, maximum = 1e12)]
+        amplitude: f64,
+    },
+    /// Base motion of amplitude Y₀.
+    Base {
+        /// Base displacement amplitude Y₀ [m].
+        #[schema(minimum = 0, maximum = 1e12)]
+        amplitude: f64,
+    },
+    /// Rotating unbalance.
+    Rotor {
+        /// Eccentric rotor mass m₀ [kg].
+        #[schema(exclusive_minimum = 0, maximum = 1e12)]
+        rotor_mass: f64,
+        /// Crank length Y₀ [m].
+        #[schema(minimum = 0, maximum = 1e12)]
+        eccentricity: f64,
+    },
+}
+
+/// A checked system and excitation: the standard form seen by the
+/// excitation (for a rotor, ωn and ζ of the mass plus rotor), the static
+/// gain K times the amplitude, and ω (NaN in a sweep).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excited {
+    pub system: System,
+    pub drive: Drive,
+}
+
+impl ExcitationInput {
+    /// Checks the excitation against the system (pointer `p`, e.g.
+    /// "/excitation"; `sys_p` the system's). `sweep` forbids a frequency.
+    pub fn check(&self, check: &mut Check, p: &str, sys_p: &str, system: Option<System>, sweep: bool) -> Option<Excited> {
+        let omega = match (&self.frequency, sweep) {
+            (Some(_), true) => {
+                check.fail(format!("{p}/frequency"), "not allowed in a sweep: the frequencies come from `frequencies`");
+                f64::NAN
+            }
+            (Some(f), false) => f.rad_s(check, &format!("{p}/frequency"), false),
+            (None, true) => f64::NAN,
+            (None, false) => {
+                check.fail(format!("{p}/frequency"), "required");
+                f64::NAN
+            }
+        };
+        let mut forbid = |name: &str, present: bool| {
+            if present {
+                check.fail(format!("{p}/{name}"), format!("not a field of a {:?} excitation", self.kind).to_lowercase());
+            }
+        };
+        match self.kind {
+            Kind::Force | Kind::Base => {
+                forbid("rotor_mass", self.rotor_mass.is_some());
+                forbid("eccentricity", self.eccentricity.is_some());
+            }
+            Kind::Rotor => forbid("amplitude", self.amplitude.is_some()),
+        }
+        let system = system?;
+        let (kind, gain, amplitude, sdof) = match self.kind {
+            Kind::Force | Kind::Base => {
+                let Some(a) = self.amplitude else {
+                    check.fail(format!("{p}/amplitude"), "required");
+                    return None;
+                };
+                let a = check.non_negative(&format!("{p}/amplitude"), a);
+                if self.kind == Kind::Base {
+                    (ExcitationKind::Base, 1.0, a, system.sdof)
+                } else {
+                    let Some(k) = system.stiffness else {
+                        check.fail(
+                            format!("{sys_p}/stiffness"),
+                            "a force excitation needs the stiffness to turn force into displacement (K = 1/k)",
+                        );
+                        return None;
+                    };
+                    (ExcitationKind::Force, 1.0 / k, a, system.sdof)
+                }
+            }
+            Kind::Rotor => rotor(check, p, sys_p, self, &system)?,
+        };
+        check.is_ok().then_some(Excited {
+            system,
+            drive: Drive {
+                kind,
+                gain,
+                amplitude,
+                omega,
+            },
+        })
+        .map(|mut e| {
+            e.system.sdof = sdof;
+            e
+        })
+    }
+}
+
+/// Rotor excitation (5.4.1): ωn = √(k/(m + m₀)), ζ = c/(2√(k(m + m₀))),
+/// K = m₀/(m + m₀). In the modal form ωn, ζ are the machine's and
+/// m + m₀ = k/ωn².
+fn rotor(check: &mut Check, p: &str, sys_p: &str, e: &ExcitationInput, system: &System) -> Option<(ExcitationKind, f64, f64, Sdof)> {
+    let (Some(m0), Some(y0)) = (e.rotor_mass, e.eccentricity) else {
+        if e.rotor_mass.is_none() {
+            check.fail(format!("{p}/rotor_mass"), "required");
+        }
+        if e.eccentricity.is_none() {
+            check.fail(format!("{p}/eccentricity"), "required");
+        }
+        return None;
+    };
+    let m0 = check.positive(&format!("{p}/rotor_mass"), m0);
+    let y0 = check.non_negative(&format!("{p}/eccentricity"), y0);
+    if !check.is_ok() {
+        return None;
+    }
+    if system.physical {
+        let (m, k, c) = (system.mass?, system.stiffness?, system.damping?);
+        let total = m + m0;
+        match Sdof::from_physical(total, k, c) {
+            Ok(sdof) => Some((ExcitationKind::Rotor, m0 / total, y0, sdof)),
+            Err(err) => {
+                check.fail(sys_p, err.to_string());
+                None
+            }
+        }
+    } else {
+        let Some(total) = system.mass else {
+            check.fail(
+                format!("{sys_p}/stiffness"),
+                "rotor excitation in the modal form needs the stiffness (K = m₀ωn²/k)",
+            );
+            return None;
+        };
+        if m0 > total {
+            check.fail(
+                format!("{p}/rotor_mass"),
+                format!("exceeds the machine's total mass k/ωn² = {total} kg"),
+            );
+            return None;
+        }
+        Some((ExcitationKind::Rotor, m0 / total, y0, system.sdof))
+    }
+}
+
+#[allow(dead_code)]
+const _BOUNDS: (f64, f64) = (MAX_MAGNITUDE, MAX_DAMPING_RATIO);

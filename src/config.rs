@@ -1,0 +1,102 @@
+//! Command line and environment configuration.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Default request body limit: 16 MiB.
+pub const DEFAULT_MAX_BODY_BYTES: usize = 16 * 1024 * 1024;
+/// Default largest time grid (samples per series).
+pub const DEFAULT_MAX_SAMPLES: usize = 1_000_000;
+/// Default largest frequency grid.
+pub const DEFAULT_MAX_FREQUENCIES: usize = 1_000_000;
+/// Default compute deadline in seconds.
+pub const DEFAULT_DEADLINE_SECS: f64 = 10.0;
+/// Default number of computations that may wait for a worker.
+pub const DEFAULT_QUEUE: usize = 64;
+
+/// vibration-service: an HTTP service for vibration computations.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub serve: ServeConfig,
+}
+
+/// Subcommands; without one the service starts.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Start the HTTP server (the default).
+    Serve,
+    /// Print the OpenAPI document to standard output.
+    Openapi,
+    /// Exit 0 when the service at --bind answers GET /health with 200.
+    Healthcheck,
+}
+
+/// Log output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// Settings of the running server. Every flag has an environment variable.
+#[derive(Debug, Clone, Args)]
+pub struct ServeConfig {
+    /// Address and port to listen on.
+    #[arg(long, env = "VIBRATION_BIND", default_value = "127.0.0.1:8080", global = true)]
+    pub bind: SocketAddr,
+    /// Largest accepted request body in bytes.
+    #[arg(long, env = "VIBRATION_MAX_BODY_BYTES", default_value_t = DEFAULT_MAX_BODY_BYTES)]
+    pub max_body_bytes: usize,
+    /// Largest time grid (samples) a request may ask for.
+    #[arg(long, env = "VIBRATION_MAX_SAMPLES", default_value_t = DEFAULT_MAX_SAMPLES)]
+    pub max_samples: usize,
+    /// Largest frequency grid (points) a request may ask for.
+    #[arg(long, env = "VIBRATION_MAX_FREQUENCIES", default_value_t = DEFAULT_MAX_FREQUENCIES)]
+    pub max_frequencies: usize,
+    /// Seconds a computation may run before it is abandoned with 503.
+    #[arg(long, env = "VIBRATION_DEADLINE_SECS", default_value_t = DEFAULT_DEADLINE_SECS)]
+    pub deadline_secs: f64,
+    /// Computations run at once (default: the number of CPUs).
+    #[arg(long, env = "VIBRATION_WORKERS")]
+    pub workers: Option<usize>,
+    /// Computations that may wait for a worker before requests get 503.
+    #[arg(long, env = "VIBRATION_QUEUE", default_value_t = DEFAULT_QUEUE)]
+    pub queue: usize,
+    /// Allowed CORS origins, comma separated; `*` (the default) allows any.
+    #[arg(long, env = "VIBRATION_CORS_ORIGINS", default_value = "*", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+    /// Log format.
+    #[arg(long, env = "VIBRATION_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+    /// Log filter (tracing-subscriber EnvFilter syntax).
+    #[arg(long, env = "VIBRATION_LOG", default_value = "info")]
+    pub log: String,
+}
+
+impl Default for ServeConfig {
+    fn default() -> Self {
+        Cli::parse_from(["vibration-service"]).serve
+    }
+}
+
+impl ServeConfig {
+    /// Worker count: the configured one or the number of CPUs.
+    pub fn worker_count(&self) -> usize {
+        self.workers
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
+            .max(1)
+    }
+
+    /// The compute deadline as a duration (at least 1 ms).
+    pub fn deadline(&self) -> Duration {
+        Duration::from_secs_f64(self.deadline_secs.max(0.001))
+    }
+}

@@ -1,0 +1,47 @@
+//! Numerical core of the service: pure functions over plain numbers.
+//!
+//! Nothing here knows about HTTP or JSON. Every public function documents the
+//! formula it evaluates and the section of the course notes
+//! (`shared/theory/vibrations-chapter5.txt`, with `ERRATA.md`) it comes from.
+
+pub mod deadline;
+pub mod error;
+pub mod grid;
+pub mod harmonic;
+pub mod poly;
+pub mod sdof;
+
+pub use deadline::Deadline;
+pub use error::{SolverError, SolverResult};
+
+/// 2π.
+pub const TAU: f64 = std::f64::consts::TAU;
+
+/// Converts an angular frequency ω [rad/s] to a cyclic frequency f = ω/2π [Hz].
+pub fn rad_s_to_hz(omega: f64) -> f64 {
+    omega / TAU
+}
+
+/// Converts a cyclic frequency f [Hz] to an angular frequency ω = 2πf [rad/s].
+pub fn hz_to_rad_s(f: f64) -> f64 {
+    f * TAU
+}
+
+/// Returns `Ok(value)` when `value` is finite, else [`SolverError::Overflow`]
+/// naming `quantity`.
+pub fn finite(quantity: &'static str, value: f64) -> SolverResult<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SolverError::Overflow { quantity })
+    }
+}
+
+/// Checks that every value of a series is finite (see [`finite`]).
+pub fn all_finite(quantity: &'static str, values: &[f64]) -> SolverResult<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(SolverError::Overflow { quantity })
+    }
+}

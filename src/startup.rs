@@ -1,0 +1,129 @@
+//! Start-up and shutdown of the server, and the subcommands.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use axum::Router;
+use tokio::net::TcpListener;
+
+use crate::config::{Cli, Command, ServeConfig};
+use crate::{api, telemetry};
+
+/// A bound, not yet running server.
+pub struct Application {
+    listener: TcpListener,
+    router: Router,
+}
+
+impl Application {
+    /// Binds `config.bind` (port 0 picks a free port) and builds the app.
+    pub async fn build(config: &ServeConfig) -> std::io::Result<Self> {
+        let listener = TcpListener::bind(config.bind).await?;
+        Ok(Self {
+            listener,
+            router: api::router(config),
+        })
+    }
+
+    /// The address actually bound.
+    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
+        self.listener.local_addr()
+    }
+
+    /// Serves until SIGINT or SIGTERM, then lets in-flight requests finish.
+    pub async fn run_until_stopped(self) -> std::io::Result<()> {
+        axum::serve(self.listener, self.router)
+            .with_graceful_shutdown(shutdown_signal())
+            .await
+    }
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = term => {},
+    }
+    tracing::info!("shutdown requested; finishing in-flight requests");
+}
+
+/// `GET /health` on `addr` (0.0.0.0 becomes 127.0.0.1) with a plain TCP
+/// client, so the container image needs no curl.
+pub fn healthcheck(addr: SocketAddr) -> bool {
+    let mut addr = addr;
+    if addr.ip().is_unspecified() {
+        addr.set_ip(std::net::Ipv4Addr::LOCALHOST.into());
+    }
+    let attempt = || -> std::io::Result<bool> {
+        let mut s = TcpStream::connect_timeout(&addr, Duration::from_secs(2))?;
+        s.set_read_timeout(Some(Duration::from_secs(3)))?;
+        s.write_all(b"GET /health HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n")?;
+        let mut buf = [0u8; 12];
+        s.read_exact(&mut buf)?;
+        Ok(buf.starts_with(b"HTTP/1.1 200"))
+    };
+    attempt().unwrap_or(false)
+}
+
+/// Entry point of the binary.
+pub fn main(cli: Cli) -> ExitCode {
+    match cli.command {
+        Some(Command::Openapi) => {
+            print!("{}", api::openapi_json());
+            ExitCode::SUCCESS
+        }
+        Some(Command::Healthcheck) => {
+            if healthcheck(cli.serve.bind) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Some(Command::Serve) | None => serve(cli.serve),
+    }
+}
+
+fn serve(config: ServeConfig) -> ExitCode {
+    telemetry::init(config.log_format, &config.log);
+    let runtime = match tokio::runtime::Builder::new_multi_thread().enable_all().build() {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    runtime.block_on(async {
+        let app = match Application::build(&config).await {
+            Ok(app) => app,
+            Err(e) => {
+                tracing::error!(bind = %config.bind, error = %e, "cannot bind");
+                return ExitCode::FAILURE;
+            }
+        };
+        if let Ok(addr) = app.local_addr() {
+            tracing::info!(%addr, workers = config.worker_count(), "vibration-service listening");
+        }
+        match app.run_until_stopped().await {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                tracing::error!(error = %e, "server failed");
+                ExitCode::FAILURE
+            }
+        }
+    })
+}
