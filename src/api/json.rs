@@ -68,10 +68,8 @@ fn classify(err: &serde_json::Error, pointer: String) -> ApiError {
     let msg = message_of(err);
     match err.classify() {
         Category::Data => {
-            // point at the missing or unknown field itself
-            let pointer = match field_named(&msg, "missing field `")
-                .or_else(|| field_named(&msg, "unknown field `"))
-            {
+            // point at a missing field itself (an unknown one is already in the path)
+            let pointer = match field_named(&msg, "missing field `") {
                 Some(f) => format!("{pointer}/{}", escape(f)),
                 None => pointer,
             };

@@ -147,7 +147,7 @@ mod tests {
 
     #[test]
     fn matches_the_closed_forms_of_the_notes() {
-        let (wn, x0, v0, c) = (2.0, 0.3, 0.5, 0.1);
+        let (wn, x0, v0, c): (f64, f64, f64, f64) = (2.0, 0.3, 0.5, 0.1);
         let d = x0 - c;
         let t = 0.8;
         // critically damped (5.3.1)
@@ -163,7 +163,7 @@ mod tests {
         let got = c + propagate(&Sdof::new(wn, z).unwrap(), d, v0, t).0;
         assert!((got - over).abs() < 1e-14, "{got} vs {over}");
         // underdamped (5.3.1)
-        let z = 0.1;
+        let z: f64 = 0.1;
         let wd = wn * (1.0 - z * z).sqrt();
         let under = c
             + (-z * wn * t).exp() * (d * (wd * t).cos() + (v0 + z * wn * d) / wd * (wd * t).sin());
@@ -209,14 +209,13 @@ mod tests {
         let sys = Sdof::new(4.0, 0.3).unwrap();
         let times: Vec<f64> = (0..50).map(|i| i as f64 * 0.05).collect();
         let m = free_response(&sys, 0.2, 0.0, 0.1, &times, &Deadline::none()).unwrap();
-        // central difference of the velocity against the acceleration
+        // central difference of the velocity against the reported acceleration
         let h = 1e-6;
-        for &t in &times[1..] {
+        for (i, &t) in times.iter().enumerate().skip(1) {
             let (_, vp) = propagate(&sys, 0.1, 0.0, t + h);
             let (_, vm) = propagate(&sys, 0.1, 0.0, t - h);
-            let (x, v) = propagate(&sys, 0.1, 0.0, t);
-            let acc = -2.0 * sys.zeta * sys.omega_n * v - sys.omega_n.powi(2) * x;
-            assert!(((vp - vm) / (2.0 * h) - acc).abs() < 1e-6);
+            let fd = (vp - vm) / (2.0 * h);
+            assert!((fd - m.acceleration[i]).abs() < 1e-6, "t={t}: {fd} vs {}", m.acceleration[i]);
         }
     }
 }

@@ -210,13 +210,19 @@ mod tests {
     const QUANTITIES: [Quantity; 3] =
         [Quantity::Displacement, Quantity::Velocity, Quantity::Acceleration];
 
-    /// Dense numerical maximisation of rᵖM(r) on a log grid, then golden
-    /// section around the best grid point.
-    fn numeric_peak(kind: ExcitationKind, z: f64, q: Quantity) -> (f64, f64) {
-        let m = |r: f64| r.powi(q.power()) * transfer(kind, z, r).0;
+    fn dense_grid() -> Vec<f64> {
         let n = 200_000;
-        let rs: Vec<f64> = (0..n).map(|i| 10f64.powf(-2.0 + 4.0 * i as f64 / n as f64)).collect();
-        let i = (1..n - 1).max_by(|&a, &b| m(rs[a]).total_cmp(&m(rs[b]))).unwrap();
+        (0..n).map(|i| 10f64.powf(-2.0 + 4.0 * i as f64 / n as f64)).collect()
+    }
+
+    /// Dense numerical search for the highest interior local maximum of
+    /// rᵖM(r) on a log grid over [0.01, 100], refined by golden section.
+    fn numeric_peak(kind: ExcitationKind, z: f64, q: Quantity) -> Option<(f64, f64)> {
+        let m = |r: f64| r.powi(q.power()) * transfer(kind, z, r).0;
+        let rs = dense_grid();
+        let i = (1..rs.len() - 1)
+            .filter(|&i| m(rs[i]) >= m(rs[i - 1]) && m(rs[i]) >= m(rs[i + 1]))
+            .max_by(|&a, &b| m(rs[a]).total_cmp(&m(rs[b])))?;
         let (mut a, mut b) = (rs[i - 1], rs[i + 1]);
         let g = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..200 {
@@ -224,7 +230,7 @@ mod tests {
             if m(c) > m(d) { b = d } else { a = c }
         }
         let r = 0.5 * (a + b);
-        (r, m(r))
+        Some((r, m(r)))
     }
 
     #[test]
@@ -245,14 +251,13 @@ mod tests {
             for q in QUANTITIES {
                 for z in [0.02, 0.1, 0.3, 0.6] {
                     let sys = Sdof::new(1.0, z).unwrap();
-                    let (r, m) = numeric_peak(kind, z, q);
-                    match peak(&sys, kind, q) {
-                        Some(p) => {
+                    match (peak(&sys, kind, q), numeric_peak(kind, z, q)) {
+                        (Some(p), Some((r, m))) => {
                             assert!((p.omega - r).abs() < 1e-6, "{kind:?} {q:?} ζ={z}: {} vs {r}", p.omega);
                             assert!((p.magnification / m - 1.0).abs() < 1e-10, "{kind:?} {q:?} ζ={z}");
                         }
-                        // no interior maximum: the best grid point is at an end
-                        None => assert!(r < 0.011 || r > 99.0, "{kind:?} {q:?} ζ={z}: max at {r}"),
+                        (None, None) => {}
+                        (got, want) => panic!("{kind:?} {q:?} ζ={z}: {got:?} vs {want:?}"),
                     }
                 }
             }
@@ -261,25 +266,42 @@ mod tests {
 
     #[test]
     fn half_power_points_sit_at_peak_over_root_two() {
+        let mut found = 0;
         for kind in KINDS {
             for q in QUANTITIES {
                 for z in [0.01, 0.05, 0.2] {
                     let sys = Sdof::new(2.0, z).unwrap();
-                    let pk = peak(&sys, kind, q).unwrap();
-                    let (lo, hi) = half_power(&sys, kind, q).expect("half power");
+                    // no interior maximum (checked in peaks_agree_with_dense_maximisation)
+                    let Some(pk) = peak(&sys, kind, q) else { continue };
                     let m = |w: f64| (w / 2.0).powi(q.power()) * transfer(kind, z, w / 2.0).0;
                     let target = pk.magnification / 2f64.sqrt();
-                    for w in [lo, hi] {
-                        assert!((m(w) / target - 1.0).abs() < 1e-12, "{kind:?} {q:?} ζ={z}");
-                    }
-                    assert!(lo < pk.omega && pk.omega < hi);
-                    // 5.4.6: Δω ≈ 2ζωn for light damping
-                    if z <= 0.01 {
-                        assert!(((hi - lo) / (2.0 * z * 2.0) - 1.0).abs() < 0.01);
+                    match half_power(&sys, kind, q) {
+                        Some((lo, hi)) => {
+                            found += 1;
+                            for w in [lo, hi] {
+                                assert!((m(w) / target - 1.0).abs() < 1e-12, "{kind:?} {q:?} ζ={z}");
+                            }
+                            assert!(lo < pk.omega && pk.omega < hi);
+                            // 5.4.6: Δω ≈ 2ζωn for light damping
+                            if z <= 0.01 {
+                                assert!(((hi - lo) / (2.0 * z * 2.0) - 1.0).abs() < 0.01);
+                            }
+                        }
+                        None => {
+                            // then on one side the dense curve never falls to the target
+                            let ws: Vec<f64> = dense_grid().iter().map(|r| 2.0 * r).collect();
+                            let min_of = |keep: &dyn Fn(f64) -> bool| {
+                                ws.iter().copied().filter(|&w| keep(w)).map(m).fold(f64::INFINITY, f64::min)
+                            };
+                            let left = min_of(&|w| w < pk.omega);
+                            let right = min_of(&|w| w > pk.omega);
+                            assert!(left > target || right > target, "{kind:?} {q:?} ζ={z}: {left} {right} {target}");
+                        }
                     }
                 }
             }
         }
+        assert!(found >= 20, "{found}");
     }
 
     #[test]
