@@ -53,6 +53,10 @@ fn is_json(req: &Request) -> bool {
 
 /// Deserializes `bytes`, turning serde's path into a JSON pointer.
 pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    // syntax first, so that a malformed body is 400 whatever its content
+    if let Err(e) = serde_json::from_slice::<serde::de::IgnoredAny>(bytes) {
+        return Err(classify(&e, String::new()));
+    }
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|err| {
         let pointer = pointer_of(err.path());

@@ -1,0 +1,206 @@
+//! Every error status, with its problem body and pointer.
+
+use serde_json::json;
+
+use crate::helpers::{spawn_app, spawn_with};
+
+fn physical() -> serde_json::Value {
+    json!({"mass": 2.0, "stiffness": 8.0, "damping": 0.4})
+}
+
+#[tokio::test]
+async fn malformed_json_is_400() {
+    let app = spawn_app().await;
+    let a = app.post_raw("/v1/sdof/properties", "application/json", b"{\"system\": ".to_vec()).await;
+    app_assert_problem(&a, 400);
+    let a = app.post_raw("/v1/sdof/properties", "application/json", b"{} trailing".to_vec()).await;
+    app_assert_problem(&a, 400);
+}
+
+fn app_assert_problem(a: &crate::helpers::Answer, status: u16) {
+    a.expect_problem(status, None);
+}
+
+#[tokio::test]
+async fn wrong_content_type_is_415() {
+    let app = spawn_app().await;
+    let a = app.post_raw("/v1/sdof/properties", "text/plain", b"{}".to_vec()).await;
+    app_assert_problem(&a, 415);
+    let a = app.request(reqwest::Method::POST, "/v1/sdof/properties", &[]).await;
+    app_assert_problem(&a, 415);
+}
+
+#[tokio::test]
+async fn body_over_the_limit_is_413() {
+    let app = spawn_with(|c| c.max_body_bytes = 1000).await;
+    let big = format!("{{\"system\": {{\"mass\": 1, \"stiffness\": 1}}, \"pad\": \"{}\"}}", "x".repeat(5000));
+    let a = app.post_raw("/v1/sdof/properties", "application/json", big.into_bytes()).await;
+    app_assert_problem(&a, 413);
+}
+
+#[tokio::test]
+async fn unknown_route_is_404_and_wrong_method_405() {
+    let app = spawn_app().await;
+    app_assert_problem(&app.get("/v1/nothing-here").await, 404);
+    let a = app.request(reqwest::Method::GET, "/v1/sdof/properties", &[]).await;
+    app_assert_problem(&a, 405);
+    assert!(a.header("allow").contains("POST"), "{a}");
+    let a = app.request(reqwest::Method::DELETE, "/health", &[]).await;
+    app_assert_problem(&a, 405);
+}
+
+#[tokio::test]
+async fn field_errors_point_at_the_field() {
+    let app = spawn_app().await;
+    let cases = [
+        (json!({"system": {"mass": 1, "stiffness": 1, "dampnig": 2}}), "/system/dampnig"),
+        (json!({"system": {"mass": "heavy", "stiffness": 1}}), "/system/mass"),
+        (json!({"system": {"mass": -1, "stiffness": 1}}), "/system/mass"),
+        (json!({"system": {"mass": 1}}), "/system/stiffness"),
+        (json!({"system": {"stiffness": 1}}), "/system/mass"),
+        (json!({"system": {"mass": 1, "stiffness": 1, "natural_frequency": {"hz": 1}}}), "/system"),
+        (json!({"system": {"natural_frequency": {"hz": 1, "rad_s": 2}}}), "/system/natural_frequency"),
+        (json!({"system": {"natural_frequency": {"hz": 0}}}), "/system/natural_frequency/hz"),
+        (json!({"system": {"natural_frequency": {"hz": 1}, "damping_ratio": -0.1}}), "/system/damping_ratio"),
+        (json!({"system": {"mass": 1e308, "stiffness": 1}}), "/system/mass"),
+        (json!({}), "/system"),
+    ];
+    for (body, pointer) in cases {
+        app.post("/v1/sdof/properties", &body).await.expect_problem(422, Some(pointer));
+    }
+}
+
+#[tokio::test]
+async fn contradictory_or_missing_combinations_are_422() {
+    let app = spawn_app().await;
+    let modal = json!({"natural_frequency": {"hz": 1}, "damping_ratio": 0.1});
+    let cases = [
+        // a force with the modal form and no stiffness
+        (
+            "/v1/sdof/forced-response",
+            json!({"system": modal, "excitation": {"kind": "force", "amplitude": 1, "frequency": {"hz": 1}}}),
+            "/system/stiffness",
+        ),
+        (
+            "/v1/sdof/forced-response",
+            json!({"system": physical(), "excitation": {"kind": "force", "amplitude": 1}}),
+            "/excitation/frequency",
+        ),
+        (
+            "/v1/sdof/forced-response",
+            json!({"system": physical(), "excitation": {"kind": "rotor", "amplitude": 1, "frequency": {"hz": 1}}}),
+            "/excitation/amplitude",
+        ),
+        (
+            "/v1/sdof/forced-response",
+            json!({"system": physical(), "excitation": {"kind": "rotor", "rotor_mass": 1, "frequency": {"hz": 1}}}),
+            "/excitation/eccentricity",
+        ),
+        (
+            "/v1/sdof/forced-response",
+            json!({"system": physical(), "excitation": {"kind": "twist", "amplitude": 1, "frequency": {"hz": 1}}}),
+            "/excitation/kind",
+        ),
+        (
+            "/v1/sdof/sweep",
+            json!({"system": physical(), "excitation": {"kind": "base", "amplitude": 1, "frequency": {"hz": 1}},
+                   "frequencies": {"unit": "hz", "start": 0, "end": 1, "points": 5}}),
+            "/excitation/frequency",
+        ),
+        (
+            "/v1/sdof/sweep",
+            json!({"system": physical(), "excitation": {"kind": "base", "amplitude": 1},
+                   "frequencies": {"unit": "hz", "start": 0, "end": 1, "points": 5, "spacing": "log"}}),
+            "/frequencies/start",
+        ),
+        (
+            "/v1/sdof/sweep",
+            json!({"system": physical(), "excitation": {"kind": "base", "amplitude": 1},
+                   "frequencies": {"unit": "hz", "start": 0, "end": 1, "points": 5_000_000}}),
+            "/frequencies/points",
+        ),
+        (
+            "/v1/sdof/free-response",
+            json!({"system": physical(), "initial": {"displacement": 1},
+                   "time": {"start": 0, "end": 1, "samples": 10, "values": [1]}}),
+            "/time",
+        ),
+        (
+            "/v1/sdof/free-response",
+            json!({"system": physical(), "initial": {"displacement": 1}, "time": {"values": [0, -1]}}),
+            "/time/values/1",
+        ),
+        (
+            "/v1/harmonic",
+            json!({"displacement_amplitude": 1, "velocity_amplitude": 2, "frequency": {"hz": 1}}),
+            "/velocity_amplitude",
+        ),
+    ];
+    for (path, body, pointer) in cases {
+        app.post(path, &body).await.expect_problem(422, Some(pointer));
+    }
+}
+
+#[tokio::test]
+async fn undamped_resonance_names_the_frequency() {
+    let app = spawn_app().await;
+    let body = json!({"system": {"mass": 1, "stiffness": 4},
+        "excitation": {"kind": "force", "amplitude": 1, "frequency": {"rad_s": 2}}});
+    let p = app.post("/v1/sdof/forced-response", &body).await.expect_problem(422, Some("/excitation/frequency"));
+    assert!(p["detail"].as_str().unwrap().contains("natural frequency 2 rad/s"), "{p}");
+}
+
+#[tokio::test]
+async fn overflowing_results_are_422_not_null() {
+    let app = spawn_app().await;
+    // finite inputs whose amplitude K·F₀·M = 1e12 · 1e12 · 5e299 overflows
+    let body = json!({"system": {"natural_frequency": {"rad_s": 1}, "damping_ratio": 1e-300, "stiffness": 1e-12},
+        "excitation": {"kind": "force", "amplitude": 1e12, "frequency": {"rad_s": 1}}});
+    let p = app.post("/v1/sdof/forced-response", &body).await.expect_problem(422, Some(""));
+    assert!(p["detail"].as_str().unwrap().contains("overflow"), "{p}");
+}
+
+#[tokio::test]
+async fn a_computation_past_the_deadline_is_503_with_retry_after() {
+    let app = spawn_with(|c| c.deadline_secs = 0.001).await;
+    let body = json!({"system": physical(), "excitation": {"kind": "base", "amplitude": 1},
+        "frequencies": {"unit": "hz", "start": 0, "end": 10, "points": 1_000_000}});
+    let a = app.post("/v1/sdof/sweep", &body).await;
+    a.expect_problem(503, None);
+    assert_eq!(a.header("retry-after"), "1", "{a}");
+}
+
+#[tokio::test]
+async fn a_full_pool_answers_503_and_health_stays_up() {
+    let app = spawn_with(|c| {
+        c.workers = Some(1);
+        c.queue = 0;
+        c.deadline_secs = 60.0;
+    })
+    .await;
+    let slow = json!({"system": physical(), "initial": {"displacement": 1},
+        "time": {"start": 0, "end": 100, "samples": 1_000_000}});
+    let busy = {
+        let client = app.client.clone();
+        let url = app.url("/v1/sdof/free-response");
+        tokio::spawn(async move { client.post(url).json(&slow).send().await.map(|r| r.status().as_u16()) })
+    };
+    // wait until the slow computation holds the only worker
+    let mut running = false;
+    for _ in 0..2000 {
+        let m = app.get("/metrics").await.text;
+        if m.lines().any(|l| l.starts_with("vibration_computations_in_flight 1")) {
+            running = true;
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(2)).await;
+    }
+    if running {
+        let a = app.post("/v1/sdof/properties", &json!({"system": physical()})).await;
+        a.expect_problem(503, None);
+        assert_eq!(a.header("retry-after"), "1", "{a}");
+        app.get("/health").await.expect(200);
+    }
+    assert_eq!(busy.await.unwrap().unwrap(), 200);
+    assert!(running, "the slow computation was never seen in flight");
+}

@@ -1,0 +1,12 @@
+//! Integration tests: each test spawns the real server on a random port and
+//! calls it over HTTP.
+
+mod helpers;
+
+mod errors;
+mod harmonic;
+mod openapi;
+mod sdof_forced;
+mod sdof_free;
+mod sdof_sweep;
+mod service;
