@@ -50,7 +50,12 @@ pub enum LogFormat {
 #[derive(Debug, Clone, Args)]
 pub struct ServeConfig {
     /// Address and port to listen on.
-    #[arg(long, env = "VIBRATION_BIND", default_value = "127.0.0.1:8080", global = true)]
+    #[arg(
+        long,
+        env = "VIBRATION_BIND",
+        default_value = "127.0.0.1:8080",
+        global = true
+    )]
     pub bind: SocketAddr,
     /// Largest accepted request body in bytes.
     #[arg(long, env = "VIBRATION_MAX_BODY_BYTES", default_value_t = DEFAULT_MAX_BODY_BYTES)]
@@ -71,7 +76,12 @@ pub struct ServeConfig {
     #[arg(long, env = "VIBRATION_QUEUE", default_value_t = DEFAULT_QUEUE)]
     pub queue: usize,
     /// Allowed CORS origins, comma separated; `*` (the default) allows any.
-    #[arg(long, env = "VIBRATION_CORS_ORIGINS", default_value = "*", value_delimiter = ',')]
+    #[arg(
+        long,
+        env = "VIBRATION_CORS_ORIGINS",
+        default_value = "*",
+        value_delimiter = ','
+    )]
     pub cors_origins: Vec<String>,
     /// Log format.
     #[arg(long, env = "VIBRATION_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]

@@ -100,7 +100,10 @@ pub fn main(cli: Cli) -> ExitCode {
 
 fn serve(config: ServeConfig) -> ExitCode {
     telemetry::init(config.log_format, &config.log);
-    let runtime = match tokio::runtime::Builder::new_multi_thread().enable_all().build() {
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+    {
         Ok(rt) => rt,
         Err(e) => {
             eprintln!("cannot start the runtime: {e}");

@@ -96,7 +96,13 @@ impl Frequency {
                 return f64::NAN;
             }
         };
-        check.range(&format!("{pointer}/{key}"), value, 0.0, positive, MAX_FREQUENCY);
+        check.range(
+            &format!("{pointer}/{key}"),
+            value,
+            0.0,
+            positive,
+            MAX_FREQUENCY,
+        );
         to_rad
     }
 }
@@ -203,7 +209,10 @@ fn range_grid(
     let mut get = |name: &str, v: Option<f64>| match v {
         Some(v) => Some(check.range(&format!("{pointer}/{name}"), v, 0.0, false, max_value)),
         None => {
-            check.fail(format!("{pointer}/{name}"), "required with a range (or give `values`)");
+            check.fail(
+                format!("{pointer}/{name}"),
+                "required with a range (or give `values`)",
+            );
             None
         }
     };
@@ -214,7 +223,10 @@ fn range_grid(
             Some(n)
         }
         None => {
-            check.fail(format!("{pointer}/{count}"), "required with a range (or give `values`)");
+            check.fail(
+                format!("{pointer}/{count}"),
+                "required with a range (or give `values`)",
+            );
             None
         }
     };
@@ -229,7 +241,10 @@ fn list_grid(check: &mut Check, pointer: &str, values: &[f64], max_value: f64, m
     check.len(pointer, values.len(), 1, max_n);
     for (i, &v) in values.iter().enumerate() {
         if !(0.0..=max_value).contains(&v) {
-            check.fail(format!("{pointer}/{i}"), format!("must be at least 0 and at most {max_value:e}"));
+            check.fail(
+                format!("{pointer}/{i}"),
+                format!("must be at least 0 and at most {max_value:e}"),
+            );
             break;
         }
     }
@@ -244,16 +259,32 @@ impl FrequencyGrid {
             FrequencyUnit::RadS => v,
         };
         if let Some(values) = &self.values {
-            if self.start.is_some() || self.end.is_some() || self.points.is_some() || self.spacing.is_some() {
-                check.fail(pointer, "give either `values` or `start`, `end`, `points` (and `spacing`), not both");
+            if self.start.is_some()
+                || self.end.is_some()
+                || self.points.is_some()
+                || self.spacing.is_some()
+            {
+                check.fail(
+                    pointer,
+                    "give either `values` or `start`, `end`, `points` (and `spacing`), not both",
+                );
                 return Vec::new();
             }
-            list_grid(check, &format!("{pointer}/values"), values, MAX_FREQUENCY, max_n);
+            list_grid(
+                check,
+                &format!("{pointer}/values"),
+                values,
+                MAX_FREQUENCY,
+                max_n,
+            );
             return values.iter().map(|&v| to_rad(v)).collect();
         }
-        let Some((a, b, n)) =
-            range_grid(check, pointer, (self.start, self.end, self.points), ("points", MAX_FREQUENCY, max_n))
-        else {
+        let Some((a, b, n)) = range_grid(
+            check,
+            pointer,
+            (self.start, self.end, self.points),
+            ("points", MAX_FREQUENCY, max_n),
+        ) else {
             return Vec::new();
         };
         let raw = match self.spacing.unwrap_or_default() {
@@ -261,7 +292,10 @@ impl FrequencyGrid {
             Spacing::Log => match grid::logspace(a, b, n) {
                 Ok(v) => v,
                 Err(_) => {
-                    check.fail(format!("{pointer}/start"), "a log grid needs start and end greater than 0");
+                    check.fail(
+                        format!("{pointer}/start"),
+                        "a log grid needs start and end greater than 0",
+                    );
                     return Vec::new();
                 }
             },
@@ -325,7 +359,10 @@ impl TimeGrid {
         let max_n = limits.max_samples;
         if let Some(values) = &self.values {
             if self.start.is_some() || self.end.is_some() || self.samples.is_some() {
-                check.fail(pointer, "give either `values` or `start`, `end`, `samples`, not both");
+                check.fail(
+                    pointer,
+                    "give either `values` or `start`, `end`, `samples`, not both",
+                );
                 return Vec::new();
             }
             list_grid(check, &format!("{pointer}/values"), values, MAX_TIME, max_n);

@@ -81,15 +81,30 @@ pub struct HarmonicResponse {
 
 fn known(req: &HarmonicRequest, check: &mut Check) -> Option<KnownAmplitude> {
     let given = [
-        ("displacement_amplitude", req.displacement_amplitude, KnownAmplitude::Displacement as fn(f64) -> KnownAmplitude),
-        ("velocity_amplitude", req.velocity_amplitude, KnownAmplitude::Velocity),
-        ("acceleration_amplitude", req.acceleration_amplitude, KnownAmplitude::Acceleration),
+        (
+            "displacement_amplitude",
+            req.displacement_amplitude,
+            KnownAmplitude::Displacement as fn(f64) -> KnownAmplitude,
+        ),
+        (
+            "velocity_amplitude",
+            req.velocity_amplitude,
+            KnownAmplitude::Velocity,
+        ),
+        (
+            "acceleration_amplitude",
+            req.acceleration_amplitude,
+            KnownAmplitude::Acceleration,
+        ),
     ];
     let present: Vec<_> = given.iter().filter(|g| g.1.is_some()).collect();
     match present.as_slice() {
         [(name, Some(v), make)] => Some(make(check.non_negative(&format!("/{name}"), *v))),
         [] => {
-            check.fail("", "give one of displacement_amplitude, velocity_amplitude or acceleration_amplitude");
+            check.fail(
+                "",
+                "give one of displacement_amplitude, velocity_amplitude or acceleration_amplitude",
+            );
             None
         }
         _ => {
@@ -112,7 +127,10 @@ pub async fn harmonic(
         let k = known(&req, &mut check);
         let w = req.frequency.rad_s(&mut check, "/frequency", true);
         check.finish()?;
-        let a = amplitudes(k.ok_or_else(|| ApiError::internal("unchecked amplitude"))?, w);
+        let a = amplitudes(
+            k.ok_or_else(|| ApiError::internal("unchecked amplitude"))?,
+            w,
+        );
         for v in [a.displacement, a.velocity, a.acceleration] {
             crate::solver::finite("amplitude", v)?;
         }

@@ -35,7 +35,12 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
                     "the request body exceeds the configured limit (--max-body-bytes)",
                 )
             } else {
-                ApiError::new(status, "unreadable-body", "The body could not be read", rej.body_text())
+                ApiError::new(
+                    status,
+                    "unreadable-body",
+                    "The body could not be read",
+                    rej.body_text(),
+                )
             }
         })?;
         parse(&bytes).map(ApiJson)
@@ -43,10 +48,19 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
 }
 
 fn is_json(req: &Request) -> bool {
-    let Some(ct) = req.headers().get(header::CONTENT_TYPE).and_then(|v| v.to_str().ok()) else {
+    let Some(ct) = req
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+    else {
         return false;
     };
-    let essence = ct.split(';').next().unwrap_or("").trim().to_ascii_lowercase();
+    let essence = ct
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
     essence == "application/json"
         || (essence.starts_with("application/") && essence.ends_with("+json"))
 }
@@ -79,7 +93,11 @@ fn classify(err: &serde_json::Error, pointer: String) -> ApiError {
             };
             ApiError::field(pointer, friendly(msg))
         }
-        _ => ApiError::malformed(format!("{msg} (line {}, column {})", err.line(), err.column())),
+        _ => ApiError::malformed(format!(
+            "{msg} (line {}, column {})",
+            err.line(),
+            err.column()
+        )),
     }
 }
 
@@ -152,13 +170,22 @@ mod tests {
         let e = err(r#"{"system": {"mass": "x"}}"#);
         assert_eq!(e.problem.status, 422);
         assert_eq!(e.problem.errors[0].pointer, "/system/mass");
-        assert_eq!(err(r#"{"system": {}}"#).problem.errors[0].pointer, "/system/mass");
         assert_eq!(
-            err(r#"{"system": {"mass": 1, "dampnig": 2}}"#).problem.errors[0].pointer,
+            err(r#"{"system": {}}"#).problem.errors[0].pointer,
+            "/system/mass"
+        );
+        assert_eq!(
+            err(r#"{"system": {"mass": 1, "dampnig": 2}}"#)
+                .problem
+                .errors[0]
+                .pointer,
             "/system/dampnig"
         );
         assert_eq!(
-            err(r#"{"system": {"mass": 1}, "list": [1, "a"]}"#).problem.errors[0].pointer,
+            err(r#"{"system": {"mass": 1}, "list": [1, "a"]}"#)
+                .problem
+                .errors[0]
+                .pointer,
             "/list/1"
         );
     }

@@ -119,7 +119,11 @@ fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response>
         b = b.header(
             "Retry-After",
             oa::HeaderBuilder::new()
-                .schema(Some(oa::ObjectBuilder::new().schema_type(oa::Type::Integer).minimum(Some(0))))
+                .schema(Some(
+                    oa::ObjectBuilder::new()
+                        .schema_type(oa::Type::Integer)
+                        .minimum(Some(0)),
+                ))
                 .description(Some("Seconds to wait before retrying"))
                 .build(),
         );
@@ -131,16 +135,31 @@ fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response>
 fn add_error_responses(doc: &mut oa::OpenApi) {
     for (path, item) in doc.paths.paths.iter_mut() {
         let negotiated = NEGOTIATED.contains(&path.as_str());
-        for op in [item.get.as_mut(), item.post.as_mut()].into_iter().flatten() {
+        for op in [item.get.as_mut(), item.post.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             let r = &mut op.responses.responses;
             r.insert("405".into(), problem_response("Method not allowed", false));
             if path.starts_with("/v1/") {
-                r.insert("400".into(), problem_response("The body is not valid JSON", false));
-                r.insert("413".into(), problem_response("The body exceeds the size limit", false));
-                r.insert("415".into(), problem_response("The body is not application/json", false));
+                r.insert(
+                    "400".into(),
+                    problem_response("The body is not valid JSON", false),
+                );
+                r.insert(
+                    "413".into(),
+                    problem_response("The body exceeds the size limit", false),
+                );
+                r.insert(
+                    "415".into(),
+                    problem_response("The body is not application/json", false),
+                );
                 r.insert(
                     "422".into(),
-                    problem_response("The request is not valid; `errors` points at each bad field", false),
+                    problem_response(
+                        "The request is not valid; `errors` points at each bad field",
+                        false,
+                    ),
                 );
                 r.insert(
                     "503".into(),
@@ -148,7 +167,10 @@ fn add_error_responses(doc: &mut oa::OpenApi) {
                 );
             }
             if negotiated {
-                r.insert("406".into(), problem_response("None of the Accept types is available", false));
+                r.insert(
+                    "406".into(),
+                    problem_response("None of the Accept types is available", false),
+                );
             }
         }
     }
@@ -171,7 +193,12 @@ fn cors(config: &ServeConfig) -> CorsLayer {
     let origins = if config.cors_origins.iter().any(|o| o.trim() == "*") {
         AllowOrigin::any()
     } else {
-        AllowOrigin::list(config.cors_origins.iter().filter_map(|o| o.trim().parse().ok()))
+        AllowOrigin::list(
+            config
+                .cors_origins
+                .iter()
+                .filter_map(|o| o.trim().parse().ok()),
+        )
     };
     CorsLayer::new()
         .allow_origin(origins)
@@ -209,7 +236,10 @@ pub fn router(config: &ServeConfig) -> Router {
         .merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
-        .layer(axum::middleware::from_fn_with_state(state.metrics.clone(), metrics::track))
+        .layer(axum::middleware::from_fn_with_state(
+            state.metrics.clone(),
+            metrics::track,
+        ))
         .layer(DefaultBodyLimit::max(config.max_body_bytes))
         .layer(middleware)
         .with_state(state)

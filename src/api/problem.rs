@@ -88,7 +88,12 @@ impl ApiError {
 
     /// 400: the body is not JSON.
     pub fn malformed(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::BAD_REQUEST, "malformed-json", "The body is not valid JSON", detail)
+        Self::new(
+            StatusCode::BAD_REQUEST,
+            "malformed-json",
+            "The body is not valid JSON",
+            detail,
+        )
     }
 
     /// 503 with Retry-After.
@@ -110,12 +115,16 @@ impl ApiError {
 
     /// 500: a bug.
     pub fn internal(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "Internal error", detail)
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "Internal error",
+            detail,
+        )
     }
 
-    /// Maps a solver error; `pointer_of` turns a solver parameter name into
-    /// a JSON pointer of the request, and `resonance` is where a resonance
-    /// frequency came from.
+    /// Maps a solver error; `pointer_of` turns a solver parameter name
+    /// (`"frequency"` for a resonance) into a JSON pointer of the request.
     pub fn from_solver(err: SolverError, pointer_of: impl Fn(&str) -> String) -> Self {
         match err {
             SolverError::InvalidInput { parameter, message } => {
@@ -123,7 +132,9 @@ impl ApiError {
             }
             SolverError::Overflow { quantity } => Self::field(
                 "",
-                format!("the request overflows: {quantity} is not a finite number for these inputs"),
+                format!(
+                    "the request overflows: {quantity} is not a finite number for these inputs"
+                ),
             ),
             SolverError::Resonance { omega_rad_s } => Self::field(
                 pointer_of("frequency"),
@@ -145,8 +156,8 @@ impl From<SolverError> for ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        let status = StatusCode::from_u16(self.problem.status)
-            .unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+        let status =
+            StatusCode::from_u16(self.problem.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
         let body = serde_json::to_vec(&self.problem).unwrap_or_default();
         let mut res = (status, body).into_response();
         let h = res.headers_mut();

@@ -124,7 +124,9 @@ const PALETTE: [RGBColor; 6] = [
 fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     if lo > hi {
         None
     } else if lo == hi {
@@ -140,7 +142,9 @@ pub fn wants_log(values: &[f64]) -> bool {
     let (lo, hi) = values
         .iter()
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     lo > 0.0 && hi / lo >= 100.0
 }
 
@@ -169,14 +173,27 @@ impl Figure {
         panel: &Panel,
         area: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let xs = || panel.curves.iter().flat_map(|c| c.points.iter().map(|p| p.0));
-        let ys = || panel.curves.iter().flat_map(|c| c.points.iter().map(|p| p.1));
+        let xs = || {
+            panel
+                .curves
+                .iter()
+                .flat_map(|c| c.points.iter().map(|p| p.0))
+        };
+        let ys = || {
+            panel
+                .curves
+                .iter()
+                .flat_map(|c| c.points.iter().map(|p| p.1))
+        };
         let (x0, x1) = bounds(xs()).unwrap_or((0.0, 1.0));
         let (y0, y1) = bounds(ys()).unwrap_or((0.0, 1.0));
         let log_x = self.log_x && x0 > 0.0;
         let log_y = panel.log_y && y0 > 0.0;
         let mut builder = ChartBuilder::on(area);
-        builder.margin(12).x_label_area_size(45).y_label_area_size(80);
+        builder
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(80);
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
@@ -188,7 +205,11 @@ impl Figure {
                     .draw()?;
                 for (i, c) in panel.curves.iter().enumerate() {
                     let color = PALETTE[i % PALETTE.len()];
-                    let pts = c.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite());
+                    let pts = c
+                        .points
+                        .iter()
+                        .copied()
+                        .filter(|p| p.0.is_finite() && p.1.is_finite());
                     chart
                         .draw_series(LineSeries::new(pts, color.stroke_width(2)))?
                         .label(c.name.as_str())
@@ -242,7 +263,8 @@ pub fn respond<T: Serialize>(
 
 fn with_type(body: String, ct: &'static str) -> Response {
     let mut res = body.into_response();
-    res.headers_mut().insert(header::CONTENT_TYPE, HeaderValue::from_static(ct));
+    res.headers_mut()
+        .insert(header::CONTENT_TYPE, HeaderValue::from_static(ct));
     res
 }
 
@@ -260,7 +282,10 @@ mod tests {
     fn negotiation_honours_q_values() {
         assert_eq!(negotiate(&HeaderMap::new()).unwrap(), Format::Json);
         assert_eq!(accept("image/svg+xml").unwrap(), Format::Svg);
-        assert_eq!(accept("text/csv;q=0.9, image/svg+xml;q=0.5").unwrap(), Format::Csv);
+        assert_eq!(
+            accept("text/csv;q=0.9, image/svg+xml;q=0.5").unwrap(),
+            Format::Csv
+        );
         assert_eq!(accept("*/*").unwrap(), Format::Json);
         assert_eq!(accept("text/html").unwrap_err().problem.status, 406);
     }

@@ -63,7 +63,10 @@ impl Check {
         if n < lo {
             self.fail(pointer, format!("needs at least {lo} entries, got {n}"));
         } else if n > hi {
-            self.fail(pointer, format!("has {n} entries, more than the limit of {hi}"));
+            self.fail(
+                pointer,
+                format!("has {n} entries, more than the limit of {hi}"),
+            );
         }
     }
 

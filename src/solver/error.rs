@@ -19,7 +19,9 @@ pub enum SolverError {
     Overflow { quantity: &'static str },
     /// An undamped system driven exactly at its natural frequency has no
     /// steady state (the amplitude grows without bound).
-    #[error("undamped system driven at its natural frequency {omega_rad_s} rad/s has no steady state")]
+    #[error(
+        "undamped system driven at its natural frequency {omega_rad_s} rad/s has no steady state"
+    )]
     Resonance { omega_rad_s: f64 },
     /// The computation ran past its deadline and was abandoned.
     #[error("the computation exceeded its deadline")]

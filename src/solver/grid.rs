@@ -58,7 +58,10 @@ mod tests {
         let v = logspace(1.0, 1000.0, 4).unwrap();
         assert_eq!(v[0], 1.0);
         assert_eq!(v[3], 1000.0);
-        assert!((v[1] - 10.0).abs() < 1e-12 && (v[2] - 100.0).abs() < 1e-10, "{v:?}");
+        assert!(
+            (v[1] - 10.0).abs() < 1e-12 && (v[2] - 100.0).abs() < 1e-10,
+            "{v:?}"
+        );
         assert!(logspace(0.0, 1.0, 3).is_err());
     }
 }

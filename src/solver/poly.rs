@@ -78,7 +78,11 @@ impl Poly {
         }
         for &c in &crit {
             let tol = 1e-12 * scale * (1.0 + c.abs()).powi(deg as i32);
-            if self.eval(c).abs() <= tol && !roots.iter().any(|r| (r - c).abs() <= 1e-9 * (1.0 + c.abs())) {
+            if self.eval(c).abs() <= tol
+                && !roots
+                    .iter()
+                    .any(|r| (r - c).abs() <= 1e-9 * (1.0 + c.abs()))
+            {
                 roots.push(c);
             }
         }
@@ -91,7 +95,10 @@ impl Poly {
     pub fn root_bound(&self) -> f64 {
         let n = self.degree();
         let lead = self.0[n];
-        1.0 + self.0[..n].iter().map(|c| (c / lead).abs()).fold(0.0, f64::max)
+        1.0 + self.0[..n]
+            .iter()
+            .map(|c| (c / lead).abs())
+            .fold(0.0, f64::max)
     }
 }
 

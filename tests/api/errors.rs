@@ -11,9 +11,21 @@ fn physical() -> serde_json::Value {
 #[tokio::test]
 async fn malformed_json_is_400() {
     let app = spawn_app().await;
-    let a = app.post_raw("/v1/sdof/properties", "application/json", b"{\"system\": ".to_vec()).await;
+    let a = app
+        .post_raw(
+            "/v1/sdof/properties",
+            "application/json",
+            b"{\"system\": ".to_vec(),
+        )
+        .await;
     app_assert_problem(&a, 400);
-    let a = app.post_raw("/v1/sdof/properties", "application/json", b"{} trailing".to_vec()).await;
+    let a = app
+        .post_raw(
+            "/v1/sdof/properties",
+            "application/json",
+            b"{} trailing".to_vec(),
+        )
+        .await;
     app_assert_problem(&a, 400);
 }
 
@@ -24,17 +36,26 @@ fn app_assert_problem(a: &crate::helpers::Answer, status: u16) {
 #[tokio::test]
 async fn wrong_content_type_is_415() {
     let app = spawn_app().await;
-    let a = app.post_raw("/v1/sdof/properties", "text/plain", b"{}".to_vec()).await;
+    let a = app
+        .post_raw("/v1/sdof/properties", "text/plain", b"{}".to_vec())
+        .await;
     app_assert_problem(&a, 415);
-    let a = app.request(reqwest::Method::POST, "/v1/sdof/properties", &[]).await;
+    let a = app
+        .request(reqwest::Method::POST, "/v1/sdof/properties", &[])
+        .await;
     app_assert_problem(&a, 415);
 }
 
 #[tokio::test]
 async fn body_over_the_limit_is_413() {
     let app = spawn_with(|c| c.max_body_bytes = 1000).await;
-    let big = format!("{{\"system\": {{\"mass\": 1, \"stiffness\": 1}}, \"pad\": \"{}\"}}", "x".repeat(5000));
-    let a = app.post_raw("/v1/sdof/properties", "application/json", big.into_bytes()).await;
+    let big = format!(
+        "{{\"system\": {{\"mass\": 1, \"stiffness\": 1}}, \"pad\": \"{}\"}}",
+        "x".repeat(5000)
+    );
+    let a = app
+        .post_raw("/v1/sdof/properties", "application/json", big.into_bytes())
+        .await;
     app_assert_problem(&a, 413);
 }
 
@@ -42,7 +63,9 @@ async fn body_over_the_limit_is_413() {
 async fn unknown_route_is_404_and_wrong_method_405() {
     let app = spawn_app().await;
     app_assert_problem(&app.get("/v1/nothing-here").await, 404);
-    let a = app.request(reqwest::Method::GET, "/v1/sdof/properties", &[]).await;
+    let a = app
+        .request(reqwest::Method::GET, "/v1/sdof/properties", &[])
+        .await;
     app_assert_problem(&a, 405);
     assert!(a.header("allow").contains("POST"), "{a}");
     let a = app.request(reqwest::Method::DELETE, "/health", &[]).await;
@@ -53,20 +76,46 @@ async fn unknown_route_is_404_and_wrong_method_405() {
 async fn field_errors_point_at_the_field() {
     let app = spawn_app().await;
     let cases = [
-        (json!({"system": {"mass": 1, "stiffness": 1, "dampnig": 2}}), "/system/dampnig"),
-        (json!({"system": {"mass": "heavy", "stiffness": 1}}), "/system/mass"),
-        (json!({"system": {"mass": -1, "stiffness": 1}}), "/system/mass"),
+        (
+            json!({"system": {"mass": 1, "stiffness": 1, "dampnig": 2}}),
+            "/system/dampnig",
+        ),
+        (
+            json!({"system": {"mass": "heavy", "stiffness": 1}}),
+            "/system/mass",
+        ),
+        (
+            json!({"system": {"mass": -1, "stiffness": 1}}),
+            "/system/mass",
+        ),
         (json!({"system": {"mass": 1}}), "/system/stiffness"),
         (json!({"system": {"stiffness": 1}}), "/system/mass"),
-        (json!({"system": {"mass": 1, "stiffness": 1, "natural_frequency": {"hz": 1}}}), "/system"),
-        (json!({"system": {"natural_frequency": {"hz": 1, "rad_s": 2}}}), "/system/natural_frequency"),
-        (json!({"system": {"natural_frequency": {"hz": 0}}}), "/system/natural_frequency/hz"),
-        (json!({"system": {"natural_frequency": {"hz": 1}, "damping_ratio": -0.1}}), "/system/damping_ratio"),
-        (json!({"system": {"mass": 1e308, "stiffness": 1}}), "/system/mass"),
+        (
+            json!({"system": {"mass": 1, "stiffness": 1, "natural_frequency": {"hz": 1}}}),
+            "/system",
+        ),
+        (
+            json!({"system": {"natural_frequency": {"hz": 1, "rad_s": 2}}}),
+            "/system/natural_frequency",
+        ),
+        (
+            json!({"system": {"natural_frequency": {"hz": 0}}}),
+            "/system/natural_frequency/hz",
+        ),
+        (
+            json!({"system": {"natural_frequency": {"hz": 1}, "damping_ratio": -0.1}}),
+            "/system/damping_ratio",
+        ),
+        (
+            json!({"system": {"mass": 1e308, "stiffness": 1}}),
+            "/system/mass",
+        ),
         (json!({}), "/system"),
     ];
     for (body, pointer) in cases {
-        app.post("/v1/sdof/properties", &body).await.expect_problem(422, Some(pointer));
+        app.post("/v1/sdof/properties", &body)
+            .await
+            .expect_problem(422, Some(pointer));
     }
 }
 
@@ -137,7 +186,9 @@ async fn contradictory_or_missing_combinations_are_422() {
         ),
     ];
     for (path, body, pointer) in cases {
-        app.post(path, &body).await.expect_problem(422, Some(pointer));
+        app.post(path, &body)
+            .await
+            .expect_problem(422, Some(pointer));
     }
 }
 
@@ -146,8 +197,17 @@ async fn undamped_resonance_names_the_frequency() {
     let app = spawn_app().await;
     let body = json!({"system": {"mass": 1, "stiffness": 4},
         "excitation": {"kind": "force", "amplitude": 1, "frequency": {"rad_s": 2}}});
-    let p = app.post("/v1/sdof/forced-response", &body).await.expect_problem(422, Some("/excitation/frequency"));
-    assert!(p["detail"].as_str().unwrap().contains("natural frequency 2 rad/s"), "{p}");
+    let p = app
+        .post("/v1/sdof/forced-response", &body)
+        .await
+        .expect_problem(422, Some("/excitation/frequency"));
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("natural frequency 2 rad/s"),
+        "{p}"
+    );
 }
 
 #[tokio::test]
@@ -156,7 +216,10 @@ async fn overflowing_results_are_422_not_null() {
     // finite inputs whose amplitude K·F₀·M = 1e12 · 1e12 · 5e299 overflows
     let body = json!({"system": {"natural_frequency": {"rad_s": 1}, "damping_ratio": 1e-300, "stiffness": 1e-12},
         "excitation": {"kind": "force", "amplitude": 1e12, "frequency": {"rad_s": 1}}});
-    let p = app.post("/v1/sdof/forced-response", &body).await.expect_problem(422, Some(""));
+    let p = app
+        .post("/v1/sdof/forced-response", &body)
+        .await
+        .expect_problem(422, Some(""));
     assert!(p["detail"].as_str().unwrap().contains("overflow"), "{p}");
 }
 
@@ -183,20 +246,31 @@ async fn a_full_pool_answers_503_and_health_stays_up() {
     let busy = {
         let client = app.client.clone();
         let url = app.url("/v1/sdof/free-response");
-        tokio::spawn(async move { client.post(url).json(&slow).send().await.map(|r| r.status().as_u16()) })
+        tokio::spawn(async move {
+            client
+                .post(url)
+                .json(&slow)
+                .send()
+                .await
+                .map(|r| r.status().as_u16())
+        })
     };
     // wait until the slow computation holds the only worker
     let mut running = false;
     for _ in 0..2000 {
         let m = app.get("/metrics").await.text;
-        if m.lines().any(|l| l.starts_with("vibration_computations_in_flight 1")) {
+        if m.lines()
+            .any(|l| l.starts_with("vibration_computations_in_flight 1"))
+        {
             running = true;
             break;
         }
         tokio::time::sleep(std::time::Duration::from_millis(2)).await;
     }
     if running {
-        let a = app.post("/v1/sdof/properties", &json!({"system": physical()})).await;
+        let a = app
+            .post("/v1/sdof/properties", &json!({"system": physical()}))
+            .await;
         a.expect_problem(503, None);
         assert_eq!(a.header("retry-after"), "1", "{a}");
         app.get("/health").await.expect(200);

@@ -32,28 +32,46 @@ impl Answer {
     /// Asserts the status, printing everything on failure; returns the JSON body.
     pub fn expect(&self, status: u16) -> Value {
         assert_eq!(self.status.as_u16(), status, "unexpected status\n{self}");
-        if self.text.is_empty() { Value::Null } else { self.json() }
+        if self.text.is_empty() {
+            Value::Null
+        } else {
+            self.json()
+        }
     }
 
     /// Asserts a problem answer of `status` whose `errors` contain `pointer`.
     pub fn expect_problem(&self, status: u16, pointer: Option<&str>) -> Value {
         let body = self.expect(status);
         let ct = self.header("content-type");
-        assert_eq!(ct, "application/problem+json", "problem content type\n{self}");
+        assert_eq!(
+            ct, "application/problem+json",
+            "problem content type\n{self}"
+        );
         for key in ["type", "title", "status", "detail", "errors"] {
             assert!(body.get(key).is_some(), "problem without `{key}`\n{self}");
         }
         assert_eq!(body["status"], status, "{self}");
         if let Some(p) = pointer {
-            let pointers: Vec<&str> =
-                body["errors"].as_array().unwrap().iter().filter_map(|e| e["pointer"].as_str()).collect();
-            assert!(pointers.contains(&p), "expected pointer {p}, got {pointers:?}\n{self}");
+            let pointers: Vec<&str> = body["errors"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter_map(|e| e["pointer"].as_str())
+                .collect();
+            assert!(
+                pointers.contains(&p),
+                "expected pointer {p}, got {pointers:?}\n{self}"
+            );
         }
         body
     }
 
     pub fn header(&self, name: &str) -> String {
-        self.headers.get(name).and_then(|v| v.to_str().ok()).unwrap_or("").to_owned()
+        self.headers
+            .get(name)
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("")
+            .to_owned()
     }
 }
 
@@ -76,8 +94,10 @@ pub async fn spawn_app() -> TestApp {
 
 /// Starts the server after `tweak` has changed the configuration.
 pub async fn spawn_with(tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
-    let mut config = ServeConfig::default();
-    config.bind = "127.0.0.1:0".parse().unwrap();
+    let mut config = ServeConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        ..Default::default()
+    };
     tweak(&mut config);
     let app = Application::build(&config).await.expect("bind");
     let addr = app.local_addr().unwrap();
@@ -97,7 +117,12 @@ impl TestApp {
         let status = res.status();
         let headers = res.headers().clone();
         let text = res.text().await.unwrap_or_default();
-        Answer { what, status, headers, text }
+        Answer {
+            what,
+            status,
+            headers,
+            text,
+        }
     }
 
     /// POST a JSON body.
@@ -131,12 +156,22 @@ impl TestApp {
 
     /// GET a path.
     pub async fn get(&self, path: &str) -> Answer {
-        let res = self.client.get(self.url(path)).send().await.expect("request failed");
+        let res = self
+            .client
+            .get(self.url(path))
+            .send()
+            .await
+            .expect("request failed");
         Self::answer(format!("GET {path}"), res).await
     }
 
     /// Any method.
-    pub async fn request(&self, method: reqwest::Method, path: &str, headers: &[(&str, &str)]) -> Answer {
+    pub async fn request(
+        &self,
+        method: reqwest::Method,
+        path: &str,
+        headers: &[(&str, &str)],
+    ) -> Answer {
         let mut req = self.client.request(method.clone(), self.url(path));
         for (k, v) in headers {
             req = req.header(*k, *v);
@@ -166,14 +201,26 @@ pub fn close(what: &str, a: f64, b: f64, tol: f64) {
 
 /// Classical RK4 integration of ẍ = f(t, x, ẋ) from (x0, v0) at t = 0 to
 /// `t_end` with `steps` steps: the independent reference of the time tests.
-pub fn rk4(f: impl Fn(f64, f64, f64) -> f64, x0: f64, v0: f64, t_end: f64, steps: usize) -> (f64, f64) {
+pub fn rk4(
+    f: impl Fn(f64, f64, f64) -> f64,
+    x0: f64,
+    v0: f64,
+    t_end: f64,
+    steps: usize,
+) -> (f64, f64) {
     let h = t_end / steps as f64;
     let (mut x, mut v) = (x0, v0);
     for i in 0..steps {
         let t = i as f64 * h;
         let (k1x, k1v) = (v, f(t, x, v));
-        let (k2x, k2v) = (v + 0.5 * h * k1v, f(t + 0.5 * h, x + 0.5 * h * k1x, v + 0.5 * h * k1v));
-        let (k3x, k3v) = (v + 0.5 * h * k2v, f(t + 0.5 * h, x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+        let (k2x, k2v) = (
+            v + 0.5 * h * k1v,
+            f(t + 0.5 * h, x + 0.5 * h * k1x, v + 0.5 * h * k1v),
+        );
+        let (k3x, k3v) = (
+            v + 0.5 * h * k2v,
+            f(t + 0.5 * h, x + 0.5 * h * k2x, v + 0.5 * h * k2v),
+        );
         let (k4x, k4v) = (v + h * k3v, f(t + h, x + h * k3x, v + h * k3v));
         x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
         v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);

@@ -9,7 +9,11 @@ fn checked_in_openapi_is_current() {
     let generated = vibration_service::api::openapi_json();
     if generated != CHECKED_IN {
         if std::env::var_os("UPDATE_OPENAPI").is_some() {
-            std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json"), &generated).unwrap();
+            std::fs::write(
+                concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json"),
+                &generated,
+            )
+            .unwrap();
             return;
         }
         panic!(
@@ -23,7 +27,8 @@ fn checked_in_openapi_is_current() {
 async fn served_document_is_the_generated_one() {
     let app = spawn_app().await;
     let served = app.get("/openapi.json").await.expect(200);
-    let generated: serde_json::Value = serde_json::from_str(&vibration_service::api::openapi_json()).unwrap();
+    let generated: serde_json::Value =
+        serde_json::from_str(&vibration_service::api::openapi_json()).unwrap();
     assert_eq!(served, generated);
     assert_eq!(served["openapi"], "3.1.0");
     let docs = app.get("/docs/").await;
@@ -34,16 +39,30 @@ async fn served_document_is_the_generated_one() {
 /// Every documented number bound equals the one the checks enforce.
 #[test]
 fn schema_bounds_match_the_enforced_limits() {
-    use vibration_service::api::validate::{MAX_DAMPING_RATIO, MAX_FREQUENCY, MAX_MAGNITUDE, MAX_TIME};
+    use vibration_service::api::validate::{
+        MAX_DAMPING_RATIO, MAX_FREQUENCY, MAX_MAGNITUDE, MAX_TIME,
+    };
     use vibration_service::config::{DEFAULT_MAX_FREQUENCIES, DEFAULT_MAX_SAMPLES};
     let doc: serde_json::Value = serde_json::from_str(CHECKED_IN).unwrap();
     let s = &doc["components"]["schemas"];
-    assert_eq!(s["PhysicalSdof"]["properties"]["mass"]["maximum"], MAX_MAGNITUDE);
-    assert_eq!(s["ModalSdof"]["properties"]["damping_ratio"]["maximum"], MAX_DAMPING_RATIO);
+    assert_eq!(
+        s["PhysicalSdof"]["properties"]["mass"]["maximum"],
+        MAX_MAGNITUDE
+    );
+    assert_eq!(
+        s["ModalSdof"]["properties"]["damping_ratio"]["maximum"],
+        MAX_DAMPING_RATIO
+    );
     assert_eq!(s["Hz"]["properties"]["hz"]["maximum"], MAX_FREQUENCY);
     assert_eq!(s["TimeRange"]["properties"]["end"]["maximum"], MAX_TIME);
-    assert_eq!(s["TimeRange"]["properties"]["samples"]["maximum"], DEFAULT_MAX_SAMPLES as u64);
-    assert_eq!(s["FrequencyRange"]["properties"]["points"]["maximum"], DEFAULT_MAX_FREQUENCIES as u64);
+    assert_eq!(
+        s["TimeRange"]["properties"]["samples"]["maximum"],
+        DEFAULT_MAX_SAMPLES as u64
+    );
+    assert_eq!(
+        s["FrequencyRange"]["properties"]["points"]["maximum"],
+        DEFAULT_MAX_FREQUENCIES as u64
+    );
 }
 
 /// Each path documents the problem answers it can give.

@@ -9,19 +9,33 @@ async fn example_1_of_5_4_7() {
     let app = spawn_app().await;
     let body = json!({"system": {"mass": 2000, "stiffness": 10000, "damping": 2000},
         "excitation": {"kind": "force", "amplitude": 500, "frequency": {"hz": 0.5}}});
-    let r = app.post("/v1/sdof/forced-response", &body).await.expect(200);
+    let r = app
+        .post("/v1/sdof/forced-response", &body)
+        .await
+        .expect(200);
     let ss = &r["steady_state"];
     // X0 = 43.1 mm, phase about −147°
     close("X0", ss["amplitude"].as_f64().unwrap(), 0.0431, 2e-3);
     let deg = ss["phase_rad"].as_f64().unwrap().to_degrees();
     assert!((deg + 147.0).abs() < 0.5, "phase {deg}°");
-    close("ωn", r["natural_frequency"]["rad_s"].as_f64().unwrap(), 2.236, 1e-3);
+    close(
+        "ωn",
+        r["natural_frequency"]["rad_s"].as_f64().unwrap(),
+        2.236,
+        1e-3,
+    );
     close("ζ", r["damping_ratio"].as_f64().unwrap(), 0.224, 2e-3);
     assert!(r.get("time_s").is_none(), "no time grid, no series: {r}");
 }
 
 /// ẍ of m ẍ + c ẋ + k(x − C) = forcing, with each kind's forcing of 5.4.1.
-fn reference(kind: &str, (m, k, c, c_eq): (f64, f64, f64, f64), a: f64, w: f64, m0: f64) -> impl Fn(f64, f64, f64) -> f64 {
+fn reference(
+    kind: &str,
+    (m, k, c, c_eq): (f64, f64, f64, f64),
+    a: f64,
+    w: f64,
+    m0: f64,
+) -> impl Fn(f64, f64, f64) -> f64 {
     let kind = kind.to_owned();
     move |t, x, v| match kind.as_str() {
         "force" => (a * (w * t).sin() - c * v - k * (x - c_eq)) / m,
@@ -34,7 +48,9 @@ fn reference(kind: &str, (m, k, c, c_eq): (f64, f64, f64, f64), a: f64, w: f64, 
 
 fn excitation(kind: &str, a: f64, w: f64, m0: f64) -> Value {
     match kind {
-        "rotor" => json!({"kind": "rotor", "rotor_mass": m0, "eccentricity": a, "frequency": {"rad_s": w}}),
+        "rotor" => {
+            json!({"kind": "rotor", "rotor_mass": m0, "eccentricity": a, "frequency": {"rad_s": w}})
+        }
         _ => json!({"kind": kind, "amplitude": a, "frequency": {"rad_s": w}}),
     }
 }
@@ -42,7 +58,8 @@ fn excitation(kind: &str, a: f64, w: f64, m0: f64) -> Value {
 #[tokio::test]
 async fn full_solution_matches_rk4_for_every_kind_and_regime() {
     let app = spawn_app().await;
-    let (m, k, c_eq, x0, v0, a, w, m0): (f64, f64, f64, f64, f64, f64, f64, f64) = (3.0, 120.0, 0.02, 0.1, -0.5, 0.05, 4.5, 0.4);
+    let (m, k, c_eq, x0, v0, a, w, m0): (f64, f64, f64, f64, f64, f64, f64, f64) =
+        (3.0, 120.0, 0.02, 0.1, -0.5, 0.05, 4.5, 0.4);
     for kind in ["force", "base", "rotor"] {
         let total = if kind == "rotor" { m + m0 } else { m };
         for zeta in [0.0, 0.08, 1.0, 2.5] {
@@ -51,21 +68,39 @@ async fn full_solution_matches_rk4_for_every_kind_and_regime() {
                 "excitation": excitation(kind, a, w, m0),
                 "initial": {"displacement": x0, "velocity": v0}, "equilibrium": c_eq,
                 "time": {"start": 0, "end": 3, "samples": 31}});
-            let r = app.post("/v1/sdof/forced-response", &body).await.expect(200);
+            let r = app
+                .post("/v1/sdof/forced-response", &body)
+                .await
+                .expect(200);
             let t = floats(&r["time_s"]);
-            let (x, xs, xt) = (floats(&r["displacement"]), floats(&r["steady_displacement"]), floats(&r["transient_displacement"]));
+            let (x, xs, xt) = (
+                floats(&r["displacement"]),
+                floats(&r["steady_displacement"]),
+                floats(&r["transient_displacement"]),
+            );
             let f = reference(kind, (m, k, c, c_eq), a, w, m0);
             for i in [0, 7, 19, 30] {
                 let (xr, _) = rk4(&f, x0, v0, t[i], 30_000);
                 close(&format!("{kind} ζ={zeta} x({})", t[i]), x[i], xr, 1e-9);
             }
             let ss = &r["steady_state"];
-            let (amp, phi) = (ss["amplitude"].as_f64().unwrap(), ss["phase_rad"].as_f64().unwrap());
+            let (amp, phi) = (
+                ss["amplitude"].as_f64().unwrap(),
+                ss["phase_rad"].as_f64().unwrap(),
+            );
             for i in 0..t.len() {
                 close("steady + transient = total", xs[i] + xt[i], x[i], 1e-14);
-                close("steady = C + X0 sin(ωt + φ)", xs[i], c_eq + amp * (w * t[i] + phi).sin(), 1e-14);
+                close(
+                    "steady = C + X0 sin(ωt + φ)",
+                    xs[i],
+                    c_eq + amp * (w * t[i] + phi).sin(),
+                    1e-14,
+                );
             }
-            assert!((-std::f64::consts::PI..=0.0).contains(&phi), "{kind}: φ = {phi}");
+            assert!(
+                (-std::f64::consts::PI..=0.0).contains(&phi),
+                "{kind}: φ = {phi}"
+            );
         }
     }
 }
@@ -78,12 +113,25 @@ async fn defaults_to_rest_at_the_equilibrium_and_modal_rotor() {
     let body = json!({"system": {"natural_frequency": {"rad_s": wn}, "damping_ratio": 0.1, "stiffness": k},
         "excitation": {"kind": "rotor", "rotor_mass": m0, "eccentricity": y0, "frequency": {"rad_s": w}},
         "equilibrium": 0.3, "time": {"values": [0.0]}});
-    let r = app.post("/v1/sdof/forced-response", &body).await.expect(200);
+    let r = app
+        .post("/v1/sdof/forced-response", &body)
+        .await
+        .expect(200);
     close("x(0) = C", floats(&r["displacement"])[0], 0.3, 1e-15);
     close("v(0) = 0", floats(&r["velocity"])[0], 0.0, 1e-15);
     let gain = m0 * wn * wn / k;
-    close("K", r["steady_state"]["static_gain"].as_f64().unwrap(), gain, 1e-15);
+    close(
+        "K",
+        r["steady_state"]["static_gain"].as_f64().unwrap(),
+        gain,
+        1e-15,
+    );
     let rr: f64 = w / wn;
     let mag = rr * rr / ((1.0 - rr * rr).powi(2) + (0.2 * rr).powi(2)).sqrt();
-    close("X0 = K Y0 M", r["steady_state"]["amplitude"].as_f64().unwrap(), gain * y0 * mag, 1e-14);
+    close(
+        "X0 = K Y0 M",
+        r["steady_state"]["amplitude"].as_f64().unwrap(),
+        gain * y0 * mag,
+        1e-14,
+    );
 }

@@ -17,7 +17,13 @@ async fn health_reports_ok_and_version() {
 #[tokio::test]
 async fn request_ids_are_returned_and_propagated() {
     let app = spawn_app().await;
-    let a = app.request(reqwest::Method::GET, "/health", &[("x-request-id", "abc-123")]).await;
+    let a = app
+        .request(
+            reqwest::Method::GET,
+            "/health",
+            &[("x-request-id", "abc-123")],
+        )
+        .await;
     assert_eq!(a.header("x-request-id"), "abc-123", "{a}");
     let b = app.get("/health").await;
     let c = app.get("/health").await;
@@ -27,8 +33,18 @@ async fn request_ids_are_returned_and_propagated() {
 #[tokio::test]
 async fn metrics_count_requests_per_route_and_status() {
     let app = spawn_app().await;
-    app.post("/v1/sdof/properties", &json!({"system": {"mass": 1, "stiffness": 1}})).await.expect(200);
-    app.post("/v1/sdof/properties", &json!({"system": {"mass": -1, "stiffness": 1}})).await.expect(422);
+    app.post(
+        "/v1/sdof/properties",
+        &json!({"system": {"mass": 1, "stiffness": 1}}),
+    )
+    .await
+    .expect(200);
+    app.post(
+        "/v1/sdof/properties",
+        &json!({"system": {"mass": -1, "stiffness": 1}}),
+    )
+    .await
+    .expect(422);
     let m = app.get("/metrics").await;
     assert_eq!(m.status, 200, "{m}");
     for needle in [
@@ -57,7 +73,10 @@ async fn cors_preflight_allows_any_origin_by_default() {
         .await;
     assert!(a.status.is_success(), "{a}");
     assert_eq!(a.header("access-control-allow-origin"), "*", "{a}");
-    assert!(a.header("access-control-allow-methods").contains("POST"), "{a}");
+    assert!(
+        a.header("access-control-allow-methods").contains("POST"),
+        "{a}"
+    );
 }
 
 #[tokio::test]
@@ -65,9 +84,21 @@ async fn large_responses_are_gzip_compressed() {
     let app = spawn_app().await;
     let body = json!({"system": {"mass": 1, "stiffness": 100}, "initial": {"displacement": 1},
         "time": {"start": 0, "end": 1, "samples": 2000}});
-    let a = app.post_with("/v1/sdof/free-response", &body, &[("accept-encoding", "gzip")]).await;
+    let a = app
+        .post_with(
+            "/v1/sdof/free-response",
+            &body,
+            &[("accept-encoding", "gzip")],
+        )
+        .await;
     assert_eq!(a.status, 200, "{a}");
     assert_eq!(a.header("content-encoding"), "gzip", "{a}");
-    let small = app.request(reqwest::Method::GET, "/health", &[("accept-encoding", "gzip")]).await;
+    let small = app
+        .request(
+            reqwest::Method::GET,
+            "/health",
+            &[("accept-encoding", "gzip")],
+        )
+        .await;
     assert_eq!(small.header("content-encoding"), "", "{small}");
 }

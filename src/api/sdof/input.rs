@@ -4,7 +4,7 @@ use serde::Deserialize;
 use utoipa::ToSchema;
 
 use crate::api::common::{Frequency, PositiveFrequencyDoc};
-use crate::api::validate::{Check, MAX_DAMPING_RATIO, MAX_MAGNITUDE};
+use crate::api::validate::{Check, MAX_DAMPING_RATIO};
 use crate::solver::sdof::Sdof;
 use crate::solver::sdof::forced::{Drive, ExcitationKind};
 
@@ -82,14 +82,24 @@ impl SdofInput {
             );
             return None;
         }
-        let stiffness = self.stiffness.map(|k| check.positive(&format!("{p}/stiffness"), k));
+        let stiffness = self
+            .stiffness
+            .map(|k| check.positive(&format!("{p}/stiffness"), k));
         if let Some(f) = &self.natural_frequency {
             let wn = f.rad_s(check, &format!("{p}/natural_frequency"), true);
             let z = self.damping_ratio.unwrap_or(0.0);
-            check.range(&format!("{p}/damping_ratio"), z, 0.0, false, MAX_DAMPING_RATIO);
+            check.range(
+                &format!("{p}/damping_ratio"),
+                z,
+                0.0,
+                false,
+                MAX_DAMPING_RATIO,
+            );
             let sdof = Sdof::new(wn, z).ok()?;
             let mass = stiffness.map(|k| k / (wn * wn));
-            let damping = stiffness.zip(mass).map(|(k, m)| 2.0 * z * k.sqrt() * m.sqrt());
+            let damping = stiffness
+                .zip(mass)
+                .map(|(k, m)| 2.0 * z * k.sqrt() * m.sqrt());
             return check.is_ok().then_some(System {
                 sdof,
                 mass,
@@ -99,7 +109,10 @@ impl SdofInput {
             });
         }
         if modal {
-            check.fail(format!("{p}/natural_frequency"), "required in the modal form");
+            check.fail(
+                format!("{p}/natural_frequency"),
+                "required in the modal form",
+            );
             return None;
         }
         let Some(m) = self.mass else {
@@ -228,10 +241,20 @@ pub struct Excited {
 impl ExcitationInput {
     /// Checks the excitation against the system (pointer `p`, e.g.
     /// "/excitation"; `sys_p` the system's). `sweep` forbids a frequency.
-    pub fn check(&self, check: &mut Check, p: &str, sys_p: &str, system: Option<System>, sweep: bool) -> Option<Excited> {
+    pub fn check(
+        &self,
+        check: &mut Check,
+        p: &str,
+        sys_p: &str,
+        system: Option<System>,
+        sweep: bool,
+    ) -> Option<Excited> {
         let omega = match (&self.frequency, sweep) {
             (Some(_), true) => {
-                check.fail(format!("{p}/frequency"), "not allowed in a sweep: the frequencies come from `frequencies`");
+                check.fail(
+                    format!("{p}/frequency"),
+                    "not allowed in a sweep: the frequencies come from `frequencies`",
+                );
                 f64::NAN
             }
             (Some(f), false) => f.rad_s(check, &format!("{p}/frequency"), false),
@@ -243,7 +266,10 @@ impl ExcitationInput {
         };
         let mut forbid = |name: &str, present: bool| {
             if present {
-                check.fail(format!("{p}/{name}"), format!("not a field of a {:?} excitation", self.kind).to_lowercase());
+                check.fail(
+                    format!("{p}/{name}"),
+                    format!("not a field of a {:?} excitation", self.kind).to_lowercase(),
+                );
             }
         };
         match self.kind {
@@ -276,26 +302,34 @@ impl ExcitationInput {
             }
             Kind::Rotor => rotor(check, p, sys_p, self, &system)?,
         };
-        check.is_ok().then_some(Excited {
-            system,
-            drive: Drive {
-                kind,
-                gain,
-                amplitude,
-                omega,
-            },
-        })
-        .map(|mut e| {
-            e.system.sdof = sdof;
-            e
-        })
+        check
+            .is_ok()
+            .then_some(Excited {
+                system,
+                drive: Drive {
+                    kind,
+                    gain,
+                    amplitude,
+                    omega,
+                },
+            })
+            .map(|mut e| {
+                e.system.sdof = sdof;
+                e
+            })
     }
 }
 
 /// Rotor excitation (5.4.1): ωn = √(k/(m + m₀)), ζ = c/(2√(k(m + m₀))),
 /// K = m₀/(m + m₀). In the modal form ωn, ζ are the machine's and
 /// m + m₀ = k/ωn².
-fn rotor(check: &mut Check, p: &str, sys_p: &str, e: &ExcitationInput, system: &System) -> Option<(ExcitationKind, f64, f64, Sdof)> {
+fn rotor(
+    check: &mut Check,
+    p: &str,
+    sys_p: &str,
+    e: &ExcitationInput,
+    system: &System,
+) -> Option<(ExcitationKind, f64, f64, Sdof)> {
     let (Some(m0), Some(y0)) = (e.rotor_mass, e.eccentricity) else {
         if e.rotor_mass.is_none() {
             check.fail(format!("{p}/rotor_mass"), "required");
@@ -338,6 +372,3 @@ fn rotor(check: &mut Check, p: &str, sys_p: &str, e: &ExcitationInput, system: &
         Some((ExcitationKind::Rotor, m0 / total, y0, system.sdof))
     }
 }
-
-#[allow(dead_code)]
-const _BOUNDS: (f64, f64) = (MAX_MAGNITUDE, MAX_DAMPING_RATIO);

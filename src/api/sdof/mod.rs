@@ -159,8 +159,12 @@ pub struct Initial {
 
 impl Initial {
     fn check(&self, check: &mut Check, default_x: f64) -> (f64, f64) {
-        let x = self.displacement.map_or(default_x, |x| check.signed("/initial/displacement", x));
-        let v = self.velocity.map_or(0.0, |v| check.signed("/initial/velocity", v));
+        let x = self
+            .displacement
+            .map_or(default_x, |x| check.signed("/initial/displacement", x));
+        let v = self
+            .velocity
+            .map_or(0.0, |v| check.signed("/initial/velocity", v));
         (x, v)
     }
 }
@@ -212,7 +216,9 @@ pub async fn free_response(
     app.compute(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
-        let c = req.equilibrium.map_or(0.0, |c| check.signed("/equilibrium", c));
+        let c = req
+            .equilibrium
+            .map_or(0.0, |c| check.signed("/equilibrium", c));
         let (x0, v0) = req.initial.check(&mut check, 0.0);
         let times = req.time.expand(&mut check, "/time", limits);
         check.finish()?;
@@ -267,6 +273,18 @@ pub struct ForcedResponseRequest {
     pub time: Option<TimeGrid>,
 }
 
+/// Schema of a phase in [−π, 0] [rad].
+fn lagging_phase() -> utoipa::openapi::Object {
+    utoipa::openapi::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::Type::Number)
+        .minimum(Some(-std::f64::consts::PI))
+        .maximum(Some(0.0))
+        .description(Some(
+            "φ ∈ [−π, 0] [rad] (−π exactly only undamped above resonance)",
+        ))
+        .build()
+}
+
 /// Steady state x = C + X₀ sin(ωt + φ) (5.4.3).
 #[derive(Debug, Serialize, ToSchema)]
 pub struct SteadyStateOut {
@@ -274,8 +292,7 @@ pub struct SteadyStateOut {
     pub amplitude: f64,
     /// M(ω/ωn, ζ) (dimensionless).
     pub magnification: f64,
-    /// φ ∈ [−π, 0] [rad] (−π exactly only undamped above resonance).
-    #[schema(minimum = -3.141592653589793, maximum = 0)]
+    #[schema(schema_with = lagging_phase)]
     pub phase_rad: f64,
     /// r = ω/ωn.
     pub frequency_ratio: f64,
@@ -334,10 +351,17 @@ pub async fn forced_response(
     app.compute(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
-        let excited = req.excitation.check(&mut check, "/excitation", "/system", system, false);
-        let c = req.equilibrium.map_or(0.0, |c| check.signed("/equilibrium", c));
+        let excited = req
+            .excitation
+            .check(&mut check, "/excitation", "/system", system, false);
+        let c = req
+            .equilibrium
+            .map_or(0.0, |c| check.signed("/equilibrium", c));
         let (x0, v0) = req.initial.unwrap_or_default().check(&mut check, c);
-        let times = req.time.as_ref().map(|t| t.expand(&mut check, "/time", limits));
+        let times = req
+            .time
+            .as_ref()
+            .map(|t| t.expand(&mut check, "/time", limits));
         check.finish()?;
         let e = excited.ok_or_else(|| ApiError::internal("unchecked excitation"))?;
         let sys = e.system.sdof;
@@ -355,7 +379,8 @@ pub async fn forced_response(
             transient_displacement: None,
         };
         if let Some(times) = times {
-            let fm = forced::forced_response(&sys, &e.drive, x0, v0, c, &times, deadline).map_err(err)?;
+            let fm = forced::forced_response(&sys, &e.drive, x0, v0, c, &times, deadline)
+                .map_err(err)?;
             out.time_s = Some(times);
             out.displacement = Some(fm.total.displacement);
             out.velocity = Some(fm.total.velocity);
@@ -450,10 +475,16 @@ pub struct SweepResponse {
     pub half_power: Option<HalfPower>,
 }
 
-fn sweep_of(req: SweepRequest, limits: &super::common::Limits, deadline: &crate::solver::Deadline) -> Result<SweepResponse, ApiError> {
+fn sweep_of(
+    req: SweepRequest,
+    limits: &super::common::Limits,
+    deadline: &crate::solver::Deadline,
+) -> Result<SweepResponse, ApiError> {
     let mut check = Check::new();
     let system = req.system.check(&mut check, "/system");
-    let excited = req.excitation.check(&mut check, "/excitation", "/system", system, true);
+    let excited = req
+        .excitation
+        .check(&mut check, "/excitation", "/system", system, true);
     let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
     check.finish()?;
     let e = excited.ok_or_else(|| ApiError::internal("unchecked excitation"))?;
@@ -478,7 +509,10 @@ fn sweep_of(req: SweepRequest, limits: &super::common::Limits, deadline: &crate:
         quantity,
         natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
         damping_ratio: sys.zeta,
-        frequency_hz: omegas.iter().map(|&w| crate::solver::rad_s_to_hz(w)).collect(),
+        frequency_hz: omegas
+            .iter()
+            .map(|&w| crate::solver::rad_s_to_hz(w))
+            .collect(),
         frequency_rad_s: omegas,
         frequency_ratio: c.frequency_ratio,
         magnification: c.magnification,
@@ -502,7 +536,13 @@ fn sweep_table(s: &SweepResponse) -> Table {
 }
 
 fn sweep_figure(s: &SweepResponse) -> Figure {
-    let pts = |y: &[f64]| s.frequency_hz.iter().copied().zip(y.iter().copied()).collect();
+    let pts = |y: &[f64]| {
+        s.frequency_hz
+            .iter()
+            .copied()
+            .zip(y.iter().copied())
+            .collect()
+    };
     let markers = s
         .peak
         .iter()
@@ -531,13 +571,19 @@ fn sweep_figure(s: &SweepResponse) -> Figure {
         panels: vec![
             Panel {
                 y_label: format!("{name} [-]"),
-                curves: vec![Curve { name: name.into(), points: pts(&s.magnification) }],
+                curves: vec![Curve {
+                    name: name.into(),
+                    points: pts(&s.magnification),
+                }],
                 markers,
                 log_y: render::wants_log(&s.magnification),
             },
             Panel {
                 y_label: "Phase [rad]".into(),
-                curves: vec![Curve { name: "phase".into(), points: pts(&s.phase_rad) }],
+                curves: vec![Curve {
+                    name: "phase".into(),
+                    points: pts(&s.phase_rad),
+                }],
                 markers: Vec::new(),
                 log_y: false,
             },

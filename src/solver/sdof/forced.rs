@@ -188,12 +188,20 @@ mod tests {
         };
         let ss = steady_state(&sys, &d).unwrap();
         assert!((ss.amplitude - 0.0431).abs() < 5e-5, "{}", ss.amplitude);
-        assert!((ss.phase.to_degrees() + 147.0).abs() < 1.0, "{}", ss.phase.to_degrees());
+        assert!(
+            (ss.phase.to_degrees() + 147.0).abs() < 1.0,
+            "{}",
+            ss.phase.to_degrees()
+        );
     }
 
     #[test]
     fn full_solution_matches_integration_for_every_kind() {
-        for kind in [ExcitationKind::Force, ExcitationKind::Base, ExcitationKind::Rotor] {
+        for kind in [
+            ExcitationKind::Force,
+            ExcitationKind::Base,
+            ExcitationKind::Rotor,
+        ] {
             for zeta in [0.0, 0.1, 1.0, 2.0] {
                 let sys = Sdof::new(2.0, zeta).unwrap();
                 let d = Drive {
@@ -208,7 +216,10 @@ mod tests {
                 for (k, &t) in times.iter().enumerate() {
                     let want = 0.05 + rk4(&sys, &d, 0.2 - 0.05, -0.4, t, 100_000);
                     let got = fm.total.displacement[k];
-                    assert!((got - want).abs() < 1e-9, "{kind:?} ζ={zeta} t={t}: {got} vs {want}");
+                    assert!(
+                        (got - want).abs() < 1e-9,
+                        "{kind:?} ζ={zeta} t={t}: {got} vs {want}"
+                    );
                     let sum = fm.steady_displacement[k] + fm.transient_displacement[k];
                     assert!((sum - got).abs() < 1e-14);
                 }
@@ -219,7 +230,11 @@ mod tests {
 
     #[test]
     fn phase_stays_in_the_lower_half_plane() {
-        for kind in [ExcitationKind::Force, ExcitationKind::Base, ExcitationKind::Rotor] {
+        for kind in [
+            ExcitationKind::Force,
+            ExcitationKind::Base,
+            ExcitationKind::Rotor,
+        ] {
             for r in [0.0, 0.3, 0.999, 1.0, 1.5, 10.0] {
                 for z in [0.0, 0.05, 0.5, 3.0] {
                     let (m, p) = transfer(kind, z, r);
@@ -244,6 +259,9 @@ mod tests {
             amplitude: 1.0,
             omega: 2.0,
         };
-        assert!(matches!(steady_state(&sys, &d), Err(SolverError::Resonance { .. })));
+        assert!(matches!(
+            steady_state(&sys, &d),
+            Err(SolverError::Resonance { .. })
+        ));
     }
 }

@@ -116,7 +116,12 @@ mod tests {
 
     /// Reference: classical RK4 on ẍ = −2ζωn ẋ − ωn² x with a fine step.
     fn rk4(sys: &Sdof, x0: f64, v0: f64, t_end: f64, steps: usize) -> (f64, f64) {
-        let f = |x: f64, v: f64| (v, -2.0 * sys.zeta * sys.omega_n * v - sys.omega_n.powi(2) * x);
+        let f = |x: f64, v: f64| {
+            (
+                v,
+                -2.0 * sys.zeta * sys.omega_n * v - sys.omega_n.powi(2) * x,
+            )
+        };
         let h = t_end / steps as f64;
         let (mut x, mut v) = (x0, v0);
         for _ in 0..steps {
@@ -157,9 +162,10 @@ mod tests {
         // overdamped (5.3.1)
         let z = 2.0;
         let wd = wn * (z * z - 1.0f64).sqrt();
-        let over = c + (-z * wn * t).exp()
-            * ((v0 + (z * wn + wd) * d) / (2.0 * wd) * (wd * t).exp()
-                - (v0 + (z * wn - wd) * d) / (2.0 * wd) * (-wd * t).exp());
+        let over = c
+            + (-z * wn * t).exp()
+                * ((v0 + (z * wn + wd) * d) / (2.0 * wd) * (wd * t).exp()
+                    - (v0 + (z * wn - wd) * d) / (2.0 * wd) * (-wd * t).exp());
         let got = c + propagate(&Sdof::new(wn, z).unwrap(), d, v0, t).0;
         assert!((got - over).abs() < 1e-14, "{got} vs {over}");
         // underdamped (5.3.1)
@@ -179,8 +185,15 @@ mod tests {
             for t in [0.01, 0.5, 3.0, 20.0] {
                 let (a, va) = propagate(&crit, 1.0, 2.0, t);
                 let (b, vb) = propagate(&near, 1.0, 2.0, t);
-                let tol = if (zeta - 1.0).abs() < 1e-9 { 1e-9 } else { 1e-4 };
-                assert!((a - b).abs() < tol && (va - vb).abs() < 10.0 * tol, "ζ={zeta} t={t}");
+                let tol = if (zeta - 1.0).abs() < 1e-9 {
+                    1e-9
+                } else {
+                    1e-4
+                };
+                assert!(
+                    (a - b).abs() < tol && (va - vb).abs() < 10.0 * tol,
+                    "ζ={zeta} t={t}"
+                );
             }
         }
     }
@@ -190,7 +203,11 @@ mod tests {
         let sys = Sdof::new(1.0, 1e6).unwrap();
         let m = free_response(&sys, 1.0, 0.0, 0.0, &[0.0, 1e3, 1e6], &Deadline::none()).unwrap();
         // slow root λ₁ ≈ −1/(2ζ): x ≈ e^{−t/(2ζ)}
-        assert!((m.displacement[2] - (-0.5f64).exp()).abs() < 1e-6, "{:?}", m.displacement);
+        assert!(
+            (m.displacement[2] - (-0.5f64).exp()).abs() < 1e-6,
+            "{:?}",
+            m.displacement
+        );
     }
 
     #[test]
@@ -200,7 +217,10 @@ mod tests {
             let (amp, phi) = undamped_amplitude_phase(wn, d + 0.5, v, 0.5);
             // x(0) − C = X₀ sin φ, v(0) = X₀ ωn cos φ must reproduce the data.
             assert!((amp * phi.sin() - d).abs() < 1e-14, "d={d} v={v} φ={phi}");
-            assert!((amp * wn * phi.cos() - v).abs() < 1e-14, "d={d} v={v} φ={phi}");
+            assert!(
+                (amp * wn * phi.cos() - v).abs() < 1e-14,
+                "d={d} v={v} φ={phi}"
+            );
         }
     }
 
@@ -215,7 +235,11 @@ mod tests {
             let (_, vp) = propagate(&sys, 0.1, 0.0, t + h);
             let (_, vm) = propagate(&sys, 0.1, 0.0, t - h);
             let fd = (vp - vm) / (2.0 * h);
-            assert!((fd - m.acceleration[i]).abs() < 1e-6, "t={t}: {fd} vs {}", m.acceleration[i]);
+            assert!(
+                (fd - m.acceleration[i]).abs() < 1e-6,
+                "t={t}: {fd} vs {}",
+                m.acceleration[i]
+            );
         }
     }
 }

@@ -107,8 +107,8 @@ pub struct Properties {
 pub fn properties(sys: &Sdof) -> Properties {
     let Sdof { omega_n, zeta } = *sys;
     let regime = sys.regime();
-    let log_decrement = (regime == Regime::Underdamped)
-        .then(|| TAU * zeta / ((1.0 - zeta) * (1.0 + zeta)).sqrt());
+    let log_decrement =
+        (regime == Regime::Underdamped).then(|| TAU * zeta / ((1.0 - zeta) * (1.0 + zeta)).sqrt());
     let quality_factor = (zeta > 0.0).then(|| 1.0 / (2.0 * zeta));
     let peak = (zeta > 0.0 && zeta < std::f64::consts::FRAC_1_SQRT_2).then(|| {
         (

@@ -79,7 +79,13 @@ pub fn curves(
 /// Wraps an angle into (−π, π].
 fn wrap(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
-    if a > PI { a - TAU } else if a <= -PI { a + TAU } else { a }
+    if a > PI {
+        a - TAU
+    } else if a <= -PI {
+        a + TAU
+    } else {
+        a
+    }
 }
 
 /// Squared dimensionless amplitude g(s) = P(s)/Q(s) in s = r², with
@@ -118,7 +124,11 @@ impl Squared {
     /// Critical points of g: roots of P′Q − PQ′ in (0, ∞).
     fn critical_points(&self) -> Vec<f64> {
         let q = self.q_poly();
-        let n = self.p.derivative().mul(&q).sub(&self.p.mul(&q.derivative()));
+        let n = self
+            .p
+            .derivative()
+            .mul(&q)
+            .sub(&self.p.mul(&q.derivative()));
         if n.degree() == 0 {
             return Vec::new();
         }
@@ -185,7 +195,11 @@ pub fn half_power(sys: &Sdof, kind: ExcitationKind, quantity: Quantity) -> Optio
     let sp = (pk.omega / wn).powi(2);
     let half = 0.5 * pk.magnification * pk.magnification;
     let crit = sq.critical_points();
-    let left = crit.iter().copied().filter(|&s| s < sp * (1.0 - 1e-12)).fold(0.0, f64::max);
+    let left = crit
+        .iter()
+        .copied()
+        .filter(|&s| s < sp * (1.0 - 1e-12))
+        .fold(0.0, f64::max);
     let right = crit
         .iter()
         .copied()
@@ -205,14 +219,22 @@ pub fn half_power(sys: &Sdof, kind: ExcitationKind, quantity: Quantity) -> Optio
 mod tests {
     use super::*;
 
-    const KINDS: [ExcitationKind; 3] =
-        [ExcitationKind::Force, ExcitationKind::Base, ExcitationKind::Rotor];
-    const QUANTITIES: [Quantity; 3] =
-        [Quantity::Displacement, Quantity::Velocity, Quantity::Acceleration];
+    const KINDS: [ExcitationKind; 3] = [
+        ExcitationKind::Force,
+        ExcitationKind::Base,
+        ExcitationKind::Rotor,
+    ];
+    const QUANTITIES: [Quantity; 3] = [
+        Quantity::Displacement,
+        Quantity::Velocity,
+        Quantity::Acceleration,
+    ];
 
     fn dense_grid() -> Vec<f64> {
         let n = 200_000;
-        (0..n).map(|i| 10f64.powf(-2.0 + 4.0 * i as f64 / n as f64)).collect()
+        (0..n)
+            .map(|i| 10f64.powf(-2.0 + 4.0 * i as f64 / n as f64))
+            .collect()
     }
 
     /// Dense numerical search for the highest interior local maximum of
@@ -253,8 +275,15 @@ mod tests {
                     let sys = Sdof::new(1.0, z).unwrap();
                     match (peak(&sys, kind, q), numeric_peak(kind, z, q)) {
                         (Some(p), Some((r, m))) => {
-                            assert!((p.omega - r).abs() < 1e-6, "{kind:?} {q:?} ζ={z}: {} vs {r}", p.omega);
-                            assert!((p.magnification / m - 1.0).abs() < 1e-10, "{kind:?} {q:?} ζ={z}");
+                            assert!(
+                                (p.omega - r).abs() < 1e-6,
+                                "{kind:?} {q:?} ζ={z}: {} vs {r}",
+                                p.omega
+                            );
+                            assert!(
+                                (p.magnification / m - 1.0).abs() < 1e-10,
+                                "{kind:?} {q:?} ζ={z}"
+                            );
                         }
                         (None, None) => {}
                         (got, want) => panic!("{kind:?} {q:?} ζ={z}: {got:?} vs {want:?}"),
@@ -272,14 +301,19 @@ mod tests {
                 for z in [0.01, 0.05, 0.2] {
                     let sys = Sdof::new(2.0, z).unwrap();
                     // no interior maximum (checked in peaks_agree_with_dense_maximisation)
-                    let Some(pk) = peak(&sys, kind, q) else { continue };
+                    let Some(pk) = peak(&sys, kind, q) else {
+                        continue;
+                    };
                     let m = |w: f64| (w / 2.0).powi(q.power()) * transfer(kind, z, w / 2.0).0;
                     let target = pk.magnification / 2f64.sqrt();
                     match half_power(&sys, kind, q) {
                         Some((lo, hi)) => {
                             found += 1;
                             for w in [lo, hi] {
-                                assert!((m(w) / target - 1.0).abs() < 1e-12, "{kind:?} {q:?} ζ={z}");
+                                assert!(
+                                    (m(w) / target - 1.0).abs() < 1e-12,
+                                    "{kind:?} {q:?} ζ={z}"
+                                );
                             }
                             assert!(lo < pk.omega && pk.omega < hi);
                             // 5.4.6: Δω ≈ 2ζωn for light damping
@@ -291,11 +325,18 @@ mod tests {
                             // then on one side the dense curve never falls to the target
                             let ws: Vec<f64> = dense_grid().iter().map(|r| 2.0 * r).collect();
                             let min_of = |keep: &dyn Fn(f64) -> bool| {
-                                ws.iter().copied().filter(|&w| keep(w)).map(m).fold(f64::INFINITY, f64::min)
+                                ws.iter()
+                                    .copied()
+                                    .filter(|&w| keep(w))
+                                    .map(m)
+                                    .fold(f64::INFINITY, f64::min)
                             };
                             let left = min_of(&|w| w < pk.omega);
                             let right = min_of(&|w| w > pk.omega);
-                            assert!(left > target || right > target, "{kind:?} {q:?} ζ={z}: {left} {right} {target}");
+                            assert!(
+                                left > target || right > target,
+                                "{kind:?} {q:?} ζ={z}: {left} {right} {target}"
+                            );
                         }
                     }
                 }
@@ -315,7 +356,9 @@ mod tests {
         // and the general root finder lands on the same points
         let sq = Squared::new(ExcitationKind::Force, z, Quantity::Displacement);
         let half = 0.5 * sq.g(1.0 - 2.0 * z * z);
-        let r1 = bisect(|s| sq.g(s) - half, 0.0, 1.0 - 2.0 * z * z).unwrap().sqrt();
+        let r1 = bisect(|s| sq.g(s) - half, 0.0, 1.0 - 2.0 * z * z)
+            .unwrap()
+            .sqrt();
         assert!((r1 - w1).abs() < 1e-13, "{r1} vs {w1}");
     }
 
@@ -323,8 +366,15 @@ mod tests {
     fn curves_reproduce_the_transfer_function() {
         let sys = Sdof::new(2.0, 0.1).unwrap();
         let w = [0.5, 2.0, 7.0];
-        let c = curves(&sys, ExcitationKind::Force, 0.01, Quantity::Velocity, &w, &Deadline::none())
-            .unwrap();
+        let c = curves(
+            &sys,
+            ExcitationKind::Force,
+            0.01,
+            Quantity::Velocity,
+            &w,
+            &Deadline::none(),
+        )
+        .unwrap();
         for (i, &wi) in w.iter().enumerate() {
             let (m, phi) = transfer(ExcitationKind::Force, 0.1, wi / 2.0);
             assert!((c.amplitude[i] - 0.01 * wi * m).abs() < 1e-15);
