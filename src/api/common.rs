@@ -8,8 +8,60 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::validate::{Check, MAX_FREQUENCY, MAX_TIME};
+use super::validate::{Check, MAX_FREQUENCY, MAX_TIME, MIN_FREQUENCY};
 use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz};
+
+/// Declares a one-value string enum for schemas: `tag!(ForceTag, "force")`
+/// is the JSON string `"force"` (a discriminator of a `oneOf`).
+macro_rules! tag {
+    ($name:ident, $value:literal) => {
+        #[doc = concat!("The string `\"", $value, "\"`.")]
+        #[derive(serde::Deserialize, utoipa::ToSchema)]
+        pub enum $name {
+            #[serde(rename = $value)]
+            Tag,
+        }
+    };
+}
+pub(crate) use tag;
+
+tag!(LinearTag, "linear");
+tag!(LogTag, "log");
+
+/// A count (points, samples, modes): a non-negative integer. Like JSON
+/// Schema's `integer`, it accepts a number with a zero fractional part (`5.0`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Count(pub usize);
+
+impl<'de> Deserialize<'de> for Count {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Count;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a non-negative integer")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Count, E> {
+                usize::try_from(v)
+                    .map(Count)
+                    .map_err(|_| E::custom("too large"))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Count, E> {
+                usize::try_from(v)
+                    .map(Count)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Count, E> {
+                if v.fract() == 0.0 && (0.0..=9.0e15).contains(&v) {
+                    Ok(Count(v as usize))
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Float(v), &self))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
 
 /// Limits on the size of computations, from the configuration.
 #[derive(Debug, Clone, Copy)]
@@ -44,21 +96,21 @@ pub struct RadS {
     pub rad_s: f64,
 }
 
-/// A frequency greater than 0 in hertz.
+/// A strictly positive frequency in hertz (at least 1e-9).
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PositiveHz {
-    /// Cyclic frequency [Hz], > 0.
-    #[schema(exclusive_minimum = 0, maximum = 1e9)]
+    /// Cyclic frequency [Hz], ≥ 1e-9.
+    #[schema(minimum = 1e-9, maximum = 1e9)]
     pub hz: f64,
 }
 
-/// An angular frequency greater than 0.
+/// A strictly positive angular frequency (at least 1e-9).
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PositiveRadS {
-    /// Angular frequency [rad/s], > 0.
-    #[schema(exclusive_minimum = 0, maximum = 1e9)]
+    /// Angular frequency [rad/s], ≥ 1e-9.
+    #[schema(minimum = 1e-9, maximum = 1e9)]
     pub rad_s: f64,
 }
 
@@ -82,7 +134,7 @@ pub enum PositiveFrequencyDoc {
 
 impl Frequency {
     /// The angular frequency [rad/s]; checks exactly one key and the range
-    /// [0, 1e9] (or (0, 1e9] when `positive`) in the unit given.
+    /// [0, 1e9] (or [1e-9, 1e9] when `positive`) in the unit given.
     pub fn rad_s(&self, check: &mut Check, pointer: &str, positive: bool) -> f64 {
         let (key, value, to_rad) = match (self.hz, self.rad_s) {
             (Some(f), None) => ("hz", f, hz_to_rad_s(f)),
@@ -96,13 +148,8 @@ impl Frequency {
                 return f64::NAN;
             }
         };
-        check.range(
-            &format!("{pointer}/{key}"),
-            value,
-            0.0,
-            positive,
-            MAX_FREQUENCY,
-        );
+        let lo = if positive { MIN_FREQUENCY } else { 0.0 };
+        check.range(&format!("{pointer}/{key}"), value, lo, MAX_FREQUENCY);
         to_rad
     }
 }
@@ -150,7 +197,7 @@ pub struct FrequencyGrid {
     pub unit: FrequencyUnit,
     pub start: Option<f64>,
     pub end: Option<f64>,
-    pub points: Option<usize>,
+    pub points: Option<Count>,
     pub spacing: Option<Spacing>,
     pub values: Option<Vec<f64>>,
 }
@@ -160,17 +207,35 @@ pub struct FrequencyGrid {
 #[serde(deny_unknown_fields)]
 pub struct FrequencyRange {
     pub unit: FrequencyUnit,
-    /// First frequency, in `unit` (> 0 for log spacing).
+    /// First frequency, in `unit`.
     #[schema(minimum = 0, maximum = 1e9)]
     pub start: f64,
-    /// Last frequency, in `unit` (> 0 for log spacing).
+    /// Last frequency, in `unit`.
     #[schema(minimum = 0, maximum = 1e9)]
     pub end: f64,
     /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
     #[schema(minimum = 1, maximum = 1_000_000)]
     pub points: usize,
-    /// `linear` (default) or `log` (constant ratio).
-    pub spacing: Option<Spacing>,
+    /// `linear` (the default).
+    pub spacing: Option<LinearTag>,
+}
+
+/// `points` frequencies from `start` to `end` at a constant ratio.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LogFrequencyRange {
+    pub unit: FrequencyUnit,
+    /// First frequency, in `unit`.
+    #[schema(minimum = 1e-9, maximum = 1e9)]
+    pub start: f64,
+    /// Last frequency, in `unit`.
+    #[schema(minimum = 1e-9, maximum = 1e9)]
+    pub end: f64,
+    /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
+    #[schema(minimum = 1, maximum = 1_000_000)]
+    pub points: usize,
+    /// `log`: x_i = start·(end/start)^{i/(points−1)}.
+    pub spacing: LogTag,
 }
 
 /// An explicit list of frequencies.
@@ -179,7 +244,7 @@ pub struct FrequencyRange {
 pub struct FrequencyList {
     pub unit: FrequencyUnit,
     /// Frequencies in `unit`, each in [0, 1e9].
-    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<f64>)]
+    #[schema(min_items = 1, max_items = 1_000_000)]
     pub values: Vec<FrequencyValue>,
 }
 
@@ -188,13 +253,15 @@ pub struct FrequencyList {
 #[schema(as = FrequencyValue, minimum = 0, maximum = 1e9)]
 pub struct FrequencyValue(pub f64);
 
-/// A frequency grid: a range `{unit, start, end, points, spacing?}` or a list
-/// `{unit, values}`.
+/// A frequency grid: a linear range `{unit, start, end, points,
+/// spacing?: "linear"}`, a log range `{…, spacing: "log"}` (start, end ≥ 1e-9)
+/// or a list `{unit, values}`.
 #[derive(Deserialize, ToSchema)]
 #[serde(untagged)]
 #[schema(as = FrequencyGrid)]
 pub enum FrequencyGridDoc {
     Range(FrequencyRange),
+    LogRange(LogFrequencyRange),
     List(FrequencyList),
 }
 
@@ -202,12 +269,12 @@ pub enum FrequencyGridDoc {
 fn range_grid(
     check: &mut Check,
     pointer: &str,
-    (start, end, n): (Option<f64>, Option<f64>, Option<usize>),
+    (start, end, n): (Option<f64>, Option<f64>, Option<Count>),
     (count, max_value, max_n): (&str, f64, usize),
 ) -> Option<(f64, f64, usize)> {
     let ok = check.is_ok();
     let mut get = |name: &str, v: Option<f64>| match v {
-        Some(v) => Some(check.range(&format!("{pointer}/{name}"), v, 0.0, false, max_value)),
+        Some(v) => Some(check.range(&format!("{pointer}/{name}"), v, 0.0, max_value)),
         None => {
             check.fail(
                 format!("{pointer}/{name}"),
@@ -218,7 +285,7 @@ fn range_grid(
     };
     let (a, b) = (get("start", start), get("end", end));
     let n = match n {
-        Some(n) => {
+        Some(Count(n)) => {
             check.len(&format!("{pointer}/{count}"), n, 1, max_n);
             Some(n)
         }
@@ -289,16 +356,20 @@ impl FrequencyGrid {
         };
         let raw = match self.spacing.unwrap_or_default() {
             Spacing::Linear => grid::linspace(a, b, n),
-            Spacing::Log => match grid::logspace(a, b, n) {
-                Ok(v) => v,
-                Err(_) => {
-                    check.fail(
-                        format!("{pointer}/start"),
-                        "a log grid needs start and end greater than 0",
-                    );
-                    return Vec::new();
+            Spacing::Log => {
+                for (name, v) in [("start", a), ("end", b)] {
+                    if v < MIN_FREQUENCY {
+                        check.fail(
+                            format!("{pointer}/{name}"),
+                            "a log grid needs start and end of at least 1e-9",
+                        );
+                    }
                 }
-            },
+                match grid::logspace(a, b, n) {
+                    Ok(v) if check.is_ok() => v,
+                    _ => return Vec::new(),
+                }
+            }
         };
         raw.into_iter().map(to_rad).collect()
     }
@@ -310,7 +381,7 @@ impl FrequencyGrid {
 pub struct TimeGrid {
     pub start: Option<f64>,
     pub end: Option<f64>,
-    pub samples: Option<usize>,
+    pub samples: Option<Count>,
     pub values: Option<Vec<f64>>,
 }
 
@@ -334,7 +405,7 @@ pub struct TimeRange {
 #[serde(deny_unknown_fields)]
 pub struct TimeList {
     /// Instants [s], each in [0, 1e9].
-    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<f64>)]
+    #[schema(min_items = 1, max_items = 1_000_000)]
     pub values: Vec<TimeValue>,
 }
 

@@ -22,6 +22,26 @@ pub struct HarmonicRequest {
     pub frequency: Frequency,
 }
 
+impl utoipa::PartialSchema for HarmonicRequest {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        HarmonicDoc::schema()
+    }
+}
+
+impl ToSchema for HarmonicRequest {
+    fn name() -> std::borrow::Cow<'static, str> {
+        HarmonicDoc::name()
+    }
+    fn schemas(
+        out: &mut Vec<(
+            String,
+            utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
+        )>,
+    ) {
+        HarmonicDoc::schemas(out);
+    }
+}
+
 /// From a displacement amplitude.
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -116,13 +136,13 @@ fn known(req: &HarmonicRequest, check: &mut Check) -> Option<KnownAmplitude> {
 
 /// Displacement, velocity and acceleration amplitudes from any one of them.
 #[utoipa::path(post, path = "/v1/harmonic", tag = "sdof",
-    request_body = HarmonicDoc,
+    request_body = HarmonicRequest,
     responses((status = 200, description = "The three amplitudes", body = HarmonicResponse)))]
 pub async fn harmonic(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<HarmonicRequest>,
 ) -> Result<Json<HarmonicResponse>, ApiError> {
-    app.compute(move |_, _| {
+    app.compute_json(move |_, _| {
         let mut check = Check::new();
         let k = known(&req, &mut check);
         let w = req.frequency.rad_s(&mut check, "/frequency", true);
@@ -143,5 +163,4 @@ pub async fn harmonic(
         })
     })
     .await
-    .map(Json)
 }

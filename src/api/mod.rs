@@ -5,6 +5,7 @@
 
 pub mod common;
 pub mod compute;
+pub mod finite;
 pub mod harmonic;
 pub mod json;
 pub mod metrics;
@@ -64,6 +65,21 @@ impl AppState {
             ),
             metrics,
         }
+    }
+
+    /// Runs `job` on the compute pool and answers its value as JSON, after
+    /// checking that every number in it is finite.
+    pub async fn compute_json<T, F>(&self, job: F) -> Result<axum::Json<T>, ApiError>
+    where
+        T: serde::Serialize + Send + 'static,
+        F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
+    {
+        self.compute(move |limits, deadline| {
+            let value = job(limits, deadline)?;
+            finite::check(&value).map_err(ApiError::not_finite)?;
+            Ok(axum::Json(value))
+        })
+        .await
     }
 
     /// Runs `job` (checks and numerics) on the compute pool.

@@ -113,6 +113,17 @@ impl ApiError {
         )
     }
 
+    /// 422: a result of finite inputs is not a finite number.
+    pub fn not_finite(err: super::finite::NotFinite) -> Self {
+        Self::field(
+            "",
+            format!(
+                "the request overflows: the result at {} is not a finite number",
+                err.0
+            ),
+        )
+    }
+
     /// 500: a bug.
     pub fn internal(detail: impl Into<String>) -> Self {
         Self::new(

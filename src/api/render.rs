@@ -138,11 +138,11 @@ fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 }
 
 /// Whether a positive range spans enough decades for a log axis.
-pub fn wants_log(values: &[f64]) -> bool {
+pub fn wants_log(values: impl IntoIterator<Item = f64>) -> bool {
     let (lo, hi) = values
-        .iter()
+        .into_iter()
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
     lo > 0.0 && hi / lo >= 100.0
@@ -251,6 +251,7 @@ pub fn respond<T: Serialize>(
     table: impl FnOnce(&T) -> Table,
     figure: impl FnOnce(&T) -> Figure,
 ) -> Result<Response, ApiError> {
+    super::finite::check(&value).map_err(ApiError::not_finite)?;
     Ok(match format {
         Format::Json => Json(value).into_response(),
         Format::Csv => with_type(table(&value).to_csv(), "text/csv; charset=utf-8"),

@@ -7,8 +7,12 @@ use super::problem::{ApiError, FieldError};
 /// displacement…): 1e12 in SI units. Kept equal to the `maximum` of the
 /// schemas (checked by a test).
 pub const MAX_MAGNITUDE: f64 = 1e12;
+/// Smallest strictly positive physical magnitude (mass, stiffness): 1e-15.
+pub const MIN_MAGNITUDE: f64 = 1e-15;
 /// Largest frequency, in Hz or rad/s.
 pub const MAX_FREQUENCY: f64 = 1e9;
+/// Smallest strictly positive frequency (a natural frequency), Hz or rad/s.
+pub const MIN_FREQUENCY: f64 = 1e-9;
 /// Largest time in a time grid [s].
 pub const MAX_TIME: f64 = 1e9;
 /// Largest damping ratio.
@@ -33,29 +37,30 @@ impl Check {
         });
     }
 
-    /// Checks lo ≤ v ≤ hi (or lo < v when `strict`), returning v.
-    pub fn range(&mut self, pointer: &str, v: f64, lo: f64, strict: bool, hi: f64) -> f64 {
-        let low_ok = if strict { v > lo } else { v >= lo };
-        if !(v.is_finite() && low_ok && v <= hi) {
-            let low = if strict { "greater than" } else { "at least" };
-            self.fail(pointer, format!("must be {low} {lo} and at most {hi:e}"));
+    /// Checks lo ≤ v ≤ hi (the schema's minimum and maximum), returning v.
+    pub fn range(&mut self, pointer: &str, v: f64, lo: f64, hi: f64) -> f64 {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            self.fail(
+                pointer,
+                format!("must be at least {lo:e} and at most {hi:e}"),
+            );
         }
         v
     }
 
-    /// A physical magnitude in (0, MAX_MAGNITUDE].
+    /// A strictly positive physical magnitude in [MIN_MAGNITUDE, MAX_MAGNITUDE].
     pub fn positive(&mut self, pointer: &str, v: f64) -> f64 {
-        self.range(pointer, v, 0.0, true, MAX_MAGNITUDE)
+        self.range(pointer, v, MIN_MAGNITUDE, MAX_MAGNITUDE)
     }
 
     /// A physical magnitude in [0, MAX_MAGNITUDE].
     pub fn non_negative(&mut self, pointer: &str, v: f64) -> f64 {
-        self.range(pointer, v, 0.0, false, MAX_MAGNITUDE)
+        self.range(pointer, v, 0.0, MAX_MAGNITUDE)
     }
 
     /// A signed value with |v| ≤ MAX_MAGNITUDE.
     pub fn signed(&mut self, pointer: &str, v: f64) -> f64 {
-        self.range(pointer, v, -MAX_MAGNITUDE, false, MAX_MAGNITUDE)
+        self.range(pointer, v, -MAX_MAGNITUDE, MAX_MAGNITUDE)
     }
 
     /// Checks that a list has between `lo` and `hi` entries.

@@ -111,6 +111,7 @@ async fn field_errors_point_at_the_field() {
             "/system/mass",
         ),
         (json!({}), "/system"),
+        (json!({"system": [1.0, 2.0]}), "/system"),
     ];
     for (body, pointer) in cases {
         app.post("/v1/sdof/properties", &body)
@@ -178,6 +179,16 @@ async fn contradictory_or_missing_combinations_are_422() {
             "/v1/sdof/free-response",
             json!({"system": physical(), "initial": {"displacement": 1}, "time": {"values": [0, -1]}}),
             "/time/values/1",
+        ),
+        (
+            "/v1/sdof/free-response",
+            json!({"system": physical(), "initial": [null, null], "time": {"values": [1]}}),
+            "/initial",
+        ),
+        (
+            "/v1/sdof/free-response",
+            json!({"system": physical(), "initial": {}, "time": {"start": 0, "end": 1, "samples": 2.5}}),
+            "/time/samples",
         ),
         (
             "/v1/harmonic",
@@ -277,4 +288,13 @@ async fn a_full_pool_answers_503_and_health_stays_up() {
     }
     assert_eq!(busy.await.unwrap().unwrap(), 200);
     assert!(running, "the slow computation was never seen in flight");
+}
+
+#[tokio::test]
+async fn integral_numbers_count_as_integers() {
+    // JSON Schema's `integer` accepts 3.0, so the service does too
+    let app = spawn_app().await;
+    let body = json!({"system": physical(), "initial": {"displacement": 1}, "time": {"start": 0, "end": 1, "samples": 3.0}});
+    let r = app.post("/v1/sdof/free-response", &body).await.expect(200);
+    assert_eq!(r["time_s"].as_array().unwrap().len(), 3);
 }

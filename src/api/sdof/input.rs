@@ -24,10 +24,10 @@ pub struct SdofInput {
 #[serde(deny_unknown_fields)]
 pub struct PhysicalSdof {
     /// Mass m [kg]. With rotor excitation, the mass without the rotor.
-    #[schema(exclusive_minimum = 0, maximum = 1e12)]
+    #[schema(minimum = 1e-15, maximum = 1e12)]
     pub mass: f64,
     /// Stiffness k [N/m].
-    #[schema(exclusive_minimum = 0, maximum = 1e12)]
+    #[schema(minimum = 1e-15, maximum = 1e12)]
     pub stiffness: f64,
     /// Dashpot coefficient c [N·s/m]; default 0.
     #[schema(minimum = 0, maximum = 1e12)]
@@ -46,7 +46,7 @@ pub struct ModalSdof {
     pub damping_ratio: Option<f64>,
     /// Stiffness k [N/m]: needed to turn a force into a displacement
     /// (K = 1/k) and for rotor excitation (K = m₀ωn²/k).
-    #[schema(exclusive_minimum = 0, maximum = 1e12)]
+    #[schema(minimum = 1e-15, maximum = 1e12)]
     pub stiffness: Option<f64>,
 }
 
@@ -88,13 +88,7 @@ impl SdofInput {
         if let Some(f) = &self.natural_frequency {
             let wn = f.rad_s(check, &format!("{p}/natural_frequency"), true);
             let z = self.damping_ratio.unwrap_or(0.0);
-            check.range(
-                &format!("{p}/damping_ratio"),
-                z,
-                0.0,
-                false,
-                MAX_DAMPING_RATIO,
-            );
+            check.range(&format!("{p}/damping_ratio"), z, 0.0, MAX_DAMPING_RATIO);
             let sdof = Sdof::new(wn, z).ok()?;
             let mass = stiffness.map(|k| k / (wn * wn));
             let damping = stiffness
@@ -167,66 +161,101 @@ pub struct ExcitationInput {
     pub eccentricity: Option<f64>,
 }
 
-/// A harmonic excitation F(t) = F₀ sin ωt, y(t) = Y₀ sin ωt or a rotor.
+crate::api::common::tag!(ForceTag, "force");
+crate::api::common::tag!(BaseTag, "base");
+crate::api::common::tag!(RotorTag, "rotor");
+
+/// External force F₀ sin ωt on the mass (needs the stiffness: K = 1/k).
 #[derive(Deserialize, ToSchema)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-#[schema(as = Excitation)]
-pub enum ExcitationDoc {
-    /// External force F₀ sin ωt on the mass (needs the stiffness).
-    Force {
-        /// Force amplitude F₀ [N].
-        #[schema(minimum = 0, maximum = 1e12)]
-        amplitude: f64,
-        #[schema(value_type = crate::api::common::FrequencyDoc)]
-        frequency: Frequency,
-    },
-    /// Base motion y = Y₀ sin ωt through the spring and dashpot.
-    Base {
-        /// Base displacement amplitude Y₀ [m].
-        #[schema(minimum = 0, maximum = 1e12)]
-        amplitude: f64,
-        #[schema(value_type = crate::api::common::FrequencyDoc)]
-        frequency: Frequency,
-    },
-    /// Rotating unbalance: mass m₀ on a crank of length Y₀ turning at ω.
-    Rotor {
-        /// Eccentric rotor mass m₀ [kg].
-        #[schema(exclusive_minimum = 0, maximum = 1e12)]
-        rotor_mass: f64,
-        /// Crank length Y₀ [m].
-        #[schema(minimum = 0, maximum = 1e12)]
-        eccentricity: f64,
-        #[schema(value_type = crate::api::common::FrequencyDoc)]
-        frequency: Frequency,
-    },
+#[serde(deny_unknown_fields)]
+pub struct ForceExcitation {
+    pub kind: ForceTag,
+    /// Force amplitude F₀ [N].
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub amplitude: f64,
+    #[schema(value_type = crate::api::common::FrequencyDoc)]
+    pub frequency: Frequency,
 }
 
-/// A harmonic excitation of a sweep (its frequency comes from the grid).
+/// Base motion y = Y₀ sin ωt through the spring and dashpot (K = 1).
 #[derive(Deserialize, ToSchema)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
+pub struct BaseExcitation {
+    pub kind: BaseTag,
+    /// Base displacement amplitude Y₀ [m].
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub amplitude: f64,
+    #[schema(value_type = crate::api::common::FrequencyDoc)]
+    pub frequency: Frequency,
+}
+
+/// Rotating unbalance: mass m₀ on a crank of length Y₀ turning at ω
+/// (K = m₀/(m + m₀); in the modal form needs the stiffness).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RotorExcitation {
+    pub kind: RotorTag,
+    /// Eccentric rotor mass m₀ [kg].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub rotor_mass: f64,
+    /// Crank length Y₀ [m].
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub eccentricity: f64,
+    #[schema(value_type = crate::api::common::FrequencyDoc)]
+    pub frequency: Frequency,
+}
+
+/// A harmonic excitation: force, base motion or rotor, by `kind`.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = Excitation)]
+pub enum ExcitationDoc {
+    Force(ForceExcitation),
+    Base(BaseExcitation),
+    Rotor(RotorExcitation),
+}
+
+/// A force of amplitude F₀ in a sweep.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepForce {
+    pub kind: ForceTag,
+    /// Force amplitude F₀ [N].
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub amplitude: f64,
+}
+
+/// Base motion of amplitude Y₀ in a sweep.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepBase {
+    pub kind: BaseTag,
+    /// Base displacement amplitude Y₀ [m].
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub amplitude: f64,
+}
+
+/// A rotating unbalance in a sweep.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepRotor {
+    pub kind: RotorTag,
+    /// Eccentric rotor mass m₀ [kg].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub rotor_mass: f64,
+    /// Crank length Y₀ [m].
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub eccentricity: f64,
+}
+
+/// The excitation of a sweep (its frequency comes from the grid).
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
 #[schema(as = SweepExcitation)]
 pub enum SweepExcitationDoc {
-    /// External force of amplitude F₀ (needs the stiffness).
-    Force {
-        /// Force amplitude F₀ [N].
-        #[schema(minimum = 0, maximum = 1e12)]
-        amplitude: f64,
-    },
-    /// Base motion of amplitude Y₀.
-    Base {
-        /// Base displacement amplitude Y₀ [m].
-        #[schema(minimum = 0, maximum = 1e12)]
-        amplitude: f64,
-    },
-    /// Rotating unbalance.
-    Rotor {
-        /// Eccentric rotor mass m₀ [kg].
-        #[schema(exclusive_minimum = 0, maximum = 1e12)]
-        rotor_mass: f64,
-        /// Crank length Y₀ [m].
-        #[schema(minimum = 0, maximum = 1e12)]
-        eccentricity: f64,
-    },
+    Force(SweepForce),
+    Base(SweepBase),
+    Rotor(SweepRotor),
 }
 
 /// A checked system and excitation: the standard form seen by the

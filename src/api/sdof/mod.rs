@@ -133,14 +133,13 @@ pub async fn properties(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<PropertiesRequest>,
 ) -> Result<Json<PropertiesResponse>, ApiError> {
-    app.compute(move |_, _| {
+    app.compute_json(move |_, _| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
         check.finish()?;
         properties_of(&system.ok_or_else(|| ApiError::internal("unchecked system"))?)
     })
     .await
-    .map(Json)
 }
 
 // ------------------------------------------------------------- free response
@@ -213,7 +212,7 @@ pub async fn free_response(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<FreeResponseRequest>,
 ) -> Result<Json<FreeResponseResponse>, ApiError> {
-    app.compute(move |limits, deadline| {
+    app.compute_json(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
         let c = req
@@ -250,7 +249,6 @@ pub async fn free_response(
         })
     })
     .await
-    .map(Json)
 }
 
 // ----------------------------------------------------------- forced response
@@ -348,7 +346,7 @@ pub async fn forced_response(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<ForcedResponseRequest>,
 ) -> Result<Json<ForcedResponseResponse>, ApiError> {
-    app.compute(move |limits, deadline| {
+    app.compute_json(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
         let excited = req
@@ -391,7 +389,6 @@ pub async fn forced_response(
         Ok(out)
     })
     .await
-    .map(Json)
 }
 
 // --------------------------------------------------------------------- sweep
@@ -463,12 +460,14 @@ pub struct SweepResponse {
     /// r = ω/ωn.
     pub frequency_ratio: Vec<f64>,
     /// Dimensionless rᵖ·M(r, ζ) (p = 0, 1, 2 for displacement, velocity,
-    /// acceleration): amplitude / (K·A·ωnᵖ).
-    pub magnification: Vec<f64>,
-    /// Amplitude of the quantity [m, m/s or m/s²].
-    pub amplitude: Vec<f64>,
-    /// Phase of the quantity relative to the excitation, in (−π, π] [rad].
-    pub phase_rad: Vec<f64>,
+    /// acceleration): amplitude / (K·A·ωnᵖ); null where an undamped system
+    /// is driven exactly at ωn.
+    pub magnification: Vec<Option<f64>>,
+    /// Amplitude of the quantity [m, m/s or m/s²] (null as above).
+    pub amplitude: Vec<Option<f64>>,
+    /// Phase of the quantity relative to the excitation, in (−π, π] [rad]
+    /// (null as above).
+    pub phase_rad: Vec<Option<f64>>,
     /// Exact interior maximum, null when undamped or when there is none.
     pub peak: Option<SweepPeak>,
     /// Exact half-power points, null unless both exist.
@@ -525,22 +524,23 @@ fn sweep_of(
 
 fn sweep_table(s: &SweepResponse) -> Table {
     let col = |name: &str, v: &[f64]| (name.to_owned(), v.iter().map(|&x| Some(x)).collect());
+    let opt = |name: &str, v: &[Option<f64>]| (name.to_owned(), v.to_vec());
     Table::new(vec![
         col("frequency_hz", &s.frequency_hz),
         col("frequency_rad_s", &s.frequency_rad_s),
         col("frequency_ratio", &s.frequency_ratio),
-        col("magnification", &s.magnification),
-        col("amplitude", &s.amplitude),
-        col("phase_rad", &s.phase_rad),
+        opt("magnification", &s.magnification),
+        opt("amplitude", &s.amplitude),
+        opt("phase_rad", &s.phase_rad),
     ])
 }
 
 fn sweep_figure(s: &SweepResponse) -> Figure {
-    let pts = |y: &[f64]| {
+    let pts = |y: &[Option<f64>]| {
         s.frequency_hz
             .iter()
-            .copied()
-            .zip(y.iter().copied())
+            .zip(y)
+            .filter_map(|(&x, y)| y.map(|y| (x, y)))
             .collect()
     };
     let markers = s
@@ -567,7 +567,7 @@ fn sweep_figure(s: &SweepResponse) -> Figure {
             s.natural_frequency.hz, s.damping_ratio
         ),
         x_label: "Frequency [Hz]".into(),
-        log_x: render::wants_log(&s.frequency_hz),
+        log_x: render::wants_log(s.frequency_hz.iter().copied()),
         panels: vec![
             Panel {
                 y_label: format!("{name} [-]"),
@@ -576,7 +576,7 @@ fn sweep_figure(s: &SweepResponse) -> Figure {
                     points: pts(&s.magnification),
                 }],
                 markers,
-                log_y: render::wants_log(&s.magnification),
+                log_y: render::wants_log(s.magnification.iter().flatten().copied()),
             },
             Panel {
                 y_label: "Phase [rad]".into(),

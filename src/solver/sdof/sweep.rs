@@ -5,7 +5,7 @@ use super::Sdof;
 use super::forced::{ExcitationKind, transfer};
 use crate::solver::deadline::CHECK_EVERY;
 use crate::solver::poly::{Poly, bisect};
-use crate::solver::{Deadline, SolverResult, all_finite};
+use crate::solver::{Deadline, SolverResult, finite};
 
 /// Which derivative of the displacement a curve shows: receptance (p = 0),
 /// mobility (p = 1) or accelerance (p = 2).
@@ -27,16 +27,17 @@ impl Quantity {
     }
 }
 
-/// Response curves at each frequency of a sweep.
+/// Response curves at each frequency of a sweep. `None` marks a point
+/// where an undamped system is driven exactly at ωn (no steady state).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Curves {
     pub frequency_ratio: Vec<f64>,
     /// Dimensionless rᵖ·M(r, ζ): amplitude / (K·A·ωnᵖ).
-    pub magnification: Vec<f64>,
+    pub magnification: Vec<Option<f64>>,
     /// K·A·ωᵖ·M(r, ζ) in m, m/s or m/s².
-    pub amplitude: Vec<f64>,
+    pub amplitude: Vec<Option<f64>>,
     /// φ + pπ/2, wrapped into (−π, π].
-    pub phase: Vec<f64>,
+    pub phase: Vec<Option<f64>>,
 }
 
 /// Curves of the `quantity` response to `kind` at the angular frequencies
@@ -64,15 +65,20 @@ pub fn curves(
             deadline.check()?;
         }
         let r = w / sys.omega_n;
-        let (m, phi) = transfer(kind, sys.zeta, r);
-        let mag = r.powi(p) * m;
         c.frequency_ratio.push(r);
-        c.magnification.push(mag);
-        c.amplitude.push(scale * unit * mag);
-        c.phase.push(wrap(phi + shift));
+        let (m, phi) = transfer(kind, sys.zeta, r);
+        if m.is_infinite() && sys.zeta == 0.0 {
+            c.magnification.push(None);
+            c.amplitude.push(None);
+            c.phase.push(None);
+            continue;
+        }
+        let mag = finite("magnification", r.powi(p) * m)?;
+        c.magnification.push(Some(mag));
+        c.amplitude
+            .push(Some(finite("amplitude", scale * unit * mag)?));
+        c.phase.push(Some(wrap(phi + shift)));
     }
-    all_finite("magnification", &c.magnification)?;
-    all_finite("amplitude", &c.amplitude)?;
     Ok(c)
 }
 
@@ -377,8 +383,25 @@ mod tests {
         .unwrap();
         for (i, &wi) in w.iter().enumerate() {
             let (m, phi) = transfer(ExcitationKind::Force, 0.1, wi / 2.0);
-            assert!((c.amplitude[i] - 0.01 * wi * m).abs() < 1e-15);
-            assert!((c.phase[i] - (phi + std::f64::consts::FRAC_PI_2)).abs() < 1e-15);
+            assert!((c.amplitude[i].unwrap() - 0.01 * wi * m).abs() < 1e-15);
+            assert!((c.phase[i].unwrap() - (phi + std::f64::consts::FRAC_PI_2)).abs() < 1e-15);
         }
+    }
+
+    #[test]
+    fn undamped_resonance_is_a_gap_not_an_error() {
+        let sys = Sdof::new(2.0, 0.0).unwrap();
+        let c = curves(
+            &sys,
+            ExcitationKind::Base,
+            1.0,
+            Quantity::Displacement,
+            &[1.0, 2.0, 3.0],
+            &Deadline::none(),
+        )
+        .unwrap();
+        assert_eq!(c.amplitude[1], None);
+        assert!((c.amplitude[0].unwrap() - 1.0 / 0.75).abs() < 1e-15);
+        assert!((c.amplitude[2].unwrap() - 1.0 / 1.25).abs() < 1e-15);
     }
 }
