@@ -1,1 +1,136 @@
-fn main() {}
+//! SDOF benchmarks: the sweep at 10⁵ frequencies against a plain loop over
+//! the formula of 5.4.3 (the baseline), and small requests end to end over
+//! loopback against `GET /health` (the baseline of the HTTP stack).
+//!
+//! Run with `cargo bench --bench sdof`; compare the ratios printed by
+//! criterion for each group.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use serde_json::json;
+use vibration_service::config::ServeConfig;
+use vibration_service::solver::Deadline;
+use vibration_service::solver::grid::linspace;
+use vibration_service::solver::sdof::Sdof;
+use vibration_service::solver::sdof::forced::ExcitationKind;
+use vibration_service::solver::sdof::sweep::{self, Quantity};
+use vibration_service::startup::Application;
+
+/// Baseline: M = 1/√((1 − r²)² + (2ζr)²), φ = atan2(−2ζr, 1 − r²), X = K F₀ M.
+fn formula_loop(wn: f64, z: f64, omegas: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    omegas
+        .iter()
+        .map(|&w| {
+            let r = w / wn;
+            let (a, b) = (1.0 - r * r, 2.0 * z * r);
+            (1.0 / (a * a + b * b).sqrt(), (-b).atan2(a))
+        })
+        .unzip()
+}
+
+fn sdof_sweep(c: &mut Criterion) {
+    let sys = Sdof::new(10.0, 0.05).unwrap();
+    let omegas = linspace(0.1, 100.0, 100_000);
+    let mut g = c.benchmark_group("sdof_sweep_1e5");
+    g.bench_function("baseline_formula_loop", |b| {
+        b.iter(|| formula_loop(10.0, 0.05, black_box(&omegas)))
+    });
+    g.bench_function("solver_curves", |b| {
+        b.iter(|| {
+            sweep::curves(
+                &sys,
+                ExcitationKind::Force,
+                1.0,
+                Quantity::Displacement,
+                black_box(&omegas),
+                &Deadline::none(),
+            )
+        })
+    });
+    g.bench_function("exact_peak_and_half_power_base_acceleration", |b| {
+        b.iter(|| {
+            let p = sweep::peak(
+                black_box(&sys),
+                ExcitationKind::Base,
+                Quantity::Acceleration,
+            );
+            (
+                p,
+                sweep::half_power(&sys, ExcitationKind::Base, Quantity::Acceleration),
+            )
+        })
+    });
+    g.finish();
+}
+
+fn end_to_end(c: &mut Criterion) {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let config = ServeConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        ..Default::default()
+    };
+    let addr = rt.block_on(async {
+        let app = Application::build(&config).await.unwrap();
+        let addr = app.local_addr().unwrap();
+        tokio::spawn(app.run_until_stopped());
+        addr
+    });
+    let client = reqwest::Client::new();
+    let url = |p: &str| format!("http://{addr}{p}");
+    let props = json!({"system": {"mass": 2000, "stiffness": 10000, "damping": 2000}});
+    let sweep = json!({"system": {"mass": 1, "stiffness": 100, "damping": 0.5},
+        "excitation": {"kind": "force", "amplitude": 1},
+        "frequencies": {"unit": "hz", "start": 0.1, "end": 10, "points": 100_000}});
+    let mut g = c.benchmark_group("end_to_end");
+    g.bench_function("baseline_get_health", |b| {
+        b.iter(|| {
+            rt.block_on(async {
+                client
+                    .get(url("/health"))
+                    .send()
+                    .await
+                    .unwrap()
+                    .bytes()
+                    .await
+                    .unwrap()
+            })
+        })
+    });
+    g.bench_function("post_sdof_properties", |b| {
+        b.iter(|| {
+            rt.block_on(async {
+                let r = client
+                    .post(url("/v1/sdof/properties"))
+                    .json(&props)
+                    .send()
+                    .await
+                    .unwrap();
+                assert!(r.status().is_success());
+                r.bytes().await.unwrap()
+            })
+        })
+    });
+    g.sample_size(20);
+    g.bench_function("post_sdof_sweep_1e5_json", |b| {
+        b.iter(|| {
+            rt.block_on(async {
+                let r = client
+                    .post(url("/v1/sdof/sweep"))
+                    .json(&sweep)
+                    .send()
+                    .await
+                    .unwrap();
+                assert!(r.status().is_success());
+                r.bytes().await.unwrap()
+            })
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, sdof_sweep, end_to_end);
+criterion_main!(benches);

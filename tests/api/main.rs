@@ -6,6 +6,7 @@ mod helpers;
 mod errors;
 mod harmonic;
 mod openapi;
+mod process;
 mod sdof_forced;
 mod sdof_free;
 mod sdof_sweep;

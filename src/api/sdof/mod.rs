@@ -186,7 +186,9 @@ pub struct FreeResponseRequest {
 #[derive(Debug, Serialize, ToSchema)]
 pub struct FreeResponseResponse {
     pub regime: RegimeOut,
+    /// Undamped natural frequency ωn.
     pub natural_frequency: FrequencyOut,
+    /// Damping ratio ζ (dimensionless).
     pub damping_ratio: f64,
     /// ωd when ζ < 1, else null.
     pub damped_natural_frequency: Option<FrequencyOut>,
@@ -316,6 +318,7 @@ pub struct ForcedResponseResponse {
     pub steady_state: SteadyStateOut,
     /// ωn seen by the excitation (for a rotor: of mass plus rotor).
     pub natural_frequency: FrequencyOut,
+    /// ζ seen by the excitation (dimensionless).
     pub damping_ratio: f64,
     pub regime: RegimeOut,
     /// Instants [s] (with `time`).
@@ -453,9 +456,13 @@ pub struct HalfPower {
 #[derive(Debug, Serialize, ToSchema)]
 pub struct SweepResponse {
     pub quantity: QuantityInput,
+    /// ωn seen by the excitation (for a rotor: of mass plus rotor).
     pub natural_frequency: FrequencyOut,
+    /// ζ seen by the excitation (dimensionless).
     pub damping_ratio: f64,
+    /// The grid's angular frequencies [rad/s].
     pub frequency_rad_s: Vec<f64>,
+    /// The grid's frequencies [Hz].
     pub frequency_hz: Vec<f64>,
     /// r = ω/ωn.
     pub frequency_ratio: Vec<f64>,

@@ -1,0 +1,25 @@
+# Multi-stage build: compile with the Rust toolchain, run on a minimal image.
+FROM rust:1.95-slim-bookworm AS build
+WORKDIR /src
+# dependencies first, so that source edits do not rebuild them
+COPY Cargo.toml Cargo.lock ./
+RUN mkdir -p src benches \
+    && echo 'fn main() {}' > src/main.rs && touch src/lib.rs \
+    && echo 'fn main() {}' > benches/sdof.rs \
+    && cargo build --release --locked \
+    && rm -rf src benches
+COPY src ./src
+COPY benches ./benches
+RUN touch src/main.rs src/lib.rs && cargo build --release --locked
+
+# distroless: glibc and CA certificates only, no shell; runs as uid 65532
+FROM gcr.io/distroless/cc-debian12:nonroot
+COPY --from=build /src/target/release/vibration-service /usr/local/bin/vibration-service
+ENV VIBRATION_BIND=0.0.0.0:8080 \
+    VIBRATION_LOG_FORMAT=json
+EXPOSE 8080
+USER nonroot
+# the binary's own probe: no curl or shell needed in the image
+HEALTHCHECK --interval=10s --timeout=3s --start-period=2s --retries=3 \
+    CMD ["/usr/local/bin/vibration-service", "healthcheck"]
+ENTRYPOINT ["/usr/local/bin/vibration-service"]

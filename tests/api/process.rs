@@ -1,0 +1,89 @@
+//! The binary itself: start-up flags, JSON logs, the healthcheck subcommand,
+//! the openapi subcommand and graceful shutdown on SIGTERM.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+const BIN: &str = env!("CARGO_BIN_EXE_vibration-service");
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn healthcheck(addr: &str) -> bool {
+    Command::new(BIN)
+        .args(["healthcheck", "--bind", addr])
+        .status()
+        .unwrap()
+        .success()
+}
+
+#[test]
+fn openapi_subcommand_prints_the_document() {
+    let out = Command::new(BIN).arg("openapi").output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap(),
+        vibration_service::api::openapi_json()
+    );
+}
+
+#[tokio::test]
+async fn sigterm_lets_the_in_flight_request_finish() {
+    let addr = format!("127.0.0.1:{}", free_port());
+    assert!(!healthcheck(&addr), "nothing should listen on {addr} yet");
+    let mut child = Command::new(BIN)
+        .env("VIBRATION_BIND", &addr)
+        .env("VIBRATION_LOG_FORMAT", "json")
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    stderr.read_line(&mut first).unwrap();
+    let line: serde_json::Value = serde_json::from_str(&first)
+        .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {first}"));
+    assert_eq!(line["level"], "INFO", "{line}");
+    assert!(healthcheck(&addr));
+
+    // a request that takes a while, then SIGTERM while it runs
+    let body = serde_json::json!({"system": {"mass": 1, "stiffness": 100},
+        "initial": {"displacement": 1}, "time": {"start": 0, "end": 100, "samples": 1_000_000}});
+    let url = format!("http://{addr}/v1/sdof/free-response");
+    let slow =
+        tokio::spawn(async move { reqwest::Client::new().post(url).json(&body).send().await });
+    let metrics = format!("http://{addr}/metrics");
+    for _ in 0..2000 {
+        let m = reqwest::get(&metrics).await.unwrap().text().await.unwrap();
+        if m.lines()
+            .any(|l| l.starts_with("vibration_computations_in_flight 1"))
+        {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(2)).await;
+    }
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let res = slow
+        .await
+        .unwrap()
+        .expect("the in-flight request was cut off");
+    assert_eq!(res.status(), 200);
+    let text = res.text().await.unwrap();
+    assert!(
+        text.len() > 1_000_000,
+        "truncated body: {} bytes",
+        text.len()
+    );
+    let status = child.wait().unwrap();
+    assert!(status.success(), "exit status {status}");
+    assert!(!healthcheck(&addr), "the server should be gone");
+}
