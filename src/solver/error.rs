@@ -23,6 +23,9 @@ pub enum SolverError {
         "undamped system driven at its natural frequency {omega_rad_s} rad/s has no steady state"
     )]
     Resonance { omega_rad_s: f64 },
+    /// A matrix that must be invertible is singular.
+    #[error("{what} is singular")]
+    Singular { what: &'static str },
     /// The computation ran past its deadline and was abandoned.
     #[error("the computation exceeded its deadline")]
     DeadlineExceeded,

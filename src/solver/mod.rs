@@ -8,6 +8,7 @@ pub mod deadline;
 pub mod error;
 pub mod grid;
 pub mod harmonic;
+pub mod linalg;
 pub mod poly;
 pub mod sdof;
 
