@@ -154,10 +154,9 @@ impl ApiError {
                     omega_rad_s / std::f64::consts::TAU
                 ),
             ),
-            SolverError::Singular { what } => Self::field(
-                pointer_of("model"),
-                format!("{what} is singular"),
-            ),
+            SolverError::Singular { what } => {
+                Self::field(pointer_of("model"), format!("{what} is singular"))
+            }
             SolverError::DeadlineExceeded => Self::deadline(),
         }
     }

@@ -9,6 +9,7 @@ pub mod error;
 pub mod grid;
 pub mod harmonic;
 pub mod linalg;
+pub mod mdof;
 pub mod poly;
 pub mod sdof;
 

@@ -58,7 +58,9 @@ pub fn asymmetry(a: &DMatrix<f64>) -> f64 {
 
 /// Whether `a` is diagonal.
 pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
-    a.iter().enumerate().all(|(idx, &v)| v == 0.0 || idx % (a.nrows() + 1) == 0)
+    a.iter()
+        .enumerate()
+        .all(|(idx, &v)| v == 0.0 || idx % (a.nrows() + 1) == 0)
 }
 
 /// Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric
@@ -101,7 +103,9 @@ pub fn sym_gen_eigen(
         }
         return Ok(Some((vals, y)));
     }
-    let Some(l) = cholesky(m) else { return Ok(None) };
+    let Some(l) = cholesky(m) else {
+        return Ok(None);
+    };
     let lv = view(&l);
     // W = L⁻¹ K, then A = L⁻¹ Wᵀ = L⁻¹ K L⁻ᵀ
     let mut w = k.clone();
@@ -157,7 +161,9 @@ pub fn solve_complex(a: &DMatrix<C64>, b: &DMatrix<C64>) -> SolverResult<DMatrix
     if x.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
         Ok(x)
     } else {
-        Err(SolverError::Singular { what: "the dynamic stiffness" })
+        Err(SolverError::Singular {
+            what: "the dynamic stiffness",
+        })
     }
 }
 
@@ -173,7 +179,9 @@ mod tests {
     fn spd(n: usize, seed: u64) -> DMatrix<f64> {
         let mut s = seed;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
         let b = DMatrix::from_fn(n, n, |_, _| rnd());
@@ -197,7 +205,9 @@ mod tests {
     #[test]
     fn diagonal_mass_path_agrees_with_the_cholesky_path() {
         let k = spd(6, 3);
-        let m = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, 2.0, 3.0, 0.5, 4.0, 1.5]));
+        let m = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![
+            1.0, 2.0, 3.0, 0.5, 4.0, 1.5,
+        ]));
         let (a, _) = sym_gen_eigen(&k, &m).unwrap().unwrap();
         let mut full = m.clone();
         full[(0, 1)] = 1e-300; // not diagonal any more: the Cholesky path
@@ -223,7 +233,16 @@ mod tests {
 
     #[test]
     fn complex_solve_and_expm() {
-        let a = DMatrix::from_row_slice(2, 2, &[C64::new(2.0, 1.0), C64::new(0.0, -1.0), C64::new(1.0, 0.0), C64::new(3.0, 0.0)]);
+        let a = DMatrix::from_row_slice(
+            2,
+            2,
+            &[
+                C64::new(2.0, 1.0),
+                C64::new(0.0, -1.0),
+                C64::new(1.0, 0.0),
+                C64::new(3.0, 0.0),
+            ],
+        );
         let b = DMatrix::from_row_slice(2, 1, &[C64::new(1.0, 0.0), C64::new(0.0, 2.0)]);
         let x = solve_complex(&a, &b).unwrap();
         assert!((&a * &x - &b).norm() < 1e-14);

@@ -1,0 +1,519 @@
+//! Natural frequencies and mode shapes (5.2.3, 5.6.2) and damped complex
+//! modes (5.6.5).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::Model;
+use super::state::state_form;
+use crate::solver::linalg::{self, C64};
+use crate::solver::{SolverError, SolverResult};
+
+/// How mode shapes are scaled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Normalization {
+    /// φᵀMφ = 1.
+    #[default]
+    Mass,
+    /// Largest |component| = 1.
+    Max,
+    /// Euclidean norm 1.
+    Unit,
+}
+
+/// One undamped mode: K φ = λ M φ, λ = ω².
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mode {
+    /// λ = ω² [rad²/s²] (the real part when complex).
+    pub eigenvalue: f64,
+    /// Imaginary part of λ (0 unless the general path found a complex pair).
+    pub eigenvalue_im: f64,
+    /// ω = √λ for λ ≥ 0 (0 for a rigid-body mode); for complex λ, Re √λ.
+    pub omega: Option<f64>,
+    /// α where x ~ e^{αt}: √(−λ) for λ < 0, |Im √λ| for complex λ.
+    pub growth_rate: Option<f64>,
+    pub shape: DVector<f64>,
+    /// φᵀMφ with the chosen normalization.
+    pub modal_mass: f64,
+    /// φᵀKφ with the chosen normalization.
+    pub modal_stiffness: f64,
+    pub rigid: bool,
+}
+
+/// All undamped modes, ascending in λ, and notes on the decomposition.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Modes {
+    pub modes: Vec<Mode>,
+    pub warnings: Vec<String>,
+    /// Whether the symmetric (Cholesky-reduced) path was taken.
+    pub symmetric: bool,
+}
+
+/// Relative size under which an eigenvalue counts as zero (rigid body).
+const ZERO_TOLERANCE: f64 = 1e-10;
+/// Relative gap under which two eigenvalues count as repeated.
+const REPEAT_TOLERANCE: f64 = 1e-8;
+
+/// Undamped modes of M ẍ + K x = 0 (5.6.2): the symmetric path (Cholesky
+/// reduction, M-orthonormal shapes, also within repeated eigenvalues) when M
+/// and K are symmetric and M is positive definite; otherwise eigen(M⁻¹K),
+/// which flags complex eigenvalues. `count` keeps the lowest.
+pub fn undamped(model: &Model, count: Option<usize>, norm: Normalization) -> SolverResult<Modes> {
+    let n = model.dofs();
+    let mut warnings = Vec::new();
+    let symmetric_pd = if model.is_symmetric() {
+        linalg::sym_gen_eigen(&model.stiffness, &model.mass)?
+    } else {
+        None
+    };
+    let symmetric = symmetric_pd.is_some();
+    let mut raw: Vec<(f64, f64, DVector<f64>)> = match symmetric_pd {
+        Some((vals, x)) => vals
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| (v, 0.0, x.column(i).into_owned()))
+            .collect(),
+        None => {
+            if model.is_symmetric() {
+                warnings.push(
+                    "the mass matrix is not positive definite: general eigensolver used".into(),
+                );
+            }
+            general(model, &mut warnings)?
+        }
+    };
+    raw.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let scale = raw.iter().map(|r| r.0.hypot(r.1)).fold(0.0, f64::max);
+    repeated_warnings(&raw, scale, symmetric, &mut warnings);
+    let keep = count.unwrap_or(n).min(n);
+    let modes = raw
+        .into_iter()
+        .take(keep)
+        .map(|(lam, lam_im, shape)| make_mode(model, lam, lam_im, shape, scale, norm))
+        .collect();
+    Ok(Modes {
+        modes,
+        warnings,
+        symmetric,
+    })
+}
+
+/// eigen(M⁻¹K) with real shapes; complex pairs keep one member.
+fn general(
+    model: &Model,
+    warnings: &mut Vec<String>,
+) -> SolverResult<Vec<(f64, f64, DVector<f64>)>> {
+    let a = linalg::solve(&model.mass, &model.stiffness).map_err(|_| SolverError::Singular {
+        what: "the mass matrix",
+    })?;
+    let (vals, vecs) = linalg::eigen(&a)?;
+    let scale = vals
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let mut out = Vec::new();
+    let mut complex = 0;
+    for (j, l) in vals.iter().enumerate() {
+        let is_real = l.im.abs() <= 1e-9 * scale;
+        if !is_real && l.im < 0.0 {
+            continue; // the conjugate of a kept eigenvalue
+        }
+        if !is_real {
+            complex += 1;
+        }
+        out.push((
+            l.re,
+            if is_real { 0.0 } else { l.im },
+            real_shape(vecs.column(j).into_owned()),
+        ));
+    }
+    if complex > 0 {
+        warnings.push(format!(
+            "{complex} complex eigenvalue pair(s) of M⁻¹K: those modes are unstable (flutter); their shapes are the real part of the rotated complex eigenvector"
+        ));
+    }
+    Ok(out)
+}
+
+/// Rotates a complex vector so its largest component is real, then keeps the
+/// real part.
+fn real_shape(v: DVector<C64>) -> DVector<f64> {
+    let big = v
+        .iter()
+        .copied()
+        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+        .unwrap_or(C64::new(1.0, 0.0));
+    let rot = if big.norm() > 0.0 {
+        big.conj() / big.norm()
+    } else {
+        C64::new(1.0, 0.0)
+    };
+    v.map(|c| (c * rot).re)
+}
+
+fn repeated_warnings(
+    raw: &[(f64, f64, DVector<f64>)],
+    scale: f64,
+    symmetric: bool,
+    warnings: &mut Vec<String>,
+) {
+    let mut i = 0;
+    while i < raw.len() {
+        let mut j = i + 1;
+        while j < raw.len()
+            && (raw[j].0 - raw[i].0).abs() <= REPEAT_TOLERANCE * scale.max(f64::MIN_POSITIVE)
+            && raw[j].1 == raw[i].1
+        {
+            j += 1;
+        }
+        if j - i > 1 {
+            let basis = if symmetric {
+                "an M-orthonormal basis of the eigenspace is returned"
+            } else {
+                "the shapes span the eigenspace"
+            };
+            warnings.push(format!(
+                "modes {}–{} share the eigenvalue {:.6e} (repeated): {basis}",
+                i + 1,
+                j,
+                raw[i].0
+            ));
+        }
+        i = j;
+    }
+}
+
+fn make_mode(
+    model: &Model,
+    lam: f64,
+    lam_im: f64,
+    shape: DVector<f64>,
+    scale: f64,
+    norm: Normalization,
+) -> Mode {
+    let rigid = lam_im == 0.0 && lam.abs() <= ZERO_TOLERANCE * scale;
+    let (omega, growth) = if lam_im != 0.0 {
+        let s = C64::new(lam, lam_im).sqrt();
+        (Some(s.re.abs()), Some(s.im.abs()))
+    } else if rigid {
+        (Some(0.0), None)
+    } else if lam > 0.0 {
+        (Some(lam.sqrt()), None)
+    } else {
+        (None, Some((-lam).sqrt()))
+    };
+    let shape = normalize(model, shape, norm);
+    let modal_mass = shape.dot(&(&model.mass * &shape));
+    let modal_stiffness = shape.dot(&(&model.stiffness * &shape));
+    Mode {
+        eigenvalue: if rigid { 0.0 } else { lam },
+        eigenvalue_im: lam_im,
+        omega,
+        growth_rate: growth,
+        shape,
+        modal_mass,
+        modal_stiffness,
+        rigid,
+    }
+}
+
+/// Scales a shape (mass: φᵀMφ = 1 when positive, else unit norm) and fixes
+/// its sign: the first component of largest magnitude is positive.
+pub fn normalize(model: &Model, mut v: DVector<f64>, norm: Normalization) -> DVector<f64> {
+    let scale = match norm {
+        Normalization::Mass => {
+            let mm = v.dot(&(&model.mass * &v));
+            if mm > 0.0 { mm.sqrt() } else { v.norm() }
+        }
+        Normalization::Max => v.amax(),
+        Normalization::Unit => v.norm(),
+    };
+    if scale > 0.0 {
+        v /= scale;
+    }
+    let big = v.amax();
+    if let Some(first) = v.iter().position(|x| x.abs() >= big * (1.0 - 1e-9)) {
+        if v[first] < 0.0 {
+            v = -v;
+        }
+    }
+    v
+}
+
+/// A damped mode: an eigenvalue λ of the state matrix (5.6.5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DampedMode {
+    pub eigenvalue: C64,
+    /// |λ| for an oscillatory mode.
+    pub omega_n: Option<f64>,
+    /// Im λ for an oscillatory mode.
+    pub omega_d: Option<f64>,
+    /// −Re λ / |λ| for an oscillatory mode.
+    pub zeta: Option<f64>,
+    /// −Re λ (e^{λt} decays at this rate).
+    pub decay_rate: f64,
+    pub oscillatory: bool,
+    /// Displacement part of the eigenvector, scaled so that its largest
+    /// component is 1 (real).
+    pub shape: DVector<C64>,
+}
+
+/// Damped modes from eigen(A) of the state form: each oscillatory pair once
+/// (Im λ > 0), each real (overdamped) eigenvalue on its own with no
+/// frequency; ascending by |λ|. Warns of repeated and defective eigenvalues.
+pub fn damped(model: &Model, warnings: &mut Vec<String>) -> SolverResult<Vec<DampedMode>> {
+    let n = model.dofs();
+    let sf = state_form(model)?;
+    let (vals, vecs) = linalg::eigen(&sf.a)?;
+    let scale = vals
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let mut modes = Vec::new();
+    let mut idx: Vec<usize> = (0..vals.len()).collect();
+    idx.sort_by(|&a, &b| vals[a].norm().total_cmp(&vals[b].norm()));
+    for &j in &idx {
+        let l = vals[j];
+        let oscillatory = l.im > 1e-10 * scale;
+        if !oscillatory && l.im.abs() > 1e-10 * scale {
+            continue; // conjugate partner
+        }
+        let l = if oscillatory { l } else { C64::new(l.re, 0.0) };
+        let mut shape: DVector<C64> = vecs
+            .view((0, j), (n, 1))
+            .into_owned()
+            .column(0)
+            .into_owned();
+        let big = shape
+            .iter()
+            .copied()
+            .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+            .unwrap_or(C64::new(1.0, 0.0));
+        if big.norm() > 0.0 {
+            shape /= big;
+        }
+        modes.push(DampedMode {
+            eigenvalue: l,
+            omega_n: oscillatory.then(|| l.norm()),
+            omega_d: oscillatory.then_some(l.im),
+            zeta: oscillatory.then(|| -l.re / l.norm()),
+            decay_rate: -l.re,
+            oscillatory,
+            shape,
+        });
+    }
+    defective_warnings(&vals, &vecs, scale, warnings);
+    if modes.iter().any(|m| !m.oscillatory) {
+        warnings.push("some eigenvalues are real (overdamped, non-oscillatory): they are reported with their decay rate and no frequency".into());
+    }
+    Ok(modes)
+}
+
+fn defective_warnings(vals: &[C64], vecs: &DMatrix<C64>, scale: f64, warnings: &mut Vec<String>) {
+    for a in 0..vals.len() {
+        for b in a + 1..vals.len() {
+            if (vals[a] - vals[b]).norm() > 1e-6 * scale {
+                continue;
+            }
+            let (va, vb) = (vecs.column(a), vecs.column(b));
+            let cos = va.dotc(&vb).norm() / (va.norm() * vb.norm()).max(f64::MIN_POSITIVE);
+            if cos > 1.0 - 1e-6 {
+                warnings.push(format!(
+                    "the eigenvalue {:.6e}{:+.6e}i is defective (its eigenvectors coincide): a modal expansion fails there; time responses use the matrix exponential",
+                    vals[a].re, vals[a].im
+                ));
+            } else {
+                warnings.push(format!(
+                    "the state eigenvalue {:.6e}{:+.6e}i is repeated",
+                    vals[a].re, vals[a].im
+                ));
+            }
+        }
+    }
+    warnings.dedup();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::mdof::model::{Spring, assemble};
+
+    fn chain(masses: &[f64], ks: &[f64], grounded_ends: (bool, bool)) -> Model {
+        let n = masses.len();
+        let mut springs = Vec::new();
+        if grounded_ends.0 {
+            springs.push(Spring {
+                i: 0,
+                j: None,
+                stiffness: ks[0],
+                damping: 0.0,
+            });
+        }
+        for i in 0..n - 1 {
+            springs.push(Spring {
+                i,
+                j: Some(i + 1),
+                stiffness: ks[1 + i],
+                damping: 0.0,
+            });
+        }
+        if grounded_ends.1 {
+            springs.push(Spring {
+                i: n - 1,
+                j: None,
+                stiffness: ks[n],
+                damping: 0.0,
+            });
+        }
+        assemble(masses, &springs)
+    }
+
+    #[test]
+    fn two_equal_masses_of_5_2_3() {
+        // ω = √(k/m), √(3k/m); shapes (1, 1) and (1, −1)
+        let (k, m) = (4.0, 2.0);
+        let model = chain(&[m, m], &[k, k, k], (true, true));
+        let r = undamped(&model, None, Normalization::Max).unwrap();
+        assert!(r.symmetric);
+        assert!((r.modes[0].omega.unwrap() - (k / m).sqrt()).abs() < 1e-14);
+        assert!((r.modes[1].omega.unwrap() - (3.0 * k / m).sqrt()).abs() < 1e-14);
+        let s0 = &r.modes[0].shape;
+        let s1 = &r.modes[1].shape;
+        assert!(
+            (s0[0] - 1.0).abs() < 1e-14 && (s0[1] - 1.0).abs() < 1e-14,
+            "{s0}"
+        );
+        assert!(
+            (s1[0] - 1.0).abs() < 1e-14 && (s1[1] + 1.0).abs() < 1e-14,
+            "{s1}"
+        );
+    }
+
+    #[test]
+    fn compute_frequencies_of_5_6_2_both_ways() {
+        // ERRATA 3: k1=2, k2=1, k3=1 gives ω = 1.1756, 1.9021 ...
+        let r = undamped(
+            &chain(&[1.0, 1.0], &[2.0, 1.0, 1.0], (true, true)),
+            None,
+            Normalization::Unit,
+        )
+        .unwrap();
+        assert!((r.modes[0].omega.unwrap() - 1.1756).abs() < 1e-4);
+        assert!((r.modes[1].omega.unwrap() - 1.9021).abs() < 1e-4);
+        // ... and the printed ω = 1, 2.236 belongs to k1=1, k2=2, k3=1
+        let r = undamped(
+            &chain(&[1.0, 1.0], &[1.0, 2.0, 1.0], (true, true)),
+            None,
+            Normalization::Unit,
+        )
+        .unwrap();
+        assert!((r.modes[0].omega.unwrap() - 1.0).abs() < 1e-12);
+        assert!((r.modes[1].omega.unwrap() - 5f64.sqrt()).abs() < 1e-12);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((r.modes[0].shape[0] - h).abs() < 1e-12 && (r.modes[0].shape[1] - h).abs() < 1e-12);
+        assert!((r.modes[1].shape[0] - h).abs() < 1e-12 && (r.modes[1].shape[1] + h).abs() < 1e-12);
+    }
+
+    #[test]
+    fn double_pendulum_of_5_6_1_both_paths() {
+        // m1 = m2 = 1, L1 = L2 = 1: M = [[(m1+m2)L1, m2L2], [m2L1, m2L2]],
+        // K = diag((m1+m2)g, m2 g); ω² = g(2 ∓ √2)
+        let g = 9.81;
+        let mass = DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 1.0, 1.0]);
+        let stiffness = DMatrix::from_row_slice(2, 2, &[2.0 * g, 0.0, 0.0, g]);
+        let model = Model::dense(mass.clone(), stiffness.clone(), None);
+        let r = undamped(&model, None, Normalization::Mass).unwrap();
+        assert!(r.symmetric);
+        // the same equations with the first one multiplied by 3 (as written
+        // in other coordinates) are not symmetric: the general path
+        let d = DMatrix::from_diagonal(&DVector::from_vec(vec![3.0, 1.0]));
+        let ns = Model::dense(&d * mass, &d * stiffness, None);
+        let r2 = undamped(&ns, None, Normalization::Max).unwrap();
+        assert!(!r2.symmetric);
+        for r in [&r, &r2] {
+            assert!((r.modes[0].eigenvalue - g * (2.0 - 2f64.sqrt())).abs() < 1e-10);
+            assert!((r.modes[1].eigenvalue - g * (2.0 + 2f64.sqrt())).abs() < 1e-10);
+        }
+        // same shapes up to scale: (1, √2) and (1, −√2)
+        for (m, sign) in r2.modes.iter().zip([1.0, -1.0]) {
+            let ratio = m.shape[1] / m.shape[0];
+            assert!((ratio - sign * 2f64.sqrt()).abs() < 1e-10, "{}", m.shape);
+        }
+    }
+
+    #[test]
+    fn free_free_chain_has_a_rigid_body_mode() {
+        let model = chain(&[1.0, 2.0, 3.0], &[0.0, 5.0, 7.0, 0.0], (false, false));
+        let r = undamped(&model, None, Normalization::Mass).unwrap();
+        assert!(r.modes[0].rigid && r.modes[0].omega == Some(0.0));
+        let s = &r.modes[0].shape;
+        assert!((s[0] - s[1]).abs() < 1e-12 && (s[1] - s[2]).abs() < 1e-12);
+        assert!((r.modes[0].modal_mass - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn negative_stiffness_gives_an_unstable_mode() {
+        let model = Model::dense(
+            DMatrix::identity(1, 1),
+            DMatrix::from_element(1, 1, -4.0),
+            None,
+        );
+        let r = undamped(&model, None, Normalization::Mass).unwrap();
+        assert_eq!(r.modes[0].omega, None);
+        assert_eq!(r.modes[0].growth_rate, Some(2.0));
+    }
+
+    #[test]
+    fn repeated_eigenvalues_give_an_orthonormal_basis_and_a_warning() {
+        // three equal masses on equal springs to the ground, uncoupled
+        let springs: Vec<Spring> = (0..3)
+            .map(|i| Spring {
+                i,
+                j: None,
+                stiffness: 2.0,
+                damping: 0.0,
+            })
+            .collect();
+        let model = assemble(&[1.0, 1.0, 1.0], &springs);
+        let r = undamped(&model, None, Normalization::Mass).unwrap();
+        assert!(
+            r.warnings.iter().any(|w| w.contains("repeated")),
+            "{:?}",
+            r.warnings
+        );
+        let phi =
+            DMatrix::from_columns(&r.modes.iter().map(|m| m.shape.clone()).collect::<Vec<_>>());
+        assert!((phi.transpose() * &model.mass * &phi - DMatrix::identity(3, 3)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn damped_modes_of_a_single_oscillator() {
+        // m = 1, k = 4, c = 0.4: λ = −ζωn ± iωd with ωn = 2, ζ = 0.1
+        let model = Model::dense(
+            DMatrix::identity(1, 1),
+            DMatrix::from_element(1, 1, 4.0),
+            Some(DMatrix::from_element(1, 1, 0.4)),
+        );
+        let mut w = Vec::new();
+        let d = damped(&model, &mut w).unwrap();
+        assert_eq!(d.len(), 1);
+        assert!((d[0].omega_n.unwrap() - 2.0).abs() < 1e-12);
+        assert!((d[0].zeta.unwrap() - 0.1).abs() < 1e-12);
+        assert!((d[0].omega_d.unwrap() - 2.0 * (0.99f64).sqrt()).abs() < 1e-12);
+        // overdamped: two real eigenvalues, no negative frequencies
+        let over = Model::dense(
+            DMatrix::identity(1, 1),
+            DMatrix::from_element(1, 1, 4.0),
+            Some(DMatrix::from_element(1, 1, 10.0)),
+        );
+        let d = damped(&over, &mut w).unwrap();
+        assert_eq!(d.len(), 2);
+        assert!(
+            d.iter()
+                .all(|m| !m.oscillatory && m.omega_n.is_none() && m.decay_rate > 0.0)
+        );
+        let prod: f64 = d.iter().map(|m| m.decay_rate).product();
+        assert!((prod - 4.0).abs() < 1e-10); // λ₁λ₂ = k/m
+    }
+}
