@@ -11,6 +11,8 @@ pub const DEFAULT_MAX_BODY_BYTES: usize = 16 * 1024 * 1024;
 pub const DEFAULT_MAX_SAMPLES: usize = 1_000_000;
 /// Default largest frequency grid.
 pub const DEFAULT_MAX_FREQUENCIES: usize = 1_000_000;
+/// Default largest model (degrees of freedom).
+pub const DEFAULT_MAX_DOFS: usize = 2000;
 /// Default compute deadline in seconds.
 pub const DEFAULT_DEADLINE_SECS: f64 = 10.0;
 /// Default number of computations that may wait for a worker.
@@ -66,6 +68,9 @@ pub struct ServeConfig {
     /// Largest frequency grid (points) a request may ask for.
     #[arg(long, env = "VIBRATION_MAX_FREQUENCIES", default_value_t = DEFAULT_MAX_FREQUENCIES)]
     pub max_frequencies: usize,
+    /// Largest model (degrees of freedom) a request may send.
+    #[arg(long, env = "VIBRATION_MAX_DOFS", default_value_t = DEFAULT_MAX_DOFS)]
+    pub max_dofs: usize,
     /// Seconds a computation may run before it is abandoned with 503.
     #[arg(long, env = "VIBRATION_DEADLINE_SECS", default_value_t = DEFAULT_DEADLINE_SECS)]
     pub deadline_secs: f64,

@@ -68,7 +68,23 @@ impl<'de> Deserialize<'de> for Count {
 pub struct Limits {
     pub max_samples: usize,
     pub max_frequencies: usize,
+    pub max_dofs: usize,
 }
+
+/// A signed value with |v| ≤ 1e12 (schema of list items).
+#[derive(Deserialize, ToSchema)]
+#[schema(minimum = -1e12, maximum = 1e12)]
+pub struct SignedValue(pub f64);
+
+/// A phase [rad] with |θ| ≤ 1e6 (schema of list items).
+#[derive(Deserialize, ToSchema)]
+#[schema(minimum = -1e6, maximum = 1e6)]
+pub struct PhaseValue(pub f64);
+
+/// A damping ratio in [0, 1000] (schema of list items).
+#[derive(Deserialize, ToSchema)]
+#[schema(minimum = 0, maximum = 1e3)]
+pub struct RatioValue(pub f64);
 
 /// A scalar frequency in a request: exactly one of `hz` or `rad_s`.
 #[derive(Debug, Clone, Copy, Deserialize)]

@@ -8,6 +8,7 @@ pub mod compute;
 pub mod finite;
 pub mod harmonic;
 pub mod json;
+pub mod mdof;
 pub mod metrics;
 pub mod problem;
 pub mod render;
@@ -56,6 +57,7 @@ impl AppState {
             limits: Limits {
                 max_samples: config.max_samples,
                 max_frequencies: config.max_frequencies,
+                max_dofs: config.max_dofs,
             },
             pool: ComputePool::new(
                 config.worker_count(),
@@ -105,6 +107,7 @@ problem details (application/problem+json)."
     components(schemas(problem::Problem, problem::FieldError)),
     tags(
         (name = "sdof", description = "Single degree of freedom (notes 5.1–5.5)"),
+        (name = "mdof", description = "Many degrees of freedom (notes 5.2.3, 5.6)"),
         (name = "service", description = "Health, metrics and documentation")
     )
 )]
@@ -117,12 +120,16 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(sdof::forced_response))
         .routes(routes!(sdof::sweep))
         .routes(routes!(harmonic::harmonic))
+        .routes(routes!(mdof::modal))
+        .routes(routes!(mdof::free_response))
+        .routes(routes!(mdof::forced_response))
+        .routes(routes!(mdof::sweep))
         .routes(routes!(service::health))
         .routes(routes!(service::metrics))
 }
 
 /// Paths whose answers can also be SVG or CSV (and so 406).
-const NEGOTIATED: &[&str] = &["/v1/sdof/sweep"];
+const NEGOTIATED: &[&str] = &["/v1/sdof/sweep", "/v1/mdof/sweep"];
 
 fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response> {
     let content = oa::ContentBuilder::new()

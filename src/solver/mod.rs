@@ -5,6 +5,7 @@
 //! (`shared/theory/vibrations-chapter5.txt`, with `ERRATA.md`) it comes from.
 
 pub mod deadline;
+pub mod design;
 pub mod error;
 pub mod grid;
 pub mod harmonic;
@@ -46,4 +47,10 @@ pub fn all_finite(quantity: &'static str, values: &[f64]) -> SolverResult<()> {
     } else {
         Err(SolverError::Overflow { quantity })
     }
+}
+
+/// The power p of ω for a swept quantity (displacement 0, velocity 1,
+/// acceleration 2).
+pub fn sweep_quantity_power(q: sdof::sweep::Quantity) -> i32 {
+    q.power()
 }

@@ -108,7 +108,7 @@ impl Poly {
 pub fn bisect(f: impl Fn(f64) -> f64, a: f64, b: f64) -> Option<f64> {
     let (mut lo, mut hi) = (a, b);
     let (flo, fhi) = (f(lo), f(hi));
-    if flo == 0.0 || fhi == 0.0 || flo.signum() == fhi.signum() {
+    if flo.is_nan() || fhi.is_nan() || flo == 0.0 || fhi == 0.0 || flo.signum() == fhi.signum() {
         return None;
     }
     let lo_negative = flo < 0.0;

@@ -331,16 +331,23 @@ pub fn extrema(
             };
             for k in 1..omegas.len() {
                 let (a, b) = (omegas[k - 1].min(omegas[k]), omegas[k - 1].max(omegas[k]));
-                if poles.iter().any(|&w| w >= a && w <= b) {
-                    continue;
+                // split the interval at the poles, stepping just off each one
+                let mut knots = vec![a];
+                for &w in poles.iter().filter(|&&w| w >= a && w <= b) {
+                    knots.push(w * (1.0 - 1e-12));
+                    knots.push(w * (1.0 + 1e-12));
                 }
-                if let Some(w) = bisect(signed, a, b) {
-                    if w > lo && w < hi {
-                        anti.push(Extremum {
-                            output: o,
-                            omega: w,
-                            amplitude: amp(o, w),
-                        });
+                knots.push(b);
+                knots.retain(|&w| w >= a && w <= b);
+                knots.sort_by(f64::total_cmp);
+                for pair in knots.windows(2) {
+                    if poles.iter().any(|&w| w >= pair[0] && w <= pair[1]) {
+                        continue; // straddles a pole: the sign flips through infinity
+                    }
+                    if let Some(w) = bisect(signed, pair[0], pair[1]) {
+                        if w > lo && w < hi && !anti.iter().any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-12 * w) {
+                            anti.push(Extremum { output: o, omega: w, amplitude: amp(o, w) });
+                        }
                     }
                 }
             }

@@ -1,0 +1,554 @@
+//! `/v1/modal` and `/v1/mdof/*`: modes, free and forced response, sweeps
+//! (notes 5.2.3, 5.6).
+
+pub mod input;
+
+use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::Response;
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use self::input::{ForceInput, ModelDoc, ModelInput};
+use super::AppState;
+use super::common::{
+    Count, Frequency, FrequencyDoc, FrequencyGrid, FrequencyGridDoc, FrequencyOut, Limits, SignedValue, TimeGrid,
+    TimeGridDoc,
+};
+use super::json::ApiJson;
+use super::problem::ApiError;
+use super::render::{self, Curve, Figure, Marker, Panel, Table};
+use super::sdof::QuantityInput;
+use super::validate::Check;
+use crate::solver::linalg::C64;
+use crate::solver::mdof::modal::{self, Normalization};
+use crate::solver::mdof::{Model, forced, free, sweep};
+use crate::solver::sweep_quantity_power;
+use crate::solver::{Deadline, rad_s_to_hz};
+
+/// Maps solver parameter names to pointers of an MDOF request.
+fn mdof_pointer(param: &str) -> String {
+    match param {
+        "frequency" => "/frequency".into(),
+        "model" => "/model".into(),
+        other => format!("/model/{other}"),
+    }
+}
+
+fn solver_err(e: crate::solver::SolverError) -> ApiError {
+    ApiError::from_solver(e, mdof_pointer)
+}
+
+/// A complex vector `{re, im}`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ComplexVector {
+    pub re: Vec<f64>,
+    pub im: Vec<f64>,
+}
+
+impl ComplexVector {
+    fn of(v: &DVector<C64>) -> Self {
+        Self {
+            re: v.iter().map(|c| c.re).collect(),
+            im: v.iter().map(|c| c.im).collect(),
+        }
+    }
+}
+
+/// A complex number `{re, im}`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ComplexNumber {
+    pub re: f64,
+    pub im: f64,
+}
+
+fn checked_model(model: &ModelInput, check: &mut Check, limits: &Limits) -> Option<Model> {
+    model.check(check, "/model", limits.max_dofs)
+}
+
+// --------------------------------------------------------------------- modal
+
+/// Scaling of the mode shapes.
+#[derive(Debug, Clone, Copy, Default, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalizationInput {
+    /// φᵀMφ = 1 (the default).
+    #[default]
+    Mass,
+    /// Largest |component| = 1.
+    Max,
+    /// Euclidean norm 1.
+    Unit,
+}
+
+/// `POST /v1/modal` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModalRequest {
+    #[schema(value_type = ModelDoc)]
+    pub model: ModelInput,
+    /// Only the k lowest modes; default all.
+    #[schema(value_type = Option<usize>, minimum = 1, maximum = 2000)]
+    pub modes: Option<Count>,
+    /// Default `mass`.
+    pub normalization: Option<NormalizationInput>,
+}
+
+/// An undamped mode.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModeOut {
+    /// 1-based, ascending in ω².
+    pub index: usize,
+    /// ω (0 for a rigid-body mode); null when unstable.
+    pub natural_frequency: Option<FrequencyOut>,
+    /// 2π/ω [s]; null for rigid-body and unstable modes.
+    pub period_s: Option<f64>,
+    /// Eigenvalue λ = ω² [rad²/s²] of K φ = λ M φ (real part if complex).
+    pub eigenvalue: f64,
+    /// Mode shape, sign fixed so its first largest component is positive.
+    pub shape: Vec<f64>,
+    /// φᵀMφ [kg·(shape unit)²].
+    pub modal_mass: f64,
+    /// φᵀKφ [N/m·(shape unit)²].
+    pub modal_stiffness: f64,
+    /// λ < 0 or complex: the motion grows.
+    pub unstable: bool,
+    /// α of e^{αt} for an unstable mode [1/s].
+    pub growth_rate: Option<f64>,
+    /// A rigid-body mode (ω = 0).
+    pub rigid_body: bool,
+}
+
+/// A damped (complex) mode of the state form.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DampedModeOut {
+    /// 1-based, ascending in |λ|.
+    pub index: usize,
+    /// λ [1/s]: x ~ e^{λt}.
+    pub eigenvalue: ComplexNumber,
+    /// |λ|; null for a real (overdamped) eigenvalue.
+    pub natural_frequency: Option<FrequencyOut>,
+    /// Im λ; null for a real eigenvalue.
+    pub damped_natural_frequency: Option<FrequencyOut>,
+    /// −Re λ/|λ|; null for a real eigenvalue.
+    pub damping_ratio: Option<f64>,
+    /// −Re λ [1/s].
+    pub decay_rate: f64,
+    /// Whether λ is complex (the mode oscillates).
+    pub oscillatory: bool,
+    /// Displacement part of the eigenvector, largest component 1.
+    pub shape: ComplexVector,
+}
+
+/// Modal analysis.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModalResponse {
+    pub dof_count: usize,
+    /// `symmetric` (Cholesky-reduced, M-orthonormal) or `general`.
+    pub method: String,
+    pub modes: Vec<ModeOut>,
+    /// Present when the model has damping.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damped_modes: Option<Vec<DampedModeOut>>,
+    /// Repeated or defective eigenvalues, complex pairs, overdamped modes.
+    pub warnings: Vec<String>,
+}
+
+fn modal_of(req: ModalRequest, limits: &Limits) -> Result<ModalResponse, ApiError> {
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    if let (Some(k), Some(m)) = (req.modes, &model) {
+        if k.0 == 0 || k.0 > m.dofs() {
+            check.fail("/modes", format!("must be between 1 and the number of DOFs ({})", m.dofs()));
+        }
+    }
+    check.finish()?;
+    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let norm = match req.normalization.unwrap_or_default() {
+        NormalizationInput::Mass => Normalization::Mass,
+        NormalizationInput::Max => Normalization::Max,
+        NormalizationInput::Unit => Normalization::Unit,
+    };
+    let r = modal::undamped(&model, req.modes.map(|c| c.0), norm).map_err(solver_err)?;
+    let mut warnings = r.warnings;
+    let modes = r
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| ModeOut {
+            index: i + 1,
+            natural_frequency: m.omega.map(FrequencyOut::from_rad_s),
+            period_s: m.omega.filter(|&w| w > 0.0 && m.growth_rate.is_none()).map(|w| std::f64::consts::TAU / w),
+            eigenvalue: m.eigenvalue,
+            shape: m.shape.iter().copied().collect(),
+            modal_mass: m.modal_mass,
+            modal_stiffness: m.modal_stiffness,
+            unstable: m.growth_rate.is_some(),
+            growth_rate: m.growth_rate,
+            rigid_body: m.rigid,
+        })
+        .collect();
+    let damped_modes = match model.damping {
+        None => None,
+        Some(_) => {
+            let d = modal::damped(&model, &mut warnings).map_err(solver_err)?;
+            Some(
+                d.iter()
+                    .enumerate()
+                    .map(|(i, m)| DampedModeOut {
+                        index: i + 1,
+                        eigenvalue: ComplexNumber { re: m.eigenvalue.re, im: m.eigenvalue.im },
+                        natural_frequency: m.omega_n.map(FrequencyOut::from_rad_s),
+                        damped_natural_frequency: m.omega_d.map(FrequencyOut::from_rad_s),
+                        damping_ratio: m.zeta,
+                        decay_rate: m.decay_rate,
+                        oscillatory: m.oscillatory,
+                        shape: ComplexVector::of(&m.shape),
+                    })
+                    .collect(),
+            )
+        }
+    };
+    Ok(ModalResponse {
+        dof_count: model.dofs(),
+        method: if r.symmetric { "symmetric" } else { "general" }.into(),
+        modes,
+        damped_modes,
+        warnings,
+    })
+}
+
+/// Natural frequencies, mode shapes, and damped complex modes.
+#[utoipa::path(post, path = "/v1/modal", tag = "mdof",
+    request_body = ModalRequest,
+    responses((status = 200, description = "The modes", body = ModalResponse)))]
+pub async fn modal(State(app): State<AppState>, ApiJson(req): ApiJson<ModalRequest>) -> Result<axum::Json<ModalResponse>, ApiError> {
+    app.compute_json(move |limits, _| modal_of(req, limits)).await
+}
+
+// ------------------------------------------------------------- free response
+
+/// Initial displacements and velocities, one per DOF.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct InitialVectors {
+    /// x(0) [m]; default zeros.
+    #[schema(value_type = Option<Vec<SignedValue>>, max_items = 2000)]
+    pub displacement: Option<Vec<f64>>,
+    /// ẋ(0) [m/s]; default zeros.
+    #[schema(value_type = Option<Vec<SignedValue>>, max_items = 2000)]
+    pub velocity: Option<Vec<f64>>,
+}
+
+fn vector(check: &mut Check, p: &str, v: &Option<Vec<f64>>, n: usize) -> Vec<f64> {
+    match v {
+        None => vec![0.0; n],
+        Some(v) => {
+            if v.len() != n {
+                check.fail(p, format!("needs one value per DOF ({n}), got {}", v.len()));
+            }
+            for (i, &x) in v.iter().enumerate() {
+                check.signed(&format!("{p}/{i}"), x);
+            }
+            v.clone()
+        }
+    }
+}
+
+/// `POST /v1/mdof/free-response` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MdofFreeRequest {
+    #[schema(value_type = ModelDoc)]
+    pub model: ModelInput,
+    pub initial: InitialVectors,
+    #[schema(value_type = TimeGridDoc)]
+    pub time: TimeGrid,
+}
+
+/// Free response per DOF.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct MdofFreeResponse {
+    /// Instants [s].
+    pub time_s: Vec<f64>,
+    /// `displacement[dof][sample]` [m].
+    pub displacement: Vec<Vec<f64>>,
+    /// `velocity[dof][sample]` [m/s].
+    pub velocity: Vec<Vec<f64>>,
+    /// How it was computed.
+    pub method: String,
+}
+
+fn free_of(req: MdofFreeRequest, limits: &Limits, deadline: &Deadline) -> Result<MdofFreeResponse, ApiError> {
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    let times = req.time.expand(&mut check, "/time", limits);
+    let n = model.as_ref().map_or(0, Model::dofs);
+    let x0 = vector(&mut check, "/initial/displacement", &req.initial.displacement, n);
+    let v0 = vector(&mut check, "/initial/velocity", &req.initial.velocity, n);
+    if n.saturating_mul(times.len()) > limits.max_samples {
+        check.fail("/time", format!("DOFs × samples = {} exceeds the limit of {} values (--max-samples)", n * times.len(), limits.max_samples));
+    }
+    check.finish()?;
+    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let m = free::free_response(&model, &x0, &v0, &times, deadline).map_err(solver_err)?;
+    Ok(MdofFreeResponse {
+        time_s: times,
+        displacement: m.displacement,
+        velocity: m.velocity,
+        method: free::METHOD.into(),
+    })
+}
+
+/// Free vibration of a many-DOF model from initial conditions.
+#[utoipa::path(post, path = "/v1/mdof/free-response", tag = "mdof",
+    request_body = MdofFreeRequest,
+    responses((status = 200, description = "The motion on the time grid", body = MdofFreeResponse)))]
+pub async fn free_response(State(app): State<AppState>, ApiJson(req): ApiJson<MdofFreeRequest>) -> Result<axum::Json<MdofFreeResponse>, ApiError> {
+    app.compute_json(move |limits, deadline| free_of(req, limits, deadline)).await
+}
+
+// ----------------------------------------------------------- forced response
+
+/// `POST /v1/mdof/forced-response` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MdofForcedRequest {
+    #[schema(value_type = ModelDoc)]
+    pub model: ModelInput,
+    pub force: ForceInput,
+    #[schema(value_type = FrequencyDoc)]
+    pub frequency: Frequency,
+    /// With a time grid, the steady motion as series too.
+    #[schema(value_type = Option<TimeGridDoc>)]
+    pub time: Option<TimeGrid>,
+}
+
+/// Amplitude and phase of one DOF: x_j = X_j cos(ωt + φ_j).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DofResponse {
+    /// X_j [m].
+    pub amplitude: f64,
+    /// φ_j = atan2(Im, Re) ∈ (−π, π] [rad].
+    pub phase_rad: f64,
+}
+
+/// Steady state of M ẍ + C ẋ + K x = f cos(ωt + θ).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct MdofForcedResponse {
+    pub frequency: FrequencyOut,
+    pub dofs: Vec<DofResponse>,
+    /// Complex amplitudes X (x = Re(X e^{iωt})) [m].
+    pub displacement: ComplexVector,
+    /// Instants [s] (with `time`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_s: Option<Vec<f64>>,
+    /// `[dof][sample]` steady motion [m] (with `time`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub displacement_series: Option<Vec<Vec<f64>>>,
+}
+
+fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedResponse, ApiError> {
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    let n = model.as_ref().map_or(0, Model::dofs);
+    let f = req.force.check(&mut check, "/force", n);
+    let w = req.frequency.rad_s(&mut check, "/frequency", false);
+    let times = req.time.as_ref().map(|t| t.expand(&mut check, "/time", limits));
+    if let Some(t) = &times {
+        if n.saturating_mul(t.len()) > limits.max_samples {
+            check.fail("/time", format!("DOFs × samples exceeds the limit of {} values (--max-samples)", limits.max_samples));
+        }
+    }
+    check.finish()?;
+    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let x = forced::steady_state(&model, &f, w).map_err(solver_err)?;
+    let series = times.as_ref().map(|t| forced::series(&x, w, t));
+    Ok(MdofForcedResponse {
+        frequency: FrequencyOut::from_rad_s(w),
+        dofs: x.iter().map(|c| DofResponse { amplitude: c.norm(), phase_rad: c.arg() }).collect(),
+        displacement: ComplexVector::of(&x),
+        time_s: times,
+        displacement_series: series,
+    })
+}
+
+/// Steady-state response to harmonic forces at one frequency.
+#[utoipa::path(post, path = "/v1/mdof/forced-response", tag = "mdof",
+    request_body = MdofForcedRequest,
+    responses((status = 200, description = "Amplitudes and phases per DOF", body = MdofForcedResponse)))]
+pub async fn forced_response(State(app): State<AppState>, ApiJson(req): ApiJson<MdofForcedRequest>) -> Result<axum::Json<MdofForcedResponse>, ApiError> {
+    app.compute_json(move |limits, _| forced_of(req, limits)).await
+}
+
+// --------------------------------------------------------------------- sweep
+
+/// `POST /v1/mdof/sweep` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MdofSweepRequest {
+    #[schema(value_type = ModelDoc)]
+    pub model: ModelInput,
+    pub force: ForceInput,
+    #[schema(value_type = FrequencyGridDoc)]
+    pub frequencies: FrequencyGrid,
+    /// DOFs to report (0-based); default all.
+    #[schema(value_type = Option<Vec<usize>>, max_items = 2000)]
+    pub outputs: Option<Vec<Count>>,
+    /// Default `displacement`.
+    pub quantity: Option<QuantityInput>,
+}
+
+/// The swept response of one DOF.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DofSweep {
+    pub dof: usize,
+    /// Amplitude [m, m/s or m/s²]; null where the undamped system is singular.
+    pub amplitude: Vec<Option<f64>>,
+    /// Phase ∈ (−π, π] [rad]; null as above.
+    pub phase_rad: Vec<Option<f64>>,
+}
+
+/// A resonance or anti-resonance of one DOF.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Extremum {
+    pub dof: usize,
+    pub frequency: FrequencyOut,
+    /// Amplitude there; null at an undamped resonance (infinite).
+    pub amplitude: Option<f64>,
+}
+
+/// A many-DOF frequency sweep.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct MdofSweepResponse {
+    pub quantity: QuantityInput,
+    /// `modal superposition` or `state-space Hessenberg reduction`.
+    pub method: String,
+    /// The grid's angular frequencies [rad/s].
+    pub frequency_rad_s: Vec<f64>,
+    /// The grid's frequencies [Hz].
+    pub frequency_hz: Vec<f64>,
+    pub responses: Vec<DofSweep>,
+    /// Maxima of |X_j|, refined between grid points (exact natural
+    /// frequencies when undamped).
+    pub resonances: Vec<Extremum>,
+    /// Minima of |X_j| (exact zeros when undamped), refined likewise.
+    pub antiresonances: Vec<Extremum>,
+}
+
+fn sweep_of(req: MdofSweepRequest, limits: &Limits, deadline: &Deadline) -> Result<MdofSweepResponse, ApiError> {
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    let n = model.as_ref().map_or(0, Model::dofs);
+    let f = req.force.check(&mut check, "/force", n);
+    let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
+    let outputs: Vec<usize> = match &req.outputs {
+        None => (0..n).collect(),
+        Some(o) => {
+            for (i, d) in o.iter().enumerate() {
+                if d.0 >= n {
+                    check.fail(format!("/outputs/{i}"), format!("DOF {} is out of range: the model has {n} DOFs (0-based)", d.0));
+                }
+            }
+            if o.is_empty() {
+                check.fail("/outputs", "needs at least one DOF");
+            }
+            o.iter().map(|d| d.0).collect()
+        }
+    };
+    if outputs.len().saturating_mul(omegas.len()) > limits.max_frequencies.max(limits.max_samples) {
+        check.fail("/frequencies", "outputs × frequencies exceeds the limit (--max-frequencies)");
+    }
+    check.finish()?;
+    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let quantity = req.quantity.unwrap_or_default();
+    let p = sweep_quantity_power(quantity.into());
+    let eval = sweep::reduce(&model, &f, &outputs).map_err(solver_err)?;
+    let resp = sweep::evaluate(&eval, &omegas, outputs.len(), p, deadline).map_err(solver_err)?;
+    let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p);
+    let ext = |v: Vec<sweep::Extremum>| {
+        v.into_iter()
+            .map(|e| Extremum { dof: outputs[e.output], frequency: FrequencyOut::from_rad_s(e.omega), amplitude: e.amplitude })
+            .collect()
+    };
+    Ok(MdofSweepResponse {
+        quantity,
+        method: eval.method().name().into(),
+        frequency_hz: omegas.iter().map(|&w| rad_s_to_hz(w)).collect(),
+        frequency_rad_s: omegas,
+        responses: outputs
+            .iter()
+            .zip(&resp)
+            .map(|(&dof, series)| DofSweep {
+                dof,
+                amplitude: series.iter().map(|x| x.map(|c| c.norm())).collect(),
+                phase_rad: series.iter().map(|x| x.map(|c| c.arg())).collect(),
+            })
+            .collect(),
+        resonances: ext(res),
+        antiresonances: ext(anti),
+    })
+}
+
+fn sweep_table(s: &MdofSweepResponse) -> Table {
+    let mut cols = vec![
+        ("frequency_hz".to_owned(), s.frequency_hz.iter().map(|&x| Some(x)).collect()),
+        ("frequency_rad_s".to_owned(), s.frequency_rad_s.iter().map(|&x| Some(x)).collect()),
+    ];
+    for r in &s.responses {
+        cols.push((format!("amplitude_dof{}", r.dof), r.amplitude.clone()));
+        cols.push((format!("phase_rad_dof{}", r.dof), r.phase_rad.clone()));
+    }
+    Table::new(cols)
+}
+
+fn sweep_figure(s: &MdofSweepResponse) -> Figure {
+    let pts = |y: &[Option<f64>]| s.frequency_hz.iter().zip(y).filter_map(|(&x, y)| y.map(|y| (x, y))).collect();
+    let curves = |amp: bool| {
+        s.responses
+            .iter()
+            .map(|r| Curve { name: format!("DOF {}", r.dof), points: pts(if amp { &r.amplitude } else { &r.phase_rad }) })
+            .collect()
+    };
+    let markers = s
+        .resonances
+        .iter()
+        .filter_map(|e| e.amplitude.map(|a| Marker { label: format!("res {:.4} Hz", e.frequency.hz), x: e.frequency.hz, y: a }))
+        .chain(s.antiresonances.iter().filter_map(|e| {
+            e.amplitude.filter(|&a| a > 0.0).map(|a| Marker { label: format!("anti {:.4} Hz", e.frequency.hz), x: e.frequency.hz, y: a })
+        }))
+        .collect();
+    Figure {
+        title: format!("MDOF sweep ({})", s.method),
+        x_label: "Frequency [Hz]".into(),
+        log_x: render::wants_log(s.frequency_hz.iter().copied()),
+        panels: vec![
+            Panel {
+                y_label: "Amplitude".into(),
+                curves: curves(true),
+                markers,
+                log_y: render::wants_log(s.responses.iter().flat_map(|r| r.amplitude.iter().flatten().copied())),
+            },
+            Panel { y_label: "Phase [rad]".into(), curves: curves(false), markers: Vec::new(), log_y: false },
+        ],
+    }
+}
+
+/// Steady-state response over a frequency grid, with resonances and
+/// anti-resonances; JSON, or `Accept: image/svg+xml` / `text/csv`.
+#[utoipa::path(post, path = "/v1/mdof/sweep", tag = "mdof",
+    request_body = MdofSweepRequest,
+    responses((status = 200, description = "The swept responses",
+        content(
+            (MdofSweepResponse = "application/json"),
+            (String = "image/svg+xml"),
+            (String = "text/csv")))))]
+pub async fn sweep(State(app): State<AppState>, headers: HeaderMap, ApiJson(req): ApiJson<MdofSweepRequest>) -> Result<Response, ApiError> {
+    let format = render::negotiate(&headers)?;
+    app.compute(move |limits, deadline| {
+        let s = sweep_of(req, limits, deadline)?;
+        render::respond(format, s, sweep_table, sweep_figure)
+    })
+    .await
+}

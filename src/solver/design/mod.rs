@@ -1,0 +1,3 @@
+//! Design calculations.
+
+pub mod absorber;
