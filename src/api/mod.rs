@@ -5,6 +5,7 @@
 
 pub mod common;
 pub mod compute;
+pub mod design;
 pub mod finite;
 pub mod harmonic;
 pub mod json;
@@ -108,6 +109,7 @@ problem details (application/problem+json)."
     tags(
         (name = "sdof", description = "Single degree of freedom (notes 5.1–5.5)"),
         (name = "mdof", description = "Many degrees of freedom (notes 5.2.3, 5.6)"),
+        (name = "design", description = "Absorber design (notes 5.6.4)"),
         (name = "service", description = "Health, metrics and documentation")
     )
 )]
@@ -124,6 +126,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(mdof::free_response))
         .routes(routes!(mdof::forced_response))
         .routes(routes!(mdof::sweep))
+        .routes(routes!(design::absorber))
         .routes(routes!(service::health))
         .routes(routes!(service::metrics))
 }

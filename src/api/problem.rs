@@ -155,7 +155,7 @@ impl ApiError {
                 ),
             ),
             SolverError::Singular { what } => {
-                Self::field(pointer_of("model"), format!("{what} is singular"))
+                Self::field(pointer_of(what), format!("{what} is singular"))
             }
             SolverError::DeadlineExceeded => Self::deadline(),
         }

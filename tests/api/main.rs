@@ -3,8 +3,10 @@
 
 mod helpers;
 
+mod design;
 mod errors;
 mod harmonic;
+mod mdof;
 mod openapi;
 mod process;
 mod sdof_forced;

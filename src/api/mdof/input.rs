@@ -129,16 +129,31 @@ pub enum ModelDoc {
 
 fn matrix(check: &mut Check, p: &str, rows: &[Vec<f64>], n: usize) -> Option<DMatrix<f64>> {
     if rows.len() != n {
-        check.fail(p, format!("must have {n} rows (one per DOF), got {}", rows.len()));
+        check.fail(
+            p,
+            format!("must have {n} rows (one per DOF), got {}", rows.len()),
+        );
         return None;
     }
     for (i, row) in rows.iter().enumerate() {
         if row.len() != n {
-            check.fail(format!("{p}/{i}"), format!("must have {n} entries (the matrix is {n}×{n}), got {}", row.len()));
+            check.fail(
+                format!("{p}/{i}"),
+                format!(
+                    "must have {n} entries (the matrix is {n}×{n}), got {}",
+                    row.len()
+                ),
+            );
             return None;
         }
-        if let Some(j) = row.iter().position(|v| !(v.is_finite() && v.abs() <= MAX_MAGNITUDE)) {
-            check.fail(format!("{p}/{i}/{j}"), "must be a finite number with |value| ≤ 1e12");
+        if let Some(j) = row
+            .iter()
+            .position(|v| !(v.is_finite() && v.abs() <= MAX_MAGNITUDE))
+        {
+            check.fail(
+                format!("{p}/{i}/{j}"),
+                "must be a finite number with |value| ≤ 1e12",
+            );
             return None;
         }
     }
@@ -156,7 +171,10 @@ impl ModelInput {
                 return None;
             }
             (false, false) => {
-                check.fail(format!("{p}/mass"), "required: give mass and stiffness matrices, or masses and springs");
+                check.fail(
+                    format!("{p}/mass"),
+                    "required: give mass and stiffness matrices, or masses and springs",
+                );
                 return None;
             }
             (true, false) => self.dense(check, p, max_dofs)?,
@@ -173,7 +191,10 @@ impl ModelInput {
                 ModalDamping::All(z) => vec![*z],
                 ModalDamping::PerMode(z) => {
                     if z.len() != n {
-                        check.fail(format!("{p}/modal_damping"), format!("needs one ratio per mode ({n}), got {}", z.len()));
+                        check.fail(
+                            format!("{p}/modal_damping"),
+                            format!("needs one ratio per mode ({n}), got {}", z.len()),
+                        );
                     }
                     z.clone()
                 }
@@ -196,18 +217,28 @@ impl ModelInput {
 
     fn dense(&self, check: &mut Check, p: &str, max_dofs: usize) -> Option<Model> {
         let (Some(m), Some(k)) = (&self.mass, &self.stiffness) else {
-            let missing = if self.mass.is_none() { "mass" } else { "stiffness" };
+            let missing = if self.mass.is_none() {
+                "mass"
+            } else {
+                "stiffness"
+            };
             check.fail(format!("{p}/{missing}"), "required with dense matrices");
             return None;
         };
         let n = m.len();
         if n == 0 || n > max_dofs {
-            check.fail(format!("{p}/mass"), format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"));
+            check.fail(
+                format!("{p}/mass"),
+                format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"),
+            );
             return None;
         }
         let mass = matrix(check, &format!("{p}/mass"), m, n);
         let stiffness = matrix(check, &format!("{p}/stiffness"), k, n);
-        let damping = self.damping.as_ref().map(|c| matrix(check, &format!("{p}/damping"), c, n));
+        let damping = self
+            .damping
+            .as_ref()
+            .map(|c| matrix(check, &format!("{p}/damping"), c, n));
         let (mass, stiffness) = (mass?, stiffness?);
         let damping = match damping {
             Some(None) => return None,
@@ -215,7 +246,10 @@ impl ModelInput {
             None => None,
         };
         if let Some(i) = (0..n).find(|&i| mass.row(i).iter().all(|&v| v == 0.0)) {
-            check.fail(format!("{p}/mass/{i}"), "a row of zeros makes the mass matrix singular");
+            check.fail(
+                format!("{p}/mass/{i}"),
+                "a row of zeros makes the mass matrix singular",
+            );
             return None;
         }
         Some(Model::dense(mass, stiffness, damping))
@@ -228,7 +262,10 @@ impl ModelInput {
         };
         let n = masses.len();
         if n == 0 || n > max_dofs {
-            check.fail(format!("{p}/masses"), format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"));
+            check.fail(
+                format!("{p}/masses"),
+                format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"),
+            );
             return None;
         }
         for (i, &m) in masses.iter().enumerate() {
@@ -242,14 +279,33 @@ impl ModelInput {
             let idx: Vec<usize> = sp.dofs.iter().map(|d| d.0).collect();
             for (t, &i) in idx.iter().enumerate() {
                 if i >= n {
-                    check.fail(format!("{sp_p}/dofs/{t}"), format!("DOF {i} is out of range: the model has {n} DOFs (0-based)"));
+                    check.fail(
+                        format!("{sp_p}/dofs/{t}"),
+                        format!("DOF {i} is out of range: the model has {n} DOFs (0-based)"),
+                    );
                 }
             }
             match idx.as_slice() {
-                [i] => springs.push(Spring { i: *i, j: None, stiffness: k, damping: c }),
-                [i, j] if i != j => springs.push(Spring { i: *i, j: Some(*j), stiffness: k, damping: c }),
-                [_, _] => check.fail(format!("{sp_p}/dofs"), "a spring joins two different DOFs (use one index for the ground)"),
-                _ => check.fail(format!("{sp_p}/dofs"), "one index (to the ground) or two (between DOFs)"),
+                [i] => springs.push(Spring {
+                    i: *i,
+                    j: None,
+                    stiffness: k,
+                    damping: c,
+                }),
+                [i, j] if i != j => springs.push(Spring {
+                    i: *i,
+                    j: Some(*j),
+                    stiffness: k,
+                    damping: c,
+                }),
+                [_, _] => check.fail(
+                    format!("{sp_p}/dofs"),
+                    "a spring joins two different DOFs (use one index for the ground)",
+                ),
+                _ => check.fail(
+                    format!("{sp_p}/dofs"),
+                    "one index (to the ground) or two (between DOFs)",
+                ),
             }
         }
         check.is_ok().then(|| assemble(masses, &springs))
@@ -272,14 +328,26 @@ impl ForceInput {
     /// The complex force F_j = f_j e^{iθ_j}, checked against `n` DOFs.
     pub fn check(&self, check: &mut Check, p: &str, n: usize) -> DVector<C64> {
         if self.amplitude.len() != n {
-            check.fail(format!("{p}/amplitude"), format!("needs one amplitude per DOF ({n}), got {}", self.amplitude.len()));
+            check.fail(
+                format!("{p}/amplitude"),
+                format!(
+                    "needs one amplitude per DOF ({n}), got {}",
+                    self.amplitude.len()
+                ),
+            );
         }
         for (i, &f) in self.amplitude.iter().enumerate() {
             check.signed(&format!("{p}/amplitude/{i}"), f);
         }
-        let phase = self.phase_rad.clone().unwrap_or_else(|| vec![0.0; self.amplitude.len()]);
+        let phase = self
+            .phase_rad
+            .clone()
+            .unwrap_or_else(|| vec![0.0; self.amplitude.len()]);
         if phase.len() != self.amplitude.len() {
-            check.fail(format!("{p}/phase_rad"), format!("needs one phase per DOF ({n}), got {}", phase.len()));
+            check.fail(
+                format!("{p}/phase_rad"),
+                format!("needs one phase per DOF ({n}), got {}", phase.len()),
+            );
         }
         for (i, &t) in phase.iter().enumerate() {
             check.range(&format!("{p}/phase_rad/{i}"), t, -1e6, 1e6);

@@ -13,8 +13,8 @@ use utoipa::ToSchema;
 use self::input::{ForceInput, ModelDoc, ModelInput};
 use super::AppState;
 use super::common::{
-    Count, Frequency, FrequencyDoc, FrequencyGrid, FrequencyGridDoc, FrequencyOut, Limits, SignedValue, TimeGrid,
-    TimeGridDoc,
+    Count, Frequency, FrequencyDoc, FrequencyGrid, FrequencyGridDoc, FrequencyOut, Limits,
+    SignedValue, TimeGrid, TimeGridDoc,
 };
 use super::json::ApiJson;
 use super::problem::ApiError;
@@ -30,8 +30,9 @@ use crate::solver::{Deadline, rad_s_to_hz};
 /// Maps solver parameter names to pointers of an MDOF request.
 fn mdof_pointer(param: &str) -> String {
     match param {
-        "frequency" => "/frequency".into(),
-        "model" => "/model".into(),
+        "frequency" | "the dynamic stiffness" => "/frequency".into(),
+        "the mass matrix" => "/model/mass".into(),
+        "model" | "the matrix" => "/model".into(),
         other => format!("/model/{other}"),
     }
 }
@@ -160,7 +161,10 @@ fn modal_of(req: ModalRequest, limits: &Limits) -> Result<ModalResponse, ApiErro
     let model = checked_model(&req.model, &mut check, limits);
     if let (Some(k), Some(m)) = (req.modes, &model) {
         if k.0 == 0 || k.0 > m.dofs() {
-            check.fail("/modes", format!("must be between 1 and the number of DOFs ({})", m.dofs()));
+            check.fail(
+                "/modes",
+                format!("must be between 1 and the number of DOFs ({})", m.dofs()),
+            );
         }
     }
     check.finish()?;
@@ -179,7 +183,10 @@ fn modal_of(req: ModalRequest, limits: &Limits) -> Result<ModalResponse, ApiErro
         .map(|(i, m)| ModeOut {
             index: i + 1,
             natural_frequency: m.omega.map(FrequencyOut::from_rad_s),
-            period_s: m.omega.filter(|&w| w > 0.0 && m.growth_rate.is_none()).map(|w| std::f64::consts::TAU / w),
+            period_s: m
+                .omega
+                .filter(|&w| w > 0.0 && m.growth_rate.is_none())
+                .map(|w| std::f64::consts::TAU / w),
             eigenvalue: m.eigenvalue,
             shape: m.shape.iter().copied().collect(),
             modal_mass: m.modal_mass,
@@ -198,7 +205,10 @@ fn modal_of(req: ModalRequest, limits: &Limits) -> Result<ModalResponse, ApiErro
                     .enumerate()
                     .map(|(i, m)| DampedModeOut {
                         index: i + 1,
-                        eigenvalue: ComplexNumber { re: m.eigenvalue.re, im: m.eigenvalue.im },
+                        eigenvalue: ComplexNumber {
+                            re: m.eigenvalue.re,
+                            im: m.eigenvalue.im,
+                        },
                         natural_frequency: m.omega_n.map(FrequencyOut::from_rad_s),
                         damped_natural_frequency: m.omega_d.map(FrequencyOut::from_rad_s),
                         damping_ratio: m.zeta,
@@ -223,8 +233,12 @@ fn modal_of(req: ModalRequest, limits: &Limits) -> Result<ModalResponse, ApiErro
 #[utoipa::path(post, path = "/v1/modal", tag = "mdof",
     request_body = ModalRequest,
     responses((status = 200, description = "The modes", body = ModalResponse)))]
-pub async fn modal(State(app): State<AppState>, ApiJson(req): ApiJson<ModalRequest>) -> Result<axum::Json<ModalResponse>, ApiError> {
-    app.compute_json(move |limits, _| modal_of(req, limits)).await
+pub async fn modal(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<ModalRequest>,
+) -> Result<axum::Json<ModalResponse>, ApiError> {
+    app.compute_json(move |limits, _| modal_of(req, limits))
+        .await
 }
 
 // ------------------------------------------------------------- free response
@@ -280,15 +294,31 @@ pub struct MdofFreeResponse {
     pub method: String,
 }
 
-fn free_of(req: MdofFreeRequest, limits: &Limits, deadline: &Deadline) -> Result<MdofFreeResponse, ApiError> {
+fn free_of(
+    req: MdofFreeRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<MdofFreeResponse, ApiError> {
     let mut check = Check::new();
     let model = checked_model(&req.model, &mut check, limits);
     let times = req.time.expand(&mut check, "/time", limits);
     let n = model.as_ref().map_or(0, Model::dofs);
-    let x0 = vector(&mut check, "/initial/displacement", &req.initial.displacement, n);
+    let x0 = vector(
+        &mut check,
+        "/initial/displacement",
+        &req.initial.displacement,
+        n,
+    );
     let v0 = vector(&mut check, "/initial/velocity", &req.initial.velocity, n);
     if n.saturating_mul(times.len()) > limits.max_samples {
-        check.fail("/time", format!("DOFs × samples = {} exceeds the limit of {} values (--max-samples)", n * times.len(), limits.max_samples));
+        check.fail(
+            "/time",
+            format!(
+                "DOFs × samples = {} exceeds the limit of {} values (--max-samples)",
+                n * times.len(),
+                limits.max_samples
+            ),
+        );
     }
     check.finish()?;
     let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
@@ -305,8 +335,12 @@ fn free_of(req: MdofFreeRequest, limits: &Limits, deadline: &Deadline) -> Result
 #[utoipa::path(post, path = "/v1/mdof/free-response", tag = "mdof",
     request_body = MdofFreeRequest,
     responses((status = 200, description = "The motion on the time grid", body = MdofFreeResponse)))]
-pub async fn free_response(State(app): State<AppState>, ApiJson(req): ApiJson<MdofFreeRequest>) -> Result<axum::Json<MdofFreeResponse>, ApiError> {
-    app.compute_json(move |limits, deadline| free_of(req, limits, deadline)).await
+pub async fn free_response(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<MdofFreeRequest>,
+) -> Result<axum::Json<MdofFreeResponse>, ApiError> {
+    app.compute_json(move |limits, deadline| free_of(req, limits, deadline))
+        .await
 }
 
 // ----------------------------------------------------------- forced response
@@ -355,10 +389,19 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
     let n = model.as_ref().map_or(0, Model::dofs);
     let f = req.force.check(&mut check, "/force", n);
     let w = req.frequency.rad_s(&mut check, "/frequency", false);
-    let times = req.time.as_ref().map(|t| t.expand(&mut check, "/time", limits));
+    let times = req
+        .time
+        .as_ref()
+        .map(|t| t.expand(&mut check, "/time", limits));
     if let Some(t) = &times {
         if n.saturating_mul(t.len()) > limits.max_samples {
-            check.fail("/time", format!("DOFs × samples exceeds the limit of {} values (--max-samples)", limits.max_samples));
+            check.fail(
+                "/time",
+                format!(
+                    "DOFs × samples exceeds the limit of {} values (--max-samples)",
+                    limits.max_samples
+                ),
+            );
         }
     }
     check.finish()?;
@@ -367,7 +410,13 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
     let series = times.as_ref().map(|t| forced::series(&x, w, t));
     Ok(MdofForcedResponse {
         frequency: FrequencyOut::from_rad_s(w),
-        dofs: x.iter().map(|c| DofResponse { amplitude: c.norm(), phase_rad: c.arg() }).collect(),
+        dofs: x
+            .iter()
+            .map(|c| DofResponse {
+                amplitude: c.norm(),
+                phase_rad: c.arg(),
+            })
+            .collect(),
         displacement: ComplexVector::of(&x),
         time_s: times,
         displacement_series: series,
@@ -378,8 +427,12 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
 #[utoipa::path(post, path = "/v1/mdof/forced-response", tag = "mdof",
     request_body = MdofForcedRequest,
     responses((status = 200, description = "Amplitudes and phases per DOF", body = MdofForcedResponse)))]
-pub async fn forced_response(State(app): State<AppState>, ApiJson(req): ApiJson<MdofForcedRequest>) -> Result<axum::Json<MdofForcedResponse>, ApiError> {
-    app.compute_json(move |limits, _| forced_of(req, limits)).await
+pub async fn forced_response(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<MdofForcedRequest>,
+) -> Result<axum::Json<MdofForcedResponse>, ApiError> {
+    app.compute_json(move |limits, _| forced_of(req, limits))
+        .await
 }
 
 // --------------------------------------------------------------------- sweep
@@ -437,7 +490,11 @@ pub struct MdofSweepResponse {
     pub antiresonances: Vec<Extremum>,
 }
 
-fn sweep_of(req: MdofSweepRequest, limits: &Limits, deadline: &Deadline) -> Result<MdofSweepResponse, ApiError> {
+fn sweep_of(
+    req: MdofSweepRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<MdofSweepResponse, ApiError> {
     let mut check = Check::new();
     let model = checked_model(&req.model, &mut check, limits);
     let n = model.as_ref().map_or(0, Model::dofs);
@@ -448,7 +505,13 @@ fn sweep_of(req: MdofSweepRequest, limits: &Limits, deadline: &Deadline) -> Resu
         Some(o) => {
             for (i, d) in o.iter().enumerate() {
                 if d.0 >= n {
-                    check.fail(format!("/outputs/{i}"), format!("DOF {} is out of range: the model has {n} DOFs (0-based)", d.0));
+                    check.fail(
+                        format!("/outputs/{i}"),
+                        format!(
+                            "DOF {} is out of range: the model has {n} DOFs (0-based)",
+                            d.0
+                        ),
+                    );
                 }
             }
             if o.is_empty() {
@@ -458,7 +521,10 @@ fn sweep_of(req: MdofSweepRequest, limits: &Limits, deadline: &Deadline) -> Resu
         }
     };
     if outputs.len().saturating_mul(omegas.len()) > limits.max_frequencies.max(limits.max_samples) {
-        check.fail("/frequencies", "outputs × frequencies exceeds the limit (--max-frequencies)");
+        check.fail(
+            "/frequencies",
+            "outputs × frequencies exceeds the limit (--max-frequencies)",
+        );
     }
     check.finish()?;
     let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
@@ -469,7 +535,11 @@ fn sweep_of(req: MdofSweepRequest, limits: &Limits, deadline: &Deadline) -> Resu
     let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p);
     let ext = |v: Vec<sweep::Extremum>| {
         v.into_iter()
-            .map(|e| Extremum { dof: outputs[e.output], frequency: FrequencyOut::from_rad_s(e.omega), amplitude: e.amplitude })
+            .map(|e| Extremum {
+                dof: outputs[e.output],
+                frequency: FrequencyOut::from_rad_s(e.omega),
+                amplitude: e.amplitude,
+            })
             .collect()
     };
     Ok(MdofSweepResponse {
@@ -493,8 +563,14 @@ fn sweep_of(req: MdofSweepRequest, limits: &Limits, deadline: &Deadline) -> Resu
 
 fn sweep_table(s: &MdofSweepResponse) -> Table {
     let mut cols = vec![
-        ("frequency_hz".to_owned(), s.frequency_hz.iter().map(|&x| Some(x)).collect()),
-        ("frequency_rad_s".to_owned(), s.frequency_rad_s.iter().map(|&x| Some(x)).collect()),
+        (
+            "frequency_hz".to_owned(),
+            s.frequency_hz.iter().map(|&x| Some(x)).collect(),
+        ),
+        (
+            "frequency_rad_s".to_owned(),
+            s.frequency_rad_s.iter().map(|&x| Some(x)).collect(),
+        ),
     ];
     for r in &s.responses {
         cols.push((format!("amplitude_dof{}", r.dof), r.amplitude.clone()));
@@ -504,19 +580,38 @@ fn sweep_table(s: &MdofSweepResponse) -> Table {
 }
 
 fn sweep_figure(s: &MdofSweepResponse) -> Figure {
-    let pts = |y: &[Option<f64>]| s.frequency_hz.iter().zip(y).filter_map(|(&x, y)| y.map(|y| (x, y))).collect();
+    let pts = |y: &[Option<f64>]| {
+        s.frequency_hz
+            .iter()
+            .zip(y)
+            .filter_map(|(&x, y)| y.map(|y| (x, y)))
+            .collect()
+    };
     let curves = |amp: bool| {
         s.responses
             .iter()
-            .map(|r| Curve { name: format!("DOF {}", r.dof), points: pts(if amp { &r.amplitude } else { &r.phase_rad }) })
+            .map(|r| Curve {
+                name: format!("DOF {}", r.dof),
+                points: pts(if amp { &r.amplitude } else { &r.phase_rad }),
+            })
             .collect()
     };
     let markers = s
         .resonances
         .iter()
-        .filter_map(|e| e.amplitude.map(|a| Marker { label: format!("res {:.4} Hz", e.frequency.hz), x: e.frequency.hz, y: a }))
+        .filter_map(|e| {
+            e.amplitude.map(|a| Marker {
+                label: format!("res {:.4} Hz", e.frequency.hz),
+                x: e.frequency.hz,
+                y: a,
+            })
+        })
         .chain(s.antiresonances.iter().filter_map(|e| {
-            e.amplitude.filter(|&a| a > 0.0).map(|a| Marker { label: format!("anti {:.4} Hz", e.frequency.hz), x: e.frequency.hz, y: a })
+            e.amplitude.filter(|&a| a > 0.0).map(|a| Marker {
+                label: format!("anti {:.4} Hz", e.frequency.hz),
+                x: e.frequency.hz,
+                y: a,
+            })
         }))
         .collect();
     Figure {
@@ -528,9 +623,18 @@ fn sweep_figure(s: &MdofSweepResponse) -> Figure {
                 y_label: "Amplitude".into(),
                 curves: curves(true),
                 markers,
-                log_y: render::wants_log(s.responses.iter().flat_map(|r| r.amplitude.iter().flatten().copied())),
+                log_y: render::wants_log(
+                    s.responses
+                        .iter()
+                        .flat_map(|r| r.amplitude.iter().flatten().copied()),
+                ),
             },
-            Panel { y_label: "Phase [rad]".into(), curves: curves(false), markers: Vec::new(), log_y: false },
+            Panel {
+                y_label: "Phase [rad]".into(),
+                curves: curves(false),
+                markers: Vec::new(),
+                log_y: false,
+            },
         ],
     }
 }
@@ -544,7 +648,11 @@ fn sweep_figure(s: &MdofSweepResponse) -> Figure {
             (MdofSweepResponse = "application/json"),
             (String = "image/svg+xml"),
             (String = "text/csv")))))]
-pub async fn sweep(State(app): State<AppState>, headers: HeaderMap, ApiJson(req): ApiJson<MdofSweepRequest>) -> Result<Response, ApiError> {
+pub async fn sweep(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    ApiJson(req): ApiJson<MdofSweepRequest>,
+) -> Result<Response, ApiError> {
     let format = render::negotiate(&headers)?;
     app.compute(move |limits, deadline| {
         let s = sweep_of(req, limits, deadline)?;

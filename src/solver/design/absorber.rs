@@ -41,15 +41,28 @@ pub fn combined(primary: Oscillator, absorber: Oscillator) -> Model {
     assemble(
         &[primary.mass, absorber.mass],
         &[
-            Spring { i: 0, j: None, stiffness: primary.stiffness, damping: primary.damping },
-            Spring { i: 0, j: Some(1), stiffness: absorber.stiffness, damping: absorber.damping },
+            Spring {
+                i: 0,
+                j: None,
+                stiffness: primary.stiffness,
+                damping: primary.damping,
+            },
+            Spring {
+                i: 0,
+                j: Some(1),
+                stiffness: absorber.stiffness,
+                damping: absorber.damping,
+            },
         ],
     )
 }
 
 /// |X₁| k₁ / F of the primary alone at ω: 1/|1 − r² + 2iζr| (5.4.3).
 pub fn primary_ratio(primary: Oscillator, omega: f64) -> f64 {
-    let d = C64::new(primary.stiffness - omega * omega * primary.mass, omega * primary.damping);
+    let d = C64::new(
+        primary.stiffness - omega * omega * primary.mass,
+        omega * primary.damping,
+    );
     primary.stiffness / d.norm()
 }
 
@@ -57,9 +70,15 @@ pub fn primary_ratio(primary: Oscillator, omega: f64) -> f64 {
 /// dynamic stiffness: X₁ = F (k₂ − ω²m₂ + iωc₂) / det D(ω).
 pub fn combined_ratio(primary: Oscillator, absorber: Oscillator, omega: f64) -> f64 {
     let w2 = omega * omega;
-    let a = C64::new(absorber.stiffness - w2 * absorber.mass, omega * absorber.damping);
+    let a = C64::new(
+        absorber.stiffness - w2 * absorber.mass,
+        omega * absorber.damping,
+    );
     let k2 = C64::new(absorber.stiffness, omega * absorber.damping);
-    let d11 = C64::new(primary.stiffness - w2 * primary.mass, omega * primary.damping) + k2;
+    let d11 = C64::new(
+        primary.stiffness - w2 * primary.mass,
+        omega * primary.damping,
+    ) + k2;
     let det = d11 * a - k2 * k2;
     primary.stiffness * (a / det).norm()
 }
@@ -71,12 +90,21 @@ mod tests {
 
     #[test]
     fn antiresonance_absorber_stops_the_primary() {
-        let primary = Oscillator { mass: 10.0, stiffness: 1000.0, damping: 5.0 };
+        let primary = Oscillator {
+            mass: 10.0,
+            stiffness: 1000.0,
+            damping: 5.0,
+        };
         let w = 9.0;
         let ab = antiresonance(1.0, w);
         assert!(combined_ratio(primary, ab, w) < 1e-12);
         // against the assembled 2-DOF model
-        let x = steady_state(&combined(primary, ab), &complex_force(&[1.0, 0.0], &[0.0, 0.0]), w).unwrap();
+        let x = steady_state(
+            &combined(primary, ab),
+            &complex_force(&[1.0, 0.0], &[0.0, 0.0]),
+            w,
+        )
+        .unwrap();
         assert!(x[0].norm() < 1e-14);
         assert!((x[1].norm() - 1.0 / ab.stiffness).abs() < 1e-12); // the absorber spring carries F
     }
@@ -87,7 +115,11 @@ mod tests {
         // points P, Q whatever c₂; the tuning f = 1/(1 + μ) makes both
         // √(1 + 2/μ) high. They are the roots in r² of
         // r⁴ − 2r²(1 + f² + μf²)/(2 + μ) + 2f²/(2 + μ) = 0.
-        let primary = Oscillator { mass: 1.0, stiffness: 1.0, damping: 0.0 };
+        let primary = Oscillator {
+            mass: 1.0,
+            stiffness: 1.0,
+            damping: 0.0,
+        };
         let mu: f64 = 0.1;
         let opt = den_hartog(1.0, mu, 1.0);
         let f = 1.0 / (1.0 + mu);
@@ -99,15 +131,25 @@ mod tests {
             for c2 in [0.0, 0.01, opt.damping, 1.0, 1e3] {
                 let ab = Oscillator { damping: c2, ..opt };
                 let h = combined_ratio(primary, ab, r2.sqrt());
-                assert!((h / height - 1.0).abs() < 1e-9, "r²={r2} c₂={c2}: {h} vs {height}");
+                assert!(
+                    (h / height - 1.0).abs() < 1e-9,
+                    "r²={r2} c₂={c2}: {h} vs {height}"
+                );
             }
         }
         // with ζ_opt the peaks sit at (about) that height
-        let peak = (1..20000).map(|i| combined_ratio(primary, opt, i as f64 * 1e-4)).fold(0.0, f64::max);
+        let peak = (1..20000)
+            .map(|i| combined_ratio(primary, opt, i as f64 * 1e-4))
+            .fold(0.0, f64::max);
         assert!((peak / height - 1.0).abs() < 0.03, "{peak} vs {height}");
         // and the 2-DOF model agrees with the closed form
         let w = 0.93;
-        let x = steady_state(&combined(primary, opt), &complex_force(&[1.0, 0.0], &[0.0, 0.0]), w).unwrap();
+        let x = steady_state(
+            &combined(primary, opt),
+            &complex_force(&[1.0, 0.0], &[0.0, 0.0]),
+            w,
+        )
+        .unwrap();
         assert!((x[0].norm() - combined_ratio(primary, opt, w)).abs() < 1e-12);
     }
 }

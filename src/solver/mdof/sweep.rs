@@ -345,8 +345,17 @@ pub fn extrema(
                         continue; // straddles a pole: the sign flips through infinity
                     }
                     if let Some(w) = bisect(signed, pair[0], pair[1]) {
-                        if w > lo && w < hi && !anti.iter().any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-12 * w) {
-                            anti.push(Extremum { output: o, omega: w, amplitude: amp(o, w) });
+                        if w > lo
+                            && w < hi
+                            && !anti.iter().any(|e: &Extremum| {
+                                e.output == o && (e.omega - w).abs() <= 1e-12 * w
+                            })
+                        {
+                            anti.push(Extremum {
+                                output: o,
+                                omega: w,
+                                amplitude: amp(o, w),
+                            });
                         }
                     }
                 }

@@ -1,0 +1,158 @@
+//! `/v1/design/*`: tuned absorbers (5.6.4).
+
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::common::{Frequency, FrequencyOut, PositiveFrequencyDoc};
+use super::json::ApiJson;
+use super::problem::ApiError;
+use super::validate::Check;
+use crate::solver::design::absorber::{self, Oscillator};
+use crate::solver::mdof::modal::{Normalization, undamped};
+
+/// The primary system m₁, k₁, c₁.
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PrimaryInput {
+    /// m₁ [kg].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub mass: f64,
+    /// k₁ [N/m].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub stiffness: f64,
+    /// c₁ [N·s/m]; default 0.
+    #[schema(minimum = 0, maximum = 1e12)]
+    pub damping: Option<f64>,
+}
+
+/// How to tune the absorber.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Tuning {
+    /// Undamped absorber with k₂/m₂ = ω² at the target (the default).
+    #[default]
+    Antiresonance,
+    /// Den Hartog's optimum damped absorber for the primary's resonance.
+    DenHartog,
+}
+
+/// `POST /v1/design/absorber` request (give `absorber_mass` or `mass_ratio`).
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AbsorberRequest {
+    pub primary: PrimaryInput,
+    /// The excitation frequency to suppress.
+    #[schema(value_type = PositiveFrequencyDoc)]
+    pub target_frequency: Frequency,
+    /// m₂ [kg].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub absorber_mass: Option<f64>,
+    /// μ = m₂/m₁; default 0.05 when neither is given.
+    #[schema(minimum = 1e-6, maximum = 1e3)]
+    pub mass_ratio: Option<f64>,
+    /// Default `antiresonance`.
+    pub tuning: Option<Tuning>,
+}
+
+/// The absorber m₂, k₂, c₂.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct AbsorberOut {
+    /// m₂ [kg].
+    pub mass: f64,
+    /// k₂ [N/m].
+    pub stiffness: f64,
+    /// c₂ [N·s/m].
+    pub damping: f64,
+}
+
+/// A designed absorber and its effect.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct AbsorberResponse {
+    pub tuning: Tuning,
+    pub absorber: AbsorberOut,
+    /// μ = m₂/m₁.
+    pub mass_ratio: f64,
+    /// √(k₂/m₂).
+    pub absorber_frequency: FrequencyOut,
+    /// Undamped natural frequencies of primary plus absorber, ascending.
+    pub natural_frequencies: Vec<FrequencyOut>,
+    /// |X₁|k₁/F at the target frequency without the absorber.
+    pub amplitude_ratio_before: f64,
+    /// |X₁|k₁/F at the target frequency with the absorber.
+    pub amplitude_ratio_after: f64,
+    pub warnings: Vec<String>,
+}
+
+fn absorber_of(req: AbsorberRequest) -> Result<AbsorberResponse, ApiError> {
+    let mut check = Check::new();
+    let m1 = check.positive("/primary/mass", req.primary.mass);
+    let k1 = check.positive("/primary/stiffness", req.primary.stiffness);
+    let c1 = check.non_negative("/primary/damping", req.primary.damping.unwrap_or(0.0));
+    let w = req
+        .target_frequency
+        .rad_s(&mut check, "/target_frequency", true);
+    let m2 = match (req.absorber_mass, req.mass_ratio) {
+        (Some(_), Some(_)) => {
+            check.fail("/mass_ratio", "give absorber_mass or mass_ratio, not both");
+            f64::NAN
+        }
+        (Some(m2), None) => check.positive("/absorber_mass", m2),
+        (None, Some(mu)) => m1 * check.range("/mass_ratio", mu, 1e-6, 1e3),
+        (None, None) => 0.05 * m1,
+    };
+    check.finish()?;
+    let primary = Oscillator {
+        mass: m1,
+        stiffness: k1,
+        damping: c1,
+    };
+    let tuning = req.tuning.unwrap_or_default();
+    let wp = (k1 / m1).sqrt();
+    let mut warnings = Vec::new();
+    let ab = match tuning {
+        Tuning::Antiresonance => absorber::antiresonance(m2, w),
+        Tuning::DenHartog => {
+            if (w / wp - 1.0).abs() > 0.05 {
+                warnings.push(format!(
+                    "Den Hartog's optimum is tuned to the primary's natural frequency {wp} rad/s, not to the target {w} rad/s"
+                ));
+            }
+            absorber::den_hartog(m1, m2, wp)
+        }
+    };
+    let model = absorber::combined(primary, ab);
+    let modes = undamped(&model, None, Normalization::Mass)?;
+    let natural_frequencies = modes
+        .modes
+        .iter()
+        .filter_map(|m| m.omega)
+        .map(FrequencyOut::from_rad_s)
+        .collect();
+    Ok(AbsorberResponse {
+        tuning,
+        absorber: AbsorberOut {
+            mass: ab.mass,
+            stiffness: ab.stiffness,
+            damping: ab.damping,
+        },
+        mass_ratio: m2 / m1,
+        absorber_frequency: FrequencyOut::from_rad_s((ab.stiffness / ab.mass).sqrt()),
+        natural_frequencies,
+        amplitude_ratio_before: absorber::primary_ratio(primary, w),
+        amplitude_ratio_after: absorber::combined_ratio(primary, ab, w),
+        warnings,
+    })
+}
+
+/// Designs a tuned vibration absorber for a primary mass on a spring.
+#[utoipa::path(post, path = "/v1/design/absorber", tag = "design",
+    request_body = AbsorberRequest,
+    responses((status = 200, description = "The absorber", body = AbsorberResponse)))]
+pub async fn absorber(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<AbsorberRequest>,
+) -> Result<axum::Json<AbsorberResponse>, ApiError> {
+    app.compute_json(move |_, _| absorber_of(req)).await
+}

@@ -1,0 +1,89 @@
+//! `/v1/design/absorber` against the assembled 2-DOF model.
+
+use serde_json::json;
+
+use crate::helpers::{close, spawn_app};
+
+#[tokio::test]
+async fn absorber_results_match_the_assembled_model() {
+    let app = spawn_app().await;
+    let (m1, k1, c1, w) = (20.0, 8000.0, 4.0, 18.0);
+    for tuning in ["antiresonance", "den_hartog"] {
+        let r = app
+            .post(
+                "/v1/design/absorber",
+                &json!({"primary": {"mass": m1, "stiffness": k1, "damping": c1},
+                "target_frequency": {"rad_s": w}, "mass_ratio": 0.1, "tuning": tuning}),
+            )
+            .await
+            .expect(200);
+        let ab = &r["absorber"];
+        let (m2, k2, c2) = (
+            ab["mass"].as_f64().unwrap(),
+            ab["stiffness"].as_f64().unwrap(),
+            ab["damping"].as_f64().unwrap(),
+        );
+        close("m2", m2, 2.0, 1e-15);
+        let model = json!({"masses": [m1, m2], "springs": [
+            {"dofs": [0], "stiffness": k1, "damping": c1}, {"dofs": [0, 1], "stiffness": k2, "damping": c2}]});
+        // amplitude after: |X1| k1 / F from the service's own MDOF solver
+        let f = app
+            .post(
+                "/v1/mdof/forced-response",
+                &json!({"model": model, "force": {"amplitude": [1, 0]}, "frequency": {"rad_s": w}}),
+            )
+            .await
+            .expect(200);
+        close(
+            "after",
+            r["amplitude_ratio_after"].as_f64().unwrap(),
+            f["dofs"][0]["amplitude"].as_f64().unwrap() * k1,
+            1e-10,
+        );
+        // before: the SDOF magnification of 5.4.3
+        let rr: f64 = w / (k1 / m1).sqrt();
+        let z = c1 / (2.0 * (k1 * m1).sqrt());
+        close(
+            "before",
+            r["amplitude_ratio_before"].as_f64().unwrap(),
+            1.0 / ((1.0 - rr * rr).powi(2) + (2.0 * z * rr).powi(2)).sqrt(),
+            1e-12,
+        );
+        // natural frequencies of the combined system
+        let modal = app
+            .post("/v1/modal", &json!({"model": model}))
+            .await
+            .expect(200);
+        for i in 0..2 {
+            close(
+                "ω",
+                r["natural_frequencies"][i]["rad_s"].as_f64().unwrap(),
+                modal["modes"][i]["natural_frequency"]["rad_s"]
+                    .as_f64()
+                    .unwrap(),
+                1e-12,
+            );
+        }
+        if tuning == "antiresonance" {
+            close("k2/m2 = ω²", k2 / m2, w * w, 1e-14);
+            assert!(r["amplitude_ratio_after"].as_f64().unwrap() < 1e-9, "{r}");
+        } else {
+            let mu: f64 = 0.1;
+            let wp = (k1 / m1).sqrt();
+            close("tuning", (k2 / m2).sqrt(), wp / (1.0 + mu), 1e-14);
+            close(
+                "ζ",
+                c2 / (2.0 * m2 * (k2 / m2).sqrt()),
+                (3.0 * mu / (8.0 * (1.0 + mu).powi(3))).sqrt(),
+                1e-14,
+            );
+        }
+    }
+    app.post(
+        "/v1/design/absorber",
+        &json!({"primary": {"mass": 1, "stiffness": 1}, "target_frequency": {"hz": 1},
+        "mass_ratio": 0.1, "absorber_mass": 1}),
+    )
+    .await
+    .expect_problem(422, Some("/mass_ratio"));
+}

@@ -1,0 +1,561 @@
+//! `/v1/modal` and `/v1/mdof/*` against worked examples and independent truths.
+
+use nalgebra::{DMatrix, DVector};
+use serde_json::{Value, json};
+
+use crate::helpers::{close, floats, spawn_app};
+
+fn chain(masses: &[f64], ks: &[f64], c: f64) -> Value {
+    // wall – k0 – m0 – k1 – m1 – … – m(n−1) – kn – wall, dashpot c beside each spring
+    let n = masses.len();
+    let mut springs = vec![json!({"dofs": [0], "stiffness": ks[0], "damping": c})];
+    for i in 0..n - 1 {
+        springs.push(json!({"dofs": [i, i + 1], "stiffness": ks[i + 1], "damping": c}));
+    }
+    springs.push(json!({"dofs": [n - 1], "stiffness": ks[n], "damping": c}));
+    json!({"masses": masses, "springs": springs})
+}
+
+fn freqs(r: &Value) -> Vec<f64> {
+    r["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["natural_frequency"]["rad_s"].as_f64().unwrap())
+        .collect()
+}
+
+#[tokio::test]
+async fn two_equal_masses_of_5_2_3() {
+    let app = spawn_app().await;
+    let (k, m) = (3.0, 2.0);
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": chain(&[m, m], &[k, k, k], 0.0), "normalization": "max"}),
+        )
+        .await
+        .expect(200);
+    let w = freqs(&r);
+    close("ω1", w[0], (k / m as f64).sqrt(), 1e-14);
+    close("ω2", w[1], (3.0 * k / m as f64).sqrt(), 1e-14);
+    assert_eq!(floats(&r["modes"][0]["shape"]), vec![1.0, 1.0]);
+    let s2 = floats(&r["modes"][1]["shape"]);
+    close("shape 2", s2[0], 1.0, 1e-14);
+    close("shape 2", s2[1], -1.0, 1e-14);
+    assert_eq!(r["method"], "symmetric");
+    assert!(r.get("damped_modes").is_none());
+}
+
+#[tokio::test]
+async fn compute_frequencies_of_5_6_2_both_ways() {
+    let app = spawn_app().await;
+    // ERRATA 3: (k1, k2, k3) = (2, 1, 1) → 1.1756, 1.9021; (1, 2, 1) → 1, 2.236
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": chain(&[1.0, 1.0], &[2.0, 1.0, 1.0], 0.0)}),
+        )
+        .await
+        .expect(200);
+    let w = freqs(&r);
+    assert!(
+        (w[0] - 1.1756).abs() < 1e-4 && (w[1] - 1.9021).abs() < 1e-4,
+        "{w:?}"
+    );
+    let dense = json!({"mass": [[1, 0], [0, 1]], "stiffness": [[3, -2], [-2, 3]]});
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": dense, "normalization": "unit"}),
+        )
+        .await
+        .expect(200);
+    let w = freqs(&r);
+    close("ω1", w[0], 1.0, 1e-14);
+    close("ω2", w[1], 5f64.sqrt(), 1e-14);
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let s = floats(&r["modes"][1]["shape"]);
+    close("X2", s[0], h, 1e-14);
+    close("X2", s[1], -h, 1e-14);
+}
+
+#[tokio::test]
+async fn linearized_double_pendulum_on_the_general_path() {
+    let app = spawn_app().await;
+    // 5.6.1 with m1 = m2 = 1, L1 = 1, L2 = 2 (non-symmetric M), g = 9.81
+    let (g, l1, l2) = (9.81, 1.0, 2.0);
+    let mass = [[2.0 * l1, l2], [l1, l2]];
+    let stiffness = [[2.0 * g, 0.0], [0.0, g]];
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": {"mass": mass, "stiffness": stiffness}}),
+        )
+        .await
+        .expect(200);
+    assert_eq!(r["method"], "general", "{r}");
+    // independent truth: det(K − λM) = 0 is a quadratic in λ
+    let (a, b, c) = (
+        mass[0][0] * mass[1][1] - mass[0][1] * mass[1][0],
+        -(stiffness[0][0] * mass[1][1] + stiffness[1][1] * mass[0][0]),
+        stiffness[0][0] * stiffness[1][1],
+    );
+    let d = (b * b - 4.0 * a * c as f64).sqrt();
+    let want = [(-b - d) / (2.0 * a), (-b + d) / (2.0 * a)];
+    for (i, m) in r["modes"].as_array().unwrap().iter().enumerate() {
+        close("λ", m["eigenvalue"].as_f64().unwrap(), want[i], 1e-12);
+    }
+    // L1 = L2 = 1: ω² = g(2 ∓ √2)
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": {"mass": [[2, 1], [1, 1]], "stiffness": [[2.0 * g, 0], [0, g]]}}),
+        )
+        .await
+        .expect(200);
+    let e: Vec<f64> = r["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["eigenvalue"].as_f64().unwrap())
+        .collect();
+    close("ω1²", e[0], g * (2.0 - 2f64.sqrt()), 1e-13);
+    close("ω2²", e[1], g * (2.0 + 2f64.sqrt()), 1e-13);
+}
+
+fn matrix(v: &Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = v.as_array().unwrap().iter().map(floats).collect();
+    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+#[tokio::test]
+async fn eigen_residuals_and_mass_orthogonality() {
+    let app = spawn_app().await;
+    // a dense, fully coupled SPD model from a fixed recurrence
+    let n = 30;
+    let mut s: u64 = 7;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    let b = DMatrix::from_fn(n, n, |_, _| rnd());
+    let c = DMatrix::from_fn(n, n, |_, _| rnd());
+    let k = &b * b.transpose() + DMatrix::identity(n, n);
+    let m = &c * c.transpose() + DMatrix::identity(n, n) * 2.0;
+    let rows = |a: &DMatrix<f64>| {
+        (0..n)
+            .map(|i| a.row(i).iter().copied().collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+    };
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": {"mass": rows(&m), "stiffness": rows(&k)}}),
+        )
+        .await
+        .expect(200);
+    let modes = r["modes"].as_array().unwrap();
+    let phi = DMatrix::from_columns(
+        &modes
+            .iter()
+            .map(|md| DVector::from_vec(floats(&md["shape"])))
+            .collect::<Vec<_>>(),
+    );
+    let lam = DMatrix::from_diagonal(&DVector::from_iterator(
+        n,
+        modes.iter().map(|md| md["eigenvalue"].as_f64().unwrap()),
+    ));
+    let res = (&k * &phi - &m * &phi * &lam).norm() / (k.norm() * phi.norm());
+    assert!(res < 1e-10, "‖KΦ − MΦΛ‖ relative = {res}");
+    let orth = (phi.transpose() * &m * &phi - DMatrix::identity(n, n)).norm();
+    assert!(orth < 1e-10, "‖ΦᵀMΦ − I‖ = {orth}");
+    let _ = matrix(&json!([[1.0]]));
+}
+
+#[tokio::test]
+async fn damped_modes_of_the_5_6_5_chain() {
+    let app = spawn_app().await;
+    // k = m = 1, c = 0.05 beside every spring: C = 0.05 K, so ζᵢ = 0.05 ωᵢ / 2
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": chain(&[1.0, 1.0, 1.0], &[1.0; 4], 0.05)}),
+        )
+        .await
+        .expect(200);
+    let w = freqs(&r);
+    let exact = [2.0 - 2f64.sqrt(), 2.0, 2.0 + 2f64.sqrt()].map(f64::sqrt);
+    for (a, b) in w.iter().zip(exact) {
+        close("ω", *a, b, 1e-13);
+    }
+    let damped = r["damped_modes"].as_array().unwrap();
+    assert_eq!(damped.len(), 3);
+    for (d, wi) in damped.iter().zip(exact) {
+        close("ζ", d["damping_ratio"].as_f64().unwrap(), 0.025 * wi, 1e-12);
+        close(
+            "ωn",
+            d["natural_frequency"]["rad_s"].as_f64().unwrap(),
+            wi,
+            1e-12,
+        );
+        let z = 0.025 * wi;
+        close(
+            "ωd",
+            d["damped_natural_frequency"]["rad_s"].as_f64().unwrap(),
+            wi * (1.0 - z * z).sqrt(),
+            1e-12,
+        );
+    }
+    // heavy damping: overdamped modes are real eigenvalues, never negative frequencies
+    let r = app
+        .post(
+            "/v1/modal",
+            &json!({"model": chain(&[1.0, 1.0, 1.0], &[1.0; 4], 20.0)}),
+        )
+        .await
+        .expect(200);
+    for d in r["damped_modes"].as_array().unwrap() {
+        assert!(d["decay_rate"].as_f64().unwrap() > 0.0, "{d}");
+        if let Some(f) = d["natural_frequency"]["rad_s"].as_f64() {
+            assert!(f > 0.0);
+        } else {
+            assert_eq!(d["oscillatory"], false);
+        }
+    }
+}
+
+/// RK4 on M ẍ + C ẋ + K x = 0, the independent reference for free responses.
+fn rk4(
+    m: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    x0: &[f64],
+    v0: &[f64],
+    t: f64,
+    steps: usize,
+) -> Vec<f64> {
+    let minv = m.clone().try_inverse().unwrap();
+    let (mut x, mut v) = (
+        DVector::from_column_slice(x0),
+        DVector::from_column_slice(v0),
+    );
+    let h = t / steps as f64;
+    let acc = |x: &DVector<f64>, v: &DVector<f64>| -&minv * (c * v + k * x);
+    for _ in 0..steps {
+        let (k1x, k1v) = (v.clone(), acc(&x, &v));
+        let (k2x, k2v) = (
+            &v + &k1v * (h / 2.0),
+            acc(&(&x + &k1x * (h / 2.0)), &(&v + &k1v * (h / 2.0))),
+        );
+        let (k3x, k3v) = (
+            &v + &k2v * (h / 2.0),
+            acc(&(&x + &k2x * (h / 2.0)), &(&v + &k2v * (h / 2.0))),
+        );
+        let (k4x, k4v) = (&v + &k3v * h, acc(&(&x + &k3x * h), &(&v + &k3v * h)));
+        x += (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
+        v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+    }
+    x.iter().copied().collect()
+}
+
+#[tokio::test]
+async fn free_responses_match_rk4() {
+    let app = spawn_app().await;
+    // unequal masses, damped, dense matrices
+    let m = DMatrix::from_row_slice(3, 3, &[1.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 0.5]);
+    let k = DMatrix::from_row_slice(3, 3, &[3.0, -1.0, 0.0, -1.0, 3.0, -2.0, 0.0, -2.0, 2.0]);
+    let c = DMatrix::from_row_slice(3, 3, &[0.2, -0.1, 0.0, -0.1, 0.1, 0.0, 0.0, 0.0, 0.0]);
+    // a damped case with a repeated eigenvalue: two identical uncoupled oscillators
+    let m2 = DMatrix::identity(2, 2);
+    let k2 = DMatrix::identity(2, 2) * 4.0;
+    let c2 = DMatrix::identity(2, 2) * 4.0; // critically damped and repeated: defective state matrix
+    let rows = |a: &DMatrix<f64>| {
+        (0..a.nrows())
+            .map(|i| a.row(i).iter().copied().collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+    };
+    for (m, k, c, x0, v0) in [
+        (&m, &k, &c, vec![0.1, -0.2, 0.3], vec![0.0, 0.4, 0.0]),
+        (&m2, &k2, &c2, vec![1.0, -0.5], vec![0.3, 0.0]),
+    ] {
+        let body = json!({"model": {"mass": rows(m), "stiffness": rows(k), "damping": rows(c)},
+            "initial": {"displacement": x0, "velocity": v0}, "time": {"start": 0, "end": 8, "samples": 401}});
+        let r = app.post("/v1/mdof/free-response", &body).await.expect(200);
+        let t = floats(&r["time_s"]);
+        let x: Vec<Vec<f64>> = r["displacement"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(floats)
+            .collect();
+        for i in [0, 100, 257, 400] {
+            let want = rk4(m, c, k, &x0, &v0, t[i], 16_000);
+            for d in 0..x.len() {
+                close(&format!("x{d}({})", t[i]), x[d][i], want[d], 1e-9);
+            }
+        }
+    }
+    // a rigid-body drift: x = a + b t for a free-free pair
+    let body = json!({"model": {"masses": [1.0, 2.0], "springs": [{"dofs": [0, 1], "stiffness": 5.0}]},
+        "initial": {"displacement": [0.5, 0.5], "velocity": [0.2, 0.2]}, "time": {"values": [0.0, 3.0, 10.0]}});
+    let r = app.post("/v1/mdof/free-response", &body).await.expect(200);
+    for (i, t) in [0.0, 3.0, 10.0].into_iter().enumerate() {
+        for d in 0..2 {
+            close(
+                "a + bt",
+                floats(&r["displacement"][d])[i],
+                0.5 + 0.2 * t,
+                1e-12,
+            );
+        }
+    }
+}
+
+#[tokio::test]
+async fn forced_response_matches_a_direct_solve_and_antiresonance() {
+    let app = spawn_app().await;
+    // two-mass chain with dashpots: solve (K − ω²M + iωC)X = F by hand (Cramer)
+    let (k, m, c, w) = (2.0, 1.5, 0.1, 0.9);
+    let body = json!({"model": chain(&[m, m], &[k, k, k], c), "force": {"amplitude": [1.0, 0.5], "phase_rad": [0.0, 0.3]},
+        "frequency": {"rad_s": w}, "time": {"values": [0.0, 1.0]}});
+    let r = app
+        .post("/v1/mdof/forced-response", &body)
+        .await
+        .expect(200);
+    use nalgebra::Complex;
+    let d11 = Complex::new(2.0 * k - w * w * m, 2.0 * w * c);
+    let d12 = Complex::new(-k, -w * c);
+    let f1 = Complex::from_polar(1.0, 0.0);
+    let f2 = Complex::from_polar(0.5, 0.3);
+    let det = d11 * d11 - d12 * d12;
+    let x1 = (f1 * d11 - d12 * f2) / det;
+    let x2 = (d11 * f2 - d12 * f1) / det;
+    for (j, x) in [x1, x2].into_iter().enumerate() {
+        close(
+            "|X|",
+            r["dofs"][j]["amplitude"].as_f64().unwrap(),
+            x.norm(),
+            1e-13,
+        );
+        close(
+            "φ",
+            r["dofs"][j]["phase_rad"].as_f64().unwrap(),
+            x.im.atan2(x.re),
+            1e-13,
+        );
+        let series = floats(&r["displacement_series"][j]);
+        close("x(1)", series[1], x.norm() * (w + x.arg()).cos(), 1e-13);
+    }
+    // 5.6.4: undamped, force on mass 1: X₁ = 0 at √(2k/m); resonance at √(k/m) is a 422 naming it
+    let undamped = chain(&[m, m], &[k, k, k], 0.0);
+    let r = app
+        .post("/v1/mdof/forced-response", &json!({"model": undamped, "force": {"amplitude": [1, 0]}, "frequency": {"rad_s": (2.0 * k / m as f64).sqrt()}}))
+        .await
+        .expect(200);
+    assert!(r["dofs"][0]["amplitude"].as_f64().unwrap() < 1e-14, "{r}");
+    let p = app
+        .post("/v1/mdof/forced-response", &json!({"model": undamped, "force": {"amplitude": [1, 0]}, "frequency": {"rad_s": (k / m as f64).sqrt()}}))
+        .await
+        .expect_problem(422, Some("/frequency"));
+    assert!(
+        p["detail"].as_str().unwrap().contains("natural frequency"),
+        "{p}"
+    );
+}
+
+#[tokio::test]
+async fn sweeps_agree_with_pointwise_forced_responses() {
+    let app = spawn_app().await;
+    let classical = {
+        let mut m = chain(&[1.0, 2.0, 1.5], &[1.0, 2.0, 1.0, 3.0], 0.0);
+        m["rayleigh"] = json!({"alpha": 0.01, "beta": 0.02});
+        m
+    };
+    let mut general = chain(&[1.0, 2.0, 1.5], &[1.0, 2.0, 1.0, 3.0], 0.0);
+    general["springs"][0]["damping"] = json!(0.3); // one dashpot: non-classical
+    for (model, method) in [
+        (classical, "modal superposition"),
+        (general, "state-space Hessenberg reduction"),
+    ] {
+        let force = json!({"amplitude": [1.0, 0.0, 0.5], "phase_rad": [0.0, 0.0, 1.0]});
+        let grid = [0.3, 0.77, 1.4, 2.2];
+        let s = app
+            .post("/v1/mdof/sweep", &json!({"model": model, "force": force, "frequencies": {"unit": "rad_s", "values": grid}, "outputs": [2, 0]}))
+            .await
+            .expect(200);
+        assert_eq!(s["method"], method);
+        assert_eq!(s["responses"][0]["dof"], 2);
+        for (i, w) in grid.into_iter().enumerate() {
+            let f = app
+                .post(
+                    "/v1/mdof/forced-response",
+                    &json!({"model": model, "force": force, "frequency": {"rad_s": w}}),
+                )
+                .await
+                .expect(200);
+            for (o, dof) in [(0, 2), (1, 0)] {
+                close(
+                    "amplitude",
+                    floats(&s["responses"][o]["amplitude"])[i],
+                    f["dofs"][dof]["amplitude"].as_f64().unwrap(),
+                    1e-10,
+                );
+                close(
+                    "phase",
+                    floats(&s["responses"][o]["phase_rad"])[i],
+                    f["dofs"][dof]["phase_rad"].as_f64().unwrap(),
+                    1e-9,
+                );
+            }
+        }
+    }
+}
+
+#[tokio::test]
+async fn sweep_finds_resonances_and_the_antiresonance_of_5_6_4() {
+    let app = spawn_app().await;
+    let (k, m) = (1.0, 1.0);
+    let body = json!({"model": chain(&[m, m], &[k, k, k], 0.0), "force": {"amplitude": [1.0, 0.0]},
+        "frequencies": {"unit": "rad_s", "start": 0.5, "end": 2.0, "points": 151}});
+    let s = app.post("/v1/mdof/sweep", &body).await.expect(200);
+    let at = |list: &Value, dof: u64| -> Vec<f64> {
+        list.as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["dof"] == dof)
+            .map(|e| e["frequency"]["rad_s"].as_f64().unwrap())
+            .collect()
+    };
+    let res = at(&s["resonances"], 0);
+    close("ω1", res[0], 1.0, 1e-14);
+    close("ω2", res[1], 3f64.sqrt(), 1e-14);
+    let anti = at(&s["antiresonances"], 0);
+    assert_eq!(anti.len(), 1, "{s}");
+    close("anti-resonance √(2k/m)", anti[0], 2f64.sqrt(), 1e-13);
+    // the grid point at ω = 1 is singular: null, not a number
+    let amp = s["responses"][0]["amplitude"].as_array().unwrap();
+    assert!(amp[50].is_null(), "{}", amp[50]);
+    let svg = app
+        .post_with("/v1/mdof/sweep", &body, &[("accept", "image/svg+xml")])
+        .await;
+    assert!(
+        svg.text.starts_with("<svg") && svg.text.contains("DOF 0"),
+        "{svg}"
+    );
+    let csv = app
+        .post_with("/v1/mdof/sweep", &body, &[("accept", "text/csv")])
+        .await;
+    assert!(
+        csv.text
+            .starts_with("frequency_hz,frequency_rad_s,amplitude_dof0,phase_rad_dof0"),
+        "{csv}"
+    );
+    assert_eq!(csv.text.lines().count(), 152);
+}
+
+#[tokio::test]
+async fn model_errors_point_at_the_entry() {
+    let app = spawn_app().await;
+    let ok_k = json!([[2, -1], [-1, 2]]);
+    let cases = [
+        (
+            json!({"mass": [[1, 0], [0, 1]], "stiffness": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}),
+            "/model/stiffness",
+        ),
+        (
+            json!({"mass": [[1, 0], [0]], "stiffness": ok_k}),
+            "/model/mass/1",
+        ),
+        (
+            json!({"mass": [[1, 0], [0, 1e13]], "stiffness": ok_k}),
+            "/model/mass/1/1",
+        ),
+        (
+            json!({"mass": [[1, 0], [0, 0]], "stiffness": ok_k}),
+            "/model/mass/1",
+        ),
+        (
+            json!({"mass": [[1, 1], [1, 1]], "stiffness": ok_k}),
+            "/model/mass",
+        ),
+        (json!({"masses": [1, -2], "springs": []}), "/model/masses/1"),
+        (
+            json!({"masses": [1, 2], "springs": [{"dofs": [0, 2], "stiffness": 1}]}),
+            "/model/springs/0/dofs/1",
+        ),
+        (
+            json!({"masses": [1, 2], "springs": [{"dofs": [1, 1], "stiffness": 1}]}),
+            "/model/springs/0/dofs",
+        ),
+        (
+            json!({"masses": vec![1.0; 2001], "springs": []}),
+            "/model/masses",
+        ),
+        (
+            json!({"masses": [1, 2], "springs": [], "mass": [[1]]}),
+            "/model",
+        ),
+        (
+            json!({"masses": [1, 2], "springs": [], "modal_damping": [0.1]}),
+            "/model/modal_damping",
+        ),
+    ];
+    for (model, pointer) in cases {
+        app.post("/v1/modal", &json!({"model": model}))
+            .await
+            .expect_problem(422, Some(pointer));
+    }
+    app.post(
+        "/v1/modal",
+        &json!({"model": {"masses": [1], "springs": []}, "modes": 2}),
+    )
+    .await
+    .expect_problem(422, Some("/modes"));
+    let m = chain(&[1.0, 1.0], &[1.0, 1.0, 1.0], 0.0);
+    app.post(
+        "/v1/mdof/forced-response",
+        &json!({"model": m, "force": {"amplitude": [1]}, "frequency": {"hz": 1}}),
+    )
+    .await
+    .expect_problem(422, Some("/force/amplitude"));
+    app.post(
+        "/v1/mdof/sweep",
+        &json!({"model": m, "force": {"amplitude": [1, 0]}, "outputs": [5],
+        "frequencies": {"unit": "hz", "values": [1]}}),
+    )
+    .await
+    .expect_problem(422, Some("/outputs/0"));
+}
+
+#[tokio::test]
+async fn modes_k_returns_the_lowest() {
+    let app = spawn_app().await;
+    let all = app
+        .post(
+            "/v1/modal",
+            &json!({"model": chain(&[1.0; 6], &[1.0; 7], 0.0)}),
+        )
+        .await
+        .expect(200);
+    let two = app
+        .post(
+            "/v1/modal",
+            &json!({"model": chain(&[1.0; 6], &[1.0; 7], 0.0), "modes": 2}),
+        )
+        .await
+        .expect(200);
+    assert_eq!(two["modes"].as_array().unwrap().len(), 2);
+    assert_eq!(freqs(&two), freqs(&all)[..2].to_vec());
+    // a free-free chain: rigid-body mode at 0
+    let ff = json!({"masses": [1, 2, 3], "springs": [{"dofs": [0, 1], "stiffness": 1}, {"dofs": [1, 2], "stiffness": 1}]});
+    let r = app
+        .post("/v1/modal", &json!({"model": ff}))
+        .await
+        .expect(200);
+    assert_eq!(r["modes"][0]["rigid_body"], true);
+    assert_eq!(r["modes"][0]["natural_frequency"]["rad_s"], 0.0);
+    assert!(r["modes"][0]["period_s"].is_null());
+}
