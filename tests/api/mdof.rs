@@ -37,8 +37,8 @@ async fn two_equal_masses_of_5_2_3() {
         .await
         .expect(200);
     let w = freqs(&r);
-    close("ω1", w[0], (k / m as f64).sqrt(), 1e-14);
-    close("ω2", w[1], (3.0 * k / m as f64).sqrt(), 1e-14);
+    close("ω1", w[0], (k / m).sqrt(), 1e-14);
+    close("ω2", w[1], (3.0 * k / m).sqrt(), 1e-14);
     assert_eq!(floats(&r["modes"][0]["shape"]), vec![1.0, 1.0]);
     let s2 = floats(&r["modes"][1]["shape"]);
     close("shape 2", s2[0], 1.0, 1e-14);
@@ -84,7 +84,7 @@ async fn compute_frequencies_of_5_6_2_both_ways() {
 async fn linearized_double_pendulum_on_the_general_path() {
     let app = spawn_app().await;
     // 5.6.1 with m1 = m2 = 1, L1 = 1, L2 = 2 (non-symmetric M), g = 9.81
-    let (g, l1, l2) = (9.81, 1.0, 2.0);
+    let (g, l1, l2): (f64, f64, f64) = (9.81, 1.0, 2.0);
     let mass = [[2.0 * l1, l2], [l1, l2]];
     let stiffness = [[2.0 * g, 0.0], [0.0, g]];
     let r = app
@@ -101,7 +101,7 @@ async fn linearized_double_pendulum_on_the_general_path() {
         -(stiffness[0][0] * mass[1][1] + stiffness[1][1] * mass[0][0]),
         stiffness[0][0] * stiffness[1][1],
     );
-    let d = (b * b - 4.0 * a * c as f64).sqrt();
+    let d = (b * b - 4.0 * a * c).sqrt();
     let want = [(-b - d) / (2.0 * a), (-b + d) / (2.0 * a)];
     for (i, m) in r["modes"].as_array().unwrap().iter().enumerate() {
         close("λ", m["eigenvalue"].as_f64().unwrap(), want[i], 1e-12);
@@ -352,12 +352,12 @@ async fn forced_response_matches_a_direct_solve_and_antiresonance() {
     // 5.6.4: undamped, force on mass 1: X₁ = 0 at √(2k/m); resonance at √(k/m) is a 422 naming it
     let undamped = chain(&[m, m], &[k, k, k], 0.0);
     let r = app
-        .post("/v1/mdof/forced-response", &json!({"model": undamped, "force": {"amplitude": [1, 0]}, "frequency": {"rad_s": (2.0 * k / m as f64).sqrt()}}))
+        .post("/v1/mdof/forced-response", &json!({"model": undamped, "force": {"amplitude": [1, 0]}, "frequency": {"rad_s": (2.0 * k / m).sqrt()}}))
         .await
         .expect(200);
     assert!(r["dofs"][0]["amplitude"].as_f64().unwrap() < 1e-14, "{r}");
     let p = app
-        .post("/v1/mdof/forced-response", &json!({"model": undamped, "force": {"amplitude": [1, 0]}, "frequency": {"rad_s": (k / m as f64).sqrt()}}))
+        .post("/v1/mdof/forced-response", &json!({"model": undamped, "force": {"amplitude": [1, 0]}, "frequency": {"rad_s": (k / m).sqrt()}}))
         .await
         .expect_problem(422, Some("/frequency"));
     assert!(

@@ -206,10 +206,10 @@ impl ModelInput {
                 };
                 check.range(&ptr, z, 0.0, MAX_DAMPING_RATIO);
             }
-            if check.is_ok() {
-                if let Err(e) = model.add_modal_damping(&zetas) {
-                    check.fail(format!("{p}/modal_damping"), e.to_string());
-                }
+            if check.is_ok()
+                && let Err(e) = model.add_modal_damping(&zetas)
+            {
+                check.fail(format!("{p}/modal_damping"), e.to_string());
             }
         }
         check.is_ok().then_some(model)

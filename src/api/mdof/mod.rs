@@ -159,13 +159,13 @@ pub struct ModalResponse {
 fn modal_of(req: ModalRequest, limits: &Limits) -> Result<ModalResponse, ApiError> {
     let mut check = Check::new();
     let model = checked_model(&req.model, &mut check, limits);
-    if let (Some(k), Some(m)) = (req.modes, &model) {
-        if k.0 == 0 || k.0 > m.dofs() {
-            check.fail(
-                "/modes",
-                format!("must be between 1 and the number of DOFs ({})", m.dofs()),
-            );
-        }
+    if let (Some(k), Some(m)) = (req.modes, &model)
+        && (k.0 == 0 || k.0 > m.dofs())
+    {
+        check.fail(
+            "/modes",
+            format!("must be between 1 and the number of DOFs ({})", m.dofs()),
+        );
     }
     check.finish()?;
     let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
@@ -393,16 +393,16 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
         .time
         .as_ref()
         .map(|t| t.expand(&mut check, "/time", limits));
-    if let Some(t) = &times {
-        if n.saturating_mul(t.len()) > limits.max_samples {
-            check.fail(
-                "/time",
-                format!(
-                    "DOFs × samples exceeds the limit of {} values (--max-samples)",
-                    limits.max_samples
-                ),
-            );
-        }
+    if let Some(t) = &times
+        && n.saturating_mul(t.len()) > limits.max_samples
+    {
+        check.fail(
+            "/time",
+            format!(
+                "DOFs × samples exceeds the limit of {} values (--max-samples)",
+                limits.max_samples
+            ),
+        );
     }
     check.finish()?;
     let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;

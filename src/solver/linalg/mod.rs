@@ -90,7 +90,7 @@ pub fn sym_gen_eigen(
 ) -> SolverResult<Option<(Vec<f64>, DMatrix<f64>)>> {
     let n = k.nrows();
     if is_diagonal(m) {
-        if m.diagonal().iter().any(|&d| !(d > 0.0)) {
+        if m.diagonal().iter().any(|&d| d.is_nan() || d <= 0.0) {
             return Ok(None);
         }
         let s: Vec<f64> = m.diagonal().iter().map(|d| 1.0 / d.sqrt()).collect();

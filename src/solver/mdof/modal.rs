@@ -232,10 +232,10 @@ pub fn normalize(model: &Model, mut v: DVector<f64>, norm: Normalization) -> DVe
         v /= scale;
     }
     let big = v.amax();
-    if let Some(first) = v.iter().position(|x| x.abs() >= big * (1.0 - 1e-9)) {
-        if v[first] < 0.0 {
-            v = -v;
-        }
+    if let Some(first) = v.iter().position(|x| x.abs() >= big * (1.0 - 1e-9))
+        && v[first] < 0.0
+    {
+        v = -v;
     }
     v
 }

@@ -344,19 +344,18 @@ pub fn extrema(
                     if poles.iter().any(|&w| w >= pair[0] && w <= pair[1]) {
                         continue; // straddles a pole: the sign flips through infinity
                     }
-                    if let Some(w) = bisect(signed, pair[0], pair[1]) {
-                        if w > lo
-                            && w < hi
-                            && !anti.iter().any(|e: &Extremum| {
-                                e.output == o && (e.omega - w).abs() <= 1e-12 * w
-                            })
-                        {
-                            anti.push(Extremum {
-                                output: o,
-                                omega: w,
-                                amplitude: amp(o, w),
-                            });
-                        }
+                    if let Some(w) = bisect(signed, pair[0], pair[1])
+                        && w > lo
+                        && w < hi
+                        && !anti
+                            .iter()
+                            .any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-12 * w)
+                    {
+                        anti.push(Extremum {
+                            output: o,
+                            omega: w,
+                            amplitude: amp(o, w),
+                        });
                     }
                 }
             }
