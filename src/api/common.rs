@@ -11,6 +11,15 @@ use utoipa::ToSchema;
 use super::validate::{Check, MAX_FREQUENCY, MAX_TIME, MIN_FREQUENCY};
 use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz};
 
+/// For `#[serde(default, deserialize_with = "non_null")]` on an optional
+/// field whose schema does not allow `null`: an absent field is `None`, a
+/// present one must hold a value (an explicit `null` is a 422).
+pub fn non_null<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<T>, D::Error> {
+    T::deserialize(d).map(Some)
+}
+
 /// Declares a one-value string enum for schemas: `tag!(ForceTag, "force")`
 /// is the JSON string `"force"` (a discriminator of a `oneOf`).
 macro_rules! tag {
@@ -90,7 +99,9 @@ pub struct RatioValue(pub f64);
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Frequency {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub hz: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub rad_s: Option<f64>,
 }
 
@@ -211,10 +222,14 @@ pub enum Spacing {
 #[serde(deny_unknown_fields)]
 pub struct FrequencyGrid {
     pub unit: FrequencyUnit,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub start: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub end: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub points: Option<Count>,
     pub spacing: Option<Spacing>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub values: Option<Vec<f64>>,
 }
 
@@ -395,9 +410,13 @@ impl FrequencyGrid {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TimeGrid {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub start: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub end: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub samples: Option<Count>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub values: Option<Vec<f64>>,
 }
 

@@ -16,8 +16,11 @@ use crate::solver::harmonic::{KnownAmplitude, amplitudes};
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HarmonicRequest {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub displacement_amplitude: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub velocity_amplitude: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub acceleration_amplitude: Option<f64>,
     pub frequency: Frequency,
 }

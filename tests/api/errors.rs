@@ -112,6 +112,11 @@ async fn field_errors_point_at_the_field() {
         ),
         (json!({}), "/system"),
         (json!({"system": [1.0, 2.0]}), "/system"),
+        // null is not "absent" where the schema allows no null
+        (
+            json!({"system": {"mass": 1, "stiffness": 1, "natural_frequency": null}}),
+            "/system/natural_frequency",
+        ),
     ];
     for (body, pointer) in cases {
         app.post("/v1/sdof/properties", &body)

@@ -38,22 +38,76 @@ pub enum Tuning {
     DenHartog,
 }
 
-/// `POST /v1/design/absorber` request (give `absorber_mass` or `mass_ratio`).
-#[derive(Debug, Deserialize, ToSchema)]
+/// `POST /v1/design/absorber` request as sent (see [`AbsorberRequestDoc`]).
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AbsorberRequest {
+    pub primary: PrimaryInput,
+    pub target_frequency: Frequency,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub absorber_mass: Option<f64>,
+    pub mass_ratio: Option<f64>,
+    pub tuning: Option<Tuning>,
+}
+
+/// An absorber of given mass.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AbsorberByMass {
     pub primary: PrimaryInput,
     /// The excitation frequency to suppress.
     #[schema(value_type = PositiveFrequencyDoc)]
     pub target_frequency: Frequency,
     /// m₂ [kg].
     #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub absorber_mass: Option<f64>,
-    /// μ = m₂/m₁; default 0.05 when neither is given.
+    pub absorber_mass: f64,
+    /// Default `antiresonance`.
+    pub tuning: Option<Tuning>,
+}
+
+/// An absorber of given mass ratio (default μ = 0.05).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AbsorberByRatio {
+    pub primary: PrimaryInput,
+    /// The excitation frequency to suppress.
+    #[schema(value_type = PositiveFrequencyDoc)]
+    pub target_frequency: Frequency,
+    /// μ = m₂/m₁; default 0.05.
     #[schema(minimum = 1e-6, maximum = 1e3)]
     pub mass_ratio: Option<f64>,
     /// Default `antiresonance`.
     pub tuning: Option<Tuning>,
+}
+
+/// `POST /v1/design/absorber` request: the absorber's mass as
+/// `absorber_mass` or as `mass_ratio` (not both).
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = AbsorberRequest)]
+pub enum AbsorberRequestDoc {
+    ByMass(AbsorberByMass),
+    ByRatio(AbsorberByRatio),
+}
+
+impl utoipa::PartialSchema for AbsorberRequest {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        AbsorberRequestDoc::schema()
+    }
+}
+
+impl ToSchema for AbsorberRequest {
+    fn name() -> std::borrow::Cow<'static, str> {
+        AbsorberRequestDoc::name()
+    }
+    fn schemas(
+        out: &mut Vec<(
+            String,
+            utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
+        )>,
+    ) {
+        AbsorberRequestDoc::schemas(out);
+    }
 }
 
 /// The absorber m₂, k₂, c₂.

@@ -15,10 +15,14 @@ use crate::solver::mdof::model::{Spring, assemble};
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelInput {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub mass: Option<Vec<Vec<f64>>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub stiffness: Option<Vec<Vec<f64>>>,
     pub damping: Option<Vec<Vec<f64>>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub masses: Option<Vec<f64>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub springs: Option<Vec<SpringInput>>,
     pub rayleigh: Option<Rayleigh>,
     pub modal_damping: Option<ModalDamping>,
@@ -271,8 +275,15 @@ impl ModelInput {
         for (i, &m) in masses.iter().enumerate() {
             check.range(&format!("{p}/masses/{i}"), m, MIN_MAGNITUDE, MAX_MAGNITUDE);
         }
+        let Some(given) = self.springs.as_deref() else {
+            check.fail(
+                format!("{p}/springs"),
+                "required with masses (may be empty)",
+            );
+            return None;
+        };
         let mut springs = Vec::new();
-        for (s, sp) in self.springs.as_deref().unwrap_or(&[]).iter().enumerate() {
+        for (s, sp) in given.iter().enumerate() {
             let sp_p = format!("{p}/springs/{s}");
             let k = check.non_negative(&format!("{sp_p}/stiffness"), sp.stiffness);
             let c = check.non_negative(&format!("{sp_p}/damping"), sp.damping.unwrap_or(0.0));

@@ -387,7 +387,10 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
     let mut check = Check::new();
     let model = checked_model(&req.model, &mut check, limits);
     let n = model.as_ref().map_or(0, Model::dofs);
-    let f = req.force.check(&mut check, "/force", n);
+    let f = match model {
+        Some(_) => req.force.check(&mut check, "/force", n),
+        None => DVector::zeros(0),
+    };
     let w = req.frequency.rad_s(&mut check, "/frequency", false);
     let times = req
         .time
@@ -498,10 +501,14 @@ fn sweep_of(
     let mut check = Check::new();
     let model = checked_model(&req.model, &mut check, limits);
     let n = model.as_ref().map_or(0, Model::dofs);
-    let f = req.force.check(&mut check, "/force", n);
+    let f = match model {
+        Some(_) => req.force.check(&mut check, "/force", n),
+        None => DVector::zeros(0),
+    };
     let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
     let outputs: Vec<usize> = match &req.outputs {
         None => (0..n).collect(),
+        Some(_) if model.is_none() => Vec::new(),
         Some(o) => {
             for (i, d) in o.iter().enumerate() {
                 if d.0 >= n {

@@ -12,9 +12,11 @@ use crate::solver::sdof::forced::{Drive, ExcitationKind};
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SdofInput {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub mass: Option<f64>,
     pub stiffness: Option<f64>,
     pub damping: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub natural_frequency: Option<Frequency>,
     pub damping_ratio: Option<f64>,
 }
@@ -155,9 +157,13 @@ pub enum Kind {
 #[serde(deny_unknown_fields)]
 pub struct ExcitationInput {
     pub kind: Kind,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub amplitude: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub frequency: Option<Frequency>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub rotor_mass: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub eccentricity: Option<f64>,
 }
 

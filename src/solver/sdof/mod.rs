@@ -28,8 +28,11 @@ pub enum Regime {
 }
 
 impl Sdof {
-    /// From the standard-form parameters, checked finite and in range.
+    /// From the standard-form parameters, checked finite and in range. A
+    /// subnormal ζ (below 2.2e-308, where 1/(2ζ) is not representable) is
+    /// taken as 0.
     pub fn new(omega_n: f64, zeta: f64) -> SolverResult<Self> {
+        let zeta = if zeta < f64::MIN_POSITIVE { 0.0 } else { zeta };
         if !(omega_n.is_finite() && omega_n > 0.0) {
             return Err(SolverError::InvalidInput {
                 parameter: "natural_frequency",
