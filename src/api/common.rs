@@ -78,6 +78,7 @@ pub struct Limits {
     pub max_samples: usize,
     pub max_frequencies: usize,
     pub max_dofs: usize,
+    pub max_sparse_dofs: usize,
 }
 
 /// A signed value with |v| ≤ 1e12 (schema of list items).

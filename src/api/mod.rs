@@ -59,6 +59,7 @@ impl AppState {
                 max_samples: config.max_samples,
                 max_frequencies: config.max_frequencies,
                 max_dofs: config.max_dofs,
+                max_sparse_dofs: config.max_sparse_dofs,
             },
             pool: ComputePool::new(
                 config.worker_count(),

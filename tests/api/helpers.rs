@@ -77,7 +77,13 @@ impl Answer {
 
 impl std::fmt::Display for Answer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "--- request: {}", self.what)?;
+        let what: String = self.what.chars().take(2000).collect();
+        let cut = if self.what.len() > what.len() {
+            " …(cut)"
+        } else {
+            ""
+        };
+        writeln!(f, "--- request: {what}{cut}")?;
         writeln!(f, "--- status: {}", self.status)?;
         for (k, v) in &self.headers {
             writeln!(f, "{k}: {}", v.to_str().unwrap_or("?"))?;

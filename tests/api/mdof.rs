@@ -559,3 +559,36 @@ async fn modes_k_returns_the_lowest() {
     assert_eq!(r["modes"][0]["natural_frequency"]["rad_s"], 0.0);
     assert!(r["modes"][0]["period_s"].is_null());
 }
+
+#[tokio::test]
+async fn large_lumped_chain_takes_the_sparse_path() {
+    let app = spawn_app().await;
+    // 5 000 equal masses between two walls: λ_j = 4 (k/m) sin²(jπ / (2(n + 1)))
+    let n = 5_000;
+    let model = chain(&vec![1.0; n], &vec![1.0; n + 1], 0.0);
+    let r = app
+        .post("/v1/modal", &json!({"model": model, "modes": 5}))
+        .await
+        .expect(200);
+    assert_eq!(
+        r["method"], "sparse shift-invert Lanczos",
+        "{}",
+        r["warnings"]
+    );
+    assert_eq!(r["dof_count"], n);
+    for (j, m) in r["modes"].as_array().unwrap().iter().enumerate() {
+        let exact = 4.0
+            * ((j + 1) as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
+                .sin()
+                .powi(2);
+        close("λ", m["eigenvalue"].as_f64().unwrap(), exact, 1e-8);
+        close("φᵀMφ", m["modal_mass"].as_f64().unwrap(), 1.0, 1e-10);
+        // sin shape: φ_i ∝ sin(i jπ/(n+1))
+        let s = floats(&m["shape"]);
+        let ratio = s[n / 3] / s[n / 7];
+        let want = (((n / 3) + 1) as f64 * (j + 1) as f64 * std::f64::consts::PI / (n + 1) as f64)
+            .sin()
+            / (((n / 7) + 1) as f64 * (j + 1) as f64 * std::f64::consts::PI / (n + 1) as f64).sin();
+        close("shape", ratio, want, 1e-6);
+    }
+}

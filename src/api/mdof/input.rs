@@ -106,8 +106,9 @@ pub struct DenseModel {
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LumpedModel {
-    /// Mass of each DOF [kg].
-    #[schema(min_items = 1, max_items = 2000)]
+    /// Mass of each DOF [kg]: at most --max-dofs (2000) for dense work, or
+    /// --max-sparse-dofs (200 000) for the k lowest modes.
+    #[schema(min_items = 1, max_items = 200000)]
     pub masses: Vec<PositiveMass>,
     /// Springs and dashpots.
     pub springs: Vec<SpringDoc>,
@@ -260,6 +261,34 @@ impl ModelInput {
     }
 
     fn lumped(&self, check: &mut Check, p: &str, max_dofs: usize) -> Option<Model> {
+        let (masses, springs) = self.lumped_parts(check, p, max_dofs)?;
+        Some(assemble(&masses, &springs))
+    }
+
+    /// Whether this is a lumped model with more than `dofs` masses.
+    pub fn lumped_above(&self, dofs: usize) -> bool {
+        self.masses.as_ref().is_some_and(|m| m.len() > dofs) && self.mass.is_none()
+    }
+
+    /// Whether any damping is given.
+    pub fn has_damping(&self) -> bool {
+        self.damping.is_some()
+            || self.rayleigh.is_some()
+            || self.modal_damping.is_some()
+            || self
+                .springs
+                .iter()
+                .flatten()
+                .any(|s| s.damping.is_some_and(|c| c != 0.0))
+    }
+
+    /// Checks a lumped model's masses and springs without assembling them.
+    pub fn lumped_parts(
+        &self,
+        check: &mut Check,
+        p: &str,
+        max_dofs: usize,
+    ) -> Option<(Vec<f64>, Vec<Spring>)> {
         let Some(masses) = &self.masses else {
             check.fail(format!("{p}/masses"), "required with springs");
             return None;
@@ -319,7 +348,7 @@ impl ModelInput {
                 ),
             }
         }
-        check.is_ok().then(|| assemble(masses, &springs))
+        check.is_ok().then(|| (masses.clone(), springs))
     }
 }
 

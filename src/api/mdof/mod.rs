@@ -23,7 +23,7 @@ use super::sdof::QuantityInput;
 use super::validate::Check;
 use crate::solver::linalg::C64;
 use crate::solver::mdof::modal::{self, Normalization};
-use crate::solver::mdof::{Model, forced, free, sweep};
+use crate::solver::mdof::{Model, forced, free, sparse, sweep};
 use crate::solver::sweep_quantity_power;
 use crate::solver::{Deadline, rad_s_to_hz};
 
@@ -89,8 +89,9 @@ pub enum NormalizationInput {
 pub struct ModalRequest {
     #[schema(value_type = ModelDoc)]
     pub model: ModelInput,
-    /// Only the k lowest modes; default all.
-    #[schema(value_type = Option<usize>, minimum = 1, maximum = 2000)]
+    /// Only the k lowest modes; default all. A lumped model of more than 500
+    /// DOFs with `modes` takes the sparse path (up to --max-sparse-dofs).
+    #[schema(value_type = Option<usize>, minimum = 1, maximum = 200000)]
     pub modes: Option<Count>,
     /// Default `mass`.
     pub normalization: Option<NormalizationInput>,
@@ -156,7 +157,109 @@ pub struct ModalResponse {
     pub warnings: Vec<String>,
 }
 
-fn modal_of(req: ModalRequest, limits: &Limits) -> Result<ModalResponse, ApiError> {
+/// Lumped models above this size with `modes` take the sparse path.
+const SPARSE_ABOVE: usize = 500;
+
+/// The k lowest modes of a large lumped model by shift-invert Lanczos.
+fn sparse_modal(
+    req: &ModalRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<ModalResponse, ApiError> {
+    let mut check = Check::new();
+    let parts = req
+        .model
+        .lumped_parts(&mut check, "/model", limits.max_sparse_dofs);
+    let k = req.modes.map_or(0, |c| c.0);
+    if let Some((m, _)) = &parts {
+        if k == 0 || k > m.len() {
+            check.fail(
+                "/modes",
+                format!("must be between 1 and the number of DOFs ({})", m.len()),
+            );
+        }
+    }
+    check.finish()?;
+    let (masses, springs) = parts.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let lumped = sparse::Lumped {
+        masses: &masses,
+        springs: &springs,
+    };
+    let found = sparse::lowest_modes(&lumped, k, deadline).map_err(solver_err)?;
+    let mut warnings = vec![format!(
+        "the {k} lowest modes of {} DOFs by shift-invert Lanczos on a sparse Cholesky factorization",
+        masses.len()
+    )];
+    if req.model.has_damping() {
+        warnings.push("damped modes are not computed on the sparse path: ask for all modes of a model with at most 500 DOFs".into());
+    }
+    let norm = req.normalization.unwrap_or_default();
+    let scale = found.iter().map(|m| m.eigenvalue.abs()).fold(0.0, f64::max);
+    let modes = found
+        .into_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let rigid = m.eigenvalue.abs() <= 1e-10 * scale.max(f64::MIN_POSITIVE)
+                || m.eigenvalue.abs() < 1e-12;
+            let lam = if rigid { 0.0 } else { m.eigenvalue };
+            let shape = scale_shape(m.shape, norm, &lumped);
+            let omega = (lam >= 0.0).then(|| lam.sqrt());
+            ModeOut {
+                index: i + 1,
+                natural_frequency: omega.map(FrequencyOut::from_rad_s),
+                period_s: omega
+                    .filter(|&w| w > 0.0)
+                    .map(|w| std::f64::consts::TAU / w),
+                eigenvalue: lam,
+                modal_mass: lumped.modal_mass(&shape),
+                modal_stiffness: lumped.modal_stiffness(&shape),
+                shape: shape.iter().copied().collect(),
+                unstable: lam < 0.0,
+                growth_rate: (lam < 0.0).then(|| (-lam).sqrt()),
+                rigid_body: rigid,
+            }
+        })
+        .collect();
+    Ok(ModalResponse {
+        dof_count: masses.len(),
+        method: "sparse shift-invert Lanczos".into(),
+        modes,
+        damped_modes: None,
+        warnings,
+    })
+}
+
+/// Normalizes a sparse-path shape (M-orthonormal as computed) and fixes its sign.
+fn scale_shape(
+    mut v: DVector<f64>,
+    norm: NormalizationInput,
+    lumped: &sparse::Lumped<'_>,
+) -> DVector<f64> {
+    let s = match norm {
+        NormalizationInput::Mass => lumped.modal_mass(&v).sqrt(),
+        NormalizationInput::Max => v.amax(),
+        NormalizationInput::Unit => v.norm(),
+    };
+    if s > 0.0 {
+        v /= s;
+    }
+    let big = v.amax();
+    if let Some(first) = v.iter().position(|x| x.abs() >= big * (1.0 - 1e-9))
+        && v[first] < 0.0
+    {
+        v = -v;
+    }
+    v
+}
+
+fn modal_of(
+    req: ModalRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<ModalResponse, ApiError> {
+    if req.modes.is_some() && req.model.lumped_above(SPARSE_ABOVE) {
+        return sparse_modal(&req, limits, deadline);
+    }
     let mut check = Check::new();
     let model = checked_model(&req.model, &mut check, limits);
     if let (Some(k), Some(m)) = (req.modes, &model)
@@ -237,7 +340,7 @@ pub async fn modal(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<ModalRequest>,
 ) -> Result<axum::Json<ModalResponse>, ApiError> {
-    app.compute_json(move |limits, _| modal_of(req, limits))
+    app.compute_json(move |limits, deadline| modal_of(req, limits, deadline))
         .await
 }
 
