@@ -171,13 +171,13 @@ fn sparse_modal(
         .model
         .lumped_parts(&mut check, "/model", limits.max_sparse_dofs);
     let k = req.modes.map_or(0, |c| c.0);
-    if let Some((m, _)) = &parts {
-        if k == 0 || k > m.len() {
-            check.fail(
-                "/modes",
-                format!("must be between 1 and the number of DOFs ({})", m.len()),
-            );
-        }
+    if let Some((m, _)) = &parts
+        && (k == 0 || k > m.len())
+    {
+        check.fail(
+            "/modes",
+            format!("must be between 1 and the number of DOFs ({})", m.len()),
+        );
     }
     check.finish()?;
     let (masses, springs) = parts.ok_or_else(|| ApiError::internal("unchecked model"))?;

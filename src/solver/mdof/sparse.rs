@@ -215,7 +215,8 @@ pub fn lowest_modes(
         &mut vals,
         &op,
         v0.as_ref(),
-        1e-13,
+        // a residual of 1e-10 gives Ritz values to ~1e-20/gap (symmetric)
+        1e-10,
         Par::Seq,
         MemStack::new(&mut mem),
         params,

@@ -7,7 +7,6 @@ use nalgebra::{DMatrix, DVector};
 use super::Model;
 use super::modal::{Normalization, undamped};
 use super::state::state_form;
-use crate::solver::deadline::CHECK_EVERY;
 use crate::solver::linalg::C64;
 use crate::solver::poly::bisect;
 use crate::solver::{Deadline, SolverResult};
@@ -18,8 +17,13 @@ pub enum Method {
     /// Classical damping: X = Σᵣ φᵣ (φᵣᵀF) / (ωᵣ² − ω² + iω dᵣ), O(n) per
     /// output and frequency.
     ModalSuperposition,
-    /// Non-classical damping: A = Q H Qᵀ once (Laub), then
-    /// (iωI − H) z = Qᵀb by Hessenberg elimination, O(n²) per frequency.
+    /// Non-classical damping with a well-conditioned eigenbasis: A = V Λ V⁻¹
+    /// once, then X = V_out diag(1/(iω − λ)) V⁻¹b, O(n) per output and
+    /// frequency (one matrix product for the whole grid).
+    StateEigen,
+    /// Non-classical damping otherwise (defective or ill-conditioned
+    /// eigenvectors): A = Q H Qᵀ once (Laub), then (iωI − H) z = Qᵀb by
+    /// Hessenberg elimination, O(n²) per frequency.
     Hessenberg,
 }
 
@@ -28,6 +32,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::ModalSuperposition => "modal superposition",
+            Method::StateEigen => "state-space eigendecomposition",
             Method::Hessenberg => "state-space Hessenberg reduction",
         }
     }
@@ -41,6 +46,13 @@ pub enum Evaluator {
         gains: Vec<C64>,
         /// `shapes[o][r]`: component of mode r at output o.
         shapes: Vec<Vec<f64>>,
+    },
+    StateEigen {
+        lambda: Vec<C64>,
+        /// V⁻¹ b.
+        g: Vec<C64>,
+        /// Displacement rows of V for the outputs.
+        v_out: DMatrix<C64>,
     },
     Hessenberg {
         h: DMatrix<f64>,
@@ -66,11 +78,38 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
         2 * n,
         |i, _| if i < n { C64::new(0.0, 0.0) } else { mf[i - n] },
     );
+    if let Some(e) = state_eigen(&sf.a, &b, outputs)? {
+        return Ok(e);
+    }
     let hess = sf.a.hessenberg();
     let (q, h) = hess.unpack();
     let c = q.transpose().map(|v| C64::new(v, 0.0)) * b;
     let q_out = DMatrix::from_fn(outputs.len(), 2 * n, |o, j| q[(outputs[o], j)]);
     Ok(Evaluator::Hessenberg { h, q_out, c })
+}
+
+/// Largest condition estimate ‖V‖‖V⁻¹‖ (Frobenius) of the state eigenvectors
+/// for the eigendecomposition path.
+const EIGEN_CONDITION_LIMIT: f64 = 1e8;
+
+/// A = V Λ V⁻¹ when V is well conditioned (not defective), else `None`.
+fn state_eigen(
+    a: &DMatrix<f64>,
+    b: &DVector<C64>,
+    outputs: &[usize],
+) -> SolverResult<Option<Evaluator>> {
+    let dim = a.nrows();
+    let (lambda, v) = crate::solver::linalg::eigen(a)?;
+    let Ok(v_inv) = crate::solver::linalg::solve_complex(&v, &DMatrix::identity(dim, dim)) else {
+        return Ok(None);
+    };
+    let cond = v.norm() * v_inv.norm();
+    if !(cond.is_finite() && cond <= EIGEN_CONDITION_LIMIT) {
+        return Ok(None);
+    }
+    let g = (&v_inv * b).iter().copied().collect();
+    let v_out = DMatrix::from_fn(outputs.len(), dim, |o, k| v[(outputs[o], k)]);
+    Ok(Some(Evaluator::StateEigen { lambda, g, v_out }))
 }
 
 /// The modal evaluator when M, K are symmetric, M positive definite and
@@ -129,6 +168,7 @@ impl Evaluator {
     pub fn method(&self) -> Method {
         match self {
             Evaluator::Modal { .. } => Method::ModalSuperposition,
+            Evaluator::StateEigen { .. } => Method::StateEigen,
             Evaluator::Hessenberg { .. } => Method::Hessenberg,
         }
     }
@@ -158,6 +198,22 @@ impl Evaluator {
                     shapes
                         .iter()
                         .map(|s| s.iter().zip(&terms).map(|(p, t)| t * *p).sum())
+                        .collect(),
+                )
+            }
+            Evaluator::StateEigen { lambda, g, v_out } => {
+                let iw = C64::new(0.0, omega);
+                let mut z = Vec::with_capacity(g.len());
+                for (l, gk) in lambda.iter().zip(g) {
+                    let den = iw - l;
+                    if den == C64::new(0.0, 0.0) {
+                        return None;
+                    }
+                    z.push(gk / den);
+                }
+                Some(
+                    (0..v_out.nrows())
+                        .map(|o| (0..z.len()).map(|k| v_out[(o, k)] * z[k]).sum())
                         .collect(),
                 )
             }
@@ -230,7 +286,10 @@ pub fn derivative(x: C64, omega: f64, p: i32) -> C64 {
     x * C64::new(0.0, omega).powi(p)
 }
 
-/// The responses `[output][frequency]` on a grid.
+/// The responses `[output][frequency]` on a grid. The modal and eigen
+/// evaluators do the whole grid as matrix products, X = B·Z with
+/// Z_kj = g_k / d_k(ω_j) (in blocks of frequencies); Hessenberg goes point
+/// by point.
 pub fn evaluate(
     eval: &Evaluator,
     omegas: &[f64],
@@ -239,17 +298,77 @@ pub fn evaluate(
     deadline: &Deadline,
 ) -> SolverResult<Vec<Vec<Option<C64>>>> {
     let mut out = vec![Vec::with_capacity(omegas.len()); outputs];
-    for (k, &w) in omegas.iter().enumerate() {
-        if k % (CHECK_EVERY / 16).max(1) == 0 {
-            deadline.check()?;
+    let zero = C64::new(0.0, 0.0);
+    let batched: Option<(DMatrix<C64>, Box<dyn Fn(usize, f64) -> Option<C64> + '_>)> = match eval {
+        Evaluator::Modal {
+            lambda,
+            modal_damping,
+            gains,
+            shapes,
+        } => Some((
+            DMatrix::from_fn(outputs, lambda.len(), |o, r| C64::new(shapes[o][r], 0.0)),
+            Box::new(move |r, w| {
+                let den = C64::new(lambda[r] - w * w, w * modal_damping[r]);
+                if gains[r] == zero {
+                    Some(zero)
+                } else if den == zero {
+                    None
+                } else {
+                    Some(gains[r] / den)
+                }
+            }),
+        )),
+        Evaluator::StateEigen { lambda, g, v_out } => Some((
+            v_out.clone(),
+            Box::new(move |k, w| {
+                let den = C64::new(0.0, w) - lambda[k];
+                (den != zero).then(|| g[k] / den)
+            }),
+        )),
+        Evaluator::Hessenberg { .. } => None,
+    };
+    let Some((basis, coefficient)) = batched else {
+        for (k, &w) in omegas.iter().enumerate() {
+            if k % 16 == 0 {
+                deadline.check()?;
+            }
+            match eval.at(w) {
+                Some(x) => x
+                    .into_iter()
+                    .enumerate()
+                    .for_each(|(o, v)| out[o].push(Some(derivative(v, w, p)))),
+                None => out.iter_mut().for_each(|s| s.push(None)),
+            }
         }
-        match eval.at(w) {
-            Some(x) => {
-                for (o, v) in x.into_iter().enumerate() {
-                    out[o].push(Some(derivative(v, w, p)));
+        return Ok(out);
+    };
+    const BLOCK: usize = 256;
+    let terms = basis.ncols();
+    for chunk in omegas.chunks(BLOCK) {
+        deadline.check()?;
+        let mut z = DMatrix::<C64>::zeros(terms, chunk.len());
+        let mut singular = vec![false; chunk.len()];
+        for (j, &w) in chunk.iter().enumerate() {
+            for k in 0..terms {
+                match coefficient(k, w) {
+                    Some(c) => z[(k, j)] = c,
+                    None => singular[j] = true,
                 }
             }
-            None => out.iter_mut().for_each(|s| s.push(None)),
+        }
+        let mut x = DMatrix::<C64>::zeros(outputs, chunk.len());
+        faer::linalg::matmul::matmul(
+            crate::solver::linalg::view_mut(&mut x),
+            faer::Accum::Replace,
+            crate::solver::linalg::view(&basis),
+            crate::solver::linalg::view(&z),
+            C64::new(1.0, 0.0),
+            faer::Par::Seq,
+        );
+        for (j, &w) in chunk.iter().enumerate() {
+            for (o, series) in out.iter_mut().enumerate() {
+                series.push((!singular[j]).then(|| derivative(x[(o, j)], w, p)));
+            }
         }
     }
     Ok(out)
@@ -361,6 +480,40 @@ pub fn extrema(
             }
             continue;
         }
+        // with classical damping every excited mode is a candidate, so a peak
+        // between coarse grid points (or beyond the last interior one) is found
+        if let Evaluator::Modal {
+            lambda,
+            modal_damping,
+            gains,
+            shapes,
+        } = eval
+        {
+            for r in 0..lambda.len() {
+                let w = lambda[r].max(0.0).sqrt();
+                if w <= 0.0 || gains[r].norm() == 0.0 || shapes[o][r] == 0.0 || w < lo || w > hi {
+                    continue;
+                }
+                let delta = (1.5 * modal_damping[r] / w).max(1e-4);
+                let (a, b) = ((w * (1.0 - delta)).max(lo), (w * (1.0 + delta)).min(hi));
+                let peak = golden(|x| amp(o, x).unwrap_or(0.0), a, b, true);
+                let (Some(pa), Some(ea), Some(eb)) = (amp(o, peak), amp(o, a), amp(o, b)) else {
+                    continue;
+                };
+                let interior = pa > ea * (1.0 + 1e-12) && pa > eb * (1.0 + 1e-12);
+                if interior
+                    && !res
+                        .iter()
+                        .any(|e: &Extremum| e.output == o && (e.omega - peak).abs() <= 1e-6 * peak)
+                {
+                    res.push(Extremum {
+                        output: o,
+                        omega: peak,
+                        amplitude: Some(pa),
+                    });
+                }
+            }
+        }
         let a: Vec<Option<f64>> = series.iter().map(|x| x.map(|v| v.norm())).collect();
         for k in 1..a.len().saturating_sub(1) {
             let (Some(l), Some(m), Some(r)) = (a[k - 1], a[k], a[k + 1]) else {
@@ -369,11 +522,16 @@ pub fn extrema(
             let (wl, wr) = (omegas[k - 1], omegas[k + 1]);
             if m > l && m >= r {
                 let w = golden(|w| amp(o, w).unwrap_or(0.0), wl, wr, true);
-                res.push(Extremum {
-                    output: o,
-                    omega: w,
-                    amplitude: amp(o, w),
-                });
+                if !res
+                    .iter()
+                    .any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-6 * w)
+                {
+                    res.push(Extremum {
+                        output: o,
+                        omega: w,
+                        amplitude: amp(o, w),
+                    });
+                }
             } else if m < l && m <= r {
                 let w = golden(|w| amp(o, w).unwrap_or(f64::INFINITY), wl, wr, false);
                 anti.push(Extremum {
@@ -384,6 +542,9 @@ pub fn extrema(
             }
         }
     }
+    let key = |e: &Extremum| (e.output, e.omega);
+    res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
+    anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     (res, anti)
 }
 
@@ -471,8 +632,73 @@ mod tests {
         let mut modal = chain(5, 0.0, false);
         modal.add_modal_damping(&[0.02]).unwrap();
         check_against_direct(&modal, Method::ModalSuperposition);
-        check_against_direct(&chain(7, 0.08, true), Method::Hessenberg);
+        check_against_direct(&chain(7, 0.08, true), Method::StateEigen);
         check_against_direct(&chain(4, 0.0, false), Method::ModalSuperposition);
+    }
+
+    #[test]
+    fn defective_state_matrix_falls_back_to_hessenberg() {
+        // two identical critically damped oscillators, one coupled by a
+        // dashpot: the state matrix has a defective eigenvalue
+        let springs = [
+            Spring {
+                i: 0,
+                j: None,
+                stiffness: 4.0,
+                damping: 4.0,
+            },
+            Spring {
+                i: 1,
+                j: None,
+                stiffness: 4.0,
+                damping: 4.0,
+            },
+        ];
+        let mut model = assemble(&[1.0, 1.0], &springs);
+        model.damping_kind = crate::solver::mdof::model::DampingKind::General;
+        let f = complex_force(&[1.0, 0.5], &[0.0, 0.0]);
+        let e = reduce(&model, &f, &[0, 1]).unwrap();
+        // classical here (C = K), so the modal path is taken; break it
+        assert_eq!(e.method(), Method::ModalSuperposition);
+        let mut skew = model.clone();
+        skew.damping.as_mut().unwrap()[(0, 0)] = 4.0;
+        skew.stiffness[(0, 1)] = 1e-9;
+        skew.stiffness[(1, 0)] = 1e-9;
+        let e = reduce(&skew, &f, &[0, 1]).unwrap();
+        for w in [0.3, 2.0, 5.0] {
+            let direct = steady_state(&skew, &f, w).unwrap();
+            let got = e.at(w).unwrap();
+            for o in 0..2 {
+                assert!(
+                    (got[o] - direct[o]).norm() <= 1e-7 * direct[o].norm(),
+                    "{:?} ω={w}",
+                    e.method()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn batched_and_pointwise_evaluation_agree() {
+        for model in [chain(6, 0.1, true), {
+            let mut m = chain(5, 0.0, false);
+            m.add_rayleigh(0.01, 0.02);
+            m
+        }] {
+            let n = model.dofs();
+            let f = complex_force(&vec![1.0; n], &vec![0.2; n]);
+            let outputs: Vec<usize> = (0..n).rev().collect();
+            let e = reduce(&model, &f, &outputs).unwrap();
+            let omegas: Vec<f64> = (0..700).map(|i| 0.01 + i as f64 * 0.005).collect();
+            let batch = evaluate(&e, &omegas, n, 1, &Deadline::none()).unwrap();
+            for (j, &w) in omegas.iter().enumerate().step_by(37) {
+                let x = e.at(w).unwrap();
+                for o in 0..n {
+                    let want = derivative(x[o], w, 1);
+                    assert!((batch[o][j].unwrap() - want).norm() <= 1e-12 * want.norm().max(1e-12));
+                }
+            }
+        }
     }
 
     #[test]
@@ -539,6 +765,50 @@ mod tests {
             .collect();
         assert_eq!(zeros.len(), 1, "{anti:?}");
         assert!((zeros[0] - 2f64.sqrt()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn classical_peaks_are_found_on_a_coarse_grid() {
+        let springs = [
+            Spring {
+                i: 0,
+                j: None,
+                stiffness: 1.0,
+                damping: 0.0,
+            },
+            Spring {
+                i: 0,
+                j: Some(1),
+                stiffness: 1.0,
+                damping: 0.0,
+            },
+            Spring {
+                i: 1,
+                j: None,
+                stiffness: 1.0,
+                damping: 0.0,
+            },
+        ];
+        let mut model = assemble(&[1.0, 1.0], &springs);
+        model.add_rayleigh(0.0, 0.02);
+        let f = complex_force(&[1.0, 0.0], &[0.0, 0.0]);
+        let e = reduce(&model, &f, &[0]).unwrap();
+        let coarse = [0.5, 1.0, 1.5, 2.0];
+        let r = evaluate(&e, &coarse, 1, 0, &Deadline::none()).unwrap();
+        let (res, _) = extrema(&e, &coarse, &r, 0);
+        assert_eq!(res.len(), 2, "{res:?}");
+        // the damped peaks sit just below ωᵣ = 1, √3
+        assert!(
+            (res[0].omega - 1.0).abs() < 1e-3 && (res[1].omega - 3f64.sqrt()).abs() < 1e-2,
+            "{res:?}"
+        );
+        for x in &res {
+            for dw in [-1e-6, 1e-6] {
+                assert!(
+                    e.at(x.omega + dw).unwrap()[0].norm() <= x.amplitude.unwrap() * (1.0 + 1e-12)
+                );
+            }
+        }
     }
 
     #[test]

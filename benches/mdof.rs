@@ -1,0 +1,188 @@
+//! MDOF benchmarks, each beside an in-process baseline (and, for scipy, the
+//! companion script `benches/scipy_baseline.py` run in the same session):
+//! - dense modal n = 100, 500, 1000: faer (the service) vs nalgebra;
+//! - the 10 lowest modes of a 10⁵-DOF chain (sparse shift-invert Lanczos);
+//! - sweep n = 200 × 1000 frequencies: modal superposition (classical) and
+//!   Hessenberg (non-classical) vs a fresh complex LU per frequency;
+//! - damped free response n = 50 × 10⁴ samples: blocked e^{Ah} stepping vs
+//!   one matrix-vector product per step.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::{DMatrix, DVector};
+use vibration_service::solver::Deadline;
+use vibration_service::solver::linalg::{self, C64};
+use vibration_service::solver::mdof::forced::{complex_force, steady_state};
+use vibration_service::solver::mdof::model::{Spring, assemble};
+use vibration_service::solver::mdof::sparse::{Lumped, lowest_modes};
+use vibration_service::solver::mdof::state::state_form;
+use vibration_service::solver::mdof::{Model, free, sweep};
+
+/// A chain of n masses (1 … 2 kg) between two walls, springs 1 … 3 N/m.
+fn chain(n: usize, dashpot_on_first: f64) -> Model {
+    let mut springs = vec![Spring {
+        i: 0,
+        j: None,
+        stiffness: 2.0,
+        damping: dashpot_on_first,
+    }];
+    for i in 0..n - 1 {
+        springs.push(Spring {
+            i,
+            j: Some(i + 1),
+            stiffness: 1.0 + (i % 3) as f64,
+            damping: 0.0,
+        });
+    }
+    springs.push(Spring {
+        i: n - 1,
+        j: None,
+        stiffness: 1.5,
+        damping: 0.0,
+    });
+    let masses: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 / 7.0).collect();
+    assemble(&masses, &springs)
+}
+
+/// A dense SPD pair (K, M) of size n.
+fn dense_pair(n: usize) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut s: u64 = 42;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    let b = DMatrix::from_fn(n, n, |_, _| rnd());
+    let k = &b * b.transpose() + DMatrix::identity(n, n);
+    let c = DMatrix::from_fn(n, n, |_, _| rnd());
+    let m = &c * c.transpose() + DMatrix::identity(n, n) * n as f64;
+    (k, m)
+}
+
+/// Baseline: nalgebra's Cholesky reduction and symmetric eigensolver.
+fn nalgebra_gen_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> DVector<f64> {
+    let l = m.clone().cholesky().unwrap().l();
+    let li = l.clone().try_inverse().unwrap();
+    let a = &li * k * li.transpose();
+    nalgebra::SymmetricEigen::new(a).eigenvalues
+}
+
+fn modal(c: &mut Criterion) {
+    let mut g = c.benchmark_group("dense_modal");
+    g.sample_size(10);
+    for n in [100, 500, 1000] {
+        let (k, m) = dense_pair(n);
+        g.bench_function(format!("faer_n{n}"), |b| {
+            b.iter(|| linalg::sym_gen_eigen(black_box(&k), &m).unwrap())
+        });
+        if n <= 500 {
+            g.bench_function(format!("baseline_nalgebra_n{n}"), |b| {
+                b.iter(|| nalgebra_gen_eigen(black_box(&k), &m))
+            });
+        }
+    }
+    g.finish();
+    let n = 100_000;
+    let masses: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 / 7.0).collect();
+    let mut springs = vec![Spring {
+        i: 0,
+        j: None,
+        stiffness: 2.0,
+        damping: 0.0,
+    }];
+    springs.extend((0..n - 1).map(|i| Spring {
+        i,
+        j: Some(i + 1),
+        stiffness: 1.0 + (i % 3) as f64,
+        damping: 0.0,
+    }));
+    let mut g = c.benchmark_group("sparse_modal");
+    g.sample_size(10);
+    g.bench_function("lowest_10_of_1e5_chain", |b| {
+        b.iter(|| {
+            lowest_modes(
+                &Lumped {
+                    masses: &masses,
+                    springs: &springs,
+                },
+                10,
+                &Deadline::none(),
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
+fn sweeps(c: &mut Criterion) {
+    let n = 200;
+    let omegas: Vec<f64> = (0..1000).map(|i| 0.01 + i as f64 * 0.003).collect();
+    let f = complex_force(
+        &(0..n)
+            .map(|i| if i == 0 { 1.0 } else { 0.0 })
+            .collect::<Vec<_>>(),
+        &vec![0.0; n],
+    );
+    let outputs: Vec<usize> = (0..n).collect();
+    let mut classical = chain(n, 0.0);
+    classical.add_rayleigh(0.01, 0.01);
+    let general = chain(n, 0.5);
+    let mut g = c.benchmark_group("sweep_n200_x1000");
+    g.sample_size(10);
+    g.bench_function("classical_modal_superposition", |b| {
+        b.iter(|| {
+            let e = sweep::reduce(&classical, &f, &outputs).unwrap();
+            sweep::evaluate(&e, black_box(&omegas), n, 0, &Deadline::none()).unwrap()
+        })
+    });
+    g.bench_function("nonclassical_hessenberg", |b| {
+        b.iter(|| {
+            let e = sweep::reduce(&general, &f, &outputs).unwrap();
+            sweep::evaluate(&e, black_box(&omegas), n, 0, &Deadline::none()).unwrap()
+        })
+    });
+    g.bench_function("baseline_pointwise_lu", |b| {
+        b.iter(|| {
+            omegas
+                .iter()
+                .map(|&w| steady_state(&general, &f, w).unwrap())
+                .collect::<Vec<DVector<C64>>>()
+        })
+    });
+    g.finish();
+}
+
+fn free_response(c: &mut Criterion) {
+    let n = 50;
+    let mut model = chain(n, 0.3);
+    model.add_rayleigh(0.0, 0.01);
+    let x0: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+    let v0 = vec![0.0; n];
+    let times: Vec<f64> = (0..10_000).map(|i| i as f64 * 0.01).collect();
+    let mut g = c.benchmark_group("free_response_n50_x1e4");
+    g.sample_size(10);
+    g.bench_function("blocked_expm_stepping", |b| {
+        b.iter(|| {
+            free::free_response(&model, black_box(&x0), &v0, &times, &Deadline::none()).unwrap()
+        })
+    });
+    g.bench_function("baseline_one_matvec_per_step", |b| {
+        b.iter(|| {
+            let a = state_form(&model).unwrap().a;
+            let phi = linalg::expm(&(a * 0.01));
+            let mut y = DVector::from_iterator(2 * n, x0.iter().chain(&v0).copied());
+            let mut out = Vec::with_capacity(times.len());
+            for _ in 0..times.len() {
+                out.push(y.clone());
+                y = &phi * &y;
+            }
+            out
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, modal, sweeps, free_response);
+criterion_main!(benches);
