@@ -86,6 +86,26 @@ impl AppState {
         .await
     }
 
+    /// Runs `job` on the compute pool and answers its value in the
+    /// representation `Accept` asks for: JSON, CSV (`table`) or SVG (`figure`).
+    pub async fn compute_negotiated<T, F>(
+        &self,
+        headers: &axum::http::HeaderMap,
+        job: F,
+        table: fn(&T) -> render::Table,
+        figure: fn(&T) -> render::Figure,
+    ) -> Result<axum::response::Response, ApiError>
+    where
+        T: serde::Serialize + Send + 'static,
+        F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
+    {
+        let format = render::negotiate(headers)?;
+        self.compute(move |limits, deadline| {
+            render::respond(format, job(limits, deadline)?, table, figure)
+        })
+        .await
+    }
+
     /// Runs `job` (checks and numerics) on the compute pool.
     pub async fn compute<T, F>(&self, job: F) -> Result<T, ApiError>
     where

@@ -763,10 +763,11 @@ pub async fn sweep(
     headers: HeaderMap,
     ApiJson(req): ApiJson<MdofSweepRequest>,
 ) -> Result<Response, ApiError> {
-    let format = render::negotiate(&headers)?;
-    app.compute(move |limits, deadline| {
-        let s = sweep_of(req, limits, deadline)?;
-        render::respond(format, s, sweep_table, sweep_figure)
-    })
+    app.compute_negotiated(
+        &headers,
+        move |limits, deadline| sweep_of(req, limits, deadline),
+        sweep_table,
+        sweep_figure,
+    )
     .await
 }
