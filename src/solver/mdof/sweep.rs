@@ -286,6 +286,9 @@ pub fn derivative(x: C64, omega: f64, p: i32) -> C64 {
     x * C64::new(0.0, omega).powi(p)
 }
 
+/// Z_kj of a batched evaluation: coefficient k at ω, `None` where singular.
+type Coefficient<'a> = Box<dyn Fn(usize, f64) -> Option<C64> + 'a>;
+
 /// The responses `[output][frequency]` on a grid. The modal and eigen
 /// evaluators do the whole grid as matrix products, X = B·Z with
 /// Z_kj = g_k / d_k(ω_j) (in blocks of frequencies); Hessenberg goes point
@@ -299,7 +302,7 @@ pub fn evaluate(
 ) -> SolverResult<Vec<Vec<Option<C64>>>> {
     let mut out = vec![Vec::with_capacity(omegas.len()); outputs];
     let zero = C64::new(0.0, 0.0);
-    let batched: Option<(DMatrix<C64>, Box<dyn Fn(usize, f64) -> Option<C64> + '_>)> = match eval {
+    let batched: Option<(DMatrix<C64>, Coefficient<'_>)> = match eval {
         Evaluator::Modal {
             lambda,
             modal_damping,
