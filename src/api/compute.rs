@@ -14,6 +14,22 @@ use super::metrics::Metrics;
 use super::problem::ApiError;
 use crate::solver::Deadline;
 
+/// Counts a computation in flight until dropped (also when the job panics).
+struct InFlight(Arc<Metrics>);
+
+impl InFlight {
+    fn enter(metrics: Arc<Metrics>) -> Self {
+        metrics.in_flight.inc();
+        Self(metrics)
+    }
+}
+
+impl Drop for InFlight {
+    fn drop(&mut self) {
+        self.0.in_flight.dec();
+    }
+}
+
 /// The pool; cheap to clone.
 #[derive(Clone)]
 pub struct ComputePool {
@@ -57,11 +73,8 @@ impl ComputePool {
             .map_err(|_| ApiError::internal("the compute pool is closed"))?;
         let metrics = self.metrics.clone();
         let handle = tokio::task::spawn_blocking(move || {
-            let _held = (admitted, worker);
-            metrics.in_flight.inc();
-            let out = job(&deadline);
-            metrics.in_flight.dec();
-            out
+            let _held = (admitted, worker, InFlight::enter(metrics));
+            job(&deadline)
         });
         let left = self.deadline.saturating_sub(started.elapsed());
         match tokio::time::timeout(left, handle).await {

@@ -378,7 +378,7 @@ async fn sweeps_agree_with_pointwise_forced_responses() {
     general["springs"][0]["damping"] = json!(0.3); // one dashpot: non-classical
     for (model, method) in [
         (classical, "modal superposition"),
-        (general, "state-space Hessenberg reduction"),
+        (general, "state-space eigendecomposition"),
     ] {
         let force = json!({"amplitude": [1.0, 0.0, 0.5], "phase_rad": [0.0, 0.0, 1.0]});
         let grid = [0.3, 0.77, 1.4, 2.2];
