@@ -167,20 +167,6 @@ pub fn solve_complex(a: &DMatrix<C64>, b: &DMatrix<C64>) -> SolverResult<DMatrix
     }
 }
 
-/// The product A·B (faer's blocked matrix multiplication).
-pub fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut out = DMatrix::zeros(a.nrows(), b.ncols());
-    faer::linalg::matmul::matmul(
-        view_mut(&mut out),
-        faer::Accum::Replace,
-        view(a),
-        view(b),
-        1.0,
-        Par::Seq,
-    );
-    out
-}
-
 /// e^{A} by nalgebra's scaling-and-squaring Padé approximant.
 pub fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
     a.exp()
@@ -260,10 +246,6 @@ mod tests {
         let b = DMatrix::from_row_slice(2, 1, &[C64::new(1.0, 0.0), C64::new(0.0, 2.0)]);
         let x = solve_complex(&a, &b).unwrap();
         assert!((&a * &x - &b).norm() < 1e-14);
-        // faer's product agrees with nalgebra's
-        let p = DMatrix::from_fn(3, 4, |i, j| (i * 4 + j) as f64 * 0.3 - 1.0);
-        let q = DMatrix::from_fn(4, 2, |i, j| (i + 2 * j) as f64 - 0.5);
-        assert!((matmul(&p, &q) - &p * &q).norm() < 1e-13);
         // e^{[[0, t], [−t, 0]]} is a rotation
         let t: f64 = 0.7;
         let e = expm(&DMatrix::from_row_slice(2, 2, &[0.0, t, -t, 0.0]));

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use super::Model;
 use super::modal::{Normalization, undamped};
 use super::state::state_form;
-use crate::solver::linalg::{self, C64};
+use crate::solver::linalg::C64;
 use crate::solver::poly::bisect;
 use crate::solver::{Deadline, SolverResult};
 
@@ -133,7 +133,7 @@ fn modal_evaluator(
     let modal_damping = match &model.damping {
         None => vec![0.0; model.dofs()],
         Some(c) => {
-            let cm = linalg::matmul(&linalg::matmul(&phi.transpose(), c), &phi);
+            let cm = phi.transpose() * c * &phi;
             let scale = cm.amax().max(f64::MIN_POSITIVE);
             let n = cm.nrows();
             let off = (0..n)
