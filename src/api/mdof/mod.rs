@@ -243,13 +243,7 @@ fn scale_shape(
     if s > 0.0 {
         v /= s;
     }
-    let big = v.amax();
-    if let Some(first) = v.iter().position(|x| x.abs() >= big * (1.0 - 1e-9))
-        && v[first] < 0.0
-    {
-        v = -v;
-    }
-    v
+    modal::fix_sign(v)
 }
 
 fn modal_of(

@@ -231,6 +231,12 @@ pub fn normalize(model: &Model, mut v: DVector<f64>, norm: Normalization) -> DVe
     if scale > 0.0 {
         v /= scale;
     }
+    fix_sign(v)
+}
+
+/// The sign rule of mode shapes: the first component of largest magnitude
+/// is positive.
+pub fn fix_sign(mut v: DVector<f64>) -> DVector<f64> {
     let big = v.amax();
     if let Some(first) = v.iter().position(|x| x.abs() >= big * (1.0 - 1e-9))
         && v[first] < 0.0
