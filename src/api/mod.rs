@@ -6,6 +6,8 @@
 pub mod common;
 pub mod compute;
 pub mod design;
+pub mod dof;
+pub mod energy;
 pub mod finite;
 pub mod harmonic;
 pub mod json;
@@ -130,7 +132,7 @@ problem details (application/problem+json)."
     tags(
         (name = "sdof", description = "Single degree of freedom (notes 5.1–5.5)"),
         (name = "mdof", description = "Many degrees of freedom (notes 5.2.3, 5.6)"),
-        (name = "design", description = "Absorber design (notes 5.6.4)"),
+        (name = "design", description = "Absorber and suspension design (notes 5.6.4, 5.4.7)"),
         (name = "service", description = "Health, metrics and documentation")
     )
 )]
@@ -148,6 +150,10 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(mdof::forced_response))
         .routes(routes!(mdof::sweep))
         .routes(routes!(design::absorber))
+        .routes(routes!(design::suspension))
+        .routes(routes!(energy::linearize))
+        .routes(routes!(dof::dof_count))
+        .routes(routes!(dof::joints))
         .routes(routes!(service::health))
         .routes(routes!(service::metrics))
 }

@@ -6,6 +6,8 @@
 
 pub mod deadline;
 pub mod design;
+pub mod dof;
+pub mod energy;
 pub mod error;
 pub mod grid;
 pub mod harmonic;

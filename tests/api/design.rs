@@ -87,3 +87,55 @@ async fn absorber_results_match_the_assembled_model() {
     .await
     .expect_problem(422, Some("/mass_ratio"));
 }
+
+#[tokio::test]
+async fn suspension_meets_both_conditions_exactly() {
+    // 5.4.7 Example 3: 35 cm over 20 cm roughness everywhere, 10 cm at 55 mph
+    let app = spawn_app().await;
+    let w1 = 2.0 * std::f64::consts::PI * 0.447 * 55.0 / 10.0;
+    let m = 0.44 * 3000.0;
+    let r = app
+        .post(
+            "/v1/design/suspension",
+            &json!({"mass": m, "max_magnification": 1.75,
+                "limit": {"frequency": {"rad_s": w1}, "max_magnification": 0.5}}),
+        )
+        .await
+        .expect(200);
+    let z = r["damping_ratio"].as_f64().unwrap();
+    let wn = r["natural_frequency"]["rad_s"].as_f64().unwrap();
+    // the graph readings of the notes, approximately (ERRATA 10)
+    assert!((z - 0.4).abs() < 0.05 && (wn - 7.7).abs() < 0.4, "{r:#}");
+    // exactly: the base-excitation sweep of the design peaks at 1.75 and is 0.5 at ω₁
+    let sweep = app
+        .post(
+            "/v1/sdof/sweep",
+            &json!({"system": {"natural_frequency": {"rad_s": wn}, "damping_ratio": z},
+                "excitation": {"kind": "base", "amplitude": 1},
+                "frequencies": {"unit": "rad_s", "values": [w1]}}),
+        )
+        .await
+        .expect(200);
+    close(
+        "M_peak",
+        sweep["peak"]["magnification"].as_f64().unwrap(),
+        1.75,
+        1e-9,
+    );
+    close(
+        "M(ω₁)",
+        sweep["magnification"][0].as_f64().unwrap(),
+        0.5,
+        1e-12,
+    );
+    close("k", r["stiffness"].as_f64().unwrap(), m * wn * wn, 1e-14);
+    close("c", r["damping"].as_f64().unwrap(), 2.0 * z * m * wn, 1e-14);
+    // a limit the peak condition already implies has no largest ωn
+    app.post(
+        "/v1/design/suspension",
+        &json!({"mass": m, "max_magnification": 1.75,
+            "limit": {"frequency": {"rad_s": w1}, "max_magnification": 2.0}}),
+    )
+    .await
+    .expect_problem(422, Some("/limit/max_magnification"));
+}

@@ -4,6 +4,7 @@
 mod helpers;
 
 mod design;
+mod energy;
 mod errors;
 mod harmonic;
 mod mdof;

@@ -1,4 +1,4 @@
-//! `/v1/design/*`: tuned absorbers (5.6.4).
+//! `/v1/design/*`: tuned absorbers (5.6.4) and suspensions (5.4.7).
 
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
@@ -10,6 +10,7 @@ use super::json::ApiJson;
 use super::problem::ApiError;
 use super::validate::Check;
 use crate::solver::design::absorber::{self, Oscillator};
+use crate::solver::design::suspension;
 use crate::solver::mdof::modal::{Normalization, undamped};
 
 /// The primary system m₁, k₁, c₁.
@@ -209,4 +210,98 @@ pub async fn absorber(
     ApiJson(req): ApiJson<AbsorberRequest>,
 ) -> Result<axum::Json<AbsorberResponse>, ApiError> {
     app.compute_json(move |_, _| absorber_of(req)).await
+}
+
+/// The second condition of a suspension design: at `frequency` and above,
+/// M ≤ `max_magnification`.
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SuspensionLimit {
+    #[schema(value_type = PositiveFrequencyDoc)]
+    pub frequency: Frequency,
+    /// M₁ = X/Y allowed at that frequency and above.
+    #[schema(minimum = 1e-6, maximum = 1e6)]
+    pub max_magnification: f64,
+}
+
+/// `POST /v1/design/suspension` request (5.4.7 Example 3).
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SuspensionRequest {
+    /// m [kg].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub mass: f64,
+    /// M_max = X/Y not to be exceeded at any frequency (> 1).
+    #[schema(exclusive_minimum = 1, maximum = 1e6)]
+    pub max_magnification: f64,
+    pub limit: SuspensionLimit,
+}
+
+/// A base-excited isolation design meeting both conditions exactly.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SuspensionResponse {
+    /// ζ, the least damping ratio meeting `max_magnification`.
+    pub damping_ratio: f64,
+    /// ωn, the largest natural frequency meeting `limit` with that ζ.
+    pub natural_frequency: FrequencyOut,
+    /// k = mωn² [N/m].
+    pub stiffness: f64,
+    /// c = 2ζ√(km) [N·s/m].
+    pub damping: f64,
+    /// max_ω M with the design (= max_magnification).
+    pub peak_magnification: f64,
+    /// Where the peak is.
+    pub peak_frequency: FrequencyOut,
+    /// M at the limit frequency (= limit.max_magnification).
+    pub limit_magnification: f64,
+}
+
+fn suspension_of(req: SuspensionRequest) -> Result<SuspensionResponse, ApiError> {
+    let mut check = Check::new();
+    let m = check.positive("/mass", req.mass);
+    let mmax = req.max_magnification;
+    if !(mmax.is_finite() && mmax > 1.0 && mmax <= 1e6) {
+        check.fail("/max_magnification", "must exceed 1 and be at most 1e6");
+    }
+    let w1 = req
+        .limit
+        .frequency
+        .rad_s(&mut check, "/limit/frequency", true);
+    let m1 = check.range(
+        "/limit/max_magnification",
+        req.limit.max_magnification,
+        1e-6,
+        1e6,
+    );
+    check.finish()?;
+    let d = suspension::design(m, mmax, w1, m1).map_err(|e| {
+        ApiError::from_solver(e, |p| match p {
+            "limit" => "/limit/max_magnification".into(),
+            other => format!("/{other}"),
+        })
+    })?;
+    Ok(SuspensionResponse {
+        damping_ratio: d.damping_ratio,
+        natural_frequency: FrequencyOut::from_rad_s(d.natural_frequency),
+        stiffness: d.stiffness,
+        damping: d.damping,
+        peak_magnification: d.peak_magnification,
+        peak_frequency: FrequencyOut::from_rad_s(
+            d.natural_frequency * suspension::peak_ratio(d.damping_ratio),
+        ),
+        limit_magnification: d.limit_magnification,
+    })
+}
+
+/// Designs a base-excited suspension: the least damping meeting a peak
+/// magnification, then the softest-needed spring meeting a limit at and above
+/// a frequency (notes 5.4.7 Example 3, solved exactly).
+#[utoipa::path(post, path = "/v1/design/suspension", tag = "design",
+    request_body = SuspensionRequest,
+    responses((status = 200, description = "The suspension", body = SuspensionResponse)))]
+pub async fn suspension(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<SuspensionRequest>,
+) -> Result<axum::Json<SuspensionResponse>, ApiError> {
+    app.compute_json(move |_, _| suspension_of(req)).await
 }

@@ -1,3 +1,4 @@
 //! Design calculations.
 
 pub mod absorber;
+pub mod suspension;

@@ -1,0 +1,253 @@
+//! `/v1/dof-count`: n = 3r + 2p − N_c (2D) or 6r + 3p − N_c (3D), 5.2.4.
+
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::json::ApiJson;
+use super::problem::ApiError;
+use super::validate::Check;
+use crate::solver::dof::{self, Dimension, JOINTS, Joint};
+
+/// Largest count of bodies, particles, constraints or joints of one kind.
+const MAX_COUNT: u64 = 1_000_000_000;
+
+/// A kind of connection of the constraint table (5.2.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// Roller: 1 (2D), 1 (3D).
+    Roller,
+    /// Rigid massless link: 1, 1.
+    RigidLink,
+    /// Pin (2D) / hinge (3D): 2, 5.
+    Pin,
+    /// Slider (prismatic): 2, 5.
+    Slider,
+    /// Weld or clamp: 3, 6.
+    Weld,
+    /// Point contact, no friction or slip: 1, 1.
+    PointContact,
+    /// Point contact with sticking friction: 2, 3.
+    PointContactSticking,
+    /// Conformal (line) contact, no friction: 2 (2D only).
+    LineContact,
+    /// Conformal contact with sticking friction: 3 (2D only).
+    LineContactSticking,
+    /// Ball and socket: 3 (3D only).
+    BallJoint,
+    /// Universal joint: 4 (3D only).
+    Universal,
+    /// Cylindrical joint: 4 (3D only).
+    Cylindrical,
+}
+
+impl JointKind {
+    fn joint(self) -> Joint {
+        use JointKind as K;
+        match self {
+            K::Roller => Joint::Roller,
+            K::RigidLink => Joint::RigidLink,
+            K::Pin => Joint::Pin,
+            K::Slider => Joint::Slider,
+            K::Weld => Joint::Weld,
+            K::PointContact => Joint::PointContact,
+            K::PointContactSticking => Joint::PointContactSticking,
+            K::LineContact => Joint::LineContact,
+            K::LineContactSticking => Joint::LineContactSticking,
+            K::BallJoint => Joint::BallJoint,
+            K::Universal => Joint::Universal,
+            K::Cylindrical => Joint::Cylindrical,
+        }
+    }
+
+    fn of(joint: Joint) -> Self {
+        use JointKind as K;
+        match joint {
+            Joint::Roller => K::Roller,
+            Joint::RigidLink => K::RigidLink,
+            Joint::Pin => K::Pin,
+            Joint::Slider => K::Slider,
+            Joint::Weld => K::Weld,
+            Joint::PointContact => K::PointContact,
+            Joint::PointContactSticking => K::PointContactSticking,
+            Joint::LineContact => K::LineContact,
+            Joint::LineContactSticking => K::LineContactSticking,
+            Joint::BallJoint => K::BallJoint,
+            Joint::Universal => K::Universal,
+            Joint::Cylindrical => K::Cylindrical,
+        }
+    }
+}
+
+/// Joints of one kind.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JointCount {
+    pub kind: JointKind,
+    /// How many; default 1.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    pub count: Option<super::common::Count>,
+}
+
+/// `POST /v1/dof-count` request. `constraints` and `joints` may both be
+/// given: N_c is then their sum.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DofCountRequest {
+    /// 2 or 3.
+    #[schema(minimum = 2, maximum = 3)]
+    pub dimension: u8,
+    /// r, rigid bodies; default 0.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    pub rigid_bodies: Option<super::common::Count>,
+    /// p, particles; default 0.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    pub particles: Option<super::common::Count>,
+    /// N_c counted by hand; default 0.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    pub constraints: Option<super::common::Count>,
+    /// Connections, each counted by the constraint table.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(max_items = 1000)]
+    pub joints: Option<Vec<JointCount>>,
+}
+
+/// Joints of one kind and the constraints they impose.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JointConstraints {
+    pub kind: JointKind,
+    pub count: u64,
+    /// Constraints of one such joint.
+    pub constraints_each: u64,
+    /// count × constraints_each.
+    pub constraints: u64,
+}
+
+/// The count.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DofCountResponse {
+    /// n.
+    pub degrees_of_freedom: u64,
+    /// N_c in all.
+    pub constraints: u64,
+    /// 3r + 2p (2D) or 6r + 3p (3D).
+    pub coordinates: u64,
+    /// The joints given, with their constraints.
+    pub joints: Vec<JointConstraints>,
+    /// The formula applied, e.g. `n = 3r + 2p − N_c`.
+    pub formula: String,
+}
+
+fn count(check: &mut Check, pointer: &str, c: Option<super::common::Count>) -> u64 {
+    let v = c.map_or(0, |c| c.0 as u64);
+    if v > MAX_COUNT {
+        check.fail(pointer, format!("must be at most {MAX_COUNT}"));
+    }
+    v.min(MAX_COUNT)
+}
+
+fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
+    let mut check = Check::new();
+    let dim = match req.dimension {
+        2 => Dimension::Two,
+        3 => Dimension::Three,
+        _ => {
+            check.fail("/dimension", "must be 2 or 3");
+            Dimension::Two
+        }
+    };
+    let r = count(&mut check, "/rigid_bodies", req.rigid_bodies);
+    let p = count(&mut check, "/particles", req.particles);
+    let mut nc = count(&mut check, "/constraints", req.constraints);
+    let joints = req.joints.unwrap_or_default();
+    check.len("/joints", joints.len(), 0, 1000);
+    let mut out = Vec::with_capacity(joints.len().min(1000));
+    for (i, j) in joints.iter().enumerate().take(1000) {
+        let n = match j.count {
+            Some(_) => count(&mut check, &format!("/joints/{i}/count"), j.count),
+            None => 1,
+        };
+        match j.kind.joint().constraints(dim) {
+            Some(each) => {
+                nc += n * each;
+                out.push(JointConstraints {
+                    kind: j.kind,
+                    count: n,
+                    constraints_each: each,
+                    constraints: n * each,
+                });
+            }
+            None => check.fail(
+                format!("/joints/{i}/kind"),
+                format!(
+                    "a {:?} joint does not exist in {} dimensions",
+                    j.kind, req.dimension
+                ),
+            ),
+        }
+    }
+    check.finish()?;
+    let (formula, coordinates) = match dim {
+        Dimension::Two => ("n = 3r + 2p − N_c", 3 * r + 2 * p),
+        Dimension::Three => ("n = 6r + 3p − N_c", 6 * r + 3 * p),
+    };
+    let n = dof::degrees_of_freedom(dim, r, p, nc).map_err(|e| {
+        let pointer = if joints.is_empty() {
+            "/constraints"
+        } else {
+            "/joints"
+        };
+        ApiError::from_solver(e, |_| pointer.into())
+    })?;
+    Ok(DofCountResponse {
+        degrees_of_freedom: n,
+        constraints: nc,
+        coordinates,
+        joints: out,
+        formula: formula.into(),
+    })
+}
+
+/// Counts the degrees of freedom of a system of rigid bodies and particles
+/// (notes 5.2.4).
+#[utoipa::path(post, path = "/v1/dof-count", tag = "sdof",
+    request_body = DofCountRequest,
+    responses((status = 200, description = "The count", body = DofCountResponse)))]
+pub async fn dof_count(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<DofCountRequest>,
+) -> Result<axum::Json<DofCountResponse>, ApiError> {
+    app.compute_json(move |_, _| dof_count_of(req)).await
+}
+
+/// One row of the constraint table.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JointRow {
+    pub kind: JointKind,
+    /// Constraints in 2D (null: no such joint in 2D).
+    pub constraints_2d: Option<u64>,
+    /// Constraints in 3D (null: no such joint in 3D).
+    pub constraints_3d: Option<u64>,
+}
+
+/// The constraint table used by `/v1/dof-count` (notes 5.2.4).
+#[utoipa::path(get, path = "/v1/dof-count/joints", tag = "sdof",
+    responses((status = 200, description = "Constraints per joint kind", body = Vec<JointRow>)))]
+pub async fn joints() -> axum::Json<Vec<JointRow>> {
+    axum::Json(
+        JOINTS
+            .iter()
+            .map(|&j| JointRow {
+                kind: JointKind::of(j),
+                constraints_2d: j.constraints(Dimension::Two),
+                constraints_3d: j.constraints(Dimension::Three),
+            })
+            .collect(),
+    )
+}

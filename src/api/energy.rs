@@ -1,0 +1,204 @@
+//! `/v1/sdof/linearize`: the energy method for a nonlinear one-coordinate
+//! system (5.2.4), T = ½ a(q) q̇², V = V(q).
+
+use std::collections::BTreeMap;
+
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::common::{Count, FrequencyOut};
+use super::json::ApiJson;
+use super::problem::ApiError;
+use super::validate::Check;
+use crate::solver::energy::{self, Expression, Stationary};
+
+/// Largest |q| of the search range.
+const MAX_POSITION: f64 = super::validate::MAX_MAGNITUDE;
+/// Default number of grid intervals scanned for sign changes of V′.
+const DEFAULT_GRID: usize = 20_000;
+
+/// `POST /v1/sdof/linearize` request.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LinearizeRequest {
+    /// Name of the coordinate q used in the expressions, e.g. `theta`.
+    #[schema(
+        pattern = "^[A-Za-z_][A-Za-z_0-9]*$",
+        max_length = 64,
+        example = "theta"
+    )]
+    pub coordinate: String,
+    /// a(q) in T = ½ a(q) q̇², e.g. `m*L^2`. Operators `+ - * / ^`,
+    /// functions `sin cos tan asin acos atan sinh cosh tanh exp ln log10
+    /// sqrt abs`, constants `PI`, `E`.
+    #[schema(min_length = 1, max_length = 2000, example = "m*L^2")]
+    pub inertia: String,
+    /// V(q), e.g. `-m*g*L*cos(theta)`.
+    #[schema(min_length = 1, max_length = 2000, example = "-m*g*L*cos(theta)")]
+    pub potential: String,
+    /// Values of the other symbols.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<BTreeMap<String, super::common::SignedValue>>)]
+    pub parameters: Option<BTreeMap<String, f64>>,
+    /// [q_min, q_max], searched for every equilibrium.
+    #[schema(min_items = 2, max_items = 2, value_type = Vec<super::common::SignedValue>, example = json!([-1.0, 4.0]))]
+    pub range: Vec<f64>,
+    /// Grid intervals scanned for sign changes of V′ (default 20 000).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<u64>, minimum = 10, maximum = 1_000_000)]
+    pub grid_points: Option<Count>,
+}
+
+/// How an equilibrium sits in V.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum StationaryKind {
+    /// A minimum of V: stable.
+    Minimum,
+    /// A maximum of V: unstable.
+    Maximum,
+    /// V′ touches zero without changing sign: unstable.
+    Inflection,
+}
+
+/// One equilibrium q₀ and its small oscillations a(q₀)ẍ + V″(q₀)x = 0.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct EquilibriumOut {
+    /// q₀, with V′(q₀) = 0.
+    pub position: f64,
+    pub stable: bool,
+    pub kind: StationaryKind,
+    /// a(q₀).
+    pub effective_inertia: f64,
+    /// V″(q₀).
+    pub effective_stiffness: f64,
+    /// √(V″/a) when stable with V″ > 0.
+    pub natural_frequency: Option<FrequencyOut>,
+    /// α = √(−V″/a) [1/s] when V″ < 0: x grows like e^{αt}.
+    pub growth_rate: Option<f64>,
+}
+
+/// Every equilibrium in the range, ascending.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct LinearizeResponse {
+    pub coordinate: String,
+    pub equilibria: Vec<EquilibriumOut>,
+    pub warnings: Vec<String>,
+}
+
+/// Names exmex reads as functions or constants, not as parameters.
+const RESERVED: &[&str] = &[
+    "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh",
+    "exp", "ln", "log", "log2", "log10", "sqrt", "cbrt", "abs", "signum", "floor", "round", "ceil",
+    "trunc", "fract", "min", "max", "atan2", "PI", "TAU", "E",
+];
+
+fn is_name(s: &str) -> bool {
+    let mut chars = s.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && s.len() <= 64
+        && !RESERVED.contains(&s)
+}
+
+fn linearize_of(req: LinearizeRequest, max_grid: usize) -> Result<LinearizeResponse, ApiError> {
+    let mut check = Check::new();
+    if !is_name(&req.coordinate) {
+        check.fail(
+            "/coordinate",
+            "must be a name of letters, digits and _ (not starting with a digit, not a function or constant)",
+        );
+    }
+    let params: Vec<(String, f64)> = req
+        .parameters
+        .clone()
+        .unwrap_or_default()
+        .into_iter()
+        .collect();
+    check.len("/parameters", params.len(), 0, 100);
+    for (name, v) in &params {
+        let pointer = format!("/parameters/{}", name.replace('~', "~0").replace('/', "~1"));
+        if !is_name(name) {
+            check.fail(
+                &pointer,
+                "must be a name of letters, digits and _ (not a function or constant)",
+            );
+        } else if *name == req.coordinate {
+            check.fail(&pointer, "is also the coordinate's name");
+        }
+        check.signed(&pointer, *v);
+    }
+    let (lo, hi) = match req.range[..] {
+        [lo, hi] => {
+            check.range("/range/0", lo, -MAX_POSITION, MAX_POSITION);
+            check.range("/range/1", hi, -MAX_POSITION, MAX_POSITION);
+            if !(lo < hi) {
+                check.fail("/range", "needs q_min < q_max");
+            }
+            (lo, hi)
+        }
+        _ => {
+            check.fail("/range", "must be [q_min, q_max]");
+            (0.0, 1.0)
+        }
+    };
+    let grid = req.grid_points.map_or(DEFAULT_GRID, |c| c.0);
+    check.len("/grid_points", grid, 10, max_grid);
+    check.finish()?;
+    let to_pointer = |p: &str| format!("/{p}");
+    let parse = |which, text: &str| {
+        Expression::parse(which, text, &req.coordinate, &params)
+            .map_err(|e| ApiError::from_solver(e, to_pointer))
+    };
+    let inertia = parse("inertia", &req.inertia)?;
+    let potential = parse("potential", &req.potential)?;
+    let found = energy::equilibria(&inertia, &potential, lo, hi, grid)
+        .map_err(|e| ApiError::from_solver(e, to_pointer))?;
+    let mut warnings = Vec::new();
+    if found.is_empty() {
+        warnings.push(format!(
+            "V′ has no root in [{lo}, {hi}]: no equilibrium in the range"
+        ));
+    }
+    if found.iter().any(|e| e.stiffness == 0.0) {
+        warnings.push(
+            "V″ = 0 at an equilibrium: small oscillations there are not harmonic (no linear natural frequency)".into(),
+        );
+    }
+    let equilibria = found
+        .into_iter()
+        .map(|e| EquilibriumOut {
+            position: e.position,
+            stable: e.stable(),
+            kind: match e.kind {
+                Stationary::Minimum => StationaryKind::Minimum,
+                Stationary::Maximum => StationaryKind::Maximum,
+                Stationary::Inflection => StationaryKind::Inflection,
+            },
+            effective_inertia: e.inertia,
+            effective_stiffness: e.stiffness,
+            natural_frequency: e.natural_frequency().map(FrequencyOut::from_rad_s),
+            growth_rate: e.growth_rate(),
+        })
+        .collect();
+    Ok(LinearizeResponse {
+        coordinate: req.coordinate,
+        equilibria,
+        warnings,
+    })
+}
+
+/// Finds every equilibrium of T = ½ a(q) q̇², V(q) in a range and
+/// linearises about each (notes 5.2.4).
+#[utoipa::path(post, path = "/v1/sdof/linearize", tag = "sdof",
+    request_body = LinearizeRequest,
+    responses((status = 200, description = "The equilibria", body = LinearizeResponse)))]
+pub async fn linearize(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<LinearizeRequest>,
+) -> Result<axum::Json<LinearizeResponse>, ApiError> {
+    app.compute_json(move |limits, _| linearize_of(req, limits.max_samples))
+        .await
+}
