@@ -17,6 +17,7 @@ pub mod problem;
 pub mod render;
 pub mod sdof;
 pub mod service;
+pub mod signal;
 pub mod validate;
 
 use std::sync::Arc;
@@ -132,6 +133,7 @@ problem details (application/problem+json)."
     tags(
         (name = "sdof", description = "Single degree of freedom (notes 5.1–5.5)"),
         (name = "mdof", description = "Many degrees of freedom (notes 5.2.3, 5.6)"),
+        (name = "identify", description = "Identification from measurements and signal features (notes 5.1.3, 5.3.2, 5.4.6)"),
         (name = "design", description = "Absorber and suspension design (notes 5.6.4, 5.4.7)"),
         (name = "service", description = "Health, metrics and documentation")
     )
@@ -153,6 +155,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(design::suspension))
         .routes(routes!(energy::linearize))
         .routes(routes!(dof::dof_count))
+        .routes(routes!(signal::features))
         .routes(routes!(dof::joints))
         .routes(routes!(service::health))
         .routes(routes!(service::metrics))

@@ -11,9 +11,11 @@ pub mod energy;
 pub mod error;
 pub mod grid;
 pub mod harmonic;
+pub mod identify;
 pub mod linalg;
 pub mod mdof;
 pub mod poly;
+pub mod signal;
 pub mod sdof;
 
 pub use deadline::Deadline;

@@ -1,0 +1,223 @@
+//! `/v1/signal/features` (5.1.3), and the sampled-signal input shared with
+//! `/v1/identify/free-decay`.
+
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::common::{FrequencyOut, Limits, SignedValue};
+use super::json::ApiJson;
+use super::problem::ApiError;
+use super::validate::{Check, MAX_FREQUENCY, MAX_TIME, MIN_FREQUENCY};
+use crate::solver::signal::{self, Signal};
+use crate::solver::{SolverError, hz_to_rad_s};
+
+/// A sampled signal as sent: instants or a sample rate, and samples under
+/// the key `key` (`values` or `displacement`).
+pub struct SampledIn<'a> {
+    pub time_s: Option<&'a [f64]>,
+    pub sample_rate_hz: Option<f64>,
+    pub samples: Option<&'a [f64]>,
+    pub key: &'static str,
+}
+
+impl SampledIn<'_> {
+    /// The uniform signal, and whether it had to be resampled; failures go
+    /// to `check` under `pointer`.
+    pub fn signal(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Option<(Signal, bool)> {
+        let key = self.key;
+        let Some(y) = self.samples else {
+            check.fail(pointer, format!("needs `{key}`"));
+            return None;
+        };
+        check.len(&format!("{pointer}/{key}"), y.len(), signal::MIN_SAMPLES, limits.max_samples);
+        if let Some(i) = y.iter().position(|v| !(v.abs() <= super::validate::MAX_MAGNITUDE)) {
+            check.fail(format!("{pointer}/{key}/{i}"), "must be finite with magnitude at most 1e12");
+        }
+        let out = match (self.time_s, self.sample_rate_hz) {
+            (Some(t), None) => {
+                if t.len() != y.len() {
+                    check.fail(
+                        format!("{pointer}/time_s"),
+                        format!("has {} entries but `{key}` has {}", t.len(), y.len()),
+                    );
+                }
+                if let Some(i) = t.iter().position(|v| !(v.abs() <= MAX_TIME)) {
+                    check.fail(format!("{pointer}/time_s/{i}"), "must be finite with magnitude at most 1e9");
+                }
+                if !check.is_ok() {
+                    return None;
+                }
+                match Signal::from_times(t, y) {
+                    Ok(s) => Some(s),
+                    Err(SolverError::InvalidInput { message, .. }) => {
+                        check.fail(format!("{pointer}/time_s"), message);
+                        None
+                    }
+                    Err(e) => {
+                        check.fail(format!("{pointer}/time_s"), e.to_string());
+                        None
+                    }
+                }
+            }
+            (None, Some(fs)) => {
+                check.range(&format!("{pointer}/sample_rate_hz"), fs, MIN_FREQUENCY, MAX_FREQUENCY);
+                check.is_ok().then(|| {
+                    (
+                        Signal {
+                            t0: 0.0,
+                            dt: 1.0 / fs,
+                            values: y.to_vec(),
+                        },
+                        false,
+                    )
+                })
+            }
+            (Some(_), Some(_)) => {
+                check.fail(pointer, "give `time_s` or `sample_rate_hz`, not both");
+                None
+            }
+            (None, None) => {
+                check.fail(pointer, "needs `time_s` or `sample_rate_hz`");
+                None
+            }
+        };
+        out.filter(|_| check.is_ok())
+    }
+}
+
+/// A signal as sent to `/v1/signal/features`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SignalIn {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub time_s: Option<Vec<f64>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub sample_rate_hz: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub values: Option<Vec<f64>>,
+}
+
+/// Samples at given instants (resampled uniformly when they are not).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimedValues {
+    /// Strictly increasing instants [s], as many as `values`.
+    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<super::common::TimeValue>)]
+    pub time_s: Vec<f64>,
+    /// The samples.
+    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
+    pub values: Vec<f64>,
+}
+
+/// Samples at a fixed rate, from t = 0.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RatedValues {
+    /// fs [Hz].
+    #[schema(minimum = 1e-9, maximum = 1e9)]
+    pub sample_rate_hz: f64,
+    /// The samples.
+    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
+    pub values: Vec<f64>,
+}
+
+/// A sampled signal: `{time_s, values}` or `{sample_rate_hz, values}`.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = SampledSignal)]
+pub enum SampledSignalDoc {
+    Timed(TimedValues),
+    Rated(RatedValues),
+}
+
+/// `POST /v1/signal/features` request.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FeaturesRequest {
+    #[schema(value_type = SampledSignalDoc)]
+    pub signal: SignalIn,
+}
+
+/// Features of a signal (5.1.3).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FeaturesResponse {
+    /// Mean (over whole periods when periodic).
+    pub mean: f64,
+    /// σ = {(1/T)∫y² dt}^{1/2} (over whole periods when periodic).
+    pub rms: f64,
+    /// max − min.
+    pub peak_to_peak: f64,
+    /// Half the peak-to-peak amplitude.
+    pub amplitude: f64,
+    pub min: f64,
+    pub max: f64,
+    /// Whether the signal repeats: autocorrelation at the period ≥ 0.8.
+    pub periodic: bool,
+    /// T [s] (null when not periodic).
+    pub period_s: Option<f64>,
+    /// 1/T (null when not periodic).
+    pub frequency: Option<FrequencyOut>,
+    /// Largest spectral peak, interpolated between bins (null for a constant).
+    pub dominant_frequency: Option<FrequencyOut>,
+    /// Normalised autocorrelation at the period found (1: a perfect repeat).
+    pub correlation: f64,
+    /// Whole periods averaged for mean and RMS (0: the whole record).
+    pub periods_averaged: usize,
+    pub warnings: Vec<String>,
+}
+
+fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse, ApiError> {
+    let mut check = Check::new();
+    let input = SampledIn {
+        time_s: req.signal.time_s.as_deref(),
+        sample_rate_hz: req.signal.sample_rate_hz,
+        samples: req.signal.values.as_deref(),
+        key: "values",
+    };
+    let parsed = input.signal(&mut check, "/signal", limits);
+    check.finish()?;
+    let Some((s, resampled)) = parsed else {
+        return Err(ApiError::field("/signal", "is not a valid signal"));
+    };
+    let f = signal::features(&s).map_err(|e| ApiError::from_solver(e, |p| format!("/signal/{p}")))?;
+    let mut warnings = Vec::new();
+    if resampled {
+        warnings.push("the instants are not uniform: the signal was resampled linearly".into());
+    }
+    if f.period.is_none() && f.max > f.min {
+        warnings.push(format!(
+            "no repeat found (autocorrelation {:.3} < {}): mean and RMS are over the whole record",
+            f.correlation,
+            signal::PERIODIC_CORRELATION
+        ));
+    }
+    Ok(FeaturesResponse {
+        mean: f.mean,
+        rms: f.rms,
+        peak_to_peak: f.max - f.min,
+        amplitude: 0.5 * (f.max - f.min),
+        min: f.min,
+        max: f.max,
+        periodic: f.period.is_some(),
+        period_s: f.period,
+        frequency: f.period.map(|t| FrequencyOut::from_rad_s(hz_to_rad_s(1.0 / t))),
+        dominant_frequency: f.dominant_frequency.map(|h| FrequencyOut::from_rad_s(hz_to_rad_s(h))),
+        correlation: f.correlation,
+        periods_averaged: f.periods_averaged,
+        warnings,
+    })
+}
+
+/// Mean, RMS, peak-to-peak, period and dominant frequency of a measured
+/// signal (notes 5.1.3).
+#[utoipa::path(post, path = "/v1/signal/features", tag = "identify",
+    request_body = FeaturesRequest,
+    responses((status = 200, description = "The features", body = FeaturesResponse)))]
+pub async fn features(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<FeaturesRequest>,
+) -> Result<axum::Json<FeaturesResponse>, ApiError> {
+    app.compute_json(move |limits, _| features_of(req, limits)).await
+}
