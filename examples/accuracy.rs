@@ -19,7 +19,11 @@ fn main() {
     for zeta in [0.005, 0.02, 0.1] {
         for noise in [0.01, 0.05] {
             let (fs, x) = synthetic::decay(10.0, zeta, 0.3, noise, 7);
-            let s = Signal { t0: 0.0, dt: 1.0 / fs, values: x };
+            let s = Signal {
+                t0: 0.0,
+                dt: 1.0 / fs,
+                values: x,
+            };
             match free_decay::from_signal(&s) {
                 Ok(d) => println!(
                     "| free decay ωn = 10 rad/s, ζ = {zeta}, offset 0.3 | {}% | {} | {} |",
@@ -27,7 +31,10 @@ fn main() {
                     pct(d.omega_n, 10.0),
                     pct(d.zeta, zeta)
                 ),
-                Err(e) => println!("| free decay ζ = {zeta} | {}% | failed: {e} | |", noise * 100.0),
+                Err(e) => println!(
+                    "| free decay ζ = {zeta} | {}% | failed: {e} | |",
+                    noise * 100.0
+                ),
             }
         }
     }

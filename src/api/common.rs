@@ -34,6 +34,33 @@ macro_rules! tag {
 }
 pub(crate) use tag;
 
+/// Gives a raw request type `$raw` the schema of its documented form
+/// `$doc` (a `oneOf` of the accepted shapes): `schema_as!(Req, ReqDoc)`.
+macro_rules! schema_as {
+    ($raw:ty, $doc:ty) => {
+        impl utoipa::PartialSchema for $raw {
+            fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+                <$doc as utoipa::PartialSchema>::schema()
+            }
+        }
+
+        impl utoipa::ToSchema for $raw {
+            fn name() -> std::borrow::Cow<'static, str> {
+                <$doc as utoipa::ToSchema>::name()
+            }
+            fn schemas(
+                out: &mut Vec<(
+                    String,
+                    utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
+                )>,
+            ) {
+                <$doc as utoipa::ToSchema>::schemas(out);
+            }
+        }
+    };
+}
+pub(crate) use schema_as;
+
 tag!(LinearTag, "linear");
 tag!(LogTag, "log");
 
@@ -85,6 +112,11 @@ pub struct Limits {
 #[derive(Deserialize, ToSchema)]
 #[schema(minimum = -1e12, maximum = 1e12)]
 pub struct SignedValue(pub f64);
+
+/// A non-negative magnitude ≤ 1e12 (schema of list items).
+#[derive(Deserialize, ToSchema)]
+#[schema(minimum = 0, maximum = 1e12)]
+pub struct MagnitudeValue(pub f64);
 
 /// A phase [rad] with |θ| ≤ 1e6 (schema of list items).
 #[derive(Deserialize, ToSchema)]

@@ -134,7 +134,7 @@ fn linearize_of(req: LinearizeRequest, max_grid: usize) -> Result<LinearizeRespo
         [lo, hi] => {
             check.range("/range/0", lo, -MAX_POSITION, MAX_POSITION);
             check.range("/range/1", hi, -MAX_POSITION, MAX_POSITION);
-            if !(lo < hi) {
+            if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
                 check.fail("/range", "needs q_min < q_max");
             }
             (lo, hi)

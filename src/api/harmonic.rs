@@ -25,25 +25,7 @@ pub struct HarmonicRequest {
     pub frequency: Frequency,
 }
 
-impl utoipa::PartialSchema for HarmonicRequest {
-    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        HarmonicDoc::schema()
-    }
-}
-
-impl ToSchema for HarmonicRequest {
-    fn name() -> std::borrow::Cow<'static, str> {
-        HarmonicDoc::name()
-    }
-    fn schemas(
-        out: &mut Vec<(
-            String,
-            utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
-        )>,
-    ) {
-        HarmonicDoc::schemas(out);
-    }
-}
+super::common::schema_as!(HarmonicRequest, HarmonicDoc);
 
 /// From a displacement amplitude.
 #[derive(Deserialize, ToSchema)]

@@ -10,6 +10,7 @@ pub mod dof;
 pub mod energy;
 pub mod finite;
 pub mod harmonic;
+pub mod identify;
 pub mod json;
 pub mod mdof;
 pub mod metrics;
@@ -156,6 +157,8 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(energy::linearize))
         .routes(routes!(dof::dof_count))
         .routes(routes!(signal::features))
+        .routes(routes!(identify::free_decay))
+        .routes(routes!(identify::half_power))
         .routes(routes!(dof::joints))
         .routes(routes!(service::health))
         .routes(routes!(service::metrics))

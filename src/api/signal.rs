@@ -25,15 +25,31 @@ pub struct SampledIn<'a> {
 impl SampledIn<'_> {
     /// The uniform signal, and whether it had to be resampled; failures go
     /// to `check` under `pointer`.
-    pub fn signal(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Option<(Signal, bool)> {
+    pub fn signal(
+        &self,
+        check: &mut Check,
+        pointer: &str,
+        limits: &Limits,
+    ) -> Option<(Signal, bool)> {
         let key = self.key;
         let Some(y) = self.samples else {
             check.fail(pointer, format!("needs `{key}`"));
             return None;
         };
-        check.len(&format!("{pointer}/{key}"), y.len(), signal::MIN_SAMPLES, limits.max_samples);
-        if let Some(i) = y.iter().position(|v| !(v.abs() <= super::validate::MAX_MAGNITUDE)) {
-            check.fail(format!("{pointer}/{key}/{i}"), "must be finite with magnitude at most 1e12");
+        check.len(
+            &format!("{pointer}/{key}"),
+            y.len(),
+            signal::MIN_SAMPLES,
+            limits.max_samples,
+        );
+        if let Some(i) = y
+            .iter()
+            .position(|v| v.is_nan() || v.abs() > super::validate::MAX_MAGNITUDE)
+        {
+            check.fail(
+                format!("{pointer}/{key}/{i}"),
+                "must be finite with magnitude at most 1e12",
+            );
         }
         let out = match (self.time_s, self.sample_rate_hz) {
             (Some(t), None) => {
@@ -43,8 +59,11 @@ impl SampledIn<'_> {
                         format!("has {} entries but `{key}` has {}", t.len(), y.len()),
                     );
                 }
-                if let Some(i) = t.iter().position(|v| !(v.abs() <= MAX_TIME)) {
-                    check.fail(format!("{pointer}/time_s/{i}"), "must be finite with magnitude at most 1e9");
+                if let Some(i) = t.iter().position(|v| v.is_nan() || v.abs() > MAX_TIME) {
+                    check.fail(
+                        format!("{pointer}/time_s/{i}"),
+                        "must be finite with magnitude at most 1e9",
+                    );
                 }
                 if !check.is_ok() {
                     return None;
@@ -62,7 +81,12 @@ impl SampledIn<'_> {
                 }
             }
             (None, Some(fs)) => {
-                check.range(&format!("{pointer}/sample_rate_hz"), fs, MIN_FREQUENCY, MAX_FREQUENCY);
+                check.range(
+                    &format!("{pointer}/sample_rate_hz"),
+                    fs,
+                    MIN_FREQUENCY,
+                    MAX_FREQUENCY,
+                );
                 check.is_ok().then(|| {
                     (
                         Signal {
@@ -181,7 +205,8 @@ fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse
     let Some((s, resampled)) = parsed else {
         return Err(ApiError::field("/signal", "is not a valid signal"));
     };
-    let f = signal::features(&s).map_err(|e| ApiError::from_solver(e, |p| format!("/signal/{p}")))?;
+    let f =
+        signal::features(&s).map_err(|e| ApiError::from_solver(e, |p| format!("/signal/{p}")))?;
     let mut warnings = Vec::new();
     if resampled {
         warnings.push("the instants are not uniform: the signal was resampled linearly".into());
@@ -202,8 +227,12 @@ fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse
         max: f.max,
         periodic: f.period.is_some(),
         period_s: f.period,
-        frequency: f.period.map(|t| FrequencyOut::from_rad_s(hz_to_rad_s(1.0 / t))),
-        dominant_frequency: f.dominant_frequency.map(|h| FrequencyOut::from_rad_s(hz_to_rad_s(h))),
+        frequency: f
+            .period
+            .map(|t| FrequencyOut::from_rad_s(hz_to_rad_s(1.0 / t))),
+        dominant_frequency: f
+            .dominant_frequency
+            .map(|h| FrequencyOut::from_rad_s(hz_to_rad_s(h))),
         correlation: f.correlation,
         periods_averaged: f.periods_averaged,
         warnings,
@@ -219,5 +248,6 @@ pub async fn features(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<FeaturesRequest>,
 ) -> Result<axum::Json<FeaturesResponse>, ApiError> {
-    app.compute_json(move |limits, _| features_of(req, limits)).await
+    app.compute_json(move |limits, _| features_of(req, limits))
+        .await
 }

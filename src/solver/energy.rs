@@ -250,10 +250,11 @@ pub fn equilibria(
             let after = f.get(i + 1).copied().unwrap_or(f64::NAN);
             roots.push((q[i], sign_change(before, after)));
         }
-        if i + 1 < q.len() && f[i] * f[i + 1] < 0.0 {
-            if let Some(r) = bisect(|x| dv.eval(x), q[i], q[i + 1]) {
-                roots.push((r, Some(f[i + 1] > 0.0)));
-            }
+        if i + 1 < q.len()
+            && f[i] * f[i + 1] < 0.0
+            && let Some(r) = bisect(|x| dv.eval(x), q[i], q[i + 1])
+        {
+            roots.push((r, Some(f[i + 1] > 0.0)));
         }
         let touching = i > 0
             && i + 1 < q.len()

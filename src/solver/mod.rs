@@ -15,8 +15,8 @@ pub mod identify;
 pub mod linalg;
 pub mod mdof;
 pub mod poly;
-pub mod signal;
 pub mod sdof;
+pub mod signal;
 
 pub use deadline::Deadline;
 pub use error::{SolverError, SolverResult};
@@ -51,6 +51,12 @@ pub fn all_finite(quantity: &'static str, values: &[f64]) -> SolverResult<()> {
     } else {
         Err(SolverError::Overflow { quantity })
     }
+}
+
+/// The first index i ≥ 1 where v[i] does not exceed v[i − 1] (NaN
+/// included), or `None` when `v` increases strictly.
+pub fn first_not_increasing(v: &[f64]) -> Option<usize> {
+    (1..v.len()).find(|&i| v[i].partial_cmp(&v[i - 1]) != Some(std::cmp::Ordering::Greater))
 }
 
 /// The power p of ω for a swept quantity (displacement 0, velocity 1,

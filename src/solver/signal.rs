@@ -39,17 +39,27 @@ impl Signal {
                 message: "needs as many values as instants (at least 2)".into(),
             });
         }
-        if let Some(i) = (1..n).find(|&i| !(times[i] > times[i - 1])) {
+        if let Some(i) = super::first_not_increasing(times) {
             return Err(SolverError::InvalidInput {
                 parameter: "time_s",
-                message: format!("must increase strictly: entry {i} does not exceed entry {}", i - 1),
+                message: format!(
+                    "must increase strictly: entry {i} does not exceed entry {}",
+                    i - 1
+                ),
             });
         }
         let (t0, t1) = (times[0], times[n - 1]);
         let dt = (t1 - t0) / (n - 1) as f64;
         let uniform = (0..n).all(|i| (times[i] - (t0 + i as f64 * dt)).abs() <= 1e-9 * dt);
         if uniform {
-            return Ok((Self { t0, dt, values: values.to_vec() }, false));
+            return Ok((
+                Self {
+                    t0,
+                    dt,
+                    values: values.to_vec(),
+                },
+                false,
+            ));
         }
         let mut out = Vec::with_capacity(n);
         let mut j = 0;
@@ -61,7 +71,14 @@ impl Signal {
             let w = ((t - times[j]) / (times[j + 1] - times[j])).clamp(0.0, 1.0);
             out.push(values[j] + w * (values[j + 1] - values[j]));
         }
-        Ok((Self { t0, dt, values: out }, true))
+        Ok((
+            Self {
+                t0,
+                dt,
+                values: out,
+            },
+            true,
+        ))
     }
 
     /// Duration (n − 1)·dt.
@@ -167,11 +184,12 @@ pub fn period_samples(x: &[f64]) -> Option<(f64, f64)> {
         let half = ((tau1 / 4.0).round() as usize).max(1);
         let lo = centre.saturating_sub(half).max(1);
         let hi = (centre + half).min(max_lag - 1);
-        if let Some(t) = (lo..=hi).max_by(|&a, &b| r(a).total_cmp(&r(b))) {
-            if t > lo && t < hi {
-                let (tau_m, _) = refine(t);
-                return Some((tau_m / m as f64, r1));
-            }
+        if let Some(t) = (lo..=hi).max_by(|&a, &b| r(a).total_cmp(&r(b)))
+            && t > lo
+            && t < hi
+        {
+            let (tau_m, _) = refine(t);
+            return Some((tau_m / m as f64, r1));
         }
     }
     Some((tau1, r1))
@@ -201,7 +219,7 @@ pub fn dominant_frequency(x: &[f64], dt: f64) -> Option<f64> {
         .enumerate()
         .skip(1)
         .max_by(|a, b| a.1.total_cmp(b.1))?;
-    if !(peak > 0.0) {
+    if peak.is_nan() || peak <= 0.0 {
         return None;
     }
     let offset = if k + 1 < mag.len() && mag[k - 1] > 0.0 && mag[k + 1] > 0.0 {
@@ -284,13 +302,20 @@ mod tests {
     #[test]
     fn sine_with_offset() {
         // y = 0.3 + 2 sin(2π·1.7 t): mean 0.3, RMS √(0.09 + 2), T = 1/1.7
-        let s = sampled(|t| 0.3 + 2.0 * (std::f64::consts::TAU * 1.7 * t).sin(), 0.01, 1234);
+        let s = sampled(
+            |t| 0.3 + 2.0 * (std::f64::consts::TAU * 1.7 * t).sin(),
+            0.01,
+            1234,
+        );
         let f = features(&s).unwrap();
         let t = f.period.unwrap();
         assert!((t * 1.7 - 1.0).abs() < 1e-4, "{f:?}");
         assert!((f.mean - 0.3).abs() < 1e-3, "{f:?}");
         assert!((f.rms - (0.09f64 + 2.0).sqrt()).abs() < 1e-4, "{f:?}");
-        assert!((f.dominant_frequency.unwrap() / 1.7 - 1.0).abs() < 1e-3, "{f:?}");
+        assert!(
+            (f.dominant_frequency.unwrap() / 1.7 - 1.0).abs() < 1e-3,
+            "{f:?}"
+        );
     }
 
     #[test]
@@ -298,7 +323,11 @@ mod tests {
         // a 1 Hz fundamental under a stronger 3 Hz harmonic: period 1 s,
         // dominant frequency 3 Hz
         let tau = std::f64::consts::TAU;
-        let s = sampled(|t| 0.5 * (tau * t).sin() + 1.5 * (3.0 * tau * t).cos(), 0.005, 2000);
+        let s = sampled(
+            |t| 0.5 * (tau * t).sin() + 1.5 * (3.0 * tau * t).cos(),
+            0.005,
+            2000,
+        );
         let f = features(&s).unwrap();
         assert!((f.period.unwrap() - 1.0).abs() < 1e-4, "{f:?}");
         assert!((f.dominant_frequency.unwrap() - 3.0).abs() < 3e-3, "{f:?}");
@@ -309,7 +338,10 @@ mod tests {
         let s = sampled(|_| 4.0, 0.1, 50);
         let f = features(&s).unwrap();
         assert!(f.period.is_none() && f.dominant_frequency.is_none());
-        assert!((f.mean - 4.0).abs() < 1e-14 && (f.rms - 4.0).abs() < 1e-14, "{f:?}");
+        assert!(
+            (f.mean - 4.0).abs() < 1e-14 && (f.rms - 4.0).abs() < 1e-14,
+            "{f:?}"
+        );
         let times: Vec<f64> = (0..200).map(|i| (i as f64 * 0.05).powf(1.1)).collect();
         let values: Vec<f64> = times.iter().map(|t| 3.0 * t).collect();
         let (u, resampled) = Signal::from_times(&times, &values).unwrap();

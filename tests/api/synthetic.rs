@@ -45,12 +45,20 @@ pub fn decay(wn: f64, zeta: f64, offset: f64, noise: f64, seed: u64) -> (f64, Ve
 }
 
 /// |X| k / F of an SDOF system at each ω, times (1 + noise·N(0, 1)).
-pub fn amplitude_curve(wn: f64, zeta: f64, static_amplitude: f64, w: &[f64], noise: f64, seed: u64) -> Vec<f64> {
+pub fn amplitude_curve(
+    wn: f64,
+    zeta: f64,
+    static_amplitude: f64,
+    w: &[f64],
+    noise: f64,
+    seed: u64,
+) -> Vec<f64> {
     let mut rng = Noise::new(seed, noise);
     w.iter()
         .map(|&w| {
             let r = w / wn;
-            static_amplitude / ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).sqrt() * (1.0 + rng.sample())
+            static_amplitude / ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).sqrt()
+                * (1.0 + rng.sample())
         })
         .collect()
 }

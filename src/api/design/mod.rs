@@ -91,25 +91,7 @@ pub enum AbsorberRequestDoc {
     ByRatio(AbsorberByRatio),
 }
 
-impl utoipa::PartialSchema for AbsorberRequest {
-    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        AbsorberRequestDoc::schema()
-    }
-}
-
-impl ToSchema for AbsorberRequest {
-    fn name() -> std::borrow::Cow<'static, str> {
-        AbsorberRequestDoc::name()
-    }
-    fn schemas(
-        out: &mut Vec<(
-            String,
-            utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
-        )>,
-    ) {
-        AbsorberRequestDoc::schemas(out);
-    }
-}
+super::common::schema_as!(AbsorberRequest, AbsorberRequestDoc);
 
 /// The absorber m₂, k₂, c₂.
 #[derive(Debug, Serialize, ToSchema)]

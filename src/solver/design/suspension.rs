@@ -26,7 +26,7 @@ pub fn peak_magnification(zeta: f64) -> f64 {
 /// monotonically from ∞ (ζ → 0) to 1 (ζ → ∞), so bisection of
 /// peak_magnification(ζ) − M_max finds it to full precision.
 pub fn least_damping(max_magnification: f64) -> SolverResult<f64> {
-    if !(max_magnification > 1.0) {
+    if max_magnification.is_nan() || max_magnification <= 1.0 {
         return Err(SolverError::InvalidInput {
             parameter: "max_magnification",
             message: "must exceed 1: a damped base-excited system always amplifies near resonance"

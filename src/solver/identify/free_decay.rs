@@ -60,10 +60,13 @@ pub fn from_peaks(times: &[f64], values: &[f64]) -> SolverResult<Decay> {
     if times.len() < 2 {
         return Err(invalid("peaks", "needs at least two successive peaks"));
     }
-    if let Some(i) = (1..times.len()).find(|&i| !(times[i] > times[i - 1])) {
-        return Err(invalid("peaks", format!("peak {i} is not later than peak {}", i - 1)));
+    if let Some(i) = crate::solver::first_not_increasing(times) {
+        return Err(invalid(
+            "peaks",
+            format!("peak {i} is not later than peak {}", i - 1),
+        ));
     }
-    if let Some(i) = values.iter().position(|&v| !(v > 0.0)) {
+    if let Some(i) = values.iter().position(|&v| v.is_nan() || v <= 0.0) {
         return Err(invalid(
             "peaks",
             format!("peak {i} is not positive: peaks are measured from the equilibrium (ERRATA 9)"),
@@ -80,7 +83,10 @@ pub fn from_peaks(times: &[f64], values: &[f64]) -> SolverResult<Decay> {
 
 /// Robust noise level: 1.4826·MAD of the second differences, over √6.
 fn noise_level(y: &[f64]) -> f64 {
-    let mut d: Vec<f64> = y.windows(3).map(|w| (w[2] - 2.0 * w[1] + w[0]).abs()).collect();
+    let mut d: Vec<f64> = y
+        .windows(3)
+        .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs())
+        .collect();
     if d.is_empty() {
         return 0.0;
     }
@@ -164,8 +170,16 @@ fn refine(y: &[f64], c: usize, half: usize) -> Option<(f64, f64)> {
 /// of C between the highest minimum and the lowest maximum. Returns
 /// (C, σ, a).
 fn envelope(peaks: &[(f64, f64, bool)]) -> (f64, f64, f64) {
-    let hi = peaks.iter().filter(|p| p.2).map(|p| p.1).fold(f64::INFINITY, f64::min);
-    let lo = peaks.iter().filter(|p| !p.2).map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let hi = peaks
+        .iter()
+        .filter(|p| p.2)
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min);
+    let lo = peaks
+        .iter()
+        .filter(|p| !p.2)
+        .map(|p| p.1)
+        .fold(f64::NEG_INFINITY, f64::max);
     let fit = |c: f64| {
         let t: Vec<f64> = peaks.iter().map(|p| p.0).collect();
         let l: Vec<f64> = peaks.iter().map(|p| (p.1 - c).abs().ln()).collect();
@@ -195,7 +209,10 @@ fn envelope(peaks: &[(f64, f64, bool)]) -> (f64, f64, f64) {
 /// index (maxima and minima alternate every T/2): the damped period.
 fn peak_period(peaks: &[(f64, f64, bool)], rough: f64) -> f64 {
     let t0 = peaks[0].0;
-    let k: Vec<f64> = peaks.iter().map(|p| ((p.0 - t0) / (0.5 * rough)).round()).collect();
+    let k: Vec<f64> = peaks
+        .iter()
+        .map(|p| ((p.0 - t0) / (0.5 * rough)).round())
+        .collect();
     let t: Vec<f64> = peaks.iter().map(|p| p.0).collect();
     2.0 * line_fit(&k, &t).1
 }
@@ -211,7 +228,12 @@ pub fn from_signal(s: &Signal) -> SolverResult<Decay> {
     let n = y.len();
     let mean = y.iter().sum::<f64>() / n as f64;
     let centred: Vec<f64> = y.iter().map(|v| v - mean).collect();
-    let not_oscillating = || invalid("displacement", "the signal does not oscillate: no repeating period was found");
+    let not_oscillating = || {
+        invalid(
+            "displacement",
+            "the signal does not oscillate: no repeating period was found",
+        )
+    };
     let (tau, r) = period_samples(&centred).ok_or_else(not_oscillating)?;
     if r < 0.5 || tau < 4.0 {
         return Err(not_oscillating());
@@ -227,7 +249,10 @@ pub fn from_signal(s: &Signal) -> SolverResult<Decay> {
             .into_iter()
             .filter(|p| (p.1 - level).abs() > 6.0 * noise)
             .collect::<Vec<_>>();
-        if peaks.iter().filter(|p| p.2).count() < 1 || peaks.iter().filter(|p| !p.2).count() < 1 || peaks.len() < 3 {
+        if peaks.iter().filter(|p| p.2).count() < 1
+            || peaks.iter().filter(|p| !p.2).count() < 1
+            || peaks.len() < 3
+        {
             return Err(invalid(
                 "displacement",
                 format!(
@@ -262,7 +287,10 @@ pub fn from_signal(s: &Signal) -> SolverResult<Decay> {
     let p = &fit.params;
     let (sigma, wd) = (p[3], p[4].abs());
     if !(sigma.is_finite() && wd > 0.0 && sigma >= 0.0) {
-        return Err(invalid("displacement", "the decay could not be fitted: it does not look like a damped oscillation"));
+        return Err(invalid(
+            "displacement",
+            "the decay could not be fitted: it does not look like a damped oscillation",
+        ));
     }
     let omega_n = sigma.hypot(wd);
     let period = TAU / wd;
@@ -318,12 +346,18 @@ mod tests {
         let wd = wn * (1.0 - z * z).sqrt();
         let delta = TAU * z / (1.0 - z * z).sqrt();
         let d = from_log_decrement(TAU / wd, delta);
-        assert!((d.zeta - z).abs() < 1e-15 && (d.omega_n - wn).abs() < 1e-13, "{d:?}");
+        assert!(
+            (d.zeta - z).abs() < 1e-15 && (d.omega_n - wn).abs() < 1e-13,
+            "{d:?}"
+        );
         // five exact peaks of e^{−ζωn t} at t = kT
         let times: Vec<f64> = (0..5).map(|k| k as f64 * TAU / wd).collect();
         let peaks: Vec<f64> = times.iter().map(|t| 0.3 * (-z * wn * t).exp()).collect();
         let d = from_peaks(&times, &peaks).unwrap();
-        assert!((d.zeta - z).abs() < 1e-14 && (d.omega_n - wn).abs() < 1e-12, "{d:?}");
+        assert!(
+            (d.zeta - z).abs() < 1e-14 && (d.omega_n - wn).abs() < 1e-12,
+            "{d:?}"
+        );
         assert!(from_peaks(&times, &[1.0, -0.5, 0.2, 0.1, 0.05]).is_err());
     }
 
@@ -338,17 +372,32 @@ mod tests {
                 c + (-z * wn * t).exp() * (wd * t + 0.4).cos()
             })
             .collect();
-        let d = from_signal(&Signal { t0: 0.0, dt, values }).unwrap();
+        let d = from_signal(&Signal {
+            t0: 0.0,
+            dt,
+            values,
+        })
+        .unwrap();
         assert!((d.zeta / z - 1.0).abs() < 1e-8, "{d:?}");
         assert!((d.omega_n / wn - 1.0).abs() < 1e-10, "{d:?}");
         assert!((d.offset.unwrap() - c).abs() < 1e-10, "{d:?}");
         // the peak regression alone is close too
-        assert!((d.peak_log_decrement.unwrap() / d.log_decrement - 1.0).abs() < 0.01, "{d:?}");
+        assert!(
+            (d.peak_log_decrement.unwrap() / d.log_decrement - 1.0).abs() < 0.01,
+            "{d:?}"
+        );
     }
 
     #[test]
     fn a_ramp_does_not_oscillate() {
         let values: Vec<f64> = (0..500).map(|i| i as f64).collect();
-        assert!(from_signal(&Signal { t0: 0.0, dt: 0.01, values }).is_err());
+        assert!(
+            from_signal(&Signal {
+                t0: 0.0,
+                dt: 0.01,
+                values
+            })
+            .is_err()
+        );
     }
 }

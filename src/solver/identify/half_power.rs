@@ -66,15 +66,20 @@ pub fn analyse(w: &[f64], x: &[f64]) -> SolverResult<HalfPower> {
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(b.1))
         .ok_or_else(|| invalid("is empty"))?;
-    if k == 0 || k == n - 1 || !(xk > 0.0) {
+    if k == 0 || k == n - 1 || xk.is_nan() || xk <= 0.0 {
         return Err(invalid(
             "has its maximum at an end of the range: the resonance is not inside the measured band",
         ));
     }
     let peak = parabola_peak(w, x, k);
     let level = peak.1 / 2f64.sqrt();
-    let lower = (0..k).rev().find(|&i| x[i] < level).map(|i| cross(w, x, i, level));
-    let upper = (k + 1..n).find(|&i| x[i] < level).map(|i| cross(w, x, i - 1, level));
+    let lower = (0..k)
+        .rev()
+        .find(|&i| x[i] < level)
+        .map(|i| cross(w, x, i, level));
+    let upper = (k + 1..n)
+        .find(|&i| x[i] < level)
+        .map(|i| cross(w, x, i - 1, level));
     let band = lower.zip(upper);
     let exact = band.map(|(a, b)| invert(a, b));
     let seed = exact.unwrap_or_else(|| {
@@ -104,7 +109,7 @@ fn parabola_peak(w: &[f64], x: &[f64], k: usize) -> (f64, f64) {
     let d01 = (x1 - x0) / (w1 - w0);
     let d12 = (x2 - x1) / (w2 - w1);
     let a = (d12 - d01) / (w2 - w0);
-    if !(a < 0.0) {
+    if a.is_nan() || a >= 0.0 {
         return (w1, x1);
     }
     let b = d01 - a * (w0 + w1);
@@ -131,7 +136,10 @@ mod tests {
             let spread = 2.0 * z * (1.0 - z * z).sqrt();
             let (w1, w2) = (wn * (base - spread).sqrt(), wn * (base + spread).sqrt());
             let (gw, gz) = invert(w1, w2);
-            assert!((gw - wn).abs() < 1e-12 && (gz - z).abs() < 1e-12, "{z}: {gw} {gz}");
+            assert!(
+                (gw - wn).abs() < 1e-12 && (gz - z).abs() < 1e-12,
+                "{z}: {gw} {gz}"
+            );
         }
     }
 
@@ -147,8 +155,14 @@ mod tests {
             })
             .collect();
         let h = analyse(&w, &x).unwrap();
-        assert!((h.fit.0 - wn).abs() < 1e-9 && (h.fit.1 - z).abs() < 1e-9, "{h:?}");
+        assert!(
+            (h.fit.0 - wn).abs() < 1e-9 && (h.fit.1 - z).abs() < 1e-9,
+            "{h:?}"
+        );
         let (ew, ez) = h.exact.unwrap();
-        assert!((ew / wn - 1.0).abs() < 1e-3 && (ez / z - 1.0).abs() < 1e-2, "{h:?}");
+        assert!(
+            (ew / wn - 1.0).abs() < 1e-3 && (ez / z - 1.0).abs() < 1e-2,
+            "{h:?}"
+        );
     }
 }

@@ -4,7 +4,6 @@
 pub mod free_decay;
 pub mod half_power;
 
-
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
 use nalgebra::{DMatrix, DVector, Dyn};
@@ -77,7 +76,9 @@ pub fn curve_fit(x: &[f64], y: &[f64], seed: &[f64], model: Model) -> Fit {
         model,
         p: DVector::from_column_slice(seed),
     };
-    let (done, report) = LevenbergMarquardt::new().with_patience(200).minimize(problem);
+    let (done, report) = LevenbergMarquardt::new()
+        .with_patience(200)
+        .minimize(problem);
     let p = done.p.as_slice().to_vec();
     let mut g = vec![0.0; p.len()];
     let ss: f64 = x

@@ -1,0 +1,452 @@
+//! `/v1/identify/*`: parameters from measurements (5.3.2, 5.4.6).
+
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::common::{FrequencyOut, FrequencyUnit, Limits, SignedValue};
+use super::json::ApiJson;
+use super::problem::ApiError;
+use super::signal::SampledIn;
+use super::validate::{Check, MAX_FREQUENCY, MAX_TIME};
+use crate::solver::hz_to_rad_s;
+use crate::solver::identify::{free_decay, half_power};
+
+/// A static test: deflection d under force F, so k = F/d.
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StaticTest {
+    /// F [N].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub force: f64,
+    /// d [m].
+    #[schema(minimum = 1e-15, maximum = 1e12)]
+    pub deflection: f64,
+}
+
+impl StaticTest {
+    fn check(&self, check: &mut Check) -> Option<(f64, f64)> {
+        let f = check.positive("/static_test/force", self.force);
+        let d = check.positive("/static_test/deflection", self.deflection);
+        Some((f, d))
+    }
+}
+
+/// A peak measured from the equilibrium.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PeakPoint {
+    /// t [s].
+    #[schema(minimum = -1e9, maximum = 1e9)]
+    pub time_s: f64,
+    /// x(t) − equilibrium [m] (> 0).
+    #[schema(minimum = -1e12, maximum = 1e12)]
+    pub displacement: f64,
+}
+
+/// A decay as sent.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DecaySignalIn {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub time_s: Option<Vec<f64>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub sample_rate_hz: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub displacement: Option<Vec<f64>>,
+}
+
+/// `POST /v1/identify/free-decay` request as sent (see [`FreeDecayRequestDoc`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeDecayRequest {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub period_s: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub log_decrement: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub peaks: Option<Vec<PeakPoint>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub signal: Option<DecaySignalIn>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub static_test: Option<StaticTest>,
+}
+
+/// T and δ read off a record.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ByLogDecrement {
+    /// Damped period T [s].
+    #[schema(minimum = 1e-9, maximum = 1e9)]
+    pub period_s: f64,
+    /// δ = ln(x(tₙ)/x(tₙ₊₁)).
+    #[schema(minimum = 0, maximum = 1e3)]
+    pub log_decrement: f64,
+    pub static_test: Option<StaticTest>,
+}
+
+/// Successive peaks measured from the equilibrium (at least 2).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ByPeaks {
+    #[schema(min_items = 2, max_items = 1_000_000)]
+    pub peaks: Vec<PeakPoint>,
+    pub static_test: Option<StaticTest>,
+}
+
+/// Samples at given instants.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimedDecay {
+    /// Strictly increasing instants [s], as many as `displacement`.
+    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<super::common::TimeValue>)]
+    pub time_s: Vec<f64>,
+    /// x(t) [m].
+    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
+    pub displacement: Vec<f64>,
+}
+
+/// Samples at a fixed rate.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RatedDecay {
+    /// fs [Hz].
+    #[schema(minimum = 1e-9, maximum = 1e9)]
+    pub sample_rate_hz: f64,
+    /// x(t) [m].
+    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
+    pub displacement: Vec<f64>,
+}
+
+/// A measured decay: `{time_s, displacement}` or `{sample_rate_hz, displacement}`.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum DecaySignal {
+    Timed(TimedDecay),
+    Rated(RatedDecay),
+}
+
+/// A measured decay, possibly noisy and about a non-zero equilibrium.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BySignal {
+    pub signal: DecaySignal,
+    pub static_test: Option<StaticTest>,
+}
+
+/// `POST /v1/identify/free-decay` request: one of the three forms.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = FreeDecayRequest)]
+pub enum FreeDecayRequestDoc {
+    LogDecrement(ByLogDecrement),
+    Peaks(ByPeaks),
+    Signal(BySignal),
+}
+
+super::common::schema_as!(FreeDecayRequest, FreeDecayRequestDoc);
+
+/// How the estimate was made.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DecayMethod {
+    /// The formulas of 5.3.2 from T and δ.
+    LogDecrement,
+    /// Regression over the given peaks.
+    Peaks,
+    /// Least-squares fit of C + A e^{−σt} cos(ωd t + φ) to the record,
+    /// seeded by the peak regression.
+    LeastSquares,
+}
+
+/// An identified free decay.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FreeDecayResponse {
+    pub natural_frequency: FrequencyOut,
+    pub damping_ratio: f64,
+    pub damped_period_s: f64,
+    pub log_decrement: f64,
+    pub peaks_used: usize,
+    pub method: DecayMethod,
+    /// The fitted equilibrium C (signal only).
+    pub offset: Option<f64>,
+    /// RMS of the fit's residuals (signal only).
+    pub residual_rms: Option<f64>,
+    /// δ by regression over the detected peaks alone (signal only).
+    pub peak_log_decrement: Option<f64>,
+    /// The peaks detected and refined in the signal (maxima and minima,
+    /// as measured).
+    pub peaks: Vec<PeakPoint>,
+    /// k = F/d (with a static test).
+    pub stiffness: Option<f64>,
+    /// m = k/ωn² (with a static test).
+    pub mass: Option<f64>,
+    /// c = 2ζ√(km) (with a static test).
+    pub damping: Option<f64>,
+    pub warnings: Vec<String>,
+}
+
+fn decay_of(req: FreeDecayRequest, limits: &Limits) -> Result<FreeDecayResponse, ApiError> {
+    let mut check = Check::new();
+    let forms = [
+        req.period_s.is_some() || req.log_decrement.is_some(),
+        req.peaks.is_some(),
+        req.signal.is_some(),
+    ];
+    if forms.iter().filter(|&&f| f).count() != 1 {
+        check.fail(
+            "",
+            "give exactly one of: `period_s` with `log_decrement`, `peaks`, or `signal`",
+        );
+    }
+    let static_test = req.static_test.and_then(|s| s.check(&mut check));
+    let map = |e| {
+        ApiError::from_solver(e, |p| match p {
+            "displacement" => "/signal/displacement".into(),
+            other => format!("/{other}"),
+        })
+    };
+    let (decay, method) = if let Some(signal) = &req.signal {
+        let input = SampledIn {
+            time_s: signal.time_s.as_deref(),
+            sample_rate_hz: signal.sample_rate_hz,
+            samples: signal.displacement.as_deref(),
+            key: "displacement",
+        };
+        let parsed = input.signal(&mut check, "/signal", limits);
+        check.finish()?;
+        let (s, _) = parsed.ok_or_else(|| ApiError::field("/signal", "is not a valid signal"))?;
+        (
+            free_decay::from_signal(&s).map_err(map)?,
+            DecayMethod::LeastSquares,
+        )
+    } else if let Some(peaks) = &req.peaks {
+        check.len("/peaks", peaks.len(), 2, limits.max_samples);
+        for (i, p) in peaks.iter().enumerate() {
+            check.range(&format!("/peaks/{i}/time_s"), p.time_s, -MAX_TIME, MAX_TIME);
+            check.signed(&format!("/peaks/{i}/displacement"), p.displacement);
+        }
+        check.finish()?;
+        let t: Vec<f64> = peaks.iter().map(|p| p.time_s).collect();
+        let x: Vec<f64> = peaks.iter().map(|p| p.displacement).collect();
+        (
+            free_decay::from_peaks(&t, &x).map_err(map)?,
+            DecayMethod::Peaks,
+        )
+    } else {
+        let (Some(t), Some(d)) = (req.period_s, req.log_decrement) else {
+            check.fail("", "`period_s` and `log_decrement` go together");
+            return Err(check.finish().unwrap_err());
+        };
+        let t = check.range("/period_s", t, 1e-9, 1e9);
+        let d = check.range("/log_decrement", d, 0.0, 1e3);
+        check.finish()?;
+        (
+            free_decay::from_log_decrement(t, d),
+            DecayMethod::LogDecrement,
+        )
+    };
+    let physical = static_test.map(|(f, d)| free_decay::physical(&decay, f, d));
+    let mut warnings = Vec::new();
+    if decay.zeta >= 1.0 {
+        warnings.push(
+            "ζ ≥ 1: a decay that oscillates cannot be critically or over-damped; check the data"
+                .into(),
+        );
+    }
+    Ok(FreeDecayResponse {
+        natural_frequency: FrequencyOut::from_rad_s(decay.omega_n),
+        damping_ratio: decay.zeta,
+        damped_period_s: decay.damped_period,
+        log_decrement: decay.log_decrement,
+        peaks_used: decay.peaks_used,
+        method,
+        offset: decay.offset,
+        residual_rms: decay.residual_rms,
+        peak_log_decrement: decay.peak_log_decrement,
+        peaks: decay
+            .peaks
+            .iter()
+            .map(|&(time_s, displacement)| PeakPoint {
+                time_s,
+                displacement,
+            })
+            .collect(),
+        stiffness: physical.map(|p| p.0),
+        mass: physical.map(|p| p.1),
+        damping: physical.map(|p| p.2),
+        warnings,
+    })
+}
+
+/// Natural frequency and damping ratio from a free decay: T and δ, measured
+/// peaks, or a whole (noisy, offset) record (notes 5.3.2).
+#[utoipa::path(post, path = "/v1/identify/free-decay", tag = "identify",
+    request_body = FreeDecayRequest,
+    responses((status = 200, description = "The identified decay", body = FreeDecayResponse)))]
+pub async fn free_decay(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<FreeDecayRequest>,
+) -> Result<axum::Json<FreeDecayResponse>, ApiError> {
+    app.compute_json(move |limits, _| decay_of(req, limits))
+        .await
+}
+
+/// A measured amplitude–frequency curve around one resonance.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AmplitudeCurve {
+    pub unit: FrequencyUnit,
+    /// Strictly increasing frequencies, in `unit`.
+    #[schema(min_items = 5, max_items = 1_000_000, value_type = Vec<super::common::FrequencyValue>)]
+    pub frequency: Vec<f64>,
+    /// Amplitudes (≥ 0), as many as `frequency`.
+    #[schema(min_items = 5, max_items = 1_000_000, value_type = Vec<super::common::MagnitudeValue>)]
+    pub amplitude: Vec<f64>,
+}
+
+/// `POST /v1/identify/half-power` request.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HalfPowerRequest {
+    pub response: AmplitudeCurve,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub static_test: Option<StaticTest>,
+}
+
+/// A point of the curve.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct CurvePoint {
+    pub frequency: FrequencyOut,
+    pub amplitude: f64,
+}
+
+/// ωn and ζ from a pair of half-power frequencies, exactly.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ExactInversion {
+    pub natural_frequency: FrequencyOut,
+    pub damping_ratio: f64,
+}
+
+/// The least-squares fit of X = X_s/√((1 − r²)² + (2ζr)²).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct CurveFit {
+    pub natural_frequency: FrequencyOut,
+    pub damping_ratio: f64,
+    /// X_s, the static (ω → 0) amplitude.
+    pub static_amplitude: f64,
+    pub residual_rms: f64,
+}
+
+/// The half-power analysis of a resonance curve (5.4.6).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct HalfPowerResponse {
+    /// ωmax and Xmax (refined between samples).
+    pub peak: CurvePoint,
+    /// ω₁ (null when the curve does not fall to Xmax/√2 below the peak).
+    pub lower: Option<FrequencyOut>,
+    /// ω₂ (null when it does not above).
+    pub upper: Option<FrequencyOut>,
+    /// Δω = ω₂ − ω₁.
+    pub bandwidth: Option<FrequencyOut>,
+    /// ζ ≈ Δω/(2ωmax), the half-power rule.
+    pub damping_ratio: Option<f64>,
+    /// ωn ≈ ωmax.
+    pub natural_frequency: FrequencyOut,
+    /// The exact inversion of ω₁, ω₂.
+    pub exact: Option<ExactInversion>,
+    pub fit: CurveFit,
+    /// k = F/d (with a static test).
+    pub stiffness: Option<f64>,
+    /// m = k/ωn² from the fit (with a static test).
+    pub mass: Option<f64>,
+    /// c = 2ζ√(km) from the fit (with a static test).
+    pub damping: Option<f64>,
+    pub warnings: Vec<String>,
+}
+
+fn half_power_of(req: HalfPowerRequest, limits: &Limits) -> Result<HalfPowerResponse, ApiError> {
+    let mut check = Check::new();
+    let c = &req.response;
+    let n = c.frequency.len();
+    check.len("/response/frequency", n, 5, limits.max_frequencies);
+    if c.amplitude.len() != n {
+        check.fail(
+            "/response/amplitude",
+            format!("has {} entries but `frequency` has {n}", c.amplitude.len()),
+        );
+    }
+    if let Some(i) = c
+        .frequency
+        .iter()
+        .position(|f| !(*f >= 0.0 && *f <= MAX_FREQUENCY))
+    {
+        check.fail(format!("/response/frequency/{i}"), "must be in [0, 1e9]");
+    } else if let Some(i) = crate::solver::first_not_increasing(&c.frequency) {
+        check.fail(
+            format!("/response/frequency/{i}"),
+            "frequencies must increase strictly",
+        );
+    }
+    if let Some(i) = c.amplitude.iter().position(|a| !(*a >= 0.0 && *a <= 1e12)) {
+        check.fail(format!("/response/amplitude/{i}"), "must be in [0, 1e12]");
+    }
+    let static_test = req.static_test.and_then(|s| s.check(&mut check));
+    check.finish()?;
+    let to_rad = |f: f64| match c.unit {
+        FrequencyUnit::Hz => hz_to_rad_s(f),
+        FrequencyUnit::RadS => f,
+    };
+    let w: Vec<f64> = c.frequency.iter().map(|&f| to_rad(f)).collect();
+    let h = half_power::analyse(&w, &c.amplitude)
+        .map_err(|e| ApiError::from_solver(e, |_| "/response/amplitude".into()))?;
+    let (wn, z, xs, rms) = h.fit;
+    let mut warnings = Vec::new();
+    if h.band.is_none() {
+        warnings.push("the curve does not fall to Xmax/√2 on both sides of the peak: no half-power band (ζ from the fit only)".into());
+    }
+    let physical = static_test.map(|(f, d)| {
+        let k = f / d;
+        let m = k / (wn * wn);
+        (k, m, 2.0 * z * (k * m).sqrt())
+    });
+    Ok(HalfPowerResponse {
+        peak: CurvePoint {
+            frequency: FrequencyOut::from_rad_s(h.peak.0),
+            amplitude: h.peak.1,
+        },
+        lower: h.band.map(|b| FrequencyOut::from_rad_s(b.0)),
+        upper: h.band.map(|b| FrequencyOut::from_rad_s(b.1)),
+        bandwidth: h.band.map(|b| FrequencyOut::from_rad_s(b.1 - b.0)),
+        damping_ratio: h.band.map(|b| (b.1 - b.0) / (2.0 * h.peak.0)),
+        natural_frequency: FrequencyOut::from_rad_s(h.peak.0),
+        exact: h.exact.map(|(w, z)| ExactInversion {
+            natural_frequency: FrequencyOut::from_rad_s(w),
+            damping_ratio: z,
+        }),
+        fit: CurveFit {
+            natural_frequency: FrequencyOut::from_rad_s(wn),
+            damping_ratio: z,
+            static_amplitude: xs,
+            residual_rms: rms,
+        },
+        stiffness: physical.map(|p| p.0),
+        mass: physical.map(|p| p.1),
+        damping: physical.map(|p| p.2),
+        warnings,
+    })
+}
+
+/// Natural frequency and damping from a measured resonance curve: the
+/// half-power rule, its exact inversion, and a least-squares fit (notes 5.4.6).
+#[utoipa::path(post, path = "/v1/identify/half-power", tag = "identify",
+    request_body = HalfPowerRequest,
+    responses((status = 200, description = "The analysis", body = HalfPowerResponse)))]
+pub async fn half_power(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<HalfPowerRequest>,
+) -> Result<axum::Json<HalfPowerResponse>, ApiError> {
+    app.compute_json(move |limits, _| half_power_of(req, limits))
+        .await
+}

@@ -1,0 +1,277 @@
+//! `/v1/identify/*` and `/v1/signal/features` on synthetic measurements
+//! with seeded noise (truth known), and their 422s.
+
+use serde_json::{Value, json};
+
+use crate::helpers::{close, spawn_app};
+use crate::synthetic;
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn within(what: &str, got: f64, want: f64, rel: f64) {
+    let err = (got / want - 1.0).abs();
+    assert!(
+        err <= rel,
+        "{what}: got {got}, want {want} (relative error {err:e} > {rel:e})"
+    );
+}
+
+#[tokio::test]
+async fn free_decay_with_noise_meets_the_bounds() {
+    let app = spawn_app().await;
+    for zeta in [0.005, 0.02, 0.1] {
+        for (noise, zeta_tol, wn_tol) in [(0.01, 0.02, 1e-3), (0.05, 0.1, 5e-3)] {
+            let (fs, x) = synthetic::decay(10.0, zeta, 0.3, noise, 42);
+            let r = app
+                .post(
+                    "/v1/identify/free-decay",
+                    &json!({"signal": {"sample_rate_hz": fs, "displacement": x},
+                        "static_test": {"force": 50.0, "deflection": 0.01}}),
+                )
+                .await
+                .expect(200);
+            let case = format!("ζ = {zeta}, noise {noise}");
+            within(
+                &format!("ζ ({case})"),
+                f(&r["damping_ratio"]),
+                zeta,
+                zeta_tol,
+            );
+            within(
+                &format!("ωn ({case})"),
+                f(&r["natural_frequency"]["rad_s"]),
+                10.0,
+                wn_tol,
+            );
+            close("offset", f(&r["offset"]), 0.3, 3.0 * noise);
+            assert_eq!(r["method"], "least_squares");
+            assert!(r["peaks_used"].as_u64().unwrap() >= 3, "{case}");
+            // δ and T consistent with ζ, ωn (5.3.2)
+            let (d, t) = (f(&r["log_decrement"]), f(&r["damped_period_s"]));
+            let root = (4.0 * std::f64::consts::PI.powi(2) + d * d).sqrt();
+            close("ζ(δ)", d / root, f(&r["damping_ratio"]), 1e-12);
+            close(
+                "ωn(δ, T)",
+                root / t,
+                f(&r["natural_frequency"]["rad_s"]),
+                1e-12,
+            );
+            // static test: k = F/d, m = k/ωn², c = 2ζ√(km)
+            let (k, m) = (f(&r["stiffness"]), f(&r["mass"]));
+            close("k", k, 5000.0, 1e-12);
+            within("m", m, 5000.0 / 100.0, 2.0 * wn_tol + 1e-12);
+        }
+    }
+}
+
+#[tokio::test]
+async fn free_decay_from_t_and_delta_and_from_peaks() {
+    let app = spawn_app().await;
+    let (wn, z) = (10.0f64, 0.05f64);
+    let wd = wn * (1.0 - z * z).sqrt();
+    let period = std::f64::consts::TAU / wd;
+    let delta = z * wn * period;
+    let r = app
+        .post(
+            "/v1/identify/free-decay",
+            &json!({"period_s": period, "log_decrement": delta}),
+        )
+        .await
+        .expect(200);
+    close("ζ", f(&r["damping_ratio"]), z, 1e-14);
+    close("ωn", f(&r["natural_frequency"]["rad_s"]), wn, 1e-13);
+    let peaks: Vec<Value> = (0..6)
+        .map(|k| {
+            let t = 0.2 + k as f64 * period;
+            json!({"time_s": t, "displacement": 0.7 * (-z * wn * t).exp()})
+        })
+        .collect();
+    let r = app
+        .post("/v1/identify/free-decay", &json!({"peaks": peaks}))
+        .await
+        .expect(200);
+    close("ζ", f(&r["damping_ratio"]), z, 1e-12);
+    assert_eq!(r["peaks_used"], 6);
+}
+
+#[tokio::test]
+async fn free_decay_422s() {
+    let app = spawn_app().await;
+    let post = |body: Value| {
+        let app = &app;
+        async move { app.post("/v1/identify/free-decay", &body).await }
+    };
+    // mismatched lengths
+    let t: Vec<f64> = (0..20).map(|i| i as f64 * 0.1).collect();
+    post(json!({"signal": {"time_s": t, "displacement": vec![0.0; 19]}}))
+        .await
+        .expect_problem(422, Some("/signal/time_s"));
+    // non-increasing time
+    let mut t2 = t.clone();
+    t2[5] = t2[4];
+    post(json!({"signal": {"time_s": t2, "displacement": vec![1.0; 20]}}))
+        .await
+        .expect_problem(422, Some("/signal/time_s"));
+    // a signal that does not oscillate
+    let ramp: Vec<f64> = (0..400).map(|i| i as f64 * 0.01).collect();
+    post(json!({"signal": {"sample_rate_hz": 100, "displacement": ramp}}))
+        .await
+        .expect_problem(422, Some("/signal/displacement"));
+    // too few peaks: one period of a heavily damped record
+    let short: Vec<f64> = (0..120)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            (-3.0 * t).exp() * (10.0 * t).cos()
+        })
+        .collect();
+    post(json!({"signal": {"sample_rate_hz": 100, "displacement": short}}))
+        .await
+        .expect_problem(422, Some("/signal/displacement"));
+    // peaks not measured from the equilibrium; two forms at once
+    post(json!({"peaks": [{"time_s": 0, "displacement": 1}, {"time_s": 1, "displacement": -0.5}]}))
+        .await
+        .expect_problem(422, Some("/peaks"));
+    post(json!({"period_s": 1, "log_decrement": 0.1, "peaks": []}))
+        .await
+        .expect_problem(422, Some(""));
+}
+
+#[tokio::test]
+async fn half_power_rule_exact_inversion_and_fit() {
+    let app = spawn_app().await;
+    let wn = 20.0;
+    let w: Vec<f64> = (1..=600).map(|i| i as f64 * 0.06).collect();
+    for (zeta, rule_tol) in [(0.05, 0.05), (0.3, 0.3)] {
+        for noise in [0.0, 0.01] {
+            let x = synthetic::amplitude_curve(wn, zeta, 0.01, &w, noise, 3);
+            let r = app
+                .post(
+                    "/v1/identify/half-power",
+                    &json!({"response": {"unit": "rad_s", "frequency": w, "amplitude": x},
+                        "static_test": {"force": 10, "deflection": 0.01}}),
+                )
+                .await
+                .expect(200);
+            let case = format!("ζ = {zeta}, noise {noise}");
+            // the fit is accurate at every ζ
+            let fit_tol = if noise == 0.0 { 1e-8 } else { 0.02 };
+            within(
+                &format!("fit ζ ({case})"),
+                f(&r["fit"]["damping_ratio"]),
+                zeta,
+                fit_tol,
+            );
+            within(
+                &format!("fit ωn ({case})"),
+                f(&r["fit"]["natural_frequency"]["rad_s"]),
+                wn,
+                fit_tol / 5.0,
+            );
+            within(
+                &format!("X_s ({case})"),
+                f(&r["fit"]["static_amplitude"]),
+                0.01,
+                fit_tol,
+            );
+            // the rule is approximate, worse at large ζ (5.4.6)
+            within(
+                &format!("rule ζ ({case})"),
+                f(&r["damping_ratio"]),
+                zeta,
+                rule_tol,
+            );
+            // the exact inversion beats the rule
+            let exact = f(&r["exact"]["damping_ratio"]);
+            if noise == 0.0 {
+                within(&format!("exact ζ ({case})"), exact, zeta, 0.01);
+                assert!(
+                    (exact - zeta).abs() <= (f(&r["damping_ratio"]) - zeta).abs(),
+                    "{r:#}"
+                );
+            }
+            let lower = f(&r["lower"]["rad_s"]);
+            let upper = f(&r["upper"]["rad_s"]);
+            close("Δω", f(&r["bandwidth"]["rad_s"]), upper - lower, 1e-12);
+            within("m", f(&r["mass"]), 1000.0 / (wn * wn), 5.0 * fit_tol);
+        }
+    }
+    // the band needs both sides; an end maximum is a 422
+    let rising: Vec<f64> = w.iter().map(|w| w * 2.0).collect();
+    app.post(
+        "/v1/identify/half-power",
+        &json!({"response": {"unit": "rad_s", "frequency": w, "amplitude": rising}}),
+    )
+    .await
+    .expect_problem(422, Some("/response/amplitude"));
+    app.post(
+        "/v1/identify/half-power",
+        &json!({"response": {"unit": "hz", "frequency": [1, 2, 3, 4, 5], "amplitude": [1, 2, 3]}}),
+    )
+    .await
+    .expect_problem(422, Some("/response/amplitude"));
+}
+
+#[tokio::test]
+async fn signal_features_survive_noise_and_offsets() {
+    let app = spawn_app().await;
+    let fs = 200.0;
+    let (f0, amp, offset) = (3.3, 1.5, 0.7);
+    let mut noise = synthetic::Noise::new(11, 0.05);
+    let values: Vec<f64> = (0..3000)
+        .map(|i| {
+            let t = i as f64 / fs;
+            offset + amp * (std::f64::consts::TAU * f0 * t + 0.3).sin() + noise.sample()
+        })
+        .collect();
+    let r = app
+        .post(
+            "/v1/signal/features",
+            &json!({"signal": {"sample_rate_hz": fs, "values": values}}),
+        )
+        .await
+        .expect(200);
+    assert_eq!(r["periodic"], true, "{r:#}");
+    within("f", f(&r["frequency"]["hz"]), f0, 1e-3);
+    within("dominant", f(&r["dominant_frequency"]["hz"]), f0, 1e-3);
+    close(
+        "T",
+        f(&r["period_s"]),
+        1.0 / f(&r["frequency"]["hz"]),
+        1e-12,
+    );
+    close("mean", f(&r["mean"]), offset, 0.01);
+    // σ² = C² + A²/2 + noise²
+    close(
+        "rms",
+        f(&r["rms"]),
+        (offset * offset + amp * amp / 2.0 + 0.0025f64).sqrt(),
+        0.01,
+    );
+    close(
+        "amplitude",
+        f(&r["amplitude"]),
+        0.5 * f(&r["peak_to_peak"]),
+        1e-15,
+    );
+    // white noise is not periodic
+    let mut noise = synthetic::Noise::new(5, 1.0);
+    let values: Vec<f64> = (0..2000).map(|_| noise.sample()).collect();
+    let r = app
+        .post(
+            "/v1/signal/features",
+            &json!({"signal": {"sample_rate_hz": fs, "values": values}}),
+        )
+        .await
+        .expect(200);
+    assert_eq!(r["periodic"], false, "{r:#}");
+    assert!(r["frequency"].is_null() && r["period_s"].is_null(), "{r:#}");
+    // time_s form with mismatched lengths
+    app.post(
+        "/v1/signal/features",
+        &json!({"signal": {"time_s": [0, 1, 2, 3, 4, 5, 6, 7, 8], "values": [0, 1, 0, -1, 0, 1, 0, -1]}}),
+    )
+    .await
+    .expect_problem(422, Some("/signal/time_s"));
+}
