@@ -6,7 +6,9 @@
 #[path = "../tests/api/synthetic.rs"]
 mod synthetic;
 
-use vibration_service::solver::identify::free_decay;
+use vibration_service::solver::Deadline;
+use vibration_service::solver::identify::{free_decay, frf};
+use vibration_service::solver::linalg::C64;
 use vibration_service::solver::signal::Signal;
 
 fn pct(got: f64, want: f64) -> String {
@@ -36,6 +38,35 @@ fn main() {
                     noise * 100.0
                 ),
             }
+        }
+    }
+    for (n, noise) in [(3, 0.0), (3, 0.02), (5, 0.0), (5, 0.02)] {
+        let (alpha, beta) = (0.01, 0.01);
+        let w: Vec<f64> = (1..=1500).map(|i| i as f64 * 0.0016).collect();
+        let data = synthetic::chain_frf(n, alpha, beta, &w, noise, 9);
+        let h: Vec<Vec<C64>> = data
+            .iter()
+            .map(|(re, im)| re.iter().zip(im).map(|(&a, &b)| C64::new(a, b)).collect())
+            .collect();
+        let truth = synthetic::chain_modes(n, alpha, beta);
+        match frf::identify(&w, &h, None, None, &Deadline::none()) {
+            Ok(id) => {
+                println!(
+                    "FRF {n}-DOF chain, noise {noise}: {} modes found",
+                    id.modes.len()
+                );
+                for (m, (wn, z)) in id.modes.iter().zip(&truth) {
+                    println!(
+                        "  ωn {:.5} vs {wn:.5} ({}), ζ {:.5} vs {z:.5} ({}), orders {}",
+                        m.omega_n,
+                        pct(m.omega_n, *wn),
+                        m.zeta,
+                        pct(m.zeta, *z),
+                        m.stable_orders
+                    );
+                }
+            }
+            Err(e) => println!("FRF {n}-DOF: failed: {e}"),
         }
     }
 }

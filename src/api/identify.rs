@@ -450,3 +450,282 @@ pub async fn half_power(
     app.compute_json(move |limits, _| half_power_of(req, limits))
         .await
 }
+
+/// One measured FRF `{re, im}`.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ComplexSeries {
+    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<SignedValue>)]
+    pub re: Vec<f64>,
+    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<SignedValue>)]
+    pub im: Vec<f64>,
+}
+
+/// Measured FRFs: one per measured DOF, same excitation point.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrfData {
+    pub unit: FrequencyUnit,
+    /// Strictly increasing frequencies, in `unit`.
+    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<super::common::FrequencyValue>)]
+    pub frequency: Vec<f64>,
+    /// What the FRFs measure per unit force (default displacement:
+    /// receptance; velocity: mobility; acceleration: accelerance).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub quantity: Option<super::sdof::QuantityInput>,
+    /// One FRF per measured DOF, each as long as `frequency`.
+    #[schema(min_items = 1, max_items = 2000)]
+    pub responses: Vec<ComplexSeries>,
+}
+
+/// `POST /v1/identify/frf` request.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrfRequest {
+    pub frf: FrfData,
+    /// How many modes to report (the most stable ones).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<u64>, minimum = 1, maximum = 50)]
+    pub modes: Option<super::common::Count>,
+    /// Largest model order of the stabilisation diagram (default 40, or
+    /// 4 × modes).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(value_type = Option<u64>, minimum = 2, maximum = 200)]
+    pub max_order: Option<super::common::Count>,
+    /// [lo, hi] in `frf.unit`: only these frequencies are fitted.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(min_items = 2, max_items = 2, value_type = Option<Vec<super::common::FrequencyValue>>)]
+    pub range: Option<Vec<f64>>,
+    /// Also return the fitted FRFs (default false).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub reconstruct: Option<bool>,
+}
+
+/// One identified mode.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FrfMode {
+    pub natural_frequency: FrequencyOut,
+    pub damping_ratio: f64,
+    /// Damped natural frequency ωd = Im λ.
+    pub damped_natural_frequency: FrequencyOut,
+    /// λ = −ζωn + iωd.
+    pub pole: super::mdof::ComplexNumber,
+    /// The residues, one per response, scaled so the largest is 1.
+    pub shape: super::mdof::ComplexVector,
+    /// The residues Rₒ of Rₒ/(iω − λ) + conj, in receptance units.
+    pub residues: super::mdof::ComplexVector,
+    /// Model orders at which the pole was stable.
+    pub stable_orders: usize,
+}
+
+/// Quality of the fit.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FrfFit {
+    /// √(mean |H − Ĥ|²) over responses and frequencies, in the FRFs' own units.
+    pub residual_rms: f64,
+    /// The same over √(mean |H|²).
+    pub relative_residual: f64,
+    /// Largest model order of the stabilisation diagram.
+    pub max_order: usize,
+    /// Fitted FRFs at the fitted frequencies (with `reconstruct`).
+    pub frequency: Option<Vec<f64>>,
+    pub responses: Option<Vec<super::mdof::ComplexVector>>,
+}
+
+/// Modes identified from FRFs.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FrfResponse {
+    pub modes: Vec<FrfMode>,
+    pub fit: FrfFit,
+    pub warnings: Vec<String>,
+}
+
+fn frf_of(
+    req: FrfRequest,
+    limits: &Limits,
+    deadline: &crate::solver::Deadline,
+) -> Result<FrfResponse, ApiError> {
+    use super::sdof::QuantityInput as Q;
+    use crate::solver::identify::frf;
+    use crate::solver::linalg::C64;
+    let mut check = Check::new();
+    let d = &req.frf;
+    let nf = d.frequency.len();
+    check.len("/frf/frequency", nf, 1, limits.max_frequencies);
+    check.len("/frf/responses", d.responses.len(), 1, limits.max_dofs);
+    if nf.saturating_mul(d.responses.len()) > limits.max_samples.max(limits.max_frequencies) {
+        check.fail(
+            "/frf/responses",
+            "responses × frequencies exceeds the sample limit",
+        );
+    }
+    if let Some(i) = d
+        .frequency
+        .iter()
+        .position(|f| f.is_nan() || *f < 0.0 || *f > MAX_FREQUENCY)
+    {
+        check.fail(format!("/frf/frequency/{i}"), "must be in [0, 1e9]");
+    } else if let Some(i) = crate::solver::first_not_increasing(&d.frequency) {
+        check.fail(
+            format!("/frf/frequency/{i}"),
+            "frequencies must increase strictly",
+        );
+    }
+    for (o, r) in d.responses.iter().enumerate() {
+        for (key, v) in [("re", &r.re), ("im", &r.im)] {
+            if v.len() != nf {
+                check.fail(
+                    format!("/frf/responses/{o}/{key}"),
+                    format!("has {} entries but `frequency` has {nf}", v.len()),
+                );
+            } else if let Some(i) = v.iter().position(|x| x.is_nan() || x.abs() > 1e12) {
+                check.fail(
+                    format!("/frf/responses/{o}/{key}/{i}"),
+                    "must be finite with magnitude at most 1e12",
+                );
+            }
+        }
+    }
+    let modes = req.modes.map(|c| c.0);
+    if let Some(k) = modes {
+        check.len("/modes", k, 1, 50);
+    }
+    let max_order = req.max_order.map(|c| c.0);
+    if let Some(p) = max_order {
+        check.len("/max_order", p, 2, 200);
+    }
+    let (lo, hi) = match req.range.as_deref() {
+        None => (f64::NEG_INFINITY, f64::INFINITY),
+        Some(&[lo, hi]) if lo < hi => (lo, hi),
+        Some(_) => {
+            check.fail("/range", "must be [lo, hi] with lo < hi");
+            (0.0, 0.0)
+        }
+    };
+    check.finish()?;
+    let quantity = d.quantity.unwrap_or_default();
+    let to_rad = |f: f64| match d.unit {
+        FrequencyUnit::Hz => hz_to_rad_s(f),
+        FrequencyUnit::RadS => f,
+    };
+    let keep: Vec<usize> = (0..nf)
+        .filter(|&k| d.frequency[k] >= lo && d.frequency[k] <= hi)
+        .filter(|&k| quantity == Q::Displacement || d.frequency[k] > 0.0)
+        .collect();
+    let w: Vec<f64> = keep.iter().map(|&k| to_rad(d.frequency[k])).collect();
+    // X/F from the measured quantity: divide by (iω)ᵖ
+    let factor = |w: f64| match quantity {
+        Q::Displacement => C64::new(1.0, 0.0),
+        Q::Velocity => C64::new(0.0, w),
+        Q::Acceleration => C64::new(-w * w, 0.0),
+    };
+    let h: Vec<Vec<C64>> = d
+        .responses
+        .iter()
+        .map(|r| {
+            keep.iter()
+                .zip(&w)
+                .map(|(&k, &wk)| C64::new(r.re[k], r.im[k]) / factor(wk))
+                .collect()
+        })
+        .collect();
+    let pointer = |p: &str| match p {
+        "frequency" => "/frf/frequency".to_string(),
+        _ => "/frf/responses".to_string(),
+    };
+    if w.len() < frf::points_needed(2) {
+        return Err(ApiError::field(
+            "/frf/frequency",
+            format!(
+                "{} frequencies in range are too few: at least {} are needed",
+                w.len(),
+                frf::points_needed(2)
+            ),
+        ));
+    }
+    let id = frf::identify(&w, &h, modes, max_order, deadline)
+        .map_err(|e| ApiError::from_solver(e, pointer))?;
+    // residuals in the FRFs' own units
+    let (mut err, mut size) = (0.0, 0.0);
+    let rebuilt: Vec<Vec<C64>> = id
+        .reconstructed
+        .iter()
+        .map(|fo| fo.iter().zip(&w).map(|(x, &wk)| x * factor(wk)).collect())
+        .collect();
+    for (r, fo) in d.responses.iter().zip(&rebuilt) {
+        for (&k, v) in keep.iter().zip(fo) {
+            let m = C64::new(r.re[k], r.im[k]);
+            err += (m - v).norm_sqr();
+            size += m.norm_sqr();
+        }
+    }
+    let count = (rebuilt.len() * w.len()).max(1) as f64;
+    let mut warnings = Vec::new();
+    if let Some(k) = modes
+        && id.modes.len() < k
+    {
+        warnings.push(format!(
+            "only {} stable modes were found of the {k} asked for",
+            id.modes.len()
+        ));
+    }
+    let reconstruct = req.reconstruct.unwrap_or(false);
+    Ok(FrfResponse {
+        modes: id
+            .modes
+            .iter()
+            .map(|m| {
+                let big = m
+                    .residues
+                    .iter()
+                    .copied()
+                    .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+                    .unwrap_or(C64::new(1.0, 0.0));
+                let big = if big.norm() > 0.0 {
+                    big
+                } else {
+                    C64::new(1.0, 0.0)
+                };
+                FrfMode {
+                    natural_frequency: FrequencyOut::from_rad_s(m.omega_n),
+                    damping_ratio: m.zeta,
+                    damped_natural_frequency: FrequencyOut::from_rad_s(m.pole.im),
+                    pole: super::mdof::ComplexNumber {
+                        re: m.pole.re,
+                        im: m.pole.im,
+                    },
+                    shape: super::mdof::ComplexVector::collect(m.residues.iter().map(|r| r / big)),
+                    residues: super::mdof::ComplexVector::collect(m.residues.iter().copied()),
+                    stable_orders: m.stable_orders,
+                }
+            })
+            .collect(),
+        fit: FrfFit {
+            residual_rms: (err / count).sqrt(),
+            relative_residual: if size > 0.0 { (err / size).sqrt() } else { 0.0 },
+            max_order: id.max_order,
+            frequency: reconstruct.then(|| keep.iter().map(|&k| d.frequency[k]).collect()),
+            responses: reconstruct.then(|| {
+                rebuilt
+                    .iter()
+                    .map(|fo| super::mdof::ComplexVector::collect(fo.iter().copied()))
+                    .collect()
+            }),
+        },
+        warnings,
+    })
+}
+
+/// Experimental modal analysis: natural frequencies, damping ratios and
+/// shapes of several modes at once from measured FRFs (LSCF poles with a
+/// stabilisation diagram, LSFD residues).
+#[utoipa::path(post, path = "/v1/identify/frf", tag = "identify",
+    request_body = FrfRequest,
+    responses((status = 200, description = "The identified modes", body = FrfResponse)))]
+pub async fn frf(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<FrfRequest>,
+) -> Result<axum::Json<FrfResponse>, ApiError> {
+    app.compute_json(move |limits, deadline| frf_of(req, limits, deadline))
+        .await
+}

@@ -159,6 +159,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(signal::features))
         .routes(routes!(identify::free_decay))
         .routes(routes!(identify::half_power))
+        .routes(routes!(identify::frf))
         .routes(routes!(dof::joints))
         .routes(routes!(service::health))
         .routes(routes!(service::metrics))

@@ -275,3 +275,163 @@ async fn signal_features_survive_noise_and_offsets() {
     .await
     .expect_problem(422, Some("/signal/time_s"));
 }
+
+fn frf_body(n: usize, noise: f64, seed: u64, quantity: &str) -> (Vec<f64>, Value) {
+    let w: Vec<f64> = (1..=1500).map(|i| i as f64 * 0.0016).collect();
+    let data = synthetic::chain_frf(n, 0.01, 0.01, &w, noise, seed);
+    let p = match quantity {
+        "velocity" => 1,
+        "acceleration" => 2,
+        _ => 0,
+    };
+    // (iω)ᵖ X/F
+    let responses: Vec<Value> = data
+        .iter()
+        .map(|(re, im)| {
+            let (mut r, mut i) = (Vec::new(), Vec::new());
+            for k in 0..w.len() {
+                let (mut a, mut b) = (re[k], im[k]);
+                for _ in 0..p {
+                    (a, b) = (-w[k] * b, w[k] * a);
+                }
+                r.push(a);
+                i.push(b);
+            }
+            json!({"re": r, "im": i})
+        })
+        .collect();
+    let body = json!({"frf": {"unit": "rad_s", "frequency": w, "quantity": quantity, "responses": responses}});
+    (w, body)
+}
+
+#[tokio::test]
+async fn frf_finds_every_mode_of_noisy_chains() {
+    let app = spawn_app().await;
+    for (n, quantity) in [
+        (3, "displacement"),
+        (5, "displacement"),
+        (5, "acceleration"),
+    ] {
+        let (_, body) = frf_body(n, 0.02, 17, quantity);
+        let r = app.post("/v1/identify/frf", &body).await.expect(200);
+        let found = r["modes"].as_array().unwrap();
+        let truth = synthetic::chain_modes(n, 0.01, 0.01);
+        assert_eq!(
+            found.len(),
+            n,
+            "{n}-DOF {quantity}: {} modes found: {:#}",
+            found.len(),
+            r["modes"]
+        );
+        // the model from the service's own modal analysis, as an independent truth
+        let masses = vec![1.0; n];
+        let mut springs = vec![json!({"dofs": [0], "stiffness": 1.0})];
+        for i in 1..n {
+            springs.push(json!({"dofs": [i - 1, i], "stiffness": 1.0}));
+        }
+        let modal = app
+            .post(
+                "/v1/modal",
+                &json!({"model": {"masses": masses, "springs": springs}}),
+            )
+            .await
+            .expect(200);
+        for (i, (m, (wn, zeta))) in found.iter().zip(&truth).enumerate() {
+            let case = format!("{n}-DOF {quantity}, mode {i}");
+            within(
+                &format!("ωn ({case})"),
+                f(&m["natural_frequency"]["rad_s"]),
+                *wn,
+                5e-3,
+            );
+            within(
+                &format!("ωn vs /v1/modal ({case})"),
+                f(&m["natural_frequency"]["rad_s"]),
+                f(&modal["modes"][i]["natural_frequency"]["rad_s"]),
+                5e-3,
+            );
+            within(&format!("ζ ({case})"), f(&m["damping_ratio"]), *zeta, 0.1);
+            // residues of a proportionally damped mode ∝ φₒφ₀: the shape is
+            // the mode shape scaled to its largest entry
+            let phi = crate::helpers::floats(&modal["modes"][i]["shape"]);
+            let big = phi
+                .iter()
+                .copied()
+                .fold(0.0f64, |a, b| if b.abs() > a.abs() { b } else { a });
+            let re = crate::helpers::floats(&m["shape"]["re"]);
+            let im = crate::helpers::floats(&m["shape"]["im"]);
+            for o in 0..n {
+                close(
+                    &format!("shape re ({case}, dof {o})"),
+                    re[o],
+                    phi[o] / big,
+                    0.05,
+                );
+                close(&format!("shape im ({case}, dof {o})"), im[o], 0.0, 0.05);
+            }
+        }
+        assert!(f(&r["fit"]["relative_residual"]) < 0.05, "{:#}", r["fit"]);
+    }
+}
+
+#[tokio::test]
+async fn frf_options_and_422s() {
+    let app = spawn_app().await;
+    let (w, body) = frf_body(3, 0.0, 1, "velocity");
+    // `modes`, `range` and `reconstruct`
+    let mut b = body.clone();
+    b["modes"] = json!(2);
+    b["range"] = json!([0.2, 1.5]);
+    b["reconstruct"] = json!(true);
+    let r = app.post("/v1/identify/frf", &b).await.expect(200);
+    assert_eq!(r["modes"].as_array().unwrap().len(), 2, "{:#}", r["modes"]);
+    let kept = r["fit"]["frequency"].as_array().unwrap().len();
+    assert_eq!(
+        kept,
+        w.iter().filter(|&&x| (0.2..=1.5).contains(&x)).count()
+    );
+    within(
+        "ωn in range",
+        f(&r["modes"][1]["natural_frequency"]["rad_s"]),
+        synthetic::chain_modes(3, 0.01, 0.01)[1].0,
+        1e-6,
+    );
+    // the reconstruction of noise-free data matches it
+    let mut b = body.clone();
+    b["reconstruct"] = json!(true);
+    let r = app.post("/v1/identify/frf", &b).await.expect(200);
+    assert_eq!(r["modes"].as_array().unwrap().len(), 3, "{:#}", r["modes"]);
+    for o in 0..3 {
+        for key in ["re", "im"] {
+            let fitted = crate::helpers::floats(&r["fit"]["responses"][o][key]);
+            let measured = crate::helpers::floats(&body["frf"]["responses"][o][key]);
+            let scale = measured.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            for (k, v) in fitted.iter().enumerate() {
+                close(
+                    &format!("Ĥ {o} {key} {k}"),
+                    *v / scale,
+                    measured[k] / scale,
+                    1e-6,
+                );
+            }
+        }
+    }
+    // fewer points than the model order needs
+    let mut b = body.clone();
+    b["range"] = json!([1.0, 1.005]);
+    app.post("/v1/identify/frf", &b)
+        .await
+        .expect_problem(422, Some("/frf/frequency"));
+    let mut b = body.clone();
+    b["max_order"] = json!(200);
+    b["range"] = json!([0.5, 0.9]);
+    app.post("/v1/identify/frf", &b)
+        .await
+        .expect_problem(422, Some("/frf/frequency"));
+    // mismatched lengths
+    let mut b = body.clone();
+    b["frf"]["responses"][1]["im"] = json!([1, 2, 3]);
+    app.post("/v1/identify/frf", &b)
+        .await
+        .expect_problem(422, Some("/frf/responses/1/im"));
+}

@@ -50,9 +50,14 @@ pub struct ComplexVector {
 
 impl ComplexVector {
     fn of(v: &DVector<C64>) -> Self {
+        Self::collect(v.iter().copied())
+    }
+
+    /// From complex values.
+    pub fn collect(v: impl Iterator<Item = C64> + Clone) -> Self {
         Self {
-            re: v.iter().map(|c| c.re).collect(),
-            im: v.iter().map(|c| c.im).collect(),
+            re: v.clone().map(|c| c.re).collect(),
+            im: v.map(|c| c.im).collect(),
         }
     }
 }

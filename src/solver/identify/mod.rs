@@ -2,6 +2,7 @@
 //! half-power curves (5.4.6) and multi-mode FRFs.
 
 pub mod free_decay;
+pub mod frf;
 pub mod half_power;
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};

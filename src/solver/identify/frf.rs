@@ -1,0 +1,367 @@
+//! Experimental modal analysis: several modes at once from measured FRFs.
+//!
+//! Poles by the least-squares complex frequency-domain method (LSCF, the
+//! estimator inside PolyMAX): each FRF is modelled as Nₒ(z)/D(z) with
+//! polynomials in z = e^{iωΔt}, Δt = π/ω_max, and a denominator shared by
+//! all outputs. Minimising Σₒ,ₖ |Nₒ(zₖ) − Hₒ(ωₖ) D(zₖ)|² with real
+//! coefficients and eliminating the numerators leaves the reduced normal
+//! equations M α = 0, M = Σₒ (Tₒ − Sₒᵀ R⁻¹ Sₒ) (R, Sₒ, Tₒ are Toeplitz in
+//! the moments Σₖ zₖᵐ, Σₖ Hₒ zₖᵐ, Σₖ |Hₒ|² zₖᵐ), solved with α_p = 1. The
+//! poles λ = ln(z_r)/Δt of D's roots give ωn = |λ|, ζ = −Re λ/|λ|.
+//!
+//! A stabilisation diagram over model orders keeps only poles that recur:
+//! a pole is stable when the previous order has one within 1 % in frequency
+//! and 5 % in damping; stable poles are grouped by frequency and a group
+//! seen at enough orders is a mode. Mode shapes are the residues of a
+//! least-squares frequency-domain (LSFD) fit with the poles fixed:
+//! Hₒ(ω) = Σᵣ [Rₒᵣ/(iω − λᵣ) + R̄ₒᵣ/(iω − λ̄ᵣ)] + Uₒ − Lₒ/ω² (upper and
+//! lower residual terms for modes outside the band).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::solver::linalg::{C64, eigen};
+use crate::solver::{Deadline, SolverError, SolverResult};
+
+/// Relative frequency change allowed for a pole to count as stable.
+pub const FREQUENCY_TOLERANCE: f64 = 0.01;
+/// Relative damping change allowed for a pole to count as stable.
+pub const DAMPING_TOLERANCE: f64 = 0.05;
+
+/// One identified mode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mode {
+    pub omega_n: f64,
+    pub zeta: f64,
+    /// λ = −ζωn + iωn√(1 − ζ²).
+    pub pole: C64,
+    /// Residues Rₒ, one per output.
+    pub residues: Vec<C64>,
+    /// Model orders at which the mode was found stable.
+    pub stable_orders: usize,
+}
+
+/// The identification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identified {
+    pub modes: Vec<Mode>,
+    /// The LSFD model at each frequency, per output.
+    pub reconstructed: Vec<Vec<C64>>,
+    /// √(mean |H − Ĥ|²) over outputs and frequencies.
+    pub residual_rms: f64,
+    /// The same, over √(mean |H|²).
+    pub relative_residual: f64,
+    /// Largest model order used.
+    pub max_order: usize,
+}
+
+fn invalid(parameter: &'static str, message: impl Into<String>) -> SolverError {
+    SolverError::InvalidInput {
+        parameter,
+        message: message.into(),
+    }
+}
+
+/// The least number of frequencies an order-p fit needs: 2(p + 1)
+/// (each frequency gives two real equations per output).
+pub fn points_needed(order: usize) -> usize {
+    2 * (order + 1)
+}
+
+/// Symmetric Toeplitz-like block from moments: B[j][l] = Re(sign · m[l − j])
+/// for a moment table m indexed from −p to p.
+fn toeplitz(moments: &[C64], p: usize, sign: f64) -> DMatrix<f64> {
+    DMatrix::from_fn(p + 1, p + 1, |j, l| sign * moments[p + l - j].re)
+}
+
+/// Poles at order p from the moment tables (cut to order p).
+fn poles_at(
+    order: usize,
+    pmax: usize,
+    r: &[C64],
+    s: &[Vec<C64>],
+    t: &[Vec<C64>],
+    dt: f64,
+) -> Vec<C64> {
+    let cut = |m: &[C64]| m[pmax - order..=pmax + order].to_vec();
+    let rm = toeplitz(&cut(r), order, 1.0);
+    let Some(chol) = rm.clone().cholesky() else {
+        return Vec::new();
+    };
+    let mut m = DMatrix::zeros(order + 1, order + 1);
+    for (so, to) in s.iter().zip(t) {
+        let sm = toeplitz(&cut(so), order, -1.0);
+        let tm = toeplitz(&cut(to), order, 1.0);
+        let rs = chol.solve(&sm);
+        m += tm - sm.transpose() * rs;
+    }
+    let a = m.view((0, 0), (order, order)).into_owned();
+    let b = -m.view((0, order), (order, 1)).into_owned();
+    let Some(alpha) = a.lu().solve(&b) else {
+        return Vec::new();
+    };
+    // companion matrix of zᵖ + α_{p−1}z^{p−1} + … + α₀
+    let mut c = DMatrix::zeros(order, order);
+    for i in 0..order {
+        c[(0, i)] = -alpha[order - 1 - i];
+        if i + 1 < order {
+            c[(i + 1, i)] = 1.0;
+        }
+    }
+    let Ok((roots, _)) = eigen(&c) else {
+        return Vec::new();
+    };
+    roots
+        .into_iter()
+        .filter(|z| z.norm() > 0.0)
+        .map(|z| C64::new(z.norm().ln(), z.arg()) / dt)
+        .filter(|l| l.im > 0.0 && l.re < 0.0 && -l.re / l.norm() < 1.0)
+        .collect()
+}
+
+/// ωn and ζ of a pole.
+fn modal(l: C64) -> (f64, f64) {
+    let w = l.norm();
+    (w, -l.re / w)
+}
+
+/// Moment tables Σₖ wₖ zₖᵐ for m = −p..p.
+fn moments(z: &[C64], weight: impl Fn(usize) -> C64, p: usize) -> Vec<C64> {
+    let mut out = vec![C64::new(0.0, 0.0); 2 * p + 1];
+    for (k, &zk) in z.iter().enumerate() {
+        let w = weight(k);
+        let (mut up, mut down) = (w, w);
+        let zinv = zk.conj();
+        out[p] += w;
+        for m in 1..=p {
+            up *= zk;
+            down *= zinv;
+            out[p + m] += up;
+            out[p - m] += down;
+        }
+    }
+    out
+}
+
+/// Identifies the modes of receptance FRFs `h[o][k]` at `w[k]` (rad/s).
+/// `modes`: how many to report (the most stable); otherwise see [`group`].
+/// `max_order`: the largest order of the diagram.
+pub fn identify(
+    w: &[f64],
+    h: &[Vec<C64>],
+    modes: Option<usize>,
+    max_order: Option<usize>,
+    deadline: &Deadline,
+) -> SolverResult<Identified> {
+    let nf = w.len();
+    let default_order = modes.map_or(40, |k| (4 * k).max(2 * k + 20));
+    let pmax = max_order.unwrap_or(default_order.min(nf / 2 - 1).max(2));
+    let needed = modes.map_or(2, |k| 2 * k);
+    if pmax < needed || nf < points_needed(pmax) {
+        return Err(invalid(
+            "frequency",
+            format!(
+                "{nf} frequencies are too few for model order {}: it needs at least {}",
+                pmax.max(needed),
+                points_needed(pmax.max(needed))
+            ),
+        ));
+    }
+    let wmax = w.iter().copied().fold(0.0, f64::max);
+    let dt = std::f64::consts::PI / wmax;
+    let z: Vec<C64> = w.iter().map(|&wk| C64::from_polar(1.0, wk * dt)).collect();
+    let r = moments(&z, |_| C64::new(1.0, 0.0), pmax);
+    let s: Vec<Vec<C64>> = h.iter().map(|ho| moments(&z, |k| ho[k], pmax)).collect();
+    let t: Vec<Vec<C64>> = h
+        .iter()
+        .map(|ho| moments(&z, |k| C64::new(ho[k].norm_sqr(), 0.0), pmax))
+        .collect();
+    // stabilisation diagram
+    let mut previous: Vec<(f64, f64)> = Vec::new();
+    let mut stable: Vec<(usize, f64, f64)> = Vec::new(); // (order, ωn, ζ)
+    let first = 2;
+    for order in first..=pmax {
+        deadline.check()?;
+        let now: Vec<(f64, f64)> = poles_at(order, pmax, &r, &s, &t, dt)
+            .into_iter()
+            .map(modal)
+            .collect();
+        for &(wn, zeta) in &now {
+            let recurs = previous.iter().any(|&(w0, z0)| {
+                (wn - w0).abs() <= FREQUENCY_TOLERANCE * w0
+                    && (zeta - z0).abs() <= DAMPING_TOLERANCE * z0
+            });
+            if recurs {
+                stable.push((order, wn, zeta));
+            }
+        }
+        previous = now;
+    }
+    let wmin = w.iter().copied().fold(f64::INFINITY, f64::min);
+    let groups = group(&mut stable, pmax, (wmin, wmax), modes);
+    if groups.is_empty() {
+        return Err(invalid(
+            "responses",
+            "no stable pole was found: the FRFs show no resonance the model orders tried can resolve",
+        ));
+    }
+    let poles: Vec<C64> = groups
+        .iter()
+        .map(|g| {
+            let wn = g.0;
+            let zeta = g.1;
+            C64::new(-zeta * wn, wn * (1.0 - zeta * zeta).sqrt())
+        })
+        .collect();
+    let (residues, reconstructed) = lsfd(w, h, &poles)?;
+    let (mut err, mut size) = (0.0, 0.0);
+    for (ho, fo) in h.iter().zip(&reconstructed) {
+        for (a, b) in ho.iter().zip(fo) {
+            err += (a - b).norm_sqr();
+            size += a.norm_sqr();
+        }
+    }
+    let count = (h.len() * nf) as f64;
+    let modes = groups
+        .iter()
+        .zip(&poles)
+        .enumerate()
+        .map(|(i, (g, &pole))| Mode {
+            omega_n: g.0,
+            zeta: g.1,
+            pole,
+            residues: residues.iter().map(|ro| ro[i]).collect(),
+            stable_orders: g.2,
+        })
+        .collect();
+    Ok(Identified {
+        modes,
+        reconstructed,
+        residual_rms: (err / count).sqrt(),
+        relative_residual: if size > 0.0 { (err / size).sqrt() } else { 0.0 },
+        max_order: pmax,
+    })
+}
+
+/// Groups stable poles whose frequencies lie within 1 % of the group's
+/// first member (ascending), scores each group by the number of distinct
+/// orders it appears at, drops groups outside the measured `band`, and
+/// keeps the `modes` best (or every group seen at 3 orders or more and at
+/// least half as many as the best group: physical poles recur at nearly
+/// every order once resolved, noise poles at a few). Each group is
+/// represented by the medians of ωn and ζ. Ascending ωn.
+fn group(
+    stable: &mut [(usize, f64, f64)],
+    pmax: usize,
+    band: (f64, f64),
+    modes: Option<usize>,
+) -> Vec<(f64, f64, usize)> {
+    stable.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut groups: Vec<Vec<(usize, f64, f64)>> = Vec::new();
+    for &p in stable.iter() {
+        match groups.last_mut() {
+            Some(g) if (p.1 - g[0].1).abs() <= FREQUENCY_TOLERANCE * g[0].1 => g.push(p),
+            _ => groups.push(vec![p]),
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        }
+    };
+    let mut scored: Vec<(f64, f64, usize, usize)> = groups
+        .into_iter()
+        .map(|g| {
+            let mut orders: Vec<usize> = g.iter().map(|p| p.0).collect();
+            orders.sort_unstable();
+            orders.dedup();
+            let first = orders[0];
+            (
+                median(g.iter().map(|p| p.1).collect()),
+                median(g.iter().map(|p| p.2).collect()),
+                orders.len(),
+                pmax + 1 - first,
+            )
+        })
+        .collect();
+    // a mode lies inside the measured band
+    scored.retain(|g| g.0 >= band.0 && g.0 <= band.1);
+    let best = scored.iter().map(|g| g.2).max().unwrap_or(0);
+    let mut kept: Vec<(f64, f64, usize)> = match modes {
+        Some(k) => {
+            scored.sort_by(|a, b| b.2.cmp(&a.2).then(a.1.total_cmp(&b.1)));
+            scored
+                .into_iter()
+                .take(k)
+                .map(|g| (g.0, g.1, g.2))
+                .collect()
+        }
+        None => scored
+            .into_iter()
+            .filter(|g| g.2 >= 3 && 2 * g.2 >= best)
+            .map(|g| (g.0, g.1, g.2))
+            .collect(),
+    };
+    kept.sort_by(|a, b| a.0.total_cmp(&b.0));
+    kept
+}
+
+/// Residues by linear least squares with the poles fixed (see the module),
+/// per output; returns them and the reconstructed FRFs.
+fn lsfd(w: &[f64], h: &[Vec<C64>], poles: &[C64]) -> SolverResult<(Vec<Vec<C64>>, Vec<Vec<C64>>)> {
+    let nf = w.len();
+    let nm = poles.len();
+    let cols = 2 * nm + 2;
+    // basis functions at each frequency (complex), shared by the outputs
+    let basis = |k: usize| {
+        let s = C64::new(0.0, w[k]);
+        let mut b = Vec::with_capacity(cols);
+        for &l in poles {
+            let (p, q) = (1.0 / (s - l), 1.0 / (s - l.conj()));
+            b.push(p + q); // multiplies Re R
+            b.push(C64::new(0.0, 1.0) * (p - q)); // multiplies Im R
+        }
+        b.push(C64::new(1.0, 0.0)); // upper residual
+        b.push(C64::new(
+            if w[k] > 0.0 {
+                -1.0 / (w[k] * w[k])
+            } else {
+                0.0
+            },
+            0.0,
+        )); // lower residual
+        b
+    };
+    let rows: Vec<Vec<C64>> = (0..nf).map(basis).collect();
+    let a = DMatrix::from_fn(2 * nf, cols, |i, j| {
+        let c = rows[i / 2][j];
+        if i % 2 == 0 { c.re } else { c.im }
+    });
+    let svd = a.clone().svd(true, true);
+    let mut residues = Vec::with_capacity(h.len());
+    let mut rebuilt = Vec::with_capacity(h.len());
+    for ho in h {
+        let b = DVector::from_fn(2 * nf, |i, _| {
+            if i % 2 == 0 {
+                ho[i / 2].re
+            } else {
+                ho[i / 2].im
+            }
+        });
+        let x = svd
+            .solve(&b, 1e-12 * svd.singular_values.max())
+            .map_err(|_| SolverError::Singular {
+                what: "residue system",
+            })?;
+        residues.push((0..nm).map(|r| C64::new(x[2 * r], x[2 * r + 1])).collect());
+        rebuilt.push(
+            rows.iter()
+                .map(|row| row.iter().zip(x.iter()).map(|(c, &v)| c * v).sum())
+                .collect(),
+        );
+    }
+    Ok((residues, rebuilt))
+}
