@@ -27,6 +27,9 @@ pub const FREQUENCY_TOLERANCE: f64 = 0.01;
 /// Relative damping change allowed for a pole to count as stable.
 pub const DAMPING_TOLERANCE: f64 = 0.05;
 
+/// Complex values per output, per frequency (or per mode).
+pub type Series = Vec<Vec<C64>>;
+
 /// One identified mode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mode {
@@ -311,7 +314,7 @@ fn group(
 
 /// Residues by linear least squares with the poles fixed (see the module),
 /// per output; returns them and the reconstructed FRFs.
-fn lsfd(w: &[f64], h: &[Vec<C64>], poles: &[C64]) -> SolverResult<(Vec<Vec<C64>>, Vec<Vec<C64>>)> {
+fn lsfd(w: &[f64], h: &[Vec<C64>], poles: &[C64]) -> SolverResult<(Series, Series)> {
     let nf = w.len();
     let nm = poles.len();
     let cols = 2 * nm + 2;
