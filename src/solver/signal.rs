@@ -162,7 +162,12 @@ pub fn period_samples(x: &[f64]) -> Option<(f64, f64)> {
     }
     let r = |tau: usize| {
         let e = (head[n - tau] * (total - head[tau])).sqrt();
-        if e > 0.0 { acf[tau] / e } else { 0.0 }
+        // FFT rounding can put r a few ulps past ±1
+        if e > 0.0 {
+            (acf[tau] / e).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        }
     };
     let max_lag = n / 2;
     let first_zero = (1..max_lag).find(|&t| r(t) <= 0.0)?;
