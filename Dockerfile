@@ -5,10 +5,11 @@ WORKDIR /src
 COPY Cargo.toml Cargo.lock ./
 RUN mkdir -p src benches \
     && echo 'fn main() {}' > src/main.rs && touch src/lib.rs \
-    && echo 'fn main() {}' > benches/sdof.rs \
+    && echo 'fn main() {}' > benches/sdof.rs && echo 'fn main() {}' > benches/mdof.rs \
     && cargo build --release --locked \
     && rm -rf src benches
 COPY src ./src
+COPY static ./static
 COPY benches ./benches
 RUN touch src/main.rs src/lib.rs && cargo build --release --locked
 

@@ -14,6 +14,7 @@ pub mod identify;
 pub mod json;
 pub mod mdof;
 pub mod metrics;
+pub mod playground;
 pub mod problem;
 pub mod render;
 pub mod sdof;
@@ -294,6 +295,8 @@ pub fn router(config: &ServeConfig) -> Router {
         }));
     routes
         .merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
+        .route("/", axum::routing::get(playground::index))
+        .route("/static/{*path}", axum::routing::get(playground::asset))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
         .layer(axum::middleware::from_fn_with_state(

@@ -102,3 +102,27 @@ async fn large_responses_are_gzip_compressed() {
         .await;
     assert_eq!(small.header("content-encoding"), "", "{small}");
 }
+
+#[tokio::test]
+async fn playground_is_served_from_the_binary() {
+    let app = crate::helpers::spawn_app().await;
+    let page = app.get("/").await;
+    assert_eq!(page.status, 200, "{page}");
+    assert!(page.header("content-type").starts_with("text/html"));
+    assert!(page.text.contains("/static/app.js") && page.text.contains("/docs"));
+    for (path, kind) in [
+        ("/static/app.js", "text/javascript"),
+        ("/static/style.css", "text/css"),
+        ("/static/vendor/uplot/uPlot.iife.min.js", "text/javascript"),
+        ("/static/vendor/uplot/LICENSE", "text/plain"),
+    ] {
+        let a = app.get(path).await;
+        assert_eq!(a.status, 200, "{path}");
+        assert!(
+            a.header("content-type").starts_with(kind),
+            "{path}: {}",
+            a.header("content-type")
+        );
+    }
+    app.get("/static/nope.js").await.expect_problem(404, None);
+}

@@ -1,0 +1,143 @@
+// The playground in a real browser: headless Chromium (Debian's package)
+// driven by playwright-core, against the service binary spawned here on a
+// free port. VIBRATION_BIN names the binary (default target/debug/...).
+// A screenshot is saved to target/browser/playground.png.
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { spawn } from "node:child_process";
+import { createServer } from "node:net";
+import { mkdirSync, mkdtempSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join, resolve } from "node:path";
+import { chromium } from "playwright-core";
+
+const root = resolve(import.meta.dirname, "../..");
+const bin = process.env.VIBRATION_BIN || join(root, "target/debug/vibration-service");
+const chromiumPath = process.env.CHROMIUM || "/usr/bin/chromium";
+let server, browser, base;
+
+function freePort() {
+  return new Promise((ok, fail) => {
+    const s = createServer();
+    s.listen(0, "127.0.0.1", () => {
+      const { port } = s.address();
+      s.close(() => ok(port));
+    });
+    s.on("error", fail);
+  });
+}
+
+async function waitHealthy(url) {
+  for (let i = 0; i < 100; i++) {
+    try {
+      const r = await fetch(`${url}/health`);
+      if (r.ok) return;
+    } catch {}
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  throw new Error(`the service at ${url} did not become healthy`);
+}
+
+before(async () => {
+  const port = await freePort();
+  base = `http://127.0.0.1:${port}`;
+  server = spawn(bin, ["--bind", `127.0.0.1:${port}`, "--log", "warn"], { stdio: ["ignore", "inherit", "inherit"] });
+  await waitHealthy(base);
+  // a fresh --user-data-dir: playwright takes it as the persistent context's
+  browser = await chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), "vibration-chromium-")), {
+    executablePath: chromiumPath,
+    headless: true,
+    viewport: { width: 1100, height: 900 },
+    args: [
+      "--headless",
+      "--no-sandbox",
+      "--disable-gpu",
+      "--no-first-run",
+      "--disable-background-networking",
+      "--disable-component-update",
+      "--disable-sync",
+    ],
+  });
+});
+
+after(async () => {
+  await browser?.close();
+  server?.kill("SIGTERM");
+});
+
+async function openPage() {
+  const page = await browser.newPage();
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(`${base}/`);
+  await page.evaluate(() => window.playground.ready);
+  return { page, errors };
+}
+
+const plotData = (page, id, series) => page.evaluate(([id, s]) => window.playground.plots[id].data[s], [id, series]);
+
+test("a slider changes the plotted free response", async () => {
+  const { page, errors } = await openPage();
+  assert.equal(await page.textContent("#f-regime"), "underdamped");
+  const before = await plotData(page, "f-plot", 1);
+  const answer = page.waitForResponse((r) => r.url().endsWith("/v1/sdof/free-response"));
+  await page.focus("#f-stiffness");
+  for (let i = 0; i < 50; i++) await page.keyboard.press("ArrowRight");
+  const r = await (await answer).json();
+  await page.waitForFunction(() => window.playground.plots["f-plot"].data.length === 3);
+  const after = await plotData(page, "f-plot", 2);
+  assert.notDeepEqual(after, before, "the curve did not change");
+  assert.deepEqual(after, r.displacement, "the plotted curve is not the API's");
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("the peak marker sits at the frequency the API returns", async () => {
+  const { page, errors } = await openPage();
+  const sweep = page.waitForResponse((r) => r.url().endsWith("/v1/sdof/sweep"));
+  await page.focus("#g-frequency");
+  for (let i = 0; i < 20; i++) await page.keyboard.press("ArrowLeft");
+  const s = await (await sweep).json();
+  await page.waitForFunction(() => Number(document.getElementById("g-frequency").value) === 6);
+  await page.waitForFunction(() => window.playground.forced && window.playground.forced.current === 6);
+  const xs = await plotData(page, "g-amplitude", 0);
+  const peaks = await plotData(page, "g-amplitude", 3);
+  const i = peaks.findIndex((v) => v !== null);
+  assert.ok(i >= 0, "no peak marker");
+  assert.equal(xs[i], s.peak.frequency.rad_s);
+  assert.equal(peaks[i], s.peak.amplitude);
+  assert.equal(Number(await page.getAttribute("#g-peak", "data-rad-s")), s.peak.frequency.rad_s);
+  // the current-frequency dot is at the slider's value
+  const now = await plotData(page, "g-amplitude", 2);
+  assert.equal(xs[now.findIndex((v) => v !== null)], 6);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("an invalid input shows the API's error message", async () => {
+  const { page } = await openPage();
+  const answer = page.waitForResponse((r) => r.url().endsWith("/v1/sdof/forced-response") && r.status() === 422);
+  await page.fill("#g-mass", "-1");
+  const problem = await (await answer).json();
+  await page.waitForFunction(() => document.getElementById("forced-error").textContent.length > 0);
+  assert.equal(await page.textContent("#forced-error"), problem.detail);
+  assert.match(problem.detail, /mass/);
+  assert.equal(await page.getAttribute("#forced-error", "role"), "alert");
+  // the request is shown as curl
+  assert.match(await page.textContent("#forced-request"), /^curl -s http/);
+  mkdirSync(join(root, "target/browser"), { recursive: true });
+  await page.screenshot({ path: join(root, "target/browser/playground.png"), fullPage: true });
+  await page.close();
+});
+
+test("the chain's sweep marks the API's resonances", async () => {
+  const { page } = await openPage();
+  const c = await page.evaluate(() => window.playground.chain);
+  assert.equal(c.resonances.length, 3);
+  const xs = await plotData(page, "c-sweep", 0);
+  const marks = await plotData(page, "c-sweep", 2);
+  const at = xs.filter((_, i) => marks[i] !== null);
+  assert.deepEqual(at, c.resonances.map((r) => r.frequency.rad_s));
+  await page.close();
+});
