@@ -50,8 +50,13 @@ function debounce(f, ms = 120) {
 }
 
 function width(el) {
-  return Math.max(280, Math.min(el.clientWidth || 500, 700));
+  return Math.max(200, Math.min(el.clientWidth || 500, 700));
 }
+
+// charts follow their boxes when the window changes size
+window.addEventListener("resize", () => {
+  for (const [id, plot] of Object.entries(playground.plots)) plot.setSize({ width: width($(id)), height: 240 });
+});
 
 /** Replaces the uPlot chart in element `id`. */
 function chart(id, opts, data) {

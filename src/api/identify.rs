@@ -11,7 +11,7 @@ use super::problem::ApiError;
 use super::signal::SampledIn;
 use super::validate::{Check, MAX_FREQUENCY, MAX_TIME};
 use crate::solver::hz_to_rad_s;
-use crate::solver::identify::{free_decay, half_power};
+use crate::solver::identify::{self, free_decay, half_power};
 
 /// A static test: deflection d under force F, so k = F/d.
 #[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
@@ -247,7 +247,7 @@ fn decay_of(req: FreeDecayRequest, limits: &Limits) -> Result<FreeDecayResponse,
             DecayMethod::LogDecrement,
         )
     };
-    let physical = static_test.map(|(f, d)| free_decay::physical(&decay, f, d));
+    let physical = static_test.map(|(f, d)| identify::physical(decay.omega_n, decay.zeta, f, d));
     let mut warnings = Vec::new();
     if decay.zeta >= 1.0 {
         warnings.push(
@@ -406,11 +406,7 @@ fn half_power_of(req: HalfPowerRequest, limits: &Limits) -> Result<HalfPowerResp
     if h.band.is_none() {
         warnings.push("the curve does not fall to Xmax/√2 on both sides of the peak: no half-power band (ζ from the fit only)".into());
     }
-    let physical = static_test.map(|(f, d)| {
-        let k = f / d;
-        let m = k / (wn * wn);
-        (k, m, 2.0 * z * (k * m).sqrt())
-    });
+    let physical = static_test.map(|(f, d)| identify::physical(wn, z, f, d));
     Ok(HalfPowerResponse {
         peak: CurvePoint {
             frequency: FrequencyOut::from_rad_s(h.peak.0),

@@ -141,3 +141,19 @@ test("the chain's sweep marks the API's resonances", async () => {
   assert.deepEqual(at, c.resonances.map((r) => r.frequency.rad_s));
   await page.close();
 });
+
+test("each panel links to /docs and the page fits a phone's width", async () => {
+  const { page } = await openPage();
+  assert.equal(await page.locator("section a[href='/docs/']").count(), 4);
+  await page.setViewportSize({ width: 390, height: 800 });
+  await page.waitForTimeout(100);
+  const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+  assert.ok(overflow <= 1, `the page is ${overflow}px wider than the screen`);
+  // every control has a label
+  const unlabelled = await page.evaluate(() =>
+    [...document.querySelectorAll("input, select")].filter((e) => !e.closest("label") && !e.labels?.length).map((e) => e.id)
+  );
+  assert.deepEqual(unlabelled, []);
+  await page.screenshot({ path: join(root, "target/browser/playground-phone.png"), fullPage: true });
+  await page.close();
+});

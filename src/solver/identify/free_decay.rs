@@ -327,14 +327,6 @@ fn amplitudes(t: &[f64], y: &[f64], c: f64, sigma: f64, w: f64) -> (f64, f64) {
     ((qq * py - pq * qy) / det, (pp * qy - pq * py) / det)
 }
 
-/// With a static test (force F, deflection d): k = F/d, m = k/ωn²,
-/// c = 2ζ√(km).
-pub fn physical(decay: &Decay, force: f64, deflection: f64) -> (f64, f64, f64) {
-    let k = force / deflection;
-    let m = k / (decay.omega_n * decay.omega_n);
-    (k, m, 2.0 * decay.zeta * (k * m).sqrt())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

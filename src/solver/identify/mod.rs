@@ -94,6 +94,14 @@ pub fn curve_fit(x: &[f64], y: &[f64], seed: &[f64], model: Model) -> Fit {
     }
 }
 
+/// With a static test (deflection d under force F) and the identified ωn
+/// and ζ: k = F/d, m = k/ωn², c = 2ζ√(km). Returns (k, m, c).
+pub fn physical(omega_n: f64, zeta: f64, force: f64, deflection: f64) -> (f64, f64, f64) {
+    let k = force / deflection;
+    let m = k / (omega_n * omega_n);
+    (k, m, 2.0 * zeta * (k * m).sqrt())
+}
+
 /// Ordinary least-squares line y = a + b x: returns (a, b).
 pub fn line_fit(x: &[f64], y: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
