@@ -39,7 +39,7 @@ fn main() {
                 values: x,
             };
             let case = format!("free decay, ωn = 10, ζ = {zeta}, offset 0.3");
-            match free_decay::from_signal(&s) {
+            match free_decay::from_signal(&s, &Deadline::none()) {
                 Ok(d) => row(&case, noise, (d.omega_n, 10.0), (d.zeta, zeta)),
                 Err(e) => println!("| {case} | {noise} | failed: {e} | |"),
             }
@@ -50,7 +50,7 @@ fn main() {
         for noise in [0.0, 0.01] {
             let x = synthetic::amplitude_curve(20.0, zeta, 0.01, &w, noise, 3);
             let case = format!("half-power curve, ωn = 20, ζ = {zeta}");
-            match half_power::analyse(&w, &x) {
+            match half_power::analyse(&w, &x, &Deadline::none()) {
                 Ok(h) => {
                     row(
                         &format!("{case}: least-squares fit"),

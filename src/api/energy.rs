@@ -103,7 +103,11 @@ fn is_name(s: &str) -> bool {
         && !RESERVED.contains(&s)
 }
 
-fn linearize_of(req: LinearizeRequest, max_grid: usize) -> Result<LinearizeResponse, ApiError> {
+fn linearize_of(
+    req: LinearizeRequest,
+    max_grid: usize,
+    deadline: &crate::solver::Deadline,
+) -> Result<LinearizeResponse, ApiError> {
     let mut check = Check::new();
     if !is_name(&req.coordinate) {
         check.fail(
@@ -154,7 +158,7 @@ fn linearize_of(req: LinearizeRequest, max_grid: usize) -> Result<LinearizeRespo
     };
     let inertia = parse("inertia", &req.inertia)?;
     let potential = parse("potential", &req.potential)?;
-    let found = energy::equilibria(&inertia, &potential, lo, hi, grid)
+    let found = energy::equilibria(&inertia, &potential, lo, hi, grid, deadline)
         .map_err(|e| ApiError::from_solver(e, to_pointer))?;
     let mut warnings = Vec::new();
     if found.is_empty() {
@@ -199,6 +203,6 @@ pub async fn linearize(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<LinearizeRequest>,
 ) -> Result<axum::Json<LinearizeResponse>, ApiError> {
-    app.compute_json(move |limits, _| linearize_of(req, limits.max_samples))
+    app.compute_json(move |limits, deadline| linearize_of(req, limits.max_samples, deadline))
         .await
 }

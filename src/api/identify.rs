@@ -187,7 +187,11 @@ pub struct FreeDecayResponse {
     pub warnings: Vec<String>,
 }
 
-fn decay_of(req: FreeDecayRequest, limits: &Limits) -> Result<FreeDecayResponse, ApiError> {
+fn decay_of(
+    req: FreeDecayRequest,
+    limits: &Limits,
+    deadline: &crate::solver::Deadline,
+) -> Result<FreeDecayResponse, ApiError> {
     let mut check = Check::new();
     let forms = [
         req.period_s.is_some() || req.log_decrement.is_some(),
@@ -218,7 +222,7 @@ fn decay_of(req: FreeDecayRequest, limits: &Limits) -> Result<FreeDecayResponse,
         check.finish()?;
         let (s, _) = parsed.ok_or_else(|| ApiError::field("/signal", "is not a valid signal"))?;
         (
-            free_decay::from_signal(&s).map_err(map)?,
+            free_decay::from_signal(&s, deadline).map_err(map)?,
             DecayMethod::LeastSquares,
         )
     } else if let Some(peaks) = &req.peaks {
@@ -289,7 +293,7 @@ pub async fn free_decay(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<FreeDecayRequest>,
 ) -> Result<axum::Json<FreeDecayResponse>, ApiError> {
-    app.compute_json(move |limits, _| decay_of(req, limits))
+    app.compute_json(move |limits, deadline| decay_of(req, limits, deadline))
         .await
 }
 
@@ -366,7 +370,11 @@ pub struct HalfPowerResponse {
     pub warnings: Vec<String>,
 }
 
-fn half_power_of(req: HalfPowerRequest, limits: &Limits) -> Result<HalfPowerResponse, ApiError> {
+fn half_power_of(
+    req: HalfPowerRequest,
+    limits: &Limits,
+    deadline: &crate::solver::Deadline,
+) -> Result<HalfPowerResponse, ApiError> {
     let mut check = Check::new();
     let c = &req.response;
     let n = c.frequency.len();
@@ -399,7 +407,7 @@ fn half_power_of(req: HalfPowerRequest, limits: &Limits) -> Result<HalfPowerResp
         FrequencyUnit::RadS => f,
     };
     let w: Vec<f64> = c.frequency.iter().map(|&f| to_rad(f)).collect();
-    let h = half_power::analyse(&w, &c.amplitude)
+    let h = half_power::analyse(&w, &c.amplitude, deadline)
         .map_err(|e| ApiError::from_solver(e, |_| "/response/amplitude".into()))?;
     let (wn, z, xs, rms) = h.fit;
     let mut warnings = Vec::new();
@@ -443,7 +451,7 @@ pub async fn half_power(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<HalfPowerRequest>,
 ) -> Result<axum::Json<HalfPowerResponse>, ApiError> {
-    app.compute_json(move |limits, _| half_power_of(req, limits))
+    app.compute_json(move |limits, deadline| half_power_of(req, limits, deadline))
         .await
 }
 

@@ -9,8 +9,9 @@
 
 use exmex::prelude::*;
 
+use super::deadline::CHECK_EVERY;
 use super::poly::bisect;
-use super::{SolverError, SolverResult};
+use super::{Deadline, SolverError, SolverResult};
 
 /// Longest expression accepted, in bytes.
 pub const MAX_EXPRESSION_LEN: usize = 2000;
@@ -222,11 +223,22 @@ pub fn equilibria(
     lo: f64,
     hi: f64,
     points: usize,
+    deadline: &Deadline,
 ) -> SolverResult<Vec<Equilibrium>> {
     let dv = potential.derivative("potential")?;
     let ddv = dv.derivative("potential")?;
     let q: Vec<f64> = super::grid::linspace(lo, hi, points + 1);
-    let f: Vec<f64> = q.iter().map(|&x| dv.eval(x)).collect();
+    let sample = |e: &Expression| -> SolverResult<Vec<f64>> {
+        let mut out = Vec::with_capacity(q.len());
+        for (i, &x) in q.iter().enumerate() {
+            if i % CHECK_EVERY == 0 {
+                deadline.check()?;
+            }
+            out.push(e.eval(x));
+        }
+        Ok(out)
+    };
+    let f = sample(&dv)?;
     let scale = f
         .iter()
         .filter(|v| v.is_finite())
@@ -238,9 +250,9 @@ pub fn equilibria(
         ));
     }
     let tol = 1e-9 * scale;
-    let curvature = q
-        .iter()
-        .map(|&x| ddv.eval(x).abs())
+    let curvature = sample(&ddv)?
+        .into_iter()
+        .map(f64::abs)
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max);
     let mut roots: Vec<(f64, Option<bool>)> = Vec::new(); // (q₀, Some(rising) | None touching)
@@ -335,7 +347,7 @@ mod tests {
         let p = params(p);
         let a = Expression::parse("inertia", a, q, &p).unwrap();
         let v = Expression::parse("potential", v, q, &p).unwrap();
-        equilibria(&a, &v, lo, hi, 20_000).unwrap()
+        equilibria(&a, &v, lo, hi, 20_000, &Deadline::none()).unwrap()
     }
 
     #[test]

@@ -8,7 +8,7 @@
 
 use super::{curve_fit, line_fit};
 use crate::solver::signal::{Signal, period_samples};
-use crate::solver::{SolverError, SolverResult, TAU};
+use crate::solver::{Deadline, SolverError, SolverResult, TAU};
 
 /// An identified decay.
 #[derive(Debug, Clone, PartialEq)]
@@ -223,7 +223,7 @@ fn peak_period(peaks: &[(f64, f64, bool)], rough: f64) -> f64 {
 /// local least-squares parabola; C, σ and T from a regression over all
 /// extrema standing 6× clear of the noise; then the Levenberg–Marquardt fit
 /// of C + e^{−σt}(a cos ωd t + b sin ωd t) to every sample, seeded by them.
-pub fn from_signal(s: &Signal) -> SolverResult<Decay> {
+pub fn from_signal(s: &Signal, deadline: &Deadline) -> SolverResult<Decay> {
     let y = &s.values;
     let n = y.len();
     let mean = y.iter().sum::<f64>() / n as f64;
@@ -283,7 +283,13 @@ pub fn from_signal(s: &Signal) -> SolverResult<Decay> {
         g[4] = e * t * (-a * sn + b * cs);
         c + e * osc
     };
-    let fit = curve_fit(&t, y, &[c, a_seed, b_seed, sigma_seed, wd_seed], &model);
+    let fit = curve_fit(
+        &t,
+        y,
+        &[c, a_seed, b_seed, sigma_seed, wd_seed],
+        &model,
+        deadline,
+    )?;
     let p = &fit.params;
     let (sigma, wd) = (p[3], p[4].abs());
     if !(sigma.is_finite() && wd > 0.0 && sigma >= 0.0) {
@@ -364,11 +370,14 @@ mod tests {
                 c + (-z * wn * t).exp() * (wd * t + 0.4).cos()
             })
             .collect();
-        let d = from_signal(&Signal {
-            t0: 0.0,
-            dt,
-            values,
-        })
+        let d = from_signal(
+            &Signal {
+                t0: 0.0,
+                dt,
+                values,
+            },
+            &Deadline::none(),
+        )
         .unwrap();
         assert!((d.zeta / z - 1.0).abs() < 1e-8, "{d:?}");
         assert!((d.omega_n / wn - 1.0).abs() < 1e-10, "{d:?}");
@@ -384,11 +393,14 @@ mod tests {
     fn a_ramp_does_not_oscillate() {
         let values: Vec<f64> = (0..500).map(|i| i as f64).collect();
         assert!(
-            from_signal(&Signal {
-                t0: 0.0,
-                dt: 0.01,
-                values
-            })
+            from_signal(
+                &Signal {
+                    t0: 0.0,
+                    dt: 0.01,
+                    values
+                },
+                &Deadline::none()
+            )
             .is_err()
         );
     }

@@ -157,7 +157,7 @@ pub fn identify(
 ) -> SolverResult<Identified> {
     let nf = w.len();
     let default_order = modes.map_or(40, |k| (4 * k).max(2 * k + 20));
-    let pmax = max_order.unwrap_or(default_order.min(nf / 2 - 1).max(2));
+    let pmax = max_order.unwrap_or(default_order.min((nf / 2).saturating_sub(1)).max(2));
     let needed = modes.map_or(2, |k| 2 * k);
     if pmax < needed || nf < points_needed(pmax) {
         return Err(invalid(

@@ -8,7 +8,7 @@
 //! X = X_s/√((1 − r²)² + (2ζr)²), r = ω/ωn, stays accurate for ζ > 0.2.
 
 use super::curve_fit;
-use crate::solver::{SolverError, SolverResult};
+use crate::solver::{Deadline, SolverError, SolverResult};
 
 /// What the curve gives.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,7 +56,7 @@ fn sdof_curve(p: &[f64], w: f64, g: &mut [f64]) -> f64 {
 }
 
 /// Analyses the curve X(ω) sampled at strictly increasing ω.
-pub fn analyse(w: &[f64], x: &[f64]) -> SolverResult<HalfPower> {
+pub fn analyse(w: &[f64], x: &[f64], deadline: &Deadline) -> SolverResult<HalfPower> {
     let n = w.len();
     if n < 5 || x.len() != n {
         return Err(invalid("needs at least 5 points, as many as frequencies"));
@@ -88,7 +88,7 @@ pub fn analyse(w: &[f64], x: &[f64]) -> SolverResult<HalfPower> {
         (peak.0, (0.5 / ratio).min(0.6))
     });
     let xs_seed = peak.1 * 2.0 * seed.1 * (1.0 - seed.1 * seed.1).max(1e-6).sqrt();
-    let f = curve_fit(w, x, &[seed.0, seed.1, xs_seed], &sdof_curve);
+    let f = curve_fit(w, x, &[seed.0, seed.1, xs_seed], &sdof_curve, deadline)?;
     let (wn, z, xs) = (f.params[0], f.params[1].abs(), f.params[2]);
     if !(wn > 0.0 && wn.is_finite() && z.is_finite() && xs.is_finite()) {
         return Err(invalid("could not be fitted by a single-DOF curve"));
@@ -154,7 +154,7 @@ mod tests {
                 sdof_curve(&[wn, z, xs], w, &mut g)
             })
             .collect();
-        let h = analyse(&w, &x).unwrap();
+        let h = analyse(&w, &x, &Deadline::none()).unwrap();
         assert!(
             (h.fit.0 - wn).abs() < 1e-9 && (h.fit.1 - z).abs() < 1e-9,
             "{h:?}"

@@ -9,6 +9,8 @@ use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
 use nalgebra::{DMatrix, DVector, Dyn};
 
+use super::{Deadline, SolverError, SolverResult};
+
 /// A model y(x; p) that also writes ∂y/∂p into its last argument.
 pub type Model<'a> = &'a dyn Fn(&[f64], f64, &mut [f64]) -> f64;
 
@@ -27,6 +29,20 @@ struct CurveProblem<'a> {
     y: &'a [f64],
     model: Model<'a>,
     p: DVector<f64>,
+    deadline: &'a Deadline,
+    /// Set when the deadline stopped the iteration.
+    late: std::cell::Cell<bool>,
+}
+
+impl CurveProblem<'_> {
+    /// Whether to go on: false (and `late` set) past the deadline.
+    fn in_time(&self) -> bool {
+        let ok = self.deadline.check().is_ok();
+        if !ok {
+            self.late.set(true);
+        }
+        ok
+    }
 }
 
 impl LeastSquaresProblem<f64, Dyn, Dyn> for CurveProblem<'_> {
@@ -43,6 +59,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for CurveProblem<'_> {
     }
 
     fn residuals(&self) -> Option<DVector<f64>> {
+        if !self.in_time() {
+            return None;
+        }
         let mut g = vec![0.0; self.p.len()];
         let r = DVector::from_iterator(
             self.x.len(),
@@ -55,6 +74,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for CurveProblem<'_> {
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
+        if !self.in_time() {
+            return None;
+        }
         let np = self.p.len();
         let mut j = DMatrix::zeros(self.x.len(), np);
         let mut g = vec![0.0; np];
@@ -69,17 +91,29 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for CurveProblem<'_> {
 }
 
 /// Minimises Σ (y(xᵢ; p) − yᵢ)² from `seed` by Levenberg–Marquardt
-/// (MINPACK's algorithm, the `levenberg-marquardt` crate).
-pub fn curve_fit(x: &[f64], y: &[f64], seed: &[f64], model: Model) -> Fit {
+/// (MINPACK's algorithm, the `levenberg-marquardt` crate), checking the
+/// deadline at every evaluation.
+pub fn curve_fit(
+    x: &[f64],
+    y: &[f64],
+    seed: &[f64],
+    model: Model,
+    deadline: &Deadline,
+) -> SolverResult<Fit> {
     let problem = CurveProblem {
         x,
         y,
         model,
         p: DVector::from_column_slice(seed),
+        deadline,
+        late: std::cell::Cell::new(false),
     };
     let (done, report) = LevenbergMarquardt::new()
         .with_patience(200)
         .minimize(problem);
+    if done.late.get() {
+        return Err(SolverError::DeadlineExceeded);
+    }
     let p = done.p.as_slice().to_vec();
     let mut g = vec![0.0; p.len()];
     let ss: f64 = x
@@ -87,11 +121,11 @@ pub fn curve_fit(x: &[f64], y: &[f64], seed: &[f64], model: Model) -> Fit {
         .zip(y)
         .map(|(&xi, &yi)| (model(&p, xi, &mut g) - yi).powi(2))
         .sum();
-    Fit {
+    Ok(Fit {
         residual_rms: (ss / x.len().max(1) as f64).sqrt(),
         converged: report.termination.was_successful(),
         params: p,
-    }
+    })
 }
 
 /// With a static test (deflection d under force F) and the identified ωn
@@ -127,10 +161,24 @@ mod tests {
             g[1] = -p[0] * t * e;
             p[0] * e
         };
-        let fit = curve_fit(&x, &y, &[1.0, 0.3], &model);
+        let fit = curve_fit(&x, &y, &[1.0, 0.3], &model, &Deadline::none()).unwrap();
         assert!(fit.converged, "{fit:?}");
         assert!((fit.params[0] - 2.0).abs() < 1e-10 && (fit.params[1] - 0.7).abs() < 1e-10);
         let (a, b) = line_fit(&[0.0, 1.0, 2.0], &[1.0, 3.0, 5.0]);
         assert!((a - 1.0).abs() < 1e-15 && (b - 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_passed_deadline_stops_the_fit() {
+        let x = [0.0, 1.0, 2.0];
+        let model = |p: &[f64], t: f64, g: &mut [f64]| {
+            g[0] = t;
+            p[0] * t
+        };
+        let late = Deadline::after(std::time::Duration::ZERO);
+        assert_eq!(
+            curve_fit(&x, &x, &[0.5], &model, &late),
+            Err(SolverError::DeadlineExceeded)
+        );
     }
 }
