@@ -241,6 +241,16 @@ pub enum FrequencyUnit {
     RadS,
 }
 
+impl FrequencyUnit {
+    /// A number in this unit as an angular frequency [rad/s].
+    pub fn rad_s(self, v: f64) -> f64 {
+        match self {
+            FrequencyUnit::Hz => hz_to_rad_s(v),
+            FrequencyUnit::RadS => v,
+        }
+    }
+}
+
 /// Spacing of a frequency range.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
@@ -385,10 +395,7 @@ impl FrequencyGrid {
     /// The grid's angular frequencies [rad/s], ascending or as listed.
     pub fn expand(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Vec<f64> {
         let max_n = limits.max_frequencies;
-        let to_rad = |v: f64| match self.unit {
-            FrequencyUnit::Hz => hz_to_rad_s(v),
-            FrequencyUnit::RadS => v,
-        };
+        let to_rad = |v: f64| self.unit.rad_s(v);
         if let Some(values) = &self.values {
             if self.start.is_some()
                 || self.end.is_some()

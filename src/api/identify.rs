@@ -10,7 +10,6 @@ use super::json::ApiJson;
 use super::problem::ApiError;
 use super::signal::SampledIn;
 use super::validate::{Check, MAX_FREQUENCY, MAX_TIME};
-use crate::solver::hz_to_rad_s;
 use crate::solver::identify::{self, free_decay, half_power};
 
 /// A static test: deflection d under force F, so k = F/d.
@@ -402,11 +401,7 @@ fn half_power_of(
     }
     let static_test = req.static_test.and_then(|s| s.check(&mut check));
     check.finish()?;
-    let to_rad = |f: f64| match c.unit {
-        FrequencyUnit::Hz => hz_to_rad_s(f),
-        FrequencyUnit::RadS => f,
-    };
-    let w: Vec<f64> = c.frequency.iter().map(|&f| to_rad(f)).collect();
+    let w: Vec<f64> = c.frequency.iter().map(|&f| c.unit.rad_s(f)).collect();
     let h = half_power::analyse(&w, &c.amplitude, deadline)
         .map_err(|e| ApiError::from_solver(e, |_| "/response/amplitude".into()))?;
     let (wn, z, xs, rms) = h.fit;
@@ -608,15 +603,11 @@ fn frf_of(
     };
     check.finish()?;
     let quantity = d.quantity.unwrap_or_default();
-    let to_rad = |f: f64| match d.unit {
-        FrequencyUnit::Hz => hz_to_rad_s(f),
-        FrequencyUnit::RadS => f,
-    };
     let keep: Vec<usize> = (0..nf)
         .filter(|&k| d.frequency[k] >= lo && d.frequency[k] <= hi)
         .filter(|&k| quantity == Q::Displacement || d.frequency[k] > 0.0)
         .collect();
-    let w: Vec<f64> = keep.iter().map(|&k| to_rad(d.frequency[k])).collect();
+    let w: Vec<f64> = keep.iter().map(|&k| d.unit.rad_s(d.frequency[k])).collect();
     // X/F from the measured quantity: divide by (iω)ᵖ
     let factor = |w: f64| match quantity {
         Q::Displacement => C64::new(1.0, 0.0),
