@@ -2,17 +2,41 @@
 //! work can change in one place.
 //!
 //! Matrices are nalgebra's column-major `DMatrix`; decompositions run in faer
-//! on zero-copy views of the same storage (sequential: on 2 cores
-//! parallelism comes from serving requests concurrently). nalgebra keeps what
-//! faer lacks (the matrix exponential).
+//! on zero-copy views of the same storage. nalgebra keeps what faer lacks
+//! (the matrix exponential). Parallelism is chosen per call
+//! ([`parallelism`]): sequential below [`PARALLEL_FROM`], where on 2 cores
+//! it matched or beat 2 threads and concurrency comes from serving requests
+//! side by side; 2 threads above it (the symmetric generalized problem at
+//! n = 1000 ran 1.27× faster, benches/mdof.rs).
 
+pub mod lanczos;
+
+use std::sync::Once;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
-use faer::{Mat, MatMut, MatRef, Par, Side};
+use faer::{Mat, MatMut, MatRef, Par};
 use nalgebra::{Complex, DMatrix};
 
 use super::{SolverError, SolverResult};
+
+/// Size from which the dense symmetric decompositions use every core.
+pub const PARALLEL_FROM: usize = 600;
+
+/// faer's parallelism for an n × n decomposition. Also makes faer's global
+/// default (which its high-level solvers read, and which is "all threads"
+/// once its rayon feature is on) sequential, once per process.
+pub fn parallelism(n: usize) -> Par {
+    static SEQUENTIAL_DEFAULT: Once = Once::new();
+    SEQUENTIAL_DEFAULT.call_once(|| faer::set_global_parallelism(Par::Seq));
+    if n >= PARALLEL_FROM {
+        Par::rayon(0)
+    } else {
+        Par::Seq
+    }
+}
 
 /// Complex double.
 pub type C64 = Complex<f64>;
@@ -64,20 +88,50 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
 }
 
 /// Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric
-/// matrix: A = U diag(s) Uᵀ (faer's self-adjoint solver, lower triangle).
+/// matrix: A = U diag(s) Uᵀ (faer's tridiagonal divide and conquer, lower
+/// triangle).
 pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
-    let evd = view(a)
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| failed("the symmetric eigensolver"))?;
-    let s = evd.S().column_vector().iter().copied().collect();
-    Ok((s, to_dmatrix(evd.U())))
+    use faer::linalg::evd::{ComputeEigenvectors, self_adjoint_evd, self_adjoint_evd_scratch};
+    let n = a.nrows();
+    let par = parallelism(n);
+    let mut u = DMatrix::zeros(n, n);
+    let mut s = faer::diag::Diag::<f64>::zeros(n);
+    let scratch =
+        self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, Default::default());
+    self_adjoint_evd(
+        view(a),
+        s.as_mut(),
+        Some(view_mut(&mut u)),
+        par,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        Default::default(),
+    )
+    .map_err(|_| failed("the symmetric eigensolver"))?;
+    Ok((s.column_vector().iter().copied().collect(), u))
 }
 
 /// Cholesky factor L (lower) of a symmetric positive definite matrix,
 /// M = L Lᵀ; `None` when M is not positive definite.
 pub fn cholesky(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let llt = view(m).llt(Side::Lower).ok()?;
-    Some(to_dmatrix(llt.L()))
+    use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+    let n = m.nrows();
+    let par = parallelism(n);
+    let mut l = m.clone();
+    let scratch = cholesky_in_place_scratch::<f64>(n, par, Default::default());
+    cholesky_in_place(
+        view_mut(&mut l),
+        Default::default(),
+        par,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        Default::default(),
+    )
+    .ok()?;
+    for j in 1..n {
+        for i in 0..j {
+            l[(i, j)] = 0.0;
+        }
+    }
+    Some(l)
 }
 
 /// Symmetric-definite generalized eigenproblem K x = λ M x by Cholesky
@@ -95,7 +149,7 @@ pub fn sym_gen_eigen(
         }
         let s: Vec<f64> = m.diagonal().iter().map(|d| 1.0 / d.sqrt()).collect();
         let a = DMatrix::from_fn(n, n, |i, j| s[i] * k[(i, j)] * s[j]);
-        let (vals, mut y) = sym_eigen(&symmetrize(a))?;
+        let (vals, mut y) = sym_eigen(&a)?;
         for (i, si) in s.iter().enumerate() {
             for j in 0..n {
                 y[(i, j)] *= si;
@@ -107,32 +161,21 @@ pub fn sym_gen_eigen(
         return Ok(None);
     };
     let lv = view(&l);
+    let par = parallelism(n);
     // W = L⁻¹ K, then A = L⁻¹ Wᵀ = L⁻¹ K L⁻ᵀ
     let mut w = k.clone();
-    solve_lower_triangular_in_place(lv, view_mut(&mut w), Par::Seq);
+    solve_lower_triangular_in_place(lv, view_mut(&mut w), par);
     let mut a = w.transpose();
-    solve_lower_triangular_in_place(lv, view_mut(&mut a), Par::Seq);
-    let (vals, mut y) = sym_eigen(&symmetrize(a))?;
-    solve_upper_triangular_in_place(lv.transpose(), view_mut(&mut y), Par::Seq);
+    solve_lower_triangular_in_place(lv, view_mut(&mut a), par);
+    let (vals, mut y) = sym_eigen(&a)?;
+    solve_upper_triangular_in_place(lv.transpose(), view_mut(&mut y), par);
     Ok(Some((vals, y)))
-}
-
-/// (A + Aᵀ)/2: removes rounding asymmetry before a symmetric solver.
-pub fn symmetrize(mut a: DMatrix<f64>) -> DMatrix<f64> {
-    let n = a.nrows();
-    for j in 0..n {
-        for i in 0..j {
-            let v = 0.5 * (a[(i, j)] + a[(j, i)]);
-            a[(i, j)] = v;
-            a[(j, i)] = v;
-        }
-    }
-    a
 }
 
 /// Eigenvalues and (unit) eigenvectors of a general real matrix,
 /// A V = V diag(λ) (faer: Hessenberg–Schur, then back-substitution).
 pub fn eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<C64>, DMatrix<C64>)> {
+    parallelism(0);
     let evd = faer::linalg::solvers::Eigen::new_from_real(view(a))
         .map_err(|_| failed("the eigensolver"))?;
     let s = evd.S().column_vector().iter().copied().collect();
@@ -142,6 +185,7 @@ pub fn eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<C64>, DMatrix<C64>)> {
 /// Solves A X = B by LU with partial pivoting (real).
 pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> SolverResult<DMatrix<f64>> {
     use faer::linalg::solvers::Solve;
+    parallelism(0);
     let lu = view(a).partial_piv_lu();
     let x: Mat<f64> = lu.solve(view(b));
     let x = to_dmatrix(x.as_ref());
@@ -155,6 +199,7 @@ pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> SolverResult<DMatrix<f64>> {
 /// Solves A X = B by LU with partial pivoting (complex).
 pub fn solve_complex(a: &DMatrix<C64>, b: &DMatrix<C64>) -> SolverResult<DMatrix<C64>> {
     use faer::linalg::solvers::Solve;
+    parallelism(0);
     let lu = view(a).partial_piv_lu();
     let x: Mat<C64> = lu.solve(view(b));
     let x = to_dmatrix(x.as_ref());
@@ -165,6 +210,20 @@ pub fn solve_complex(a: &DMatrix<C64>, b: &DMatrix<C64>) -> SolverResult<DMatrix
             what: "the dynamic stiffness",
         })
     }
+}
+
+/// A·B (real), by faer's sequential matrix product.
+pub fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(a.nrows(), b.ncols());
+    faer::linalg::matmul::matmul(
+        view_mut(&mut out),
+        faer::Accum::Replace,
+        view(a),
+        view(b),
+        1.0,
+        Par::Seq,
+    );
+    out
 }
 
 /// e^{A} by nalgebra's scaling-and-squaring Padé approximant.

@@ -1,18 +1,14 @@
 //! The lowest modes of large lumped models without a dense decomposition:
-//! shift-invert Lanczos on a sparse Cholesky factorization.
+//! shift-invert thick-restart Lanczos on a sparse Cholesky factorization.
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::SolveCore;
-use faer::matrix_free::LinOp;
-use faer::matrix_free::eigen::{
-    PartialEigenParams, partial_self_adjoint_eigen, partial_self_adjoint_eigen_scratch,
-};
 use faer::sparse::linalg::solvers::Llt;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
+use faer::{Conj, MatMut, Side};
 use nalgebra::DVector;
 
 use super::model::Spring;
+use crate::solver::linalg::{self, lanczos};
 use crate::solver::{Deadline, SolverError, SolverResult};
 
 /// One mode: λ = ω² and its M-orthonormal shape.
@@ -111,52 +107,12 @@ impl Lumped<'_> {
     }
 }
 
-/// The operator y ↦ S (K − σM)⁻¹ S y, S = M^{1/2}: symmetric, with
-/// eigenvalues μ = 1/(λ − σ), so the lowest λ are its largest μ.
-#[derive(Debug)]
-struct ShiftInvert {
-    llt: Llt<usize, f64>,
-    sqrt_m: Vec<f64>,
-}
-
-impl LinOp<f64> for ShiftInvert {
-    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
-        StackReq::EMPTY
-    }
-    fn nrows(&self) -> usize {
-        self.sqrt_m.len()
-    }
-    fn ncols(&self) -> usize {
-        self.sqrt_m.len()
-    }
-    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
-        let mut out = out;
-        for j in 0..rhs.ncols() {
-            for i in 0..rhs.nrows() {
-                out[(i, j)] = self.sqrt_m[i] * rhs[(i, j)];
-            }
-        }
-        self.llt.solve_in_place_with_conj(Conj::No, out.as_mut());
-        for j in 0..out.ncols() {
-            for i in 0..out.nrows() {
-                out[(i, j)] *= self.sqrt_m[i];
-            }
-        }
-    }
-    fn conj_apply(
-        &self,
-        out: MatMut<'_, f64>,
-        rhs: MatRef<'_, f64>,
-        par: Par,
-        stack: &mut MemStack,
-    ) {
-        self.apply(out, rhs, par, stack);
-    }
-}
-
-/// The `count` lowest modes of K φ = λ M φ with M = diag(m). The shift is
-/// σ = 0 when K is positive definite, else a small negative σ (rigid-body
-/// modes make K singular). Shapes come back M-orthonormal.
+/// The `count` lowest modes of K φ = λ M φ with M = diag(m): thick-restart
+/// Lanczos ([`lanczos::largest`]) on y ↦ S (K − σM)⁻¹ S y, S = M^{1/2},
+/// whose eigenvalues μ = 1/(λ − σ) make the lowest λ the largest μ; then
+/// φ = S⁻¹ y, λ = σ + 1/μ. The shift is σ = 0 when K is positive definite,
+/// else a small negative σ (rigid-body modes make K singular). Shapes come
+/// back M-orthonormal.
 pub fn lowest_modes(
     model: &Lumped<'_>,
     count: usize,
@@ -165,6 +121,35 @@ pub fn lowest_modes(
     let n = model.masses.len();
     let count = count.min(n);
     deadline.check()?;
+    let (llt, shift) = factor(model)?;
+    deadline.check()?;
+    let sqrt_m: Vec<f64> = model.masses.iter().map(|m| m.sqrt()).collect();
+    let apply = |x: &[f64], y: &mut [f64]| {
+        for ((yi, xi), si) in y.iter_mut().zip(x).zip(&sqrt_m) {
+            *yi = si * xi;
+        }
+        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(y, n, 1));
+        for (yi, si) in y.iter_mut().zip(&sqrt_m) {
+            *yi *= si;
+        }
+    };
+    // a residual of 1e-10 gives Ritz values to ~1e-20/gap (symmetric)
+    let (mu, vecs) = lanczos::largest(n, count, apply, 1e-10, deadline)?;
+    let mut modes: Vec<SparseMode> = mu
+        .iter()
+        .enumerate()
+        .map(|(j, &mu)| SparseMode {
+            eigenvalue: 1.0 / mu + shift,
+            shape: DVector::from_fn(n, |i, _| vecs[j * n + i] / sqrt_m[i]),
+        })
+        .collect();
+    modes.sort_by(|a, b| a.eigenvalue.total_cmp(&b.eigenvalue));
+    Ok(modes)
+}
+
+/// Sparse Cholesky of K − σM, with σ = 0 or, when K is singular, σ = −10⁻⁸
+/// max k / min m.
+fn factor(model: &Lumped<'_>) -> SolverResult<(Llt<usize, f64>, f64)> {
     let scale = model
         .springs
         .iter()
@@ -172,10 +157,11 @@ pub fn lowest_modes(
         .fold(0.0, f64::max)
         / model.masses.iter().copied().fold(f64::INFINITY, f64::min);
     let mut shift = 0.0;
-    let llt = loop {
+    linalg::parallelism(0);
+    loop {
         let a = model.shifted_lower(shift)?;
         match a.sp_cholesky(Side::Lower) {
-            Ok(l) => break l,
+            Ok(l) => return Ok((l, shift)),
             Err(_) if shift == 0.0 => shift = -1e-8 * scale.max(f64::MIN_POSITIVE),
             Err(_) => {
                 return Err(SolverError::InvalidInput {
@@ -184,61 +170,7 @@ pub fn lowest_modes(
                 });
             }
         }
-    };
-    deadline.check()?;
-    let op = ShiftInvert {
-        llt,
-        sqrt_m: model.masses.iter().map(|m| m.sqrt()).collect(),
-    };
-    let mut vecs = Mat::<f64>::zeros(n, count);
-    let mut vals = vec![0.0; count];
-    // a start vector with a component along every mode
-    let mut v0 = faer::Col::<f64>::zeros(n);
-    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
-    for i in 0..n {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        v0[i] = 0.5 + ((seed >> 11) as f64 / (1u64 << 53) as f64);
     }
-    let norm = v0.norm_l2();
-    v0 /= norm;
-    let params = PartialEigenParams::default();
-    let mut mem = MemBuffer::new(partial_self_adjoint_eigen_scratch(
-        &op,
-        count,
-        Par::Seq,
-        params,
-    ));
-    let info = partial_self_adjoint_eigen(
-        vecs.as_mut(),
-        &mut vals,
-        &op,
-        v0.as_ref(),
-        // a residual of 1e-10 gives Ritz values to ~1e-20/gap (symmetric)
-        1e-10,
-        Par::Seq,
-        MemStack::new(&mut mem),
-        params,
-    );
-    if info.n_converged_eigen < count {
-        return Err(SolverError::InvalidInput {
-            parameter: "modes",
-            message: format!("only {} of {count} modes converged", info.n_converged_eigen),
-        });
-    }
-    let mut modes: Vec<SparseMode> = (0..count)
-        .map(|j| {
-            let mu = vals[j];
-            let shape = DVector::from_fn(n, |i, _| vecs[(i, j)] / op.sqrt_m[i]);
-            SparseMode {
-                eigenvalue: 1.0 / mu + shift,
-                shape,
-            }
-        })
-        .collect();
-    modes.sort_by(|a, b| a.eigenvalue.total_cmp(&b.eigenvalue));
-    Ok(modes)
 }
 
 #[cfg(test)]

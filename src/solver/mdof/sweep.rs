@@ -5,9 +5,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::Model;
-use super::modal::{Normalization, undamped};
+use super::model::DampingKind;
 use super::state::state_form;
-use crate::solver::linalg::C64;
+use crate::solver::linalg::{self, C64};
 use crate::solver::poly::bisect;
 use crate::solver::{Deadline, SolverResult};
 
@@ -17,9 +17,9 @@ pub enum Method {
     /// Classical damping: X = Σᵣ φᵣ (φᵣᵀF) / (ωᵣ² − ω² + iω dᵣ), O(n) per
     /// output and frequency.
     ModalSuperposition,
-    /// Non-classical damping with a well-conditioned eigenbasis: A = V Λ V⁻¹
-    /// once, then X = V_out diag(1/(iω − λ)) V⁻¹b, O(n) per output and
-    /// frequency (one matrix product for the whole grid).
+    /// Non-classical damping with well-conditioned eigenvalues: the complex
+    /// modes of the state matrix once, then X = Σₖ Rₖ F / (iω − λₖ), O(n)
+    /// per output and frequency (one matrix product for the whole grid).
     StateEigen,
     /// Non-classical damping otherwise (defective or ill-conditioned
     /// eigenvectors): A = Q H Qᵀ once (Laub), then (iωI − H) z = Qᵀb by
@@ -40,19 +40,13 @@ impl Method {
 
 /// A reduced system that gives the displacement response at chosen DOFs.
 pub enum Evaluator {
-    Modal {
-        lambda: Vec<f64>,
-        modal_damping: Vec<f64>,
-        gains: Vec<C64>,
-        /// `shapes[o][r]`: component of mode r at output o.
-        shapes: Vec<Vec<f64>>,
-    },
-    StateEigen {
-        lambda: Vec<C64>,
-        /// V⁻¹ b.
-        g: Vec<C64>,
-        /// Displacement rows of V for the outputs.
-        v_out: DMatrix<C64>,
+    /// X_o(ω) = Σₖ B_ok zₖ(ω): a real basis (outputs × terms) and one
+    /// complex coefficient per column, so a grid costs two real matrix
+    /// products.
+    Expansion {
+        method: Method,
+        basis: DMatrix<f64>,
+        terms: Vec<Term>,
     },
     Hessenberg {
         h: DMatrix<f64>,
@@ -63,24 +57,121 @@ pub enum Evaluator {
     },
 }
 
+/// The coefficient zₖ(ω) of one basis column.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Term {
+    /// g / (λ − ω² + iωd): an undamped mode, λ = ωᵣ², with modal damping
+    /// d = φᵣᵀCφᵣ and gain g = φᵣᵀF (5.6.5).
+    Mode {
+        lambda: f64,
+        damping: f64,
+        gain: C64,
+    },
+    /// ρ s / (iω − μ), ρ = 1 or i: a pole μ of the state matrix.
+    Pole { mu: C64, s: C64, rho: C64 },
+    /// A conjugate pair μ, μ̄ with a complex shape φ = φ_re + iφ_im:
+    /// φ s/(iω − μ) + φ̄ s̃/(iω − μ̄) = φ_re (u + ũ) + φ_im · i(u − ũ);
+    /// this is the first factor (`imaginary` false) or the second.
+    Pair {
+        mu: C64,
+        s: C64,
+        s_conj: C64,
+        imaginary: bool,
+    },
+}
+
+const ZERO: C64 = C64::new(0.0, 0.0);
+
+/// num/den, `None` when only the denominator vanishes.
+fn ratio(num: C64, den: C64) -> Option<C64> {
+    if num == ZERO {
+        Some(ZERO)
+    } else if den == ZERO {
+        None
+    } else {
+        Some(num / den)
+    }
+}
+
+impl Term {
+    /// zₖ(ω); `None` where the system is singular.
+    pub fn at(&self, w: f64) -> Option<C64> {
+        let iw = C64::new(0.0, w);
+        match *self {
+            Term::Mode {
+                lambda,
+                damping,
+                gain,
+            } => ratio(gain, C64::new(lambda - w * w, w * damping)),
+            Term::Pole { mu, s, rho } => ratio(s, iw - mu).map(|z| z * rho),
+            Term::Pair {
+                mu,
+                s,
+                s_conj,
+                imaginary,
+            } => {
+                let (u, v) = (ratio(s, iw - mu)?, ratio(s_conj, iw - mu.conj())?);
+                Some(if imaginary {
+                    C64::new(0.0, 1.0) * (u - v)
+                } else {
+                    u + v
+                })
+            }
+        }
+    }
+
+    /// Where a peak of this term sits: (ωₙ, relative half-width 3ζ), for
+    /// oscillatory modes only.
+    fn peak_window(&self) -> Option<(f64, f64)> {
+        match *self {
+            Term::Mode {
+                lambda,
+                damping,
+                gain,
+            } if lambda > 0.0 && gain != ZERO => {
+                let w = lambda.sqrt();
+                Some((w, (1.5 * damping / w).max(1e-4)))
+            }
+            Term::Pair {
+                mu,
+                imaginary: false,
+                ..
+            } if mu.im > 0.0 => {
+                let w = mu.norm();
+                Some((w, (-3.0 * mu.re / w).max(1e-4)))
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Relative size of off-diagonal ΦᵀCΦ under which damping counts as classical.
 const CLASSICAL_TOLERANCE: f64 = 1e-9;
 
 /// Reduces the model once for `force` and the `outputs` DOFs.
 pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverResult<Evaluator> {
-    if let Some(e) = modal_evaluator(model, force, outputs)? {
+    if let Some(e) = modal_expansion(model, force, outputs)? {
         return Ok(e);
     }
     let n = model.dofs();
     let sf = state_form(model)?;
-    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
-    let b = DVector::from_fn(
-        2 * n,
-        |i, _| if i < n { C64::new(0.0, 0.0) } else { mf[i - n] },
-    );
-    if let Some(e) = state_eigen(&sf.a, &b, outputs)? {
+    let symmetric = model.is_symmetric()
+        && model
+            .damping
+            .as_ref()
+            .is_none_or(|c| linalg::asymmetry(c) <= 1e-12);
+    let found = if symmetric {
+        symmetric_state_expansion(model, &sf.a, force, outputs)?
+    } else {
+        let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
+        let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
+        general_state_expansion(&sf.a, &b, outputs)?
+    };
+    if let Some(e) = found {
         return Ok(e);
     }
+    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
+    let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
     let hess = sf.a.hessenberg();
     let (q, h) = hess.unpack();
     let c = q.transpose().map(|v| C64::new(v, 0.0)) * b;
@@ -88,78 +179,187 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
     Ok(Evaluator::Hessenberg { h, q_out, c })
 }
 
-/// Largest condition estimate ‖V‖‖V⁻¹‖ (Frobenius) of the state eigenvectors
-/// for the eigendecomposition path.
+/// Largest eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (or ‖V‖‖V⁻¹‖) for the
+/// eigen-expansion paths; beyond it the Hessenberg path is taken.
 const EIGEN_CONDITION_LIMIT: f64 = 1e8;
 
-/// A = V Λ V⁻¹ when V is well conditioned (not defective), else `None`.
-fn state_eigen(
+/// Complex modes of symmetric M, C, K (5.6.5): right eigenvectors of A are
+/// ψ = [φ; λφ] and left ones wᵀ = [φᵀ(λM + C), φᵀM], so
+/// (iωI − A)⁻¹b = Σₖ ψₖ (φₖᵀF) / (aₖ (iω − λₖ)) with aₖ = wₖᵀψₖ =
+/// 2λₖφₖᵀMφₖ + φₖᵀCφₖ: no inverse of the eigenvector matrix. Conjugate
+/// pairs are summed in real form, so only Im λ ≥ 0 is kept. `None` when an
+/// eigenvalue is ill-conditioned (nearly defective).
+fn symmetric_state_expansion(
+    model: &Model,
+    a: &DMatrix<f64>,
+    force: &DVector<C64>,
+    outputs: &[usize],
+) -> SolverResult<Option<Evaluator>> {
+    let n = model.dofs();
+    let (lambda, v) = linalg::eigen(a)?;
+    let keep: Vec<usize> = (0..2 * n).filter(|&k| lambda[k].im >= 0.0).collect();
+    let pairs = keep.iter().filter(|&&k| lambda[k].im > 0.0).count();
+    if 2 * pairs + (keep.len() - pairs) != 2 * n {
+        return Ok(None);
+    }
+    let phi = DMatrix::from_fn(n, keep.len(), |i, j| v[(i, keep[j])]);
+    let (m_phi, c_phi) = (
+        times(&model.mass, &phi),
+        model.damping.as_ref().map(|c| times(c, &phi)),
+    );
+    let mut basis = Vec::new();
+    let mut terms = Vec::new();
+    for (j, &k) in keep.iter().enumerate() {
+        let l = lambda[k];
+        let p = phi.column(j);
+        let mp = m_phi.column(j).into_owned();
+        let cp = c_phi
+            .as_ref()
+            .map_or(DVector::zeros(n), |c| c.column(j).into_owned());
+        let dot = |x: &DVector<C64>| -> C64 { p.iter().zip(x.iter()).map(|(a, b)| a * b).sum() };
+        let ak = l * dot(&mp) * 2.0 + dot(&cp);
+        let w_norm = ((&cp + &mp * l).norm_squared() + mp.norm_squared()).sqrt();
+        let psi_norm = p.norm() * (1.0 + l.norm_sqr()).sqrt();
+        let kappa = w_norm * psi_norm / ak.norm();
+        if !(kappa.is_finite() && kappa <= EIGEN_CONDITION_LIMIT) {
+            return Ok(None);
+        }
+        let s = (p.transpose() * force)[0] / ak;
+        let shape: Vec<C64> = outputs.iter().map(|&o| p[o]).collect();
+        if l.im == 0.0 {
+            // a real pole: the residue φφᵀ/a is real; rotate φ to be real
+            let big = p
+                .iter()
+                .copied()
+                .max_by(|x, y| x.norm().total_cmp(&y.norm()));
+            let c = big.map_or(C64::new(1.0, 0.0), |b| b.conj() / b.norm());
+            basis.push(shape.iter().map(|x| (x * c).re).collect::<Vec<_>>());
+            terms.push(Term::Pole {
+                mu: l,
+                s: s / c,
+                rho: C64::new(1.0, 0.0),
+            });
+        } else {
+            let s_conj = (p.map(|x| x.conj()).transpose() * force)[0] / ak.conj();
+            basis.push(shape.iter().map(|x| x.re).collect());
+            basis.push(shape.iter().map(|x| x.im).collect());
+            for imaginary in [false, true] {
+                terms.push(Term::Pair {
+                    mu: l,
+                    s,
+                    s_conj,
+                    imaginary,
+                });
+            }
+        }
+    }
+    let basis = DMatrix::from_fn(outputs.len(), basis.len(), |o, k| basis[k][o]);
+    Ok(Some(Evaluator::Expansion {
+        method: Method::StateEigen,
+        basis,
+        terms,
+    }))
+}
+
+/// M·Φ for a real M and complex Φ, as two real products.
+fn times(m: &DMatrix<f64>, phi: &DMatrix<C64>) -> DMatrix<C64> {
+    let re = linalg::matmul(m, &phi.map(|x| x.re));
+    let im = linalg::matmul(m, &phi.map(|x| x.im));
+    re.zip_map(&im, C64::new)
+}
+
+/// Any real A = V Λ V⁻¹ (non-symmetric models): X = V_out diag(1/(iω − λ))
+/// V⁻¹b, the complex basis split into real columns V_re, V_im with
+/// coefficients z and iz. `None` when ‖V‖‖V⁻¹‖ is too large.
+fn general_state_expansion(
     a: &DMatrix<f64>,
     b: &DVector<C64>,
     outputs: &[usize],
 ) -> SolverResult<Option<Evaluator>> {
     let dim = a.nrows();
-    let (lambda, v) = crate::solver::linalg::eigen(a)?;
-    let Ok(v_inv) = crate::solver::linalg::solve_complex(&v, &DMatrix::identity(dim, dim)) else {
+    let (lambda, v) = linalg::eigen(a)?;
+    let Ok(v_inv) = linalg::solve_complex(&v, &DMatrix::identity(dim, dim)) else {
         return Ok(None);
     };
     let cond = v.norm() * v_inv.norm();
     if !(cond.is_finite() && cond <= EIGEN_CONDITION_LIMIT) {
         return Ok(None);
     }
-    let g = (&v_inv * b).iter().copied().collect();
-    let v_out = DMatrix::from_fn(outputs.len(), dim, |o, k| v[(outputs[o], k)]);
-    Ok(Some(Evaluator::StateEigen { lambda, g, v_out }))
+    let g = &v_inv * b;
+    let basis = DMatrix::from_fn(outputs.len(), 2 * dim, |o, k| {
+        let x = v[(outputs[o], k / 2)];
+        if k % 2 == 0 { x.re } else { x.im }
+    });
+    let terms = (0..2 * dim)
+        .map(|k| Term::Pole {
+            mu: lambda[k / 2],
+            s: g[k / 2],
+            rho: if k % 2 == 0 {
+                C64::new(1.0, 0.0)
+            } else {
+                C64::new(0.0, 1.0)
+            },
+        })
+        .collect();
+    Ok(Some(Evaluator::Expansion {
+        method: Method::StateEigen,
+        basis,
+        terms,
+    }))
 }
 
-/// The modal evaluator when M, K are symmetric, M positive definite and
-/// ΦᵀCΦ diagonal (no damping, Rayleigh, modal, or proportional dashpots).
-fn modal_evaluator(
+/// Modal superposition when M, K are symmetric, M positive definite and
+/// ΦᵀCΦ diagonal (no damping, Rayleigh, modal, or proportional dashpots):
+/// Φ M-orthonormal, dᵣ = φᵣᵀCφᵣ.
+fn modal_expansion(
     model: &Model,
     force: &DVector<C64>,
     outputs: &[usize],
 ) -> SolverResult<Option<Evaluator>> {
-    let modes = undamped(model, None, Normalization::Mass)?;
-    if !modes.symmetric {
+    if !model.is_symmetric() {
         return Ok(None);
     }
-    let phi = DMatrix::from_columns(
-        &modes
-            .modes
-            .iter()
-            .map(|m| m.shape.clone())
-            .collect::<Vec<_>>(),
-    );
-    let modal_damping = match &model.damping {
-        None => vec![0.0; model.dofs()],
+    let Some((lambda, phi)) = linalg::sym_gen_eigen(&model.stiffness, &model.mass)? else {
+        return Ok(None);
+    };
+    let n = model.dofs();
+    let damping = match &model.damping {
+        None => vec![0.0; n],
         Some(c) => {
-            let cm = phi.transpose() * c * &phi;
-            let scale = cm.amax().max(f64::MIN_POSITIVE);
-            let n = cm.nrows();
-            let off = (0..n)
-                .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-                .map(|(i, j)| cm[(i, j)].abs())
-                .fold(0.0, f64::max);
-            if off > CLASSICAL_TOLERANCE * scale {
-                return Ok(None);
+            let c_phi = linalg::matmul(c, &phi);
+            if model.damping_kind == DampingKind::General {
+                let cm = linalg::matmul(&phi.transpose(), &c_phi);
+                let scale = cm.amax().max(f64::MIN_POSITIVE);
+                let off = (0..n)
+                    .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+                    .map(|(i, j)| cm[(i, j)].abs())
+                    .fold(0.0, f64::max);
+                if off > CLASSICAL_TOLERANCE * scale {
+                    return Ok(None);
+                }
             }
-            (0..n).map(|i| cm[(i, i)]).collect()
+            (0..n)
+                .map(|r| phi.column(r).dot(&c_phi.column(r)))
+                .collect()
         }
     };
-    let gains = modes
-        .modes
-        .iter()
-        .map(|m| m.shape.iter().zip(force.iter()).map(|(p, f)| f * *p).sum())
+    let terms = (0..n)
+        .map(|r| Term::Mode {
+            lambda: lambda[r],
+            damping: damping[r],
+            gain: phi
+                .column(r)
+                .iter()
+                .zip(force.iter())
+                .map(|(p, f)| f * *p)
+                .sum(),
+        })
         .collect();
-    let shapes = outputs
-        .iter()
-        .map(|&o| modes.modes.iter().map(|m| m.shape[o]).collect())
-        .collect();
-    Ok(Some(Evaluator::Modal {
-        lambda: modes.modes.iter().map(|m| m.eigenvalue).collect(),
-        modal_damping,
-        gains,
-        shapes,
+    let basis = DMatrix::from_fn(outputs.len(), n, |o, r| phi[(outputs[o], r)]);
+    Ok(Some(Evaluator::Expansion {
+        method: Method::ModalSuperposition,
+        basis,
+        terms,
     }))
 }
 
@@ -167,8 +367,7 @@ impl Evaluator {
     /// Which method this is.
     pub fn method(&self) -> Method {
         match self {
-            Evaluator::Modal { .. } => Method::ModalSuperposition,
-            Evaluator::StateEigen { .. } => Method::StateEigen,
+            Evaluator::Expansion { method, .. } => *method,
             Evaluator::Hessenberg { .. } => Method::Hessenberg,
         }
     }
@@ -177,43 +376,14 @@ impl Evaluator {
     /// system is singular (undamped, driven exactly at an excited mode).
     pub fn at(&self, omega: f64) -> Option<Vec<C64>> {
         match self {
-            Evaluator::Modal {
-                lambda,
-                modal_damping,
-                gains,
-                shapes,
-            } => {
-                let mut terms = Vec::with_capacity(lambda.len());
-                for r in 0..lambda.len() {
-                    let den = C64::new(lambda[r] - omega * omega, omega * modal_damping[r]);
-                    if gains[r] == C64::new(0.0, 0.0) {
-                        terms.push(C64::new(0.0, 0.0));
-                    } else if den == C64::new(0.0, 0.0) {
-                        return None;
-                    } else {
-                        terms.push(gains[r] / den);
-                    }
-                }
+            Evaluator::Expansion { basis, terms, .. } => {
+                let z = terms
+                    .iter()
+                    .map(|t| t.at(omega))
+                    .collect::<Option<Vec<C64>>>()?;
                 Some(
-                    shapes
-                        .iter()
-                        .map(|s| s.iter().zip(&terms).map(|(p, t)| t * *p).sum())
-                        .collect(),
-                )
-            }
-            Evaluator::StateEigen { lambda, g, v_out } => {
-                let iw = C64::new(0.0, omega);
-                let mut z = Vec::with_capacity(g.len());
-                for (l, gk) in lambda.iter().zip(g) {
-                    let den = iw - l;
-                    if den == C64::new(0.0, 0.0) {
-                        return None;
-                    }
-                    z.push(gk / den);
-                }
-                Some(
-                    (0..v_out.nrows())
-                        .map(|o| (0..z.len()).map(|k| v_out[(o, k)] * z[k]).sum())
+                    (0..basis.nrows())
+                        .map(|o| z.iter().enumerate().map(|(k, zk)| zk * basis[(o, k)]).sum())
                         .collect(),
                 )
             }
@@ -286,13 +456,9 @@ pub fn derivative(x: C64, omega: f64, p: i32) -> C64 {
     x * C64::new(0.0, omega).powi(p)
 }
 
-/// Z_kj of a batched evaluation: coefficient k at ω, `None` where singular.
-type Coefficient<'a> = Box<dyn Fn(usize, f64) -> Option<C64> + 'a>;
-
-/// The responses `[output][frequency]` on a grid. The modal and eigen
-/// evaluators do the whole grid as matrix products, X = B·Z with
-/// Z_kj = g_k / d_k(ω_j) (in blocks of frequencies); Hessenberg goes point
-/// by point.
+/// The responses `[output][frequency]` on a grid. An expansion does the
+/// whole grid as two real matrix products, X = B·(Z_re + iZ_im) with
+/// Z_kj = zₖ(ω_j) (in blocks of frequencies); Hessenberg goes point by point.
 pub fn evaluate(
     eval: &Evaluator,
     omegas: &[f64],
@@ -301,36 +467,7 @@ pub fn evaluate(
     deadline: &Deadline,
 ) -> SolverResult<Vec<Vec<Option<C64>>>> {
     let mut out = vec![Vec::with_capacity(omegas.len()); outputs];
-    let zero = C64::new(0.0, 0.0);
-    let batched: Option<(DMatrix<C64>, Coefficient<'_>)> = match eval {
-        Evaluator::Modal {
-            lambda,
-            modal_damping,
-            gains,
-            shapes,
-        } => Some((
-            DMatrix::from_fn(outputs, lambda.len(), |o, r| C64::new(shapes[o][r], 0.0)),
-            Box::new(move |r, w| {
-                let den = C64::new(lambda[r] - w * w, w * modal_damping[r]);
-                if gains[r] == zero {
-                    Some(zero)
-                } else if den == zero {
-                    None
-                } else {
-                    Some(gains[r] / den)
-                }
-            }),
-        )),
-        Evaluator::StateEigen { lambda, g, v_out } => Some((
-            v_out.clone(),
-            Box::new(move |k, w| {
-                let den = C64::new(0.0, w) - lambda[k];
-                (den != zero).then(|| g[k] / den)
-            }),
-        )),
-        Evaluator::Hessenberg { .. } => None,
-    };
-    let Some((basis, coefficient)) = batched else {
+    let Evaluator::Expansion { basis, terms, .. } = eval else {
         for (k, &w) in omegas.iter().enumerate() {
             if k % 16 == 0 {
                 deadline.check()?;
@@ -346,31 +483,24 @@ pub fn evaluate(
         return Ok(out);
     };
     const BLOCK: usize = 256;
-    let terms = basis.ncols();
     for chunk in omegas.chunks(BLOCK) {
         deadline.check()?;
-        let mut z = DMatrix::<C64>::zeros(terms, chunk.len());
+        let mut z_re = DMatrix::<f64>::zeros(terms.len(), chunk.len());
+        let mut z_im = DMatrix::<f64>::zeros(terms.len(), chunk.len());
         let mut singular = vec![false; chunk.len()];
         for (j, &w) in chunk.iter().enumerate() {
-            for k in 0..terms {
-                match coefficient(k, w) {
-                    Some(c) => z[(k, j)] = c,
+            for (k, t) in terms.iter().enumerate() {
+                match t.at(w) {
+                    Some(c) => (z_re[(k, j)], z_im[(k, j)]) = (c.re, c.im),
                     None => singular[j] = true,
                 }
             }
         }
-        let mut x = DMatrix::<C64>::zeros(outputs, chunk.len());
-        faer::linalg::matmul::matmul(
-            crate::solver::linalg::view_mut(&mut x),
-            faer::Accum::Replace,
-            crate::solver::linalg::view(&basis),
-            crate::solver::linalg::view(&z),
-            C64::new(1.0, 0.0),
-            faer::Par::Seq,
-        );
+        let (x_re, x_im) = (linalg::matmul(basis, &z_re), linalg::matmul(basis, &z_im));
         for (j, &w) in chunk.iter().enumerate() {
             for (o, series) in out.iter_mut().enumerate() {
-                series.push((!singular[j]).then(|| derivative(x[(o, j)], w, p)));
+                let x = C64::new(x_re[(o, j)], x_im[(o, j)]);
+                series.push((!singular[j]).then(|| derivative(x, w, p)));
             }
         }
     }
@@ -389,7 +519,9 @@ pub struct Extremum {
 
 /// Resonances (interior maxima of |X|) and anti-resonances (interior
 /// minima), each refined by golden-section search between the neighbouring
-/// grid points. For an undamped system the resonances are the natural
+/// grid points; every oscillatory mode (or conjugate pole pair) is also a
+/// candidate, searched within ωₙ(1 ± 3ζ), so a peak between coarse grid
+/// points is found. For an undamped system the resonances are the natural
 /// frequencies in the grid's range and the anti-resonances the sign changes
 /// of the real response, found by bisection.
 pub fn extrema(
@@ -406,115 +538,41 @@ pub fn extrema(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
             (a.min(w), b.max(w))
         });
-    let poles: Option<Vec<f64>> = match eval {
-        Evaluator::Modal {
-            lambda,
-            modal_damping,
-            gains,
-            ..
-        } if modal_damping.iter().all(|&d| d == 0.0) => Some(
-            lambda
-                .iter()
-                .zip(gains)
-                .filter(|(l, g)| **l > 0.0 && g.norm() > 0.0)
-                .map(|(l, _)| l.sqrt())
-                .collect(),
-        ),
-        _ => None,
-    };
     for (o, series) in responses.iter().enumerate() {
-        if let (
-            Some(poles),
-            Evaluator::Modal {
-                shapes,
-                lambda,
-                gains,
-                ..
-            },
-        ) = (&poles, eval)
-        {
-            for (r, l) in lambda.iter().enumerate() {
-                let w = l.max(0.0).sqrt();
-                if *l > 0.0 && gains[r].norm() > 0.0 && shapes[o][r] != 0.0 && w >= lo && w <= hi {
-                    res.push(Extremum {
-                        output: o,
-                        omega: w,
-                        amplitude: None,
-                    });
-                }
+        if let Some(poles) = undamped_poles(eval, o) {
+            for &w in poles.iter().filter(|&&w| w >= lo && w <= hi) {
+                res.push(Extremum {
+                    output: o,
+                    omega: w,
+                    amplitude: None,
+                });
             }
-            // undamped: X is real, so (iω)ᵖX is real (p even) or imaginary (p odd);
-            // its zeros are sign changes away from the poles
-            let signed = |w: f64| {
-                eval.at(w).map_or(f64::NAN, |x| {
-                    let d = derivative(x[o], w, p);
-                    if p % 2 == 1 { d.im } else { d.re }
-                })
-            };
-            for k in 1..omegas.len() {
-                let (a, b) = (omegas[k - 1].min(omegas[k]), omegas[k - 1].max(omegas[k]));
-                // split the interval at the poles, stepping just off each one
-                let mut knots = vec![a];
-                for &w in poles.iter().filter(|&&w| w >= a && w <= b) {
-                    knots.push(w * (1.0 - 1e-12));
-                    knots.push(w * (1.0 + 1e-12));
-                }
-                knots.push(b);
-                knots.retain(|&w| w >= a && w <= b);
-                knots.sort_by(f64::total_cmp);
-                for pair in knots.windows(2) {
-                    if poles.iter().any(|&w| w >= pair[0] && w <= pair[1]) {
-                        continue; // straddles a pole: the sign flips through infinity
-                    }
-                    if let Some(w) = bisect(signed, pair[0], pair[1])
-                        && w > lo
-                        && w < hi
-                        && !anti
-                            .iter()
-                            .any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-12 * w)
-                    {
-                        anti.push(Extremum {
-                            output: o,
-                            omega: w,
-                            amplitude: amp(o, w),
-                        });
-                    }
-                }
-            }
+            undamped_zeros(eval, omegas, o, p, &mut anti);
             continue;
         }
-        // with classical damping every excited mode is a candidate, so a peak
-        // between coarse grid points (or beyond the last interior one) is found
-        if let Evaluator::Modal {
-            lambda,
-            modal_damping,
-            gains,
-            shapes,
-        } = eval
-        {
-            for r in 0..lambda.len() {
-                let w = lambda[r].max(0.0).sqrt();
-                if w <= 0.0 || gains[r].norm() == 0.0 || shapes[o][r] == 0.0 || w < lo || w > hi {
-                    continue;
-                }
-                let delta = (1.5 * modal_damping[r] / w).max(1e-4);
-                let (a, b) = ((w * (1.0 - delta)).max(lo), (w * (1.0 + delta)).min(hi));
-                let peak = golden(|x| amp(o, x).unwrap_or(0.0), a, b, true);
-                let (Some(pa), Some(ea), Some(eb)) = (amp(o, peak), amp(o, a), amp(o, b)) else {
-                    continue;
-                };
-                let interior = pa > ea * (1.0 + 1e-12) && pa > eb * (1.0 + 1e-12);
-                if interior
-                    && !res
-                        .iter()
-                        .any(|e: &Extremum| e.output == o && (e.omega - peak).abs() <= 1e-6 * peak)
-                {
-                    res.push(Extremum {
-                        output: o,
-                        omega: peak,
-                        amplitude: Some(pa),
-                    });
-                }
+        let mut push_peak = |w: f64, amplitude: Option<f64>| {
+            if !res
+                .iter()
+                .any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-6 * w)
+            {
+                res.push(Extremum {
+                    output: o,
+                    omega: w,
+                    amplitude,
+                });
+            }
+        };
+        for (w, delta) in peak_windows(eval, o) {
+            if w < lo || w > hi {
+                continue;
+            }
+            let (a, b) = ((w * (1.0 - delta)).max(lo), (w * (1.0 + delta)).min(hi));
+            let peak = golden(|x| amp(o, x).unwrap_or(0.0), a, b, true);
+            let (Some(pa), Some(ea), Some(eb)) = (amp(o, peak), amp(o, a), amp(o, b)) else {
+                continue;
+            };
+            if pa > ea * (1.0 + 1e-12) && pa > eb * (1.0 + 1e-12) {
+                push_peak(peak, Some(pa));
             }
         }
         let a: Vec<Option<f64>> = series.iter().map(|x| x.map(|v| v.norm())).collect();
@@ -525,16 +583,7 @@ pub fn extrema(
             let (wl, wr) = (omegas[k - 1], omegas[k + 1]);
             if m > l && m >= r {
                 let w = golden(|w| amp(o, w).unwrap_or(0.0), wl, wr, true);
-                if !res
-                    .iter()
-                    .any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-6 * w)
-                {
-                    res.push(Extremum {
-                        output: o,
-                        omega: w,
-                        amplitude: amp(o, w),
-                    });
-                }
+                push_peak(w, amp(o, w));
             } else if m < l && m <= r {
                 let w = golden(|w| amp(o, w).unwrap_or(f64::INFINITY), wl, wr, false);
                 anti.push(Extremum {
@@ -549,6 +598,103 @@ pub fn extrema(
     res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     (res, anti)
+}
+
+/// The natural frequencies that output `o` resonates at when the expansion
+/// is modal and undamped; `None` otherwise.
+fn undamped_poles(eval: &Evaluator, o: usize) -> Option<Vec<f64>> {
+    let Evaluator::Expansion { basis, terms, .. } = eval else {
+        return None;
+    };
+    let mut poles = Vec::new();
+    for (k, t) in terms.iter().enumerate() {
+        match *t {
+            Term::Mode {
+                lambda,
+                damping,
+                gain,
+            } if damping == 0.0 => {
+                if lambda > 0.0 && gain != ZERO && basis[(o, k)] != 0.0 {
+                    poles.push(lambda.sqrt());
+                }
+            }
+            _ => return None,
+        }
+    }
+    Some(poles)
+}
+
+/// (ωₙ, relative half-width) of every oscillatory term output `o` sees.
+fn peak_windows(eval: &Evaluator, o: usize) -> Vec<(f64, f64)> {
+    let Evaluator::Expansion { basis, terms, .. } = eval else {
+        return Vec::new();
+    };
+    terms
+        .iter()
+        .enumerate()
+        .filter_map(|(k, t)| {
+            let seen = basis[(o, k)] != 0.0
+                || (matches!(t, Term::Pair { .. }) && basis[(o, k + 1)] != 0.0);
+            t.peak_window().filter(|_| seen)
+        })
+        .collect()
+}
+
+/// Undamped anti-resonances of output `o`: X is real, so (iω)ᵖX is real
+/// (p even) or imaginary (p odd); its zeros are sign changes away from the
+/// poles of any output, found by bisection.
+fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut Vec<Extremum>) {
+    let Evaluator::Expansion { terms, .. } = eval else {
+        return;
+    };
+    let poles: Vec<f64> = terms
+        .iter()
+        .filter_map(|t| match *t {
+            Term::Mode { lambda, gain, .. } if lambda > 0.0 && gain != ZERO => Some(lambda.sqrt()),
+            _ => None,
+        })
+        .collect();
+    let (lo, hi) = omegas
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
+            (a.min(w), b.max(w))
+        });
+    let signed = |w: f64| {
+        eval.at(w).map_or(f64::NAN, |x| {
+            let d = derivative(x[o], w, p);
+            if p % 2 == 1 { d.im } else { d.re }
+        })
+    };
+    for k in 1..omegas.len() {
+        let (a, b) = (omegas[k - 1].min(omegas[k]), omegas[k - 1].max(omegas[k]));
+        // split the interval at the poles, stepping just off each one
+        let mut knots = vec![a];
+        for &w in poles.iter().filter(|&&w| w >= a && w <= b) {
+            knots.push(w * (1.0 - 1e-12));
+            knots.push(w * (1.0 + 1e-12));
+        }
+        knots.push(b);
+        knots.retain(|&w| w >= a && w <= b);
+        knots.sort_by(f64::total_cmp);
+        for pair in knots.windows(2) {
+            if poles.iter().any(|&w| w >= pair[0] && w <= pair[1]) {
+                continue; // straddles a pole: the sign flips through infinity
+            }
+            if let Some(w) = bisect(signed, pair[0], pair[1])
+                && w > lo
+                && w < hi
+                && !anti
+                    .iter()
+                    .any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-12 * w)
+            {
+                anti.push(Extremum {
+                    output: o,
+                    omega: w,
+                    amplitude: eval.at(w).map(|x| derivative(x[o], w, p).norm()),
+                });
+            }
+        }
+    }
 }
 
 /// Golden-section search for the maximum (or minimum) of a unimodal `f` on
@@ -637,6 +783,58 @@ mod tests {
         check_against_direct(&modal, Method::ModalSuperposition);
         check_against_direct(&chain(7, 0.08, true), Method::StateEigen);
         check_against_direct(&chain(4, 0.0, false), Method::ModalSuperposition);
+    }
+
+    #[test]
+    fn state_expansion_handles_overdamped_and_non_symmetric_models() {
+        // a heavy dashpot on mass 1: real (overdamped) poles beside pairs
+        let heavy = chain(5, 30.0, true);
+        let (lambda, _) = linalg::eigen(&state_form(&heavy).unwrap().a).unwrap();
+        assert!(lambda.iter().any(|l| l.im == 0.0), "{lambda:?}");
+        check_against_direct(&heavy, Method::StateEigen);
+        // a follower-force-like non-symmetric K: the V⁻¹ expansion
+        let mut skew = chain(4, 0.1, true);
+        skew.stiffness[(0, 1)] += 0.2;
+        assert!(!skew.is_symmetric());
+        check_against_direct(&skew, Method::StateEigen);
+    }
+
+    #[test]
+    fn non_classical_peaks_are_found_on_a_coarse_grid() {
+        // a dashpot on mass 1 only: each mode's peak lies off the coarse grid
+        let model = chain(3, 0.05, true);
+        let f = complex_force(&[1.0, 0.0, 0.0], &[0.0; 3]);
+        let e = reduce(&model, &f, &[0, 2]).unwrap();
+        assert_eq!(e.method(), Method::StateEigen);
+        let coarse = [0.2, 0.9, 1.6, 2.3, 3.0];
+        let r = evaluate(&e, &coarse, 2, 0, &Deadline::none()).unwrap();
+        let (res, _) = extrema(&e, &coarse, &r, 0);
+        // the truth: maxima of |X| on a fine grid of direct solves
+        for o in [0, 2] {
+            let fine: Vec<f64> = (0..28_000).map(|i| 0.2 + i as f64 * 1e-4).collect();
+            let amp: Vec<f64> = fine
+                .iter()
+                .map(|&w| steady_state(&model, &f, w).unwrap()[o].norm())
+                .collect();
+            let peaks: Vec<f64> = (1..fine.len() - 1)
+                .filter(|&k| amp[k] > amp[k - 1] && amp[k] >= amp[k + 1])
+                .map(|k| fine[k])
+                .collect();
+            let out = if o == 0 { 0 } else { 1 };
+            let found: Vec<f64> = res
+                .iter()
+                .filter(|x| x.output == out)
+                .map(|x| x.omega)
+                .collect();
+            assert_eq!(
+                found.len(),
+                peaks.len(),
+                "dof {o}: {found:?} vs fine grid {peaks:?}"
+            );
+            for (a, b) in found.iter().zip(&peaks) {
+                assert!((a - b).abs() < 2e-4, "dof {o}: {found:?} vs {peaks:?}");
+            }
+        }
     }
 
     #[test]
