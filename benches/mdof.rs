@@ -2,8 +2,10 @@
 //! companion script `benches/scipy_baseline.py` run in the same session):
 //! - dense modal n = 100, 500, 1000: faer (the service) vs nalgebra;
 //! - the 10 lowest modes of a 10⁵-DOF chain (sparse shift-invert Lanczos);
-//! - sweep n = 200 × 1000 frequencies: modal superposition (classical) and
-//!   Hessenberg (non-classical) vs a fresh complex LU per frequency;
+//! - sweep n = 200 × 1000 frequencies: modal superposition (classical);
+//!   non-classical with one dashpot (low-rank Woodbury) and with a dashpot
+//!   beside every spring (complex modes of the state matrix), both vs a
+//!   fresh complex LU per frequency;
 //! - damped free response n = 50 × 10⁴ samples: blocked e^{Ah} stepping vs
 //!   one matrix-vector product per step.
 
@@ -129,6 +131,19 @@ fn sweeps(c: &mut Criterion) {
     let mut classical = chain(n, 0.0);
     classical.add_rayleigh(0.01, 0.01);
     let general = chain(n, 0.5);
+    // dashpots beside every spring, not proportional to them
+    let dashpots = {
+        let mut m = chain(n, 0.5);
+        let c = m.damping.as_mut().unwrap();
+        for i in 0..n - 1 {
+            let d = 0.01 * (1.0 + (i % 5) as f64);
+            c[(i, i)] += d;
+            c[(i + 1, i + 1)] += d;
+            c[(i, i + 1)] -= d;
+            c[(i + 1, i)] -= d;
+        }
+        m
+    };
     let mut g = c.benchmark_group("sweep_n200_x1000");
     g.sample_size(10);
     g.bench_function("classical_modal_superposition", |b| {
@@ -137,12 +152,25 @@ fn sweeps(c: &mut Criterion) {
             sweep::evaluate(&e, black_box(&omegas), n, 0, &Deadline::none()).unwrap()
         })
     });
-    g.bench_function("nonclassical_hessenberg", |b| {
-        b.iter(|| {
-            let e = sweep::reduce(&general, &f, &outputs).unwrap();
-            sweep::evaluate(&e, black_box(&omegas), n, 0, &Deadline::none()).unwrap()
-        })
-    });
+    for (name, model) in [
+        ("nonclassical_one_dashpot_low_rank", &general),
+        ("nonclassical_every_dashpot_state_eigen", &dashpots),
+    ] {
+        assert_eq!(
+            sweep::reduce(model, &f, &outputs).unwrap().method(),
+            if name.ends_with("low_rank") {
+                sweep::Method::LowRankDamping
+            } else {
+                sweep::Method::StateEigen
+            }
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let e = sweep::reduce(model, &f, &outputs).unwrap();
+                sweep::evaluate(&e, black_box(&omegas), n, 0, &Deadline::none()).unwrap()
+            })
+        });
+    }
     g.bench_function("baseline_pointwise_lu", |b| {
         b.iter(|| {
             omegas

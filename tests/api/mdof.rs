@@ -374,10 +374,14 @@ async fn sweeps_agree_with_pointwise_forced_responses() {
         m["rayleigh"] = json!({"alpha": 0.01, "beta": 0.02});
         m
     };
-    let mut general = chain(&[1.0, 2.0, 1.5], &[1.0, 2.0, 1.0, 3.0], 0.0);
-    general["springs"][0]["damping"] = json!(0.3); // one dashpot: non-classical
+    let mut one_dashpot = chain(&[1.0, 2.0, 1.5], &[1.0, 2.0, 1.0, 3.0], 0.0);
+    one_dashpot["springs"][0]["damping"] = json!(0.3); // non-classical, rank 1
+    let mut general = one_dashpot.clone();
+    general["springs"][2]["damping"] = json!(0.2);
+    general["springs"][3]["damping"] = json!(0.1);
     for (model, method) in [
         (classical, "modal superposition"),
+        (one_dashpot, "modal coordinates with low-rank damping"),
         (general, "state-space eigendecomposition"),
     ] {
         let force = json!({"amplitude": [1.0, 0.0, 0.5], "phase_rad": [0.0, 0.0, 1.0]});

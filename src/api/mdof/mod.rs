@@ -581,7 +581,10 @@ pub struct Extremum {
 #[derive(Debug, Serialize, ToSchema)]
 pub struct MdofSweepResponse {
     pub quantity: QuantityInput,
-    /// `modal superposition` or `state-space Hessenberg reduction`.
+    /// How the sweep was evaluated: `modal superposition` (classical
+    /// damping), `modal coordinates with low-rank damping` (a few dashpots),
+    /// `state-space eigendecomposition` or `state-space Hessenberg reduction`
+    /// (other non-classical damping).
     pub method: String,
     /// The grid's angular frequencies [rad/s].
     pub frequency_rad_s: Vec<f64>,

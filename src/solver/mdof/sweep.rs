@@ -17,6 +17,10 @@ pub enum Method {
     /// Classical damping: X = Σᵣ φᵣ (φᵣᵀF) / (ωᵣ² − ω² + iω dᵣ), O(n) per
     /// output and frequency.
     ModalSuperposition,
+    /// Non-classical damping of low rank r (a few dashpots): modal
+    /// coordinates coupled only through C̃ = ΦᵀCΦ = ŨSŨᵀ, solved per
+    /// frequency by the Woodbury identity in O(n r²).
+    LowRankDamping,
     /// Non-classical damping with well-conditioned eigenvalues: the complex
     /// modes of the state matrix once, then X = Σₖ Rₖ F / (iω − λₖ), O(n)
     /// per output and frequency (one matrix product for the whole grid).
@@ -32,6 +36,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::ModalSuperposition => "modal superposition",
+            Method::LowRankDamping => "modal coordinates with low-rank damping",
             Method::StateEigen => "state-space eigendecomposition",
             Method::Hessenberg => "state-space Hessenberg reduction",
         }
@@ -40,13 +45,12 @@ impl Method {
 
 /// A reduced system that gives the displacement response at chosen DOFs.
 pub enum Evaluator {
-    /// X_o(ω) = Σₖ B_ok zₖ(ω): a real basis (outputs × terms) and one
-    /// complex coefficient per column, so a grid costs two real matrix
-    /// products.
+    /// X_o(ω) = Σₖ B_ok zₖ(ω): a real basis (outputs × columns) and
+    /// complex coefficients, so a grid costs two real matrix products.
     Expansion {
         method: Method,
         basis: DMatrix<f64>,
-        terms: Vec<Term>,
+        coefficients: Coefficients,
     },
     Hessenberg {
         h: DMatrix<f64>,
@@ -55,6 +59,123 @@ pub enum Evaluator {
         /// Qᵀ b with b = [0; M⁻¹F].
         c: DVector<C64>,
     },
+}
+
+/// How the coefficients z(ω) of an expansion are found.
+pub enum Coefficients {
+    /// Each column on its own.
+    Terms(Vec<Term>),
+    /// Modal coordinates coupled by low-rank damping.
+    LowRank(LowRank),
+}
+
+impl Coefficients {
+    /// z(ω); `None` where the system is singular.
+    pub fn at(&self, w: f64) -> Option<Vec<C64>> {
+        match self {
+            Coefficients::Terms(terms) => terms.iter().map(|t| t.at(w)).collect(),
+            Coefficients::LowRank(l) => l.at(w),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Coefficients::Terms(terms) => terms.len(),
+            Coefficients::LowRank(l) => l.lambda.len(),
+        }
+    }
+}
+
+/// (Λ − ω²I + iω ŨSŨᵀ) q = g in M-orthonormal modal coordinates, with
+/// C = U diag(s) Uᵀ of rank r and Ũ = ΦᵀU.
+pub struct LowRank {
+    lambda: Vec<f64>,
+    gain: Vec<C64>,
+    u: DMatrix<f64>,
+    s: Vec<f64>,
+    /// diag(ΦᵀCΦ), for the peak windows.
+    modal_damping: Vec<f64>,
+}
+
+/// |λⱼ − ω²| ≤ NEAR (|λⱼ| + ω²) counts as at resonance: that mode joins the
+/// low-rank part instead of being divided by.
+const NEAR: f64 = 1e-3;
+
+impl LowRank {
+    /// Woodbury with D = Λ − ω² kept away from zero: modes J at resonance get
+    /// D_jj = ρⱼ and the difference moves into the update, so
+    /// A = D' + V T Vᵀ with V = [Ũ, e_J], T = diag(iωs, dⱼ − ρⱼ), and
+    /// q = D'⁻¹g − D'⁻¹V T (I + VᵀD'⁻¹V T)⁻¹ VᵀD'⁻¹g: O(n(r + |J|)²).
+    fn at(&self, w: f64) -> Option<Vec<C64>> {
+        let (n, r) = (self.lambda.len(), self.s.len());
+        let w2 = w * w;
+        let mut near = Vec::new();
+        let inv_d: Vec<f64> = (0..n)
+            .map(|j| {
+                let d = self.lambda[j] - w2;
+                let tau = NEAR * (self.lambda[j].abs() + w2);
+                if d.abs() <= tau {
+                    near.push(j);
+                    1.0 / if tau > 0.0 { tau } else { 1.0 }
+                } else {
+                    1.0 / d
+                }
+            })
+            .collect();
+        let m = r + near.len();
+        let mut t = Vec::with_capacity(m);
+        t.extend(self.s.iter().map(|&s| C64::new(0.0, w * s)));
+        t.extend(
+            near.iter()
+                .map(|&j| C64::new(self.lambda[j] - w2 - 1.0 / inv_d[j], 0.0)),
+        );
+        // column a of V at row i
+        let v = |i: usize, a: usize| {
+            if a < r {
+                self.u[(i, a)]
+            } else if near[a - r] == i {
+                1.0
+            } else {
+                0.0
+            }
+        };
+        let mut g = DMatrix::<C64>::identity(m, m);
+        let mut rhs = DVector::<C64>::zeros(m);
+        for a in 0..m {
+            // only rows where V has entries: all for a < r, one for a ≥ r
+            let rows: Box<dyn Iterator<Item = usize>> = if a < r {
+                Box::new(0..n)
+            } else {
+                Box::new(std::iter::once(near[a - r]))
+            };
+            for i in rows {
+                let via = v(i, a) * inv_d[i];
+                rhs[a] += self.gain[i] * via;
+                for b in 0..m {
+                    let vib = v(i, b);
+                    if vib != 0.0 {
+                        g[(a, b)] += t[b] * (via * vib);
+                    }
+                }
+            }
+        }
+        let z = g.lu().solve(&rhs)?;
+        let tz: Vec<C64> = (0..m).map(|a| t[a] * z[a]).collect();
+        let mut q: Vec<C64> = (0..n).map(|i| self.gain[i] * inv_d[i]).collect();
+        for (i, qi) in q.iter_mut().enumerate() {
+            let mut acc = C64::new(0.0, 0.0);
+            for (a, tza) in tz.iter().enumerate().take(r) {
+                acc += tza * self.u[(i, a)];
+            }
+            *qi -= acc * inv_d[i];
+        }
+        for (c, &j) in near.iter().enumerate() {
+            q[j] -= tz[r + c] * inv_d[j];
+        }
+        q.iter()
+            .all(|x| x.re.is_finite() && x.im.is_finite())
+            .then_some(q)
+    }
 }
 
 /// The coefficient zₖ(ω) of one basis column.
@@ -257,7 +378,7 @@ fn symmetric_state_expansion(
     Ok(Some(Evaluator::Expansion {
         method: Method::StateEigen,
         basis,
-        terms,
+        coefficients: Coefficients::Terms(terms),
     }))
 }
 
@@ -304,13 +425,14 @@ fn general_state_expansion(
     Ok(Some(Evaluator::Expansion {
         method: Method::StateEigen,
         basis,
-        terms,
+        coefficients: Coefficients::Terms(terms),
     }))
 }
 
-/// Modal superposition when M, K are symmetric, M positive definite and
-/// ΦᵀCΦ diagonal (no damping, Rayleigh, modal, or proportional dashpots):
-/// Φ M-orthonormal, dᵣ = φᵣᵀCφᵣ.
+/// Modal coordinates when M, K are symmetric and M positive definite
+/// (Φ M-orthonormal, gains g = ΦᵀF): superposition when ΦᵀCΦ is diagonal
+/// (no damping, Rayleigh, modal, or proportional dashpots), the low-rank
+/// coupling when C touches few DOFs; `None` otherwise.
 fn modal_expansion(
     model: &Model,
     force: &DVector<C64>,
@@ -323,44 +445,119 @@ fn modal_expansion(
         return Ok(None);
     };
     let n = model.dofs();
-    let damping = match &model.damping {
-        None => vec![0.0; n],
-        Some(c) => {
-            let c_phi = linalg::matmul(c, &phi);
-            if model.damping_kind == DampingKind::General {
-                let cm = linalg::matmul(&phi.transpose(), &c_phi);
-                let scale = cm.amax().max(f64::MIN_POSITIVE);
-                let off = (0..n)
-                    .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-                    .map(|(i, j)| cm[(i, j)].abs())
-                    .fold(0.0, f64::max);
-                if off > CLASSICAL_TOLERANCE * scale {
-                    return Ok(None);
-                }
-            }
-            (0..n)
-                .map(|r| phi.column(r).dot(&c_phi.column(r)))
-                .collect()
-        }
-    };
-    let terms = (0..n)
-        .map(|r| Term::Mode {
-            lambda: lambda[r],
-            damping: damping[r],
-            gain: phi
-                .column(r)
+    let gain: Vec<C64> = (0..n)
+        .map(|r| {
+            phi.column(r)
                 .iter()
                 .zip(force.iter())
                 .map(|(p, f)| f * *p)
-                .sum(),
+                .sum()
         })
         .collect();
     let basis = DMatrix::from_fn(outputs.len(), n, |o, r| phi[(outputs[o], r)]);
+    let (method, coefficients) = match &model.damping {
+        None => (
+            Method::ModalSuperposition,
+            modes(&lambda, vec![0.0; n], &gain),
+        ),
+        Some(c) => match low_rank(c, &phi) {
+            Some((u, s)) => {
+                let cm = |i: usize, j: usize| {
+                    (0..s.len())
+                        .map(|a| s[a] * u[(i, a)] * u[(j, a)])
+                        .sum::<f64>()
+                };
+                let diag: Vec<f64> = (0..n).map(|i| cm(i, i)).collect();
+                if off_diagonal_is_negligible(n, &diag, cm) {
+                    (Method::ModalSuperposition, modes(&lambda, diag, &gain))
+                } else {
+                    let l = LowRank {
+                        lambda,
+                        gain,
+                        u,
+                        s,
+                        modal_damping: diag,
+                    };
+                    (Method::LowRankDamping, Coefficients::LowRank(l))
+                }
+            }
+            None => {
+                let c_phi = linalg::matmul(c, &phi);
+                let diag: Vec<f64> = (0..n)
+                    .map(|r| phi.column(r).dot(&c_phi.column(r)))
+                    .collect();
+                if model.damping_kind == DampingKind::General {
+                    let full = linalg::matmul(&phi.transpose(), &c_phi);
+                    if !off_diagonal_is_negligible(n, &diag, |i, j| full[(i, j)]) {
+                        return Ok(None);
+                    }
+                }
+                (Method::ModalSuperposition, modes(&lambda, diag, &gain))
+            }
+        },
+    };
     Ok(Some(Evaluator::Expansion {
-        method: Method::ModalSuperposition,
+        method,
         basis,
-        terms,
+        coefficients,
     }))
+}
+
+/// One [`Term::Mode`] per mode.
+fn modes(lambda: &[f64], damping: Vec<f64>, gain: &[C64]) -> Coefficients {
+    Coefficients::Terms(
+        (0..lambda.len())
+            .map(|r| Term::Mode {
+                lambda: lambda[r],
+                damping: damping[r],
+                gain: gain[r],
+            })
+            .collect(),
+    )
+}
+
+/// Whether the largest off-diagonal |c̃ᵢⱼ| is below CLASSICAL_TOLERANCE
+/// times the largest entry.
+fn off_diagonal_is_negligible(n: usize, diag: &[f64], c: impl Fn(usize, usize) -> f64) -> bool {
+    let mut off = 0.0f64;
+    let mut scale = diag.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+    for j in 0..n {
+        for i in 0..j {
+            let v = c(i, j).abs();
+            off = off.max(v);
+            scale = scale.max(v);
+        }
+    }
+    off <= CLASSICAL_TOLERANCE * scale.max(f64::MIN_POSITIVE)
+}
+
+/// C = U diag(s) Uᵀ from the DOFs C touches, when they are few (at most
+/// n/8, or one): the eigen-decomposition of that block, eigenvalues below
+/// 10⁻¹³ of the largest dropped; returns Ũ = ΦᵀU (n × r) and s.
+fn low_rank(c: &DMatrix<f64>, phi: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    let n = c.nrows();
+    let touched: Vec<usize> = (0..n)
+        .filter(|&i| c.row(i).iter().any(|&v| v != 0.0))
+        .collect();
+    if touched.is_empty() || touched.len() > (n / 8).max(1) {
+        return None;
+    }
+    let block = DMatrix::from_fn(touched.len(), touched.len(), |a, b| {
+        c[(touched[a], touched[b])]
+    });
+    let (sigma, w) = linalg::sym_eigen(&block).ok()?;
+    let big = sigma.iter().fold(0.0f64, |a, s| a.max(s.abs()));
+    let kept: Vec<usize> = (0..sigma.len())
+        .filter(|&k| sigma[k].abs() > 1e-13 * big)
+        .collect();
+    let u = DMatrix::from_fn(n, kept.len(), |r, a| {
+        touched
+            .iter()
+            .enumerate()
+            .map(|(p, &i)| phi[(i, r)] * w[(p, kept[a])])
+            .sum()
+    });
+    Some((u, kept.iter().map(|&k| sigma[k]).collect()))
 }
 
 impl Evaluator {
@@ -376,11 +573,12 @@ impl Evaluator {
     /// system is singular (undamped, driven exactly at an excited mode).
     pub fn at(&self, omega: f64) -> Option<Vec<C64>> {
         match self {
-            Evaluator::Expansion { basis, terms, .. } => {
-                let z = terms
-                    .iter()
-                    .map(|t| t.at(omega))
-                    .collect::<Option<Vec<C64>>>()?;
+            Evaluator::Expansion {
+                basis,
+                coefficients,
+                ..
+            } => {
+                let z = coefficients.at(omega)?;
                 Some(
                     (0..basis.nrows())
                         .map(|o| z.iter().enumerate().map(|(k, zk)| zk * basis[(o, k)]).sum())
@@ -467,7 +665,12 @@ pub fn evaluate(
     deadline: &Deadline,
 ) -> SolverResult<Vec<Vec<Option<C64>>>> {
     let mut out = vec![Vec::with_capacity(omegas.len()); outputs];
-    let Evaluator::Expansion { basis, terms, .. } = eval else {
+    let Evaluator::Expansion {
+        basis,
+        coefficients,
+        ..
+    } = eval
+    else {
         for (k, &w) in omegas.iter().enumerate() {
             if k % 16 == 0 {
                 deadline.check()?;
@@ -485,15 +688,15 @@ pub fn evaluate(
     const BLOCK: usize = 256;
     for chunk in omegas.chunks(BLOCK) {
         deadline.check()?;
-        let mut z_re = DMatrix::<f64>::zeros(terms.len(), chunk.len());
-        let mut z_im = DMatrix::<f64>::zeros(terms.len(), chunk.len());
+        let mut z_re = DMatrix::<f64>::zeros(coefficients.len(), chunk.len());
+        let mut z_im = DMatrix::<f64>::zeros(coefficients.len(), chunk.len());
         let mut singular = vec![false; chunk.len()];
         for (j, &w) in chunk.iter().enumerate() {
-            for (k, t) in terms.iter().enumerate() {
-                match t.at(w) {
-                    Some(c) => (z_re[(k, j)], z_im[(k, j)]) = (c.re, c.im),
-                    None => singular[j] = true,
-                }
+            match coefficients.at(w) {
+                Some(z) => z.iter().enumerate().for_each(|(k, c)| {
+                    (z_re[(k, j)], z_im[(k, j)]) = (c.re, c.im);
+                }),
+                None => singular[j] = true,
             }
         }
         let (x_re, x_im) = (linalg::matmul(basis, &z_re), linalg::matmul(basis, &z_im));
@@ -603,7 +806,12 @@ pub fn extrema(
 /// The natural frequencies that output `o` resonates at when the expansion
 /// is modal and undamped; `None` otherwise.
 fn undamped_poles(eval: &Evaluator, o: usize) -> Option<Vec<f64>> {
-    let Evaluator::Expansion { basis, terms, .. } = eval else {
+    let Evaluator::Expansion {
+        basis,
+        coefficients: Coefficients::Terms(terms),
+        ..
+    } = eval
+    else {
         return None;
     };
     let mut poles = Vec::new();
@@ -626,8 +834,30 @@ fn undamped_poles(eval: &Evaluator, o: usize) -> Option<Vec<f64>> {
 
 /// (ωₙ, relative half-width) of every oscillatory term output `o` sees.
 fn peak_windows(eval: &Evaluator, o: usize) -> Vec<(f64, f64)> {
-    let Evaluator::Expansion { basis, terms, .. } = eval else {
+    let Evaluator::Expansion {
+        basis,
+        coefficients,
+        ..
+    } = eval
+    else {
         return Vec::new();
+    };
+    let terms = match coefficients {
+        Coefficients::Terms(terms) => terms,
+        Coefficients::LowRank(l) => {
+            // the undamped modes, with their modal damping as the width
+            return (0..l.lambda.len())
+                .filter(|&r| basis[(o, r)] != 0.0)
+                .filter_map(|r| {
+                    Term::Mode {
+                        lambda: l.lambda[r],
+                        damping: l.modal_damping[r],
+                        gain: l.gain[r],
+                    }
+                    .peak_window()
+                })
+                .collect();
+        }
     };
     terms
         .iter()
@@ -644,7 +874,11 @@ fn peak_windows(eval: &Evaluator, o: usize) -> Vec<(f64, f64)> {
 /// (p even) or imaginary (p odd); its zeros are sign changes away from the
 /// poles of any output, found by bisection.
 fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut Vec<Extremum>) {
-    let Evaluator::Expansion { terms, .. } = eval else {
+    let Evaluator::Expansion {
+        coefficients: Coefficients::Terms(terms),
+        ..
+    } = eval
+    else {
         return;
     };
     let poles: Vec<f64> = terms
@@ -781,19 +1015,62 @@ mod tests {
         let mut modal = chain(5, 0.0, false);
         modal.add_modal_damping(&[0.02]).unwrap();
         check_against_direct(&modal, Method::ModalSuperposition);
-        check_against_direct(&chain(7, 0.08, true), Method::StateEigen);
+        check_against_direct(&chain(7, 0.08, true), Method::LowRankDamping);
+        check_against_direct(&chain(6, 0.08, false), Method::StateEigen);
         check_against_direct(&chain(4, 0.0, false), Method::ModalSuperposition);
+    }
+
+    #[test]
+    fn low_rank_damping_is_exact_at_and_near_the_undamped_frequencies() {
+        // one dashpot at mass 1 and one between masses 3 and 4 (rank 2);
+        // Λ − ω² vanishes at each ωᵣ, where the Woodbury split must hold
+        let mut model = chain(24, 0.0, false);
+        for (i, j, c) in [
+            (0, 0, 0.3),
+            (3, 3, 0.1),
+            (4, 4, 0.1),
+            (3, 4, -0.1),
+            (4, 3, -0.1),
+        ] {
+            model.damping.get_or_insert_with(|| DMatrix::zeros(24, 24))[(i, j)] += c;
+        }
+        model.damping_kind = DampingKind::General;
+        let n = model.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.4; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        let e = reduce(&model, &f, &outputs).unwrap();
+        assert_eq!(e.method(), Method::LowRankDamping);
+        let (lambda, _) = linalg::sym_gen_eigen(&model.stiffness, &model.mass)
+            .unwrap()
+            .unwrap();
+        let mut omegas = vec![0.0, 1e-3];
+        for l in lambda {
+            let w = l.sqrt();
+            omegas.extend([w, w * (1.0 + 1e-9), w * (1.0 - 5e-4), w * (1.0 + 2e-3)]);
+        }
+        for w in omegas {
+            let direct = steady_state(&model, &f, w).unwrap();
+            let got = e.at(w).unwrap();
+            for o in 0..n {
+                assert!(
+                    (got[o] - direct[o]).norm() <= 1e-9 * direct.norm(),
+                    "ω={w} dof {o}: {} vs {}",
+                    got[o],
+                    direct[o]
+                );
+            }
+        }
     }
 
     #[test]
     fn state_expansion_handles_overdamped_and_non_symmetric_models() {
         // a heavy dashpot on mass 1: real (overdamped) poles beside pairs
-        let heavy = chain(5, 30.0, true);
+        let heavy = chain(5, 30.0, false);
         let (lambda, _) = linalg::eigen(&state_form(&heavy).unwrap().a).unwrap();
         assert!(lambda.iter().any(|l| l.im == 0.0), "{lambda:?}");
         check_against_direct(&heavy, Method::StateEigen);
         // a follower-force-like non-symmetric K: the V⁻¹ expansion
-        let mut skew = chain(4, 0.1, true);
+        let mut skew = chain(4, 0.1, false);
         skew.stiffness[(0, 1)] += 0.2;
         assert!(!skew.is_symmetric());
         check_against_direct(&skew, Method::StateEigen);
@@ -801,11 +1078,20 @@ mod tests {
 
     #[test]
     fn non_classical_peaks_are_found_on_a_coarse_grid() {
-        // a dashpot on mass 1 only: each mode's peak lies off the coarse grid
-        let model = chain(3, 0.05, true);
+        // a dashpot on mass 1 only, then on every spring: each mode's peak
+        // lies off the coarse grid
+        for (model, method) in [
+            (chain(3, 0.05, true), Method::LowRankDamping),
+            (chain(3, 0.02, false), Method::StateEigen),
+        ] {
+            coarse_grid_peaks(&model, method);
+        }
+    }
+
+    fn coarse_grid_peaks(model: &Model, method: Method) {
         let f = complex_force(&[1.0, 0.0, 0.0], &[0.0; 3]);
-        let e = reduce(&model, &f, &[0, 2]).unwrap();
-        assert_eq!(e.method(), Method::StateEigen);
+        let e = reduce(model, &f, &[0, 2]).unwrap();
+        assert_eq!(e.method(), method);
         let coarse = [0.2, 0.9, 1.6, 2.3, 3.0];
         let r = evaluate(&e, &coarse, 2, 0, &Deadline::none()).unwrap();
         let (res, _) = extrema(&e, &coarse, &r, 0);
@@ -814,7 +1100,7 @@ mod tests {
             let fine: Vec<f64> = (0..28_000).map(|i| 0.2 + i as f64 * 1e-4).collect();
             let amp: Vec<f64> = fine
                 .iter()
-                .map(|&w| steady_state(&model, &f, w).unwrap()[o].norm())
+                .map(|&w| steady_state(model, &f, w).unwrap()[o].norm())
                 .collect();
             let peaks: Vec<f64> = (1..fine.len() - 1)
                 .filter(|&k| amp[k] > amp[k - 1] && amp[k] >= amp[k + 1])
