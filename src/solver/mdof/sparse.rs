@@ -252,4 +252,44 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn repeated_eigenvalues_of_two_identical_chains_are_all_found() {
+        // two disconnected fixed-fixed chains: every eigenvalue is double
+        let n = 300;
+        let (mut m, mut s) = chain(n, true);
+        let (m2, s2) = chain(n, true);
+        m.extend(m2);
+        s.extend(s2.into_iter().map(|x| Spring {
+            i: x.i + n,
+            j: x.j.map(|j| j + n),
+            ..x
+        }));
+        let model = Lumped {
+            masses: &m,
+            springs: &s,
+        };
+        let modes = lowest_modes(&model, 5, &Deadline::none()).unwrap();
+        let exact = |j: usize| {
+            4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
+                .sin()
+                .powi(2)
+        };
+        let want = [exact(1), exact(1), exact(2), exact(2), exact(3)];
+        for (mode, w) in modes.iter().zip(want) {
+            assert!(
+                (mode.eigenvalue / w - 1.0).abs() < 1e-9,
+                "{:?} vs {want:?}",
+                modes.iter().map(|m| m.eigenvalue).collect::<Vec<_>>()
+            );
+        }
+        for a in 0..5 {
+            for b in 0..a {
+                let dot: f64 = (0..2 * n)
+                    .map(|i| m[i] * modes[a].shape[i] * modes[b].shape[i])
+                    .sum();
+                assert!(dot.abs() < 1e-9, "modes {a}, {b}: φᵀMφ = {dot}");
+            }
+        }
+    }
 }
