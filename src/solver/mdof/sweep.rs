@@ -819,9 +819,9 @@ fn undamped_poles(eval: &Evaluator, o: usize) -> Option<Vec<f64>> {
         match *t {
             Term::Mode {
                 lambda,
-                damping,
+                damping: 0.0,
                 gain,
-            } if damping == 0.0 => {
+            } => {
                 if lambda > 0.0 && gain != ZERO && basis[(o, k)] != 0.0 {
                     poles.push(lambda.sqrt());
                 }
