@@ -596,3 +596,42 @@ async fn large_lumped_chain_takes_the_sparse_path() {
         close("shape", ratio, want, 1e-6);
     }
 }
+
+#[tokio::test]
+async fn sparse_path_returns_and_warns_of_repeated_eigenvalues() {
+    let app = spawn_app().await;
+    // two identical, unconnected chains of 300 masses: every λ is double
+    let n = 300;
+    let mut springs = Vec::new();
+    for base in [0, n] {
+        springs.push(json!({"dofs": [base], "stiffness": 1.0}));
+        for i in 0..n - 1 {
+            springs.push(json!({"dofs": [base + i, base + i + 1], "stiffness": 1.0}));
+        }
+        springs.push(json!({"dofs": [base + n - 1], "stiffness": 1.0}));
+    }
+    let model = json!({"masses": vec![1.0; 2 * n], "springs": springs});
+    let r = app
+        .post("/v1/modal", &json!({"model": model, "modes": 4}))
+        .await
+        .expect(200);
+    assert_eq!(r["method"], "sparse shift-invert Lanczos", "{r}");
+    let lam = |j: usize| {
+        4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
+            .sin()
+            .powi(2)
+    };
+    for (m, want) in r["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip([lam(1), lam(1), lam(2), lam(2)])
+    {
+        close("λ", m["eigenvalue"].as_f64().unwrap(), want, 1e-8);
+    }
+    let warnings = r["warnings"].to_string();
+    assert!(
+        warnings.contains("modes 1–2 share") && warnings.contains("modes 3–4 share"),
+        "{warnings}"
+    );
+}

@@ -165,7 +165,8 @@ pub struct ModalResponse {
 /// Lumped models above this size with `modes` take the sparse path.
 const SPARSE_ABOVE: usize = 500;
 
-/// The k lowest modes of a large lumped model by shift-invert Lanczos.
+/// The k lowest modes of a large lumped model by shift-invert thick-restart
+/// Lanczos.
 fn sparse_modal(
     req: &ModalRequest,
     limits: &Limits,
@@ -192,7 +193,7 @@ fn sparse_modal(
     };
     let found = sparse::lowest_modes(&lumped, k, deadline).map_err(solver_err)?;
     let mut warnings = vec![format!(
-        "the {k} lowest modes of {} DOFs by shift-invert Lanczos on a sparse Cholesky factorization",
+        "the {k} lowest modes of {} DOFs by shift-invert thick-restart Lanczos on a sparse Cholesky factorization",
         masses.len()
     )];
     if req.model.has_damping() {
@@ -200,6 +201,8 @@ fn sparse_modal(
     }
     let norm = req.normalization.unwrap_or_default();
     let scale = found.iter().map(|m| m.eigenvalue.abs()).fold(0.0, f64::max);
+    let values: Vec<(f64, f64)> = found.iter().map(|m| (m.eigenvalue, 0.0)).collect();
+    warnings.extend(modal::repeated_eigenvalue_warnings(&values, scale, true));
     let modes = found
         .into_iter()
         .enumerate()

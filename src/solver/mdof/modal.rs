@@ -157,12 +157,24 @@ fn repeated_warnings(
     symmetric: bool,
     warnings: &mut Vec<String>,
 ) {
+    let values: Vec<(f64, f64)> = raw.iter().map(|r| (r.0, r.1)).collect();
+    warnings.extend(repeated_eigenvalue_warnings(&values, scale, symmetric));
+}
+
+/// A warning for every run of eigenvalues (re, im), sorted, that agree to
+/// REPEAT_TOLERANCE of `scale`.
+pub fn repeated_eigenvalue_warnings(
+    values: &[(f64, f64)],
+    scale: f64,
+    symmetric: bool,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
     let mut i = 0;
-    while i < raw.len() {
+    while i < values.len() {
         let mut j = i + 1;
-        while j < raw.len()
-            && (raw[j].0 - raw[i].0).abs() <= REPEAT_TOLERANCE * scale.max(f64::MIN_POSITIVE)
-            && raw[j].1 == raw[i].1
+        while j < values.len()
+            && (values[j].0 - values[i].0).abs() <= REPEAT_TOLERANCE * scale.max(f64::MIN_POSITIVE)
+            && values[j].1 == values[i].1
         {
             j += 1;
         }
@@ -176,11 +188,12 @@ fn repeated_warnings(
                 "modes {}–{} share the eigenvalue {:.6e} (repeated): {basis}",
                 i + 1,
                 j,
-                raw[i].0
+                values[i].0
             ));
         }
         i = j;
     }
+    warnings
 }
 
 fn make_mode(
