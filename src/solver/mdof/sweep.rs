@@ -276,6 +276,9 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
     }
     let n = model.dofs();
     let sf = state_form(model)?;
+    // b = [0; M⁻¹F]
+    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
+    let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
     let symmetric = model.is_symmetric()
         && model
             .damping
@@ -284,15 +287,11 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
     let found = if symmetric {
         symmetric_state_expansion(model, &sf.a, force, outputs)?
     } else {
-        let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
-        let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
         general_state_expansion(&sf.a, &b, outputs)?
     };
     if let Some(e) = found {
         return Ok(e);
     }
-    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
-    let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
     let hess = sf.a.hessenberg();
     let (q, h) = hess.unpack();
     let c = q.transpose().map(|v| C64::new(v, 0.0)) * b;
