@@ -143,10 +143,10 @@ impl LowRank {
         let mut rhs = DVector::<C64>::zeros(m);
         for a in 0..m {
             // only rows where V has entries: all for a < r, one for a ≥ r
-            let rows: Box<dyn Iterator<Item = usize>> = if a < r {
-                Box::new(0..n)
+            let rows = if a < r {
+                0..n
             } else {
-                Box::new(std::iter::once(near[a - r]))
+                near[a - r]..near[a - r] + 1
             };
             for i in rows {
                 let via = v(i, a) * inv_d[i];
