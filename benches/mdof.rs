@@ -4,8 +4,9 @@
 //! - the 10 lowest modes of a 10⁵-DOF chain (sparse shift-invert Lanczos);
 //! - sweep n = 200 × 1000 frequencies: modal superposition (classical);
 //!   non-classical with one dashpot (low-rank Woodbury) and with a dashpot
-//!   beside every spring (complex modes of the state matrix), both vs a
-//!   fresh complex LU per frequency;
+//!   beside every spring (complex modes of the state matrix, and the
+//!   Hessenberg reduction with shifted solves), all vs a fresh complex LU
+//!   per frequency;
 //! - damped free response n = 50 × 10⁴ samples: blocked e^{Ah} stepping vs
 //!   one matrix-vector product per step.
 
@@ -171,6 +172,12 @@ fn sweeps(c: &mut Criterion) {
             })
         });
     }
+    g.bench_function("nonclassical_every_dashpot_hessenberg", |b| {
+        b.iter(|| {
+            let e = sweep::reduce_by_hessenberg(&dashpots, &f, &outputs).unwrap();
+            sweep::evaluate(&e, black_box(&omegas), n, 0, &Deadline::none()).unwrap()
+        })
+    });
     g.bench_function("baseline_pointwise_lu", |b| {
         b.iter(|| {
             omegas

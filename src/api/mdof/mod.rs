@@ -647,7 +647,7 @@ fn sweep_of(
     let p = sweep_quantity_power(quantity.into());
     let eval = sweep::reduce(&model, &f, &outputs).map_err(solver_err)?;
     let resp = sweep::evaluate(&eval, &omegas, outputs.len(), p, deadline).map_err(solver_err)?;
-    let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p);
+    let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p, deadline).map_err(solver_err)?;
     let ext = |v: Vec<sweep::Extremum>| {
         v.into_iter()
             .map(|e| Extremum {

@@ -9,6 +9,7 @@
 //! side by side; 2 threads above it (the symmetric generalized problem at
 //! n = 1000 ran 1.27× faster, benches/mdof.rs).
 
+pub mod hessenberg;
 pub mod lanczos;
 
 use std::sync::Once;

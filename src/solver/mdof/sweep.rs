@@ -7,6 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use super::Model;
 use super::model::DampingKind;
 use super::state::state_form;
+use crate::solver::linalg::hessenberg::solve_shifted;
 use crate::solver::linalg::{self, C64};
 use crate::solver::poly::bisect;
 use crate::solver::{Deadline, SolverResult};
@@ -57,7 +58,7 @@ pub enum Evaluator {
         /// Rows of Q for the outputs.
         q_out: DMatrix<f64>,
         /// Qᵀ b with b = [0; M⁻¹F].
-        c: DVector<C64>,
+        c: Vec<C64>,
     },
 }
 
@@ -75,13 +76,6 @@ impl Coefficients {
         match self {
             Coefficients::Terms(terms) => terms.iter().map(|t| t.at(w)).collect(),
             Coefficients::LowRank(l) => l.at(w),
-        }
-    }
-
-    fn len(&self) -> usize {
-        match self {
-            Coefficients::Terms(terms) => terms.len(),
-            Coefficients::LowRank(l) => l.lambda.len(),
         }
     }
 }
@@ -292,11 +286,41 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
     if let Some(e) = found {
         return Ok(e);
     }
-    let hess = sf.a.hessenberg();
-    let (q, h) = hess.unpack();
-    let c = q.transpose().map(|v| C64::new(v, 0.0)) * b;
-    let q_out = DMatrix::from_fn(outputs.len(), 2 * n, |o, j| q[(outputs[o], j)]);
-    Ok(Evaluator::Hessenberg { h, q_out, c })
+    Ok(hessenberg(&sf.a, &b, outputs))
+}
+
+/// The Hessenberg (Laub) reduction whatever the damping: no eigenvectors,
+/// so no conditioning limit; O(N²) per frequency.
+pub fn reduce_by_hessenberg(
+    model: &Model,
+    force: &DVector<C64>,
+    outputs: &[usize],
+) -> SolverResult<Evaluator> {
+    let n = model.dofs();
+    let sf = state_form(model)?;
+    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
+    let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
+    Ok(hessenberg(&sf.a, &b, outputs))
+}
+
+/// A = Q H Qᵀ once, with c = Qᵀb and the output rows of Q.
+fn hessenberg(a: &DMatrix<f64>, b: &DVector<C64>, outputs: &[usize]) -> Evaluator {
+    let dim = a.nrows();
+    let hs = linalg::hessenberg::Hessenberg::new(a);
+    let parts = DMatrix::from_fn(dim, 2, |i, k| if k == 0 { b[i].re } else { b[i].im });
+    let qt_b = hs.q_transpose_times(&parts);
+    let c = (0..dim)
+        .map(|i| C64::new(qt_b[(i, 0)], qt_b[(i, 1)]))
+        .collect();
+    let pick = DMatrix::from_fn(
+        dim,
+        outputs.len(),
+        |i, o| {
+            if outputs[o] == i { 1.0 } else { 0.0 }
+        },
+    );
+    let q_out = hs.q_transpose_times(&pick).transpose();
+    Evaluator::Hessenberg { h: hs.h, q_out, c }
 }
 
 /// Largest eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (or ‖V‖‖V⁻¹‖) for the
@@ -585,7 +609,7 @@ impl Evaluator {
                 )
             }
             Evaluator::Hessenberg { h, q_out, c } => {
-                let z = hessenberg_solve(h, C64::new(0.0, omega), c)?;
+                let z = solve_shifted(h, &[C64::new(0.0, omega)], c).pop()??;
                 Some(
                     (0..q_out.nrows())
                         .map(|o| (0..z.len()).map(|j| z[j] * q_out[(o, j)]).sum())
@@ -596,55 +620,25 @@ impl Evaluator {
     }
 }
 
-/// Solves (sI − H) z = c for upper Hessenberg H in O(N²): Gaussian
-/// elimination of the subdiagonal with partial pivoting between adjacent
-/// rows, then back substitution. `None` when a pivot vanishes.
-pub fn hessenberg_solve(h: &DMatrix<f64>, s: C64, c: &DVector<C64>) -> Option<Vec<C64>> {
-    let n = h.nrows();
-    // row-major upper part: row i holds columns i−1..n (stored from column 0 for simplicity)
-    let mut t: Vec<C64> = vec![C64::new(0.0, 0.0); n * n];
-    for i in 0..n {
-        for j in i.saturating_sub(1)..n {
-            let d = if i == j { s } else { C64::new(0.0, 0.0) };
-            t[i * n + j] = d - h[(i, j)];
-        }
-    }
-    let mut z: Vec<C64> = c.iter().copied().collect();
-    for k in 0..n.saturating_sub(1) {
-        if t[(k + 1) * n + k].norm() > t[k * n + k].norm() {
-            for j in k..n {
-                t.swap(k * n + j, (k + 1) * n + j);
+impl Evaluator {
+    /// The displacement amplitude at output `o` alone: O(columns) for an
+    /// expansion (O(n r²) low-rank), one O(N²) solve for Hessenberg.
+    pub fn at_output(&self, o: usize, omega: f64) -> Option<C64> {
+        match self {
+            Evaluator::Expansion {
+                basis,
+                coefficients,
+                ..
+            } => {
+                let z = coefficients.at(omega)?;
+                Some(z.iter().enumerate().map(|(k, zk)| zk * basis[(o, k)]).sum())
             }
-            z.swap(k, k + 1);
-        }
-        let p = t[k * n + k];
-        if p == C64::new(0.0, 0.0) {
-            return None;
-        }
-        let m = t[(k + 1) * n + k] / p;
-        if m != C64::new(0.0, 0.0) {
-            for j in k..n {
-                let v = t[k * n + j];
-                t[(k + 1) * n + j] -= m * v;
+            Evaluator::Hessenberg { h, q_out, c } => {
+                let z = solve_shifted(h, &[C64::new(0.0, omega)], c).pop()??;
+                Some(z.iter().enumerate().map(|(j, zj)| zj * q_out[(o, j)]).sum())
             }
-            let zk = z[k];
-            z[k + 1] -= m * zk;
         }
     }
-    for i in (0..n).rev() {
-        let mut acc = z[i];
-        for j in i + 1..n {
-            acc -= t[i * n + j] * z[j];
-        }
-        let p = t[i * n + i];
-        if p == C64::new(0.0, 0.0) {
-            return None;
-        }
-        z[i] = acc / p;
-    }
-    z.iter()
-        .all(|v| v.re.is_finite() && v.im.is_finite())
-        .then_some(z)
 }
 
 /// Multiplies a displacement response by (iω)ᵖ: velocity (p = 1) or
@@ -653,9 +647,10 @@ pub fn derivative(x: C64, omega: f64, p: i32) -> C64 {
     x * C64::new(0.0, omega).powi(p)
 }
 
-/// The responses `[output][frequency]` on a grid. An expansion does the
-/// whole grid as two real matrix products, X = B·(Z_re + iZ_im) with
-/// Z_kj = zₖ(ω_j) (in blocks of frequencies); Hessenberg goes point by point.
+/// The responses `[output][frequency]` on a grid, as two real matrix
+/// products per block of frequencies: X = B·(Z_re + iZ_im), with B the
+/// expansion's basis and Z_kj = zₖ(ω_j), or B the output rows of Q and
+/// Z_j = (iω_jI − H)⁻¹Qᵀb (Hessenberg, the shifts solved side by side).
 pub fn evaluate(
     eval: &Evaluator,
     omegas: &[f64],
@@ -664,45 +659,33 @@ pub fn evaluate(
     deadline: &Deadline,
 ) -> SolverResult<Vec<Vec<Option<C64>>>> {
     let mut out = vec![Vec::with_capacity(omegas.len()); outputs];
-    let Evaluator::Expansion {
-        basis,
-        coefficients,
-        ..
-    } = eval
-    else {
-        for (k, &w) in omegas.iter().enumerate() {
-            if k % 16 == 0 {
-                deadline.check()?;
-            }
-            match eval.at(w) {
-                Some(x) => x
-                    .into_iter()
-                    .enumerate()
-                    .for_each(|(o, v)| out[o].push(Some(derivative(v, w, p)))),
-                None => out.iter_mut().for_each(|s| s.push(None)),
-            }
-        }
-        return Ok(out);
-    };
     const BLOCK: usize = 256;
     for chunk in omegas.chunks(BLOCK) {
         deadline.check()?;
-        let mut z_re = DMatrix::<f64>::zeros(coefficients.len(), chunk.len());
-        let mut z_im = DMatrix::<f64>::zeros(coefficients.len(), chunk.len());
-        let mut singular = vec![false; chunk.len()];
-        for (j, &w) in chunk.iter().enumerate() {
-            match coefficients.at(w) {
-                Some(z) => z.iter().enumerate().for_each(|(k, c)| {
-                    (z_re[(k, j)], z_im[(k, j)]) = (c.re, c.im);
-                }),
-                None => singular[j] = true,
+        let (basis, columns) = match eval {
+            Evaluator::Expansion {
+                basis,
+                coefficients,
+                ..
+            } => (basis, chunk.iter().map(|&w| coefficients.at(w)).collect()),
+            Evaluator::Hessenberg { h, q_out, c } => {
+                let shifts: Vec<C64> = chunk.iter().map(|&w| C64::new(0.0, w)).collect();
+                (q_out, solve_shifted(h, &shifts, c))
+            }
+        };
+        let rows = basis.ncols();
+        let mut z_re = DMatrix::<f64>::zeros(rows, chunk.len());
+        let mut z_im = DMatrix::<f64>::zeros(rows, chunk.len());
+        for (j, z) in columns.iter().enumerate() {
+            for (k, c) in z.iter().flatten().enumerate() {
+                (z_re[(k, j)], z_im[(k, j)]) = (c.re, c.im);
             }
         }
         let (x_re, x_im) = (linalg::matmul(basis, &z_re), linalg::matmul(basis, &z_im));
         for (j, &w) in chunk.iter().enumerate() {
             for (o, series) in out.iter_mut().enumerate() {
                 let x = C64::new(x_re[(o, j)], x_im[(o, j)]);
-                series.push((!singular[j]).then(|| derivative(x, w, p)));
+                series.push(columns[j].is_some().then(|| derivative(x, w, p)));
             }
         }
     }
@@ -720,27 +703,37 @@ pub struct Extremum {
 }
 
 /// Resonances (interior maxima of |X|) and anti-resonances (interior
-/// minima), each refined by golden-section search between the neighbouring
+/// minima), each refined by Brent's method between the neighbouring
 /// grid points; every oscillatory mode (or conjugate pole pair) is also a
 /// candidate, searched within ωₙ(1 ± 3ζ), so a peak between coarse grid
 /// points is found. For an undamped system the resonances are the natural
 /// frequencies in the grid's range and the anti-resonances the sign changes
 /// of the real response, found by bisection.
+///
+/// A window holding [`RESOLVED`] grid points or more is left to the grid
+/// search, which finds that peak anyway. The deadline is checked per
+/// output and per window.
 pub fn extrema(
     eval: &Evaluator,
     omegas: &[f64],
     responses: &[Vec<Option<C64>>],
     p: i32,
-) -> (Vec<Extremum>, Vec<Extremum>) {
+    deadline: &Deadline,
+) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
     let mut res = Vec::new();
     let mut anti = Vec::new();
-    let amp = |o: usize, w: f64| eval.at(w).map(|x| derivative(x[o], w, p).norm());
+    let amp = |o: usize, w: f64| eval.at_output(o, w).map(|x| derivative(x, w, p).norm());
+    let mut sorted = omegas.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let points_within =
+        |a: f64, b: f64| sorted.partition_point(|&w| w <= b) - sorted.partition_point(|&w| w < a);
     let (lo, hi) = omegas
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
             (a.min(w), b.max(w))
         });
     for (o, series) in responses.iter().enumerate() {
+        deadline.check()?;
         if let Some(poles) = undamped_poles(eval, o) {
             for &w in poles.iter().filter(|&&w| w >= lo && w <= hi) {
                 res.push(Extremum {
@@ -769,7 +762,11 @@ pub fn extrema(
                 continue;
             }
             let (a, b) = ((w * (1.0 - delta)).max(lo), (w * (1.0 + delta)).min(hi));
-            let peak = golden(|x| amp(o, x).unwrap_or(0.0), a, b, true);
+            if points_within(w * (1.0 - delta), w * (1.0 + delta)) >= RESOLVED {
+                continue;
+            }
+            deadline.check()?;
+            let peak = brent(|x| amp(o, x).unwrap_or(0.0), a, b, true);
             let (Some(pa), Some(ea), Some(eb)) = (amp(o, peak), amp(o, a), amp(o, b)) else {
                 continue;
             };
@@ -783,11 +780,14 @@ pub fn extrema(
                 continue;
             };
             let (wl, wr) = (omegas[k - 1], omegas[k + 1]);
+            if (m > l && m >= r) || (m < l && m <= r) {
+                deadline.check()?;
+            }
             if m > l && m >= r {
-                let w = golden(|w| amp(o, w).unwrap_or(0.0), wl, wr, true);
+                let w = brent(|w| amp(o, w).unwrap_or(0.0), wl, wr, true);
                 push_peak(w, amp(o, w));
             } else if m < l && m <= r {
-                let w = golden(|w| amp(o, w).unwrap_or(f64::INFINITY), wl, wr, false);
+                let w = brent(|w| amp(o, w).unwrap_or(f64::INFINITY), wl, wr, false);
                 anti.push(Extremum {
                     output: o,
                     omega: w,
@@ -799,8 +799,12 @@ pub fn extrema(
     let key = |e: &Extremum| (e.output, e.omega);
     res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
-    (res, anti)
+    Ok((res, anti))
 }
+
+/// Grid points within a peak window ωₙ(1 ± 3ζ) from which the grid alone
+/// resolves the peak.
+const RESOLVED: usize = 8;
 
 /// The natural frequencies that output `o` resonates at when the expansion
 /// is modal and undamped; `None` otherwise.
@@ -893,8 +897,8 @@ fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut
             (a.min(w), b.max(w))
         });
     let signed = |w: f64| {
-        eval.at(w).map_or(f64::NAN, |x| {
-            let d = derivative(x[o], w, p);
+        eval.at_output(o, w).map_or(f64::NAN, |x| {
+            let d = derivative(x, w, p);
             if p % 2 == 1 { d.im } else { d.re }
         })
     };
@@ -923,41 +927,90 @@ fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut
                 anti.push(Extremum {
                     output: o,
                     omega: w,
-                    amplitude: eval.at(w).map(|x| derivative(x[o], w, p).norm()),
+                    amplitude: eval.at_output(o, w).map(|x| derivative(x, w, p).norm()),
                 });
             }
         }
     }
 }
 
-/// Golden-section search for the maximum (or minimum) of a unimodal `f` on
-/// [a, b], to the last bits of ω.
-fn golden(f: impl Fn(f64) -> f64, a: f64, b: f64, maximum: bool) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
+/// Relative precision of a located extremum: near an optimum |X| is flat
+/// to second order, so ω is only resolved to about √ε of the function.
+const EXTREMUM_TOLERANCE: f64 = 1e-9;
+
+/// Brent's method (golden section with parabolic steps; Brent 1973,
+/// ch. 5) for the maximum (or minimum) of a unimodal `f` on [a, b], to
+/// [`EXTREMUM_TOLERANCE`] relative: about 10–20 evaluations where golden
+/// section alone takes 40.
+fn brent(f: impl Fn(f64) -> f64, a: f64, b: f64, maximum: bool) -> f64 {
+    const CGOLD: f64 = 0.381_966_011_250_105_1;
+    let f = |x: f64| if maximum { -f(x) } else { f(x) };
     let (mut a, mut b) = (a.min(b), a.max(b));
-    let better = |x: f64, y: f64| if maximum { x > y } else { x < y };
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
+    let mut x = a + CGOLD * (b - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
     for _ in 0..200 {
-        if (b - a) <= 1e-15 * b.abs().max(f64::MIN_POSITIVE) {
+        let xm = 0.5 * (a + b);
+        let tol1 = EXTREMUM_TOLERANCE * x.abs() + f64::MIN_POSITIVE;
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
             break;
         }
-        if better(fc, fd) {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
+        let mut golden_step = true;
+        if e.abs() > tol1 {
+            // parabola through (v, fv), (w, fw), (x, fx)
+            let r = (x - w) * (fx - fv);
+            let q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            let mut q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let e_old = e;
+            e = d;
+            if p.abs() < (0.5 * q * e_old).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                golden_step = false;
+            }
+        }
+        if golden_step {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 {
+            x + d
         } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
+            x + tol1.copysign(d)
+        };
+        let fu = f(u);
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
         }
     }
-    0.5 * (a + b)
+    x
 }
 
 #[cfg(test)]
@@ -1093,7 +1146,7 @@ mod tests {
         assert_eq!(e.method(), method);
         let coarse = [0.2, 0.9, 1.6, 2.3, 3.0];
         let r = evaluate(&e, &coarse, 2, 0, &Deadline::none()).unwrap();
-        let (res, _) = extrema(&e, &coarse, &r, 0);
+        let (res, _) = extrema(&e, &coarse, &r, 0, &Deadline::none()).unwrap();
         // the truth: maxima of |X| on a fine grid of direct solves
         for o in [0, 2] {
             let fine: Vec<f64> = (0..28_000).map(|i| 0.2 + i as f64 * 1e-4).collect();
@@ -1165,6 +1218,47 @@ mod tests {
     }
 
     #[test]
+    fn hessenberg_grid_agrees_with_pointwise_solves() {
+        // dashpots on every spring, forced through the Hessenberg path; a
+        // grid longer than one block and not a multiple of the lane count
+        let model = chain(9, 0.07, false);
+        let n = model.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.2; n]);
+        let outputs = [0, 4, 8];
+        let e = reduce_by_hessenberg(&model, &f, &outputs).unwrap();
+        assert_eq!(e.method(), Method::Hessenberg);
+        let omegas: Vec<f64> = (0..301).map(|k| 0.01 * k as f64).collect();
+        let grid = evaluate(&e, &omegas, outputs.len(), 1, &Deadline::none()).unwrap();
+        for (j, &w) in omegas.iter().enumerate() {
+            let direct = steady_state(&model, &f, w).unwrap();
+            for (o, &dof) in outputs.iter().enumerate() {
+                let want = derivative(direct[dof], w, 1);
+                let got = grid[o][j].unwrap();
+                assert!(
+                    (got - want).norm() <= 1e-11 * direct.norm().max(1e-300) * w.max(1.0),
+                    "ω={w} dof {dof}: {got} vs {want}"
+                );
+                let one = e.at_output(o, w).unwrap();
+                assert!((one - direct[dof]).norm() <= 1e-11 * direct.norm(), "ω={w}");
+            }
+        }
+    }
+
+    #[test]
+    fn extrema_stop_at_the_deadline() {
+        let model = chain(6, 0.05, false);
+        let f = complex_force(&[1.0; 6], &[0.0; 6]);
+        let e = reduce(&model, &f, &[0, 5]).unwrap();
+        let omegas: Vec<f64> = (1..200).map(|k| 0.01 * k as f64).collect();
+        let r = evaluate(&e, &omegas, 2, 0, &Deadline::none()).unwrap();
+        let past = Deadline::after(std::time::Duration::ZERO);
+        assert!(matches!(
+            extrema(&e, &omegas, &r, 0, &past),
+            Err(crate::solver::SolverError::DeadlineExceeded)
+        ));
+    }
+
+    #[test]
     fn batched_and_pointwise_evaluation_agree() {
         for model in [chain(6, 0.1, true), {
             let mut m = chain(5, 0.0, false);
@@ -1185,27 +1279,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn hessenberg_solve_matches_a_dense_solve() {
-        let h = DMatrix::from_fn(5, 5, |i, j| {
-            if i <= j + 1 {
-                1.0 + (i * 5 + j) as f64 * 0.37 % 1.3
-            } else {
-                0.0
-            }
-        });
-        let c = DVector::from_fn(5, |i, _| C64::new(i as f64, 1.0));
-        let s = C64::new(0.0, 2.5);
-        let z = hessenberg_solve(&h, s, &c).unwrap();
-        let t = DMatrix::from_fn(
-            5,
-            5,
-            |i, j| if i == j { s } else { C64::new(0.0, 0.0) } - h[(i, j)],
-        );
-        let r = &t * DVector::from_vec(z) - c;
-        assert!(r.norm() < 1e-12);
     }
 
     #[test]
@@ -1236,7 +1309,7 @@ mod tests {
         let e = reduce(&model, &f, &[0, 1]).unwrap();
         let omegas: Vec<f64> = (0..=100).map(|i| 0.5 + i as f64 * 0.015).collect();
         let r = evaluate(&e, &omegas, 2, 0, &Deadline::none()).unwrap();
-        let (res, anti) = extrema(&e, &omegas, &r, 0);
+        let (res, anti) = extrema(&e, &omegas, &r, 0, &Deadline::none()).unwrap();
         let mass1: Vec<f64> = res
             .iter()
             .filter(|x| x.output == 0)
@@ -1281,7 +1354,7 @@ mod tests {
         let e = reduce(&model, &f, &[0]).unwrap();
         let coarse = [0.5, 1.0, 1.5, 2.0];
         let r = evaluate(&e, &coarse, 1, 0, &Deadline::none()).unwrap();
-        let (res, _) = extrema(&e, &coarse, &r, 0);
+        let (res, _) = extrema(&e, &coarse, &r, 0, &Deadline::none()).unwrap();
         assert_eq!(res.len(), 2, "{res:?}");
         // the damped peaks sit just below ωᵣ = 1, √3
         assert!(
@@ -1305,7 +1378,7 @@ mod tests {
         let e = reduce(&model, &f, &[0]).unwrap();
         let omegas: Vec<f64> = (0..60).map(|i| 0.1 + i as f64 * 0.05).collect();
         let r = evaluate(&e, &omegas, 1, 0, &Deadline::none()).unwrap();
-        let (res, _) = extrema(&e, &omegas, &r, 0);
+        let (res, _) = extrema(&e, &omegas, &r, 0, &Deadline::none()).unwrap();
         assert!(!res.is_empty());
         for x in &res {
             // a maximum: no nearby frequency gives more
