@@ -7,8 +7,9 @@
 //! (Gaussian elimination with partial pivoting on the flipped transpose, so
 //! its stability is that of ordinary Hessenberg LU): (sI − H) G = R, R upper
 //! triangular, z = G R⁻¹c. Column i of R is final once row i is eliminated,
-//! so the back substitution runs alongside and only O(N) storage per shift
-//! is live: a batch of shifts streams through H once, one SIMD lane each.
+//! so the back substitution runs alongside: only O(N) storage per shift is
+//! live (in L1), H is only read, and each step is a vectorised column
+//! update.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
@@ -89,70 +90,50 @@ impl Hessenberg {
     }
 }
 
-/// Shifts solved side by side: one SIMD lane each.
-const LANES: usize = 8;
-type Lane = [f64; LANES];
-
 /// zⱼ = (sⱼI − H)⁻¹c for every shift sⱼ; `None` where sⱼI − H is singular.
 pub fn solve_shifted(h: &DMatrix<f64>, shifts: &[C64], c: &[C64]) -> Vec<Option<Vec<C64>>> {
     let mut work = Work::new(h.nrows());
     shifts
-        .chunks(LANES)
-        .flat_map(|batch| work.batch(h, batch, c))
+        .iter()
+        .map(|&s| {
+            eliminate_dispatch(h.as_slice(), h.nrows(), s, c, &mut work).then(|| work.unwind())?
+        })
         .collect()
 }
 
-/// Per-batch buffers, reused from batch to batch.
+/// Buffers for one shift, reused from shift to shift.
 struct Work {
     /// The running (not yet final) column, re and im.
-    r: (Vec<Lane>, Vec<Lane>),
+    r: (Vec<f64>, Vec<f64>),
     /// The right-hand side as the back substitution consumes it.
-    rhs: (Vec<Lane>, Vec<Lane>),
+    rhs: (Vec<f64>, Vec<f64>),
     /// w = R⁻¹c.
-    w: (Vec<Lane>, Vec<Lane>),
-    /// Multiplier and swap flag (0 or 1) of each column operation.
-    m: (Vec<Lane>, Vec<Lane>),
-    swap: Vec<Lane>,
+    w: Vec<C64>,
+    /// Multiplier and swap flag of each column operation.
+    m: Vec<C64>,
+    swap: Vec<bool>,
 }
 
 impl Work {
     fn new(n: usize) -> Self {
-        let v = || vec![[0.0; LANES]; n];
         Work {
-            r: (v(), v()),
-            rhs: (v(), v()),
-            w: (v(), v()),
-            m: (v(), v()),
-            swap: v(),
+            r: (vec![0.0; n], vec![0.0; n]),
+            rhs: (vec![0.0; n], vec![0.0; n]),
+            w: vec![C64::new(0.0, 0.0); n],
+            m: vec![C64::new(0.0, 0.0); n],
+            swap: vec![false; n],
         }
     }
 
-    fn batch(&mut self, h: &DMatrix<f64>, shifts: &[C64], c: &[C64]) -> Vec<Option<Vec<C64>>> {
-        let n = h.nrows();
-        let mut s = (LANES_ZERO, LANES_ZERO);
-        for (l, sl) in shifts.iter().enumerate() {
-            (s.0[l], s.1[l]) = (sl.re, sl.im);
-        }
-        let ok = eliminate_dispatch(h.as_slice(), n, s, c, self);
-        let mut out: Vec<Option<Vec<C64>>> = Vec::with_capacity(shifts.len());
-        for (l, &good) in ok.iter().enumerate().take(shifts.len()) {
-            out.push(good.then(|| self.unwind(n, l)).flatten());
-        }
-        out
-    }
-
-    /// z = G₍N−1₎ ⋯ G₁ w for lane l.
-    fn unwind(&self, n: usize, l: usize) -> Option<Vec<C64>> {
-        let mut z: Vec<C64> = (0..n)
-            .map(|i| C64::new(self.w.0[i][l], self.w.1[i][l]))
-            .collect();
-        for i in 1..n {
-            let m = C64::new(self.m.0[i][l], self.m.1[i][l]);
+    /// z = G₍N−1₎ ⋯ G₁ w.
+    fn unwind(&self) -> Option<Vec<C64>> {
+        let mut z = self.w.clone();
+        for i in 1..z.len() {
             let (lo, hi) = (z[i - 1], z[i]);
-            if self.swap[i][l] != 0.0 {
-                (z[i - 1], z[i]) = (hi - m * lo, lo);
+            if self.swap[i] {
+                (z[i - 1], z[i]) = (hi - self.m[i] * lo, lo);
             } else {
-                z[i] = hi - m * lo;
+                z[i] = hi - self.m[i] * lo;
             }
         }
         z.iter()
@@ -161,16 +142,8 @@ impl Work {
     }
 }
 
-const LANES_ZERO: Lane = [0.0; LANES];
-
 /// Runs [`eliminate`] with AVX2 and FMA where the CPU has them.
-fn eliminate_dispatch(
-    h: &[f64],
-    n: usize,
-    s: (Lane, Lane),
-    c: &[C64],
-    work: &mut Work,
-) -> [bool; LANES] {
+fn eliminate_dispatch(h: &[f64], n: usize, s: C64, c: &[C64], work: &mut Work) -> bool {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports the features the function is compiled for.
@@ -181,108 +154,91 @@ fn eliminate_dispatch(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn eliminate_avx2(
-    h: &[f64],
-    n: usize,
-    s: (Lane, Lane),
-    c: &[C64],
-    work: &mut Work,
-) -> [bool; LANES] {
+fn eliminate_avx2(h: &[f64], n: usize, s: C64, c: &[C64], work: &mut Work) -> bool {
     eliminate(h, n, s, c, work)
 }
 
-/// The column elimination of sI − H (H column-major, n × n) for one batch,
-/// with the back substitution of R w = c alongside; fills `work.w`,
-/// `work.m`, `work.swap`. Returns which lanes had no zero pivot.
+/// The column elimination of sI − H (H column-major, n × n) with the back
+/// substitution of R w = c alongside; fills `work.w`, `work.m`,
+/// `work.swap`. `false` at a zero pivot (singular).
 #[inline(always)]
-fn eliminate(h: &[f64], n: usize, s: (Lane, Lane), c: &[C64], work: &mut Work) -> [bool; LANES] {
-    let mut ok = [true; LANES];
+fn eliminate(h: &[f64], n: usize, s: C64, c: &[C64], work: &mut Work) -> bool {
     if n == 0 {
-        return ok;
+        return true;
     }
     let Work {
         r: (r_re, r_im),
         rhs: (b_re, b_im),
-        w: (w_re, w_im),
-        m: (m_re, m_im),
+        w,
+        m,
         swap,
     } = work;
     let col = |j: usize| &h[j * n..(j + 1) * n];
     // the running column starts as column n−1 of sI − H
     for (k, &hk) in col(n - 1).iter().enumerate() {
-        r_re[k] = [-hk; LANES];
-        r_im[k] = LANES_ZERO;
-        b_re[k] = [c[k].re; LANES];
-        b_im[k] = [c[k].im; LANES];
+        (r_re[k], r_im[k]) = (-hk, 0.0);
+        (b_re[k], b_im[k]) = (c[k].re, c[k].im);
     }
-    for l in 0..LANES {
-        r_re[n - 1][l] += s.0[l];
-        r_im[n - 1][l] += s.1[l];
-    }
+    r_re[n - 1] += s.re;
+    r_im[n - 1] += s.im;
     for i in (1..n).rev() {
         let fresh = col(i - 1);
         // pivot on row i: the fresh column's −h[i, i−1] or the running r_i
-        let a_i = -fresh[i];
-        let (mut p, mut mr, mut mi, mut wr, mut wi) =
-            (LANES_ZERO, LANES_ZERO, LANES_ZERO, LANES_ZERO, LANES_ZERO);
-        for l in 0..LANES {
-            let (rr, ri) = (r_re[i][l], r_im[i][l]);
-            let swapped = a_i * a_i > rr * rr + ri * ri;
-            // pivot (pr, pi), other (or, oi)
-            let (pr, pi, or, oi) = if swapped {
-                (a_i, 0.0, rr, ri)
-            } else {
-                (rr, ri, a_i, 0.0)
-            };
-            let d = pr * pr + pi * pi;
-            if d == 0.0 {
-                ok[l] = false;
-            }
-            let inv = 1.0 / d;
-            p[l] = if swapped { 1.0 } else { 0.0 };
-            mr[l] = (or * pr + oi * pi) * inv;
-            mi[l] = (oi * pr - or * pi) * inv;
-            let (br, bi) = (b_re[i][l], b_im[i][l]);
-            wr[l] = (br * pr + bi * pi) * inv;
-            wi[l] = (bi * pr - br * pi) * inv;
+        let a_i = C64::new(-fresh[i], 0.0);
+        let r_i = C64::new(r_re[i], r_im[i]);
+        let swapped = a_i.norm_sqr() > r_i.norm_sqr();
+        let (pivot, other) = if swapped { (a_i, r_i) } else { (r_i, a_i) };
+        if pivot.norm_sqr() == 0.0 {
+            return false;
         }
-        (m_re[i], m_im[i], swap[i], w_re[i], w_im[i]) = (mr, mi, p, wr, wi);
-        // rows 0..i: R's column i is the pivot column, the other minus m
-        // times it becomes the running column; rhs −= R[.., i] wᵢ
-        for k in 0..i {
-            let a_re = -fresh[k];
-            let (sr, si) = if k == i - 1 {
-                (s.0, s.1)
-            } else {
-                (LANES_ZERO, LANES_ZERO)
-            };
-            let (rr, ri) = (&mut r_re[k], &mut r_im[k]);
-            let (br, bi) = (&mut b_re[k], &mut b_im[k]);
-            for l in 0..LANES {
-                let (ar, ai) = (a_re + sr[l], si[l]);
-                // pivot column x = r + p(a − r), other y = a + r − x
-                let xr = rr[l] + p[l] * (ar - rr[l]);
-                let xi = ri[l] + p[l] * (ai - ri[l]);
-                let yr = ar + rr[l] - xr;
-                let yi = ai + ri[l] - xi;
-                rr[l] = yr - (mr[l] * xr - mi[l] * xi);
-                ri[l] = yi - (mr[l] * xi + mi[l] * xr);
-                br[l] -= xr * wr[l] - xi * wi[l];
-                bi[l] -= xr * wi[l] + xi * wr[l];
+        let mi = other / pivot;
+        let wi = C64::new(b_re[i], b_im[i]) / pivot;
+        (m[i], w[i], swap[i]) = (mi, wi, swapped);
+        // row i−1 of the fresh column carries the shift
+        let d = i - 1;
+        let a_d = C64::new(s.re - fresh[d], s.im);
+        let r_d = C64::new(r_re[d], r_im[d]);
+        let (x, y) = if swapped { (a_d, r_d) } else { (r_d, a_d) };
+        let b_d = C64::new(b_re[d], b_im[d]) - x * wi;
+        let r_new = y - mi * x;
+        // rows 0..i−1: R's column i is the pivot column x; the other, minus
+        // m times it, becomes the running column; rhs −= x wᵢ
+        let rows = ..d;
+        let (rr, ri, br, bi, hf) = (
+            &mut r_re[rows],
+            &mut r_im[rows],
+            &mut b_re[rows],
+            &mut b_im[rows],
+            &fresh[rows],
+        );
+        if swapped {
+            // x = a (real), y = r
+            for k in 0..d {
+                let h = hf[k];
+                rr[k] = mi.re.mul_add(h, rr[k]);
+                ri[k] = mi.im.mul_add(h, ri[k]);
+                br[k] = wi.re.mul_add(h, br[k]);
+                bi[k] = wi.im.mul_add(h, bi[k]);
+            }
+        } else {
+            // x = r, y = a (real)
+            for k in 0..d {
+                let (xr, xi) = (rr[k], ri[k]);
+                rr[k] = mi.im.mul_add(xi, (-mi.re).mul_add(xr, -hf[k]));
+                ri[k] = (-mi.re).mul_add(xi, -mi.im * xr);
+                br[k] = wi.im.mul_add(xi, (-wi.re).mul_add(xr, br[k]));
+                bi[k] = (-wi.re).mul_add(xi, (-wi.im).mul_add(xr, bi[k]));
             }
         }
+        (r_re[d], r_im[d]) = (r_new.re, r_new.im);
+        (b_re[d], b_im[d]) = (b_d.re, b_d.im);
     }
-    for l in 0..LANES {
-        let (pr, pi) = (r_re[0][l], r_im[0][l]);
-        let d = pr * pr + pi * pi;
-        if d == 0.0 {
-            ok[l] = false;
-        }
-        let (br, bi) = (b_re[0][l], b_im[0][l]);
-        w_re[0][l] = (br * pr + bi * pi) / d;
-        w_im[0][l] = (bi * pr - br * pi) / d;
+    let p = C64::new(r_re[0], r_im[0]);
+    if p.norm_sqr() == 0.0 {
+        return false;
     }
-    ok
+    w[0] = C64::new(b_re[0], b_im[0]) / p;
+    true
 }
 
 #[cfg(test)]
