@@ -634,4 +634,8 @@ async fn sparse_path_returns_and_warns_of_repeated_eigenvalues() {
         warnings.contains("modes 1–2 share") && warnings.contains("modes 3–4 share"),
         "{warnings}"
     );
+    assert!(
+        warnings.contains("count confirmed by the inertia"),
+        "{warnings}"
+    );
 }

@@ -191,11 +191,17 @@ fn sparse_modal(
         masses: &masses,
         springs: &springs,
     };
-    let found = sparse::lowest_modes(&lumped, k, deadline).map_err(solver_err)?;
+    let lowest = sparse::lowest_modes(&lumped, k, deadline).map_err(solver_err)?;
     let mut warnings = vec![format!(
-        "the {k} lowest modes of {} DOFs by shift-invert thick-restart Lanczos on a sparse Cholesky factorization",
-        masses.len()
+        "the {k} lowest modes of {} DOFs by shift-invert thick-restart Lanczos on a sparse Cholesky factorization, {}",
+        masses.len(),
+        if lowest.count_confirmed {
+            "their count confirmed by the inertia of K − σM (Sturm check)"
+        } else {
+            "their count NOT confirmed: the LDLᵀ of K − σM met a zero pivot, so an eigenvalue below the highest one returned may be missing"
+        }
     )];
+    let found = lowest.modes;
     if req.model.has_damping() {
         warnings.push("damped modes are not computed on the sparse path: ask for all modes of a model with at most 500 DOFs".into());
     }

@@ -4,7 +4,7 @@
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::solvers::Llt;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut, Side};
+use faer::{Conj, MatMut, Par, Side};
 use nalgebra::DVector;
 
 use super::model::Spring;
@@ -107,37 +107,109 @@ impl Lumped<'_> {
     }
 }
 
+/// The lowest modes, and whether their count is confirmed by inertia.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LowestModes {
+    /// Ascending eigenvalues, M-orthonormal shapes.
+    pub modes: Vec<SparseMode>,
+    /// Whether K − σM, σ just above the highest eigenvalue returned, has
+    /// exactly that many negative pivots (Sylvester's law of inertia): no
+    /// eigenvalue below it was missed. `false` when the factorization met a
+    /// zero pivot and nothing could be concluded.
+    pub count_confirmed: bool,
+}
+
 /// The `count` lowest modes of K φ = λ M φ with M = diag(m): thick-restart
 /// Lanczos ([`lanczos::largest`]) on y ↦ S (K − σM)⁻¹ S y, S = M^{1/2},
 /// whose eigenvalues μ = 1/(λ − σ) make the lowest λ the largest μ; then
 /// φ = S⁻¹ y, λ = σ + 1/μ. The shift is σ = 0 when K is positive definite,
 /// else a small negative σ (rigid-body modes make K singular). Shapes come
 /// back M-orthonormal.
+///
+/// Lanczos from one start vector finds a second copy of a repeated
+/// eigenvalue only through rounding, so the count is then checked by the
+/// inertia of K − σM (a Sturm count); any eigenvalue missed below the
+/// highest one is found by Lanczos again with the modes found so far
+/// deflated, and the check repeated.
 pub fn lowest_modes(
     model: &Lumped<'_>,
     count: usize,
     deadline: &Deadline,
-) -> SolverResult<Vec<SparseMode>> {
+) -> SolverResult<LowestModes> {
     let n = model.masses.len();
     let count = count.min(n);
     deadline.check()?;
-    let (llt, shift) = factor(model)?;
+    let (llt, shift, scale) = factor(model)?;
     deadline.check()?;
-    let sqrt_m: Vec<f64> = model.masses.iter().map(|m| m.sqrt()).collect();
-    let apply = |x: &[f64], y: &mut [f64]| {
-        for ((yi, xi), si) in y.iter_mut().zip(x).zip(&sqrt_m) {
-            *yi = si * xi;
+    let mut modes = lanczos_modes(model, &llt, shift, count, &[], deadline)?;
+    let mut count_confirmed = false;
+    for _ in 0..3 {
+        let Some(top) = modes.get(count.saturating_sub(1)).map(|m| m.eigenvalue) else {
+            break;
+        };
+        let sigma = top + 1e-9 * top.abs().max(1e-8 * scale);
+        deadline.check()?;
+        let Some(below) = eigenvalues_below(model, sigma)? else {
+            break;
+        };
+        // copies of the highest eigenvalue beyond `count` are found too
+        let have = modes.iter().filter(|m| m.eigenvalue < sigma).count();
+        if below <= have {
+            count_confirmed = true;
+            break;
         }
-        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(y, n, 1));
-        for (yi, si) in y.iter_mut().zip(&sqrt_m) {
-            *yi *= si;
+        let more = lanczos_modes(model, &llt, shift, below - have, &modes, deadline)?;
+        modes.extend(more);
+        modes.sort_by(|a, b| a.eigenvalue.total_cmp(&b.eigenvalue));
+    }
+    modes.truncate(count);
+    Ok(LowestModes {
+        modes,
+        count_confirmed,
+    })
+}
+
+/// `count` modes by Lanczos on P S (K − σM)⁻¹ S P, with P = I − Y Yᵀ
+/// projecting out Y = S Φ of the modes already `found` (M-orthonormal Φ, so
+/// Y is orthonormal).
+fn lanczos_modes(
+    model: &Lumped<'_>,
+    llt: &Llt<usize, f64>,
+    shift: f64,
+    count: usize,
+    found: &[SparseMode],
+    deadline: &Deadline,
+) -> SolverResult<Vec<SparseMode>> {
+    let n = model.masses.len();
+    let sqrt_m: Vec<f64> = model.masses.iter().map(|m| m.sqrt()).collect();
+    let y: Vec<Vec<f64>> = found
+        .iter()
+        .map(|f| f.shape.iter().zip(&sqrt_m).map(|(p, s)| p * s).collect())
+        .collect();
+    let project = |x: &mut [f64]| {
+        for yj in &y {
+            let d: f64 = yj.iter().zip(x.iter()).map(|(a, b)| a * b).sum();
+            x.iter_mut().zip(yj).for_each(|(xi, yi)| *xi -= d * yi);
         }
     };
+    let apply = |x: &[f64], out: &mut [f64]| {
+        out.copy_from_slice(x);
+        project(out);
+        for (o, si) in out.iter_mut().zip(&sqrt_m) {
+            *o *= si;
+        }
+        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(out, n, 1));
+        for (o, si) in out.iter_mut().zip(&sqrt_m) {
+            *o *= si;
+        }
+        project(out);
+    };
     // a residual of 1e-10 gives Ritz values to ~1e-20/gap (symmetric)
-    let (mu, vecs) = lanczos::largest(n, count, apply, 1e-10, deadline)?;
+    let (mu, vecs) = lanczos::largest(n, count.min(n - found.len()), apply, 1e-10, deadline)?;
     let mut modes: Vec<SparseMode> = mu
         .iter()
         .enumerate()
+        .filter(|&(_, &mu)| mu > 0.0)
         .map(|(j, &mu)| SparseMode {
             eigenvalue: 1.0 / mu + shift,
             shape: DVector::from_fn(n, |i, _| vecs[j * n + i] / sqrt_m[i]),
@@ -147,9 +219,91 @@ pub fn lowest_modes(
     Ok(modes)
 }
 
+/// The number of eigenvalues of K φ = λ M φ below σ: the negative pivots of
+/// K − σM = L D Lᵀ (sparse, fill-reducing order, no pivoting), by
+/// Sylvester's law of inertia; `None` when σ and its nudges all meet a
+/// zero pivot.
+fn eigenvalues_below(model: &Lumped<'_>, sigma: f64) -> SolverResult<Option<usize>> {
+    // a zero pivot at a "round" shift (K − σM with a zero diagonal) usually
+    // goes with a nudge that crosses no eigenvalue
+    for nudge in [0.0, 1e-13, -1e-13, 1e-11] {
+        if let Some(count) =
+            negative_pivots(model, sigma + nudge * sigma.abs().max(f64::MIN_POSITIVE))?
+        {
+            return Ok(Some(count));
+        }
+    }
+    Ok(None)
+}
+
+/// The negative pivots of K − σM = L D Lᵀ; `None` at a zero pivot.
+fn negative_pivots(model: &Lumped<'_>, sigma: f64) -> SolverResult<Option<usize>> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::sparse::SparseColMatRef;
+    use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
+    use faer::sparse::linalg::cholesky::{
+        SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
+    };
+    let a = model.shifted_lower(sigma)?;
+    let built = |_| SolverError::InvalidInput {
+        parameter: "springs",
+        message: "the sparse factorization could not be set up".into(),
+    };
+    let symbolic = factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        Default::default(),
+    )
+    .map_err(built)?;
+    let mut values = vec![0.0; symbolic.len_val()];
+    let scratch = symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
+    if symbolic
+        .factorize_numeric_ldlt(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut MemBuffer::new(scratch)),
+            Default::default(),
+        )
+        .is_err()
+    {
+        return Ok(None);
+    }
+    let pivots: Vec<f64> = match symbolic.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let l = SparseColMatRef::<usize, f64>::new(s.factor(), &values);
+            (0..s.nrows())
+                .map(|j| {
+                    l.row_idx_of_col(j)
+                        .zip(l.val_of_col(j))
+                        .find(|&(i, _)| i == j)
+                        .map_or(0.0, |(_, &d)| d)
+                })
+                .collect()
+        }
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let l = SupernodalLdltRef::<usize, f64>::new(s, &values);
+            (0..s.n_supernodes())
+                .flat_map(|k| {
+                    let block = l.supernode(k).val();
+                    (0..block.ncols()).map(move |j| block[(j, j)])
+                })
+                .collect()
+        }
+    };
+    if pivots.iter().any(|&d| d == 0.0 || !d.is_finite()) {
+        return Ok(None);
+    }
+    Ok(Some(pivots.iter().filter(|&&d| d < 0.0).count()))
+}
+
 /// Sparse Cholesky of K − σM, with σ = 0 or, when K is singular, σ = −10⁻⁸
 /// max k / min m.
-fn factor(model: &Lumped<'_>) -> SolverResult<(Llt<usize, f64>, f64)> {
+/// Also returns the scale max k / min m.
+fn factor(model: &Lumped<'_>) -> SolverResult<(Llt<usize, f64>, f64, f64)> {
     let scale = model
         .springs
         .iter()
@@ -161,7 +315,7 @@ fn factor(model: &Lumped<'_>) -> SolverResult<(Llt<usize, f64>, f64)> {
     loop {
         let a = model.shifted_lower(shift)?;
         match a.sp_cholesky(Side::Lower) {
-            Ok(l) => return Ok((l, shift)),
+            Ok(l) => return Ok((l, shift, scale)),
             Err(_) if shift == 0.0 => shift = -1e-8 * scale.max(f64::MIN_POSITIVE),
             Err(_) => {
                 return Err(SolverError::InvalidInput {
@@ -213,7 +367,9 @@ mod tests {
             masses: &m,
             springs: &s,
         };
-        let modes = lowest_modes(&model, 6, &Deadline::none()).unwrap();
+        let found = lowest_modes(&model, 6, &Deadline::none()).unwrap();
+        assert!(found.count_confirmed);
+        let modes = found.modes;
         for (j, mode) in modes.iter().enumerate() {
             let exact = 4.0
                 * ((j + 1) as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
@@ -238,7 +394,9 @@ mod tests {
             masses: &m,
             springs: &s,
         };
-        let modes = lowest_modes(&model, 3, &Deadline::none()).unwrap();
+        let found = lowest_modes(&model, 3, &Deadline::none()).unwrap();
+        assert!(found.count_confirmed);
+        let modes = found.modes;
         assert!(modes[0].eigenvalue.abs() < 1e-9, "{}", modes[0].eigenvalue);
         for (j, mode) in modes.iter().enumerate().skip(1) {
             let exact = 4.0
@@ -250,6 +408,71 @@ mod tests {
                 "mode {j}: {} vs {exact}",
                 mode.eigenvalue
             );
+        }
+    }
+
+    #[test]
+    fn inertia_counts_the_eigenvalues_below_a_shift() {
+        // two identical fixed-fixed chains: λ_j = 4 sin²(jπ / (2(n + 1))),
+        // each twice; a shift between λ_j and λ_{j+1} has 2j below it
+        let n = 40;
+        let (mut m, mut s) = chain(n, true);
+        let (m2, s2) = chain(n, true);
+        m.extend(m2);
+        s.extend(s2.into_iter().map(|x| Spring {
+            i: x.i + n,
+            j: x.j.map(|j| j + n),
+            ..x
+        }));
+        let model = Lumped {
+            masses: &m,
+            springs: &s,
+        };
+        let exact = |j: usize| {
+            4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
+                .sin()
+                .powi(2)
+        };
+        assert_eq!(eigenvalues_below(&model, 0.5 * exact(1)).unwrap(), Some(0));
+        for j in 1..n {
+            let sigma = 0.5 * (exact(j) + exact(j + 1));
+            assert_eq!(
+                eigenvalues_below(&model, sigma).unwrap(),
+                Some(2 * j),
+                "σ = {sigma}"
+            );
+        }
+        assert_eq!(eigenvalues_below(&model, 5.0).unwrap(), Some(2 * n));
+    }
+
+    #[test]
+    fn deflated_lanczos_finds_the_next_modes() {
+        // with the 3 lowest deflated, the next 2 of a fixed-fixed chain
+        let n = 500;
+        let (m, s) = chain(n, true);
+        let model = Lumped {
+            masses: &m,
+            springs: &s,
+        };
+        let (llt, shift, _) = factor(&model).unwrap();
+        let first = lanczos_modes(&model, &llt, shift, 3, &[], &Deadline::none()).unwrap();
+        let next = lanczos_modes(&model, &llt, shift, 2, &first, &Deadline::none()).unwrap();
+        let exact = |j: usize| {
+            4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
+                .sin()
+                .powi(2)
+        };
+        for (k, mode) in next.iter().enumerate() {
+            assert!(
+                (mode.eigenvalue / exact(k + 4) - 1.0).abs() < 1e-9,
+                "{} vs {}",
+                mode.eigenvalue,
+                exact(k + 4)
+            );
+            for f in &first {
+                let dot: f64 = (0..n).map(|i| m[i] * mode.shape[i] * f.shape[i]).sum();
+                assert!(dot.abs() < 1e-9);
+            }
         }
     }
 
@@ -269,7 +492,9 @@ mod tests {
             masses: &m,
             springs: &s,
         };
-        let modes = lowest_modes(&model, 5, &Deadline::none()).unwrap();
+        let found = lowest_modes(&model, 5, &Deadline::none()).unwrap();
+        assert!(found.count_confirmed);
+        let modes = found.modes;
         let exact = |j: usize| {
             4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
                 .sin()
