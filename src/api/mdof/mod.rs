@@ -88,6 +88,16 @@ pub enum NormalizationInput {
     Unit,
 }
 
+impl From<NormalizationInput> for Normalization {
+    fn from(n: NormalizationInput) -> Self {
+        match n {
+            NormalizationInput::Mass => Normalization::Mass,
+            NormalizationInput::Max => Normalization::Max,
+            NormalizationInput::Unit => Normalization::Unit,
+        }
+    }
+}
+
 /// `POST /v1/modal` request.
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -205,7 +215,7 @@ fn sparse_modal(
     if req.model.has_damping() {
         warnings.push("damped modes are not computed on the sparse path: ask for all modes of a model with at most 500 DOFs".into());
     }
-    let norm = req.normalization.unwrap_or_default();
+    let norm: Normalization = req.normalization.unwrap_or_default().into();
     let scale = found.iter().map(|m| m.eigenvalue.abs()).fold(0.0, f64::max);
     let values: Vec<(f64, f64)> = found.iter().map(|m| (m.eigenvalue, 0.0)).collect();
     warnings.extend(modal::repeated_eigenvalue_warnings(&values, scale, true));
@@ -216,7 +226,7 @@ fn sparse_modal(
             let rigid = m.eigenvalue.abs() <= 1e-10 * scale.max(f64::MIN_POSITIVE)
                 || m.eigenvalue.abs() < 1e-12;
             let lam = if rigid { 0.0 } else { m.eigenvalue };
-            let shape = scale_shape(m.shape, norm, &lumped);
+            let shape = lumped.normalize(m.shape, norm);
             let omega = (lam >= 0.0).then(|| lam.sqrt());
             ModeOut {
                 index: i + 1,
@@ -244,22 +254,6 @@ fn sparse_modal(
 }
 
 /// Normalizes a sparse-path shape (M-orthonormal as computed) and fixes its sign.
-fn scale_shape(
-    mut v: DVector<f64>,
-    norm: NormalizationInput,
-    lumped: &sparse::Lumped<'_>,
-) -> DVector<f64> {
-    let s = match norm {
-        NormalizationInput::Mass => lumped.modal_mass(&v).sqrt(),
-        NormalizationInput::Max => v.amax(),
-        NormalizationInput::Unit => v.norm(),
-    };
-    if s > 0.0 {
-        v /= s;
-    }
-    modal::fix_sign(v)
-}
-
 fn modal_of(
     req: ModalRequest,
     limits: &Limits,
@@ -280,11 +274,7 @@ fn modal_of(
     }
     check.finish()?;
     let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
-    let norm = match req.normalization.unwrap_or_default() {
-        NormalizationInput::Mass => Normalization::Mass,
-        NormalizationInput::Max => Normalization::Max,
-        NormalizationInput::Unit => Normalization::Unit,
-    };
+    let norm: Normalization = req.normalization.unwrap_or_default().into();
     let r = modal::undamped(&model, req.modes.map(|c| c.0), norm).map_err(solver_err)?;
     let mut warnings = r.warnings;
     let modes = r

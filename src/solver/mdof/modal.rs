@@ -232,10 +232,20 @@ fn make_mode(
 
 /// Scales a shape (mass: φᵀMφ = 1 when positive, else unit norm) and fixes
 /// its sign: the first component of largest magnitude is positive.
-pub fn normalize(model: &Model, mut v: DVector<f64>, norm: Normalization) -> DVector<f64> {
+pub fn normalize(model: &Model, v: DVector<f64>, norm: Normalization) -> DVector<f64> {
+    scale_shape(v, |v| v.dot(&(&model.mass * v)), norm)
+}
+
+/// [`normalize`] with the modal mass φᵀMφ given as a function (a lumped or
+/// sparse mass needs no dense M).
+pub fn scale_shape(
+    mut v: DVector<f64>,
+    modal_mass: impl FnOnce(&DVector<f64>) -> f64,
+    norm: Normalization,
+) -> DVector<f64> {
     let scale = match norm {
         Normalization::Mass => {
-            let mm = v.dot(&(&model.mass * &v));
+            let mm = modal_mass(&v);
             if mm > 0.0 { mm.sqrt() } else { v.norm() }
         }
         Normalization::Max => v.amax(),

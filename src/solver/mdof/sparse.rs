@@ -7,6 +7,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 use nalgebra::DVector;
 
+use super::modal::{self, Normalization};
 use super::model::Spring;
 use crate::solver::linalg::{self, lanczos};
 use crate::solver::{Deadline, SolverError, SolverResult};
@@ -60,6 +61,11 @@ impl Lumped<'_> {
             parameter: "springs",
             message: "the sparse stiffness matrix could not be built".into(),
         })
+    }
+
+    /// A shape scaled by `norm` with the sign rule ([`modal::scale_shape`]).
+    pub fn normalize(&self, v: DVector<f64>, norm: Normalization) -> DVector<f64> {
+        modal::scale_shape(v, |v| self.modal_mass(v), norm)
     }
 
     /// φᵀMφ = Σ mᵢφᵢ².
