@@ -364,6 +364,26 @@ mod tests {
         (masses, springs)
     }
 
+    /// λ_j = 4 sin²(jπ / (2(n + 1))) of n unit masses and n + 1 unit springs.
+    fn fixed_fixed(n: usize, j: usize) -> f64 {
+        4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
+            .sin()
+            .powi(2)
+    }
+
+    /// Two identical, unconnected fixed-fixed chains of n masses.
+    fn two_chains(n: usize) -> (Vec<f64>, Vec<Spring>) {
+        let (mut m, mut s) = chain(n, true);
+        let (m2, s2) = chain(n, true);
+        m.extend(m2);
+        s.extend(s2.into_iter().map(|x| Spring {
+            i: x.i + n,
+            j: x.j.map(|j| j + n),
+            ..x
+        }));
+        (m, s)
+    }
+
     #[test]
     fn fixed_fixed_chain_matches_the_closed_form() {
         // n equal masses, n + 1 equal springs: λ_j = 4 sin²(jπ / (2(n + 1)))
@@ -422,23 +442,12 @@ mod tests {
         // two identical fixed-fixed chains: λ_j = 4 sin²(jπ / (2(n + 1))),
         // each twice; a shift between λ_j and λ_{j+1} has 2j below it
         let n = 40;
-        let (mut m, mut s) = chain(n, true);
-        let (m2, s2) = chain(n, true);
-        m.extend(m2);
-        s.extend(s2.into_iter().map(|x| Spring {
-            i: x.i + n,
-            j: x.j.map(|j| j + n),
-            ..x
-        }));
+        let (m, s) = two_chains(n);
         let model = Lumped {
             masses: &m,
             springs: &s,
         };
-        let exact = |j: usize| {
-            4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
-                .sin()
-                .powi(2)
-        };
+        let exact = |j: usize| fixed_fixed(n, j);
         assert_eq!(eigenvalues_below(&model, 0.5 * exact(1)).unwrap(), Some(0));
         for j in 1..n {
             let sigma = 0.5 * (exact(j) + exact(j + 1));
@@ -463,11 +472,7 @@ mod tests {
         let (llt, shift, _) = factor(&model).unwrap();
         let first = lanczos_modes(&model, &llt, shift, 3, &[], &Deadline::none()).unwrap();
         let next = lanczos_modes(&model, &llt, shift, 2, &first, &Deadline::none()).unwrap();
-        let exact = |j: usize| {
-            4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
-                .sin()
-                .powi(2)
-        };
+        let exact = |j: usize| fixed_fixed(n, j);
         for (k, mode) in next.iter().enumerate() {
             assert!(
                 (mode.eigenvalue / exact(k + 4) - 1.0).abs() < 1e-9,
@@ -486,14 +491,7 @@ mod tests {
     fn repeated_eigenvalues_of_two_identical_chains_are_all_found() {
         // two disconnected fixed-fixed chains: every eigenvalue is double
         let n = 300;
-        let (mut m, mut s) = chain(n, true);
-        let (m2, s2) = chain(n, true);
-        m.extend(m2);
-        s.extend(s2.into_iter().map(|x| Spring {
-            i: x.i + n,
-            j: x.j.map(|j| j + n),
-            ..x
-        }));
+        let (m, s) = two_chains(n);
         let model = Lumped {
             masses: &m,
             springs: &s,
@@ -501,11 +499,7 @@ mod tests {
         let found = lowest_modes(&model, 5, &Deadline::none()).unwrap();
         assert!(found.count_confirmed);
         let modes = found.modes;
-        let exact = |j: usize| {
-            4.0 * (j as f64 * std::f64::consts::PI / (2.0 * (n + 1) as f64))
-                .sin()
-                .powi(2)
-        };
+        let exact = |j: usize| fixed_fixed(n, j);
         let want = [exact(1), exact(1), exact(2), exact(2), exact(3)];
         for (mode, w) in modes.iter().zip(want) {
             assert!(

@@ -595,50 +595,36 @@ impl Evaluator {
     /// Complex displacement amplitudes at the outputs, `None` where the
     /// system is singular (undamped, driven exactly at an excited mode).
     pub fn at(&self, omega: f64) -> Option<Vec<C64>> {
+        let (b, z) = self.factors_at(omega)?;
+        Some((0..b.nrows()).map(|o| row_times(b, o, &z)).collect())
+    }
+
+    /// The displacement amplitude at output `o` alone: O(columns) for an
+    /// expansion (O(n r²) low-rank), one O(N²) solve for Hessenberg.
+    pub fn at_output(&self, o: usize, omega: f64) -> Option<C64> {
+        let (b, z) = self.factors_at(omega)?;
+        Some(row_times(b, o, &z))
+    }
+
+    /// X = B z(ω): the expansion's basis and coefficients, or the output
+    /// rows of Q and (iωI − H)⁻¹Qᵀb.
+    fn factors_at(&self, omega: f64) -> Option<(&DMatrix<f64>, Vec<C64>)> {
         match self {
             Evaluator::Expansion {
                 basis,
                 coefficients,
                 ..
-            } => {
-                let z = coefficients.at(omega)?;
-                Some(
-                    (0..basis.nrows())
-                        .map(|o| z.iter().enumerate().map(|(k, zk)| zk * basis[(o, k)]).sum())
-                        .collect(),
-                )
-            }
+            } => Some((basis, coefficients.at(omega)?)),
             Evaluator::Hessenberg { h, q_out, c } => {
-                let z = solve_shifted(h, &[C64::new(0.0, omega)], c).pop()??;
-                Some(
-                    (0..q_out.nrows())
-                        .map(|o| (0..z.len()).map(|j| z[j] * q_out[(o, j)]).sum())
-                        .collect(),
-                )
+                Some((q_out, solve_shifted(h, &[C64::new(0.0, omega)], c).pop()??))
             }
         }
     }
 }
 
-impl Evaluator {
-    /// The displacement amplitude at output `o` alone: O(columns) for an
-    /// expansion (O(n r²) low-rank), one O(N²) solve for Hessenberg.
-    pub fn at_output(&self, o: usize, omega: f64) -> Option<C64> {
-        match self {
-            Evaluator::Expansion {
-                basis,
-                coefficients,
-                ..
-            } => {
-                let z = coefficients.at(omega)?;
-                Some(z.iter().enumerate().map(|(k, zk)| zk * basis[(o, k)]).sum())
-            }
-            Evaluator::Hessenberg { h, q_out, c } => {
-                let z = solve_shifted(h, &[C64::new(0.0, omega)], c).pop()??;
-                Some(z.iter().enumerate().map(|(j, zj)| zj * q_out[(o, j)]).sum())
-            }
-        }
-    }
+/// Σₖ B_ok zₖ.
+fn row_times(b: &DMatrix<f64>, o: usize, z: &[C64]) -> C64 {
+    z.iter().enumerate().map(|(k, zk)| zk * b[(o, k)]).sum()
 }
 
 /// Multiplies a displacement response by (iω)ᵖ: velocity (p = 1) or
