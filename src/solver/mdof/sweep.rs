@@ -268,25 +268,33 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
     if let Some(e) = modal_expansion(model, force, outputs)? {
         return Ok(e);
     }
-    let n = model.dofs();
-    let sf = state_form(model)?;
-    // b = [0; M⁻¹F]
-    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
-    let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
+    let (a, b) = state_and_input(model, force)?;
     let symmetric = model.is_symmetric()
         && model
             .damping
             .as_ref()
             .is_none_or(|c| linalg::asymmetry(c) <= 1e-12);
     let found = if symmetric {
-        symmetric_state_expansion(model, &sf.a, force, outputs)?
+        symmetric_state_expansion(model, &a, force, outputs)?
     } else {
-        general_state_expansion(&sf.a, &b, outputs)?
+        general_state_expansion(&a, &b, outputs)?
     };
     if let Some(e) = found {
         return Ok(e);
     }
-    Ok(hessenberg(&sf.a, &b, outputs))
+    Ok(hessenberg(&a, &b, outputs))
+}
+
+/// The state matrix A and input b = [0; M⁻¹F] (5.6.5).
+fn state_and_input(
+    model: &Model,
+    force: &DVector<C64>,
+) -> SolverResult<(DMatrix<f64>, DVector<C64>)> {
+    let n = model.dofs();
+    let sf = state_form(model)?;
+    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
+    let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
+    Ok((sf.a, b))
 }
 
 /// The Hessenberg (Laub) reduction whatever the damping: no eigenvectors,
@@ -296,11 +304,8 @@ pub fn reduce_by_hessenberg(
     force: &DVector<C64>,
     outputs: &[usize],
 ) -> SolverResult<Evaluator> {
-    let n = model.dofs();
-    let sf = state_form(model)?;
-    let mf = &sf.m_inv.map(|v| C64::new(v, 0.0)) * force;
-    let b = DVector::from_fn(2 * n, |i, _| if i < n { ZERO } else { mf[i - n] });
-    Ok(hessenberg(&sf.a, &b, outputs))
+    let (a, b) = state_and_input(model, force)?;
+    Ok(hessenberg(&a, &b, outputs))
 }
 
 /// A = Q H Qᵀ once, with c = Qᵀb and the output rows of Q.
@@ -636,7 +641,7 @@ pub fn derivative(x: C64, omega: f64, p: i32) -> C64 {
 /// The responses `[output][frequency]` on a grid, as two real matrix
 /// products per block of frequencies: X = B·(Z_re + iZ_im), with B the
 /// expansion's basis and Z_kj = zₖ(ω_j), or B the output rows of Q and
-/// Z_j = (iω_jI − H)⁻¹Qᵀb (Hessenberg, the shifts solved side by side).
+/// Z_j = (iω_jI − H)⁻¹Qᵀb (Hessenberg, one O(N²) solve per frequency).
 pub fn evaluate(
     eval: &Evaluator,
     omegas: &[f64],
