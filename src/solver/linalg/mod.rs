@@ -91,21 +91,30 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
 /// Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric
 /// matrix: A = U diag(s) Uᵀ (faer's tridiagonal divide and conquer, lower
 /// triangle).
+///
+/// The Householder tridiagonalisation always runs on one thread: it is
+/// bound by memory traffic (one symmetric matrix-vector product per column),
+/// and on 2 cores splitting it made the whole decomposition slower (n = 1000:
+/// 147 ms with a parallel tridiagonalisation, 128 ms with a sequential one
+/// and the divide and conquer and back-transformation on 2 threads).
 pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
-    use faer::linalg::evd::{ComputeEigenvectors, self_adjoint_evd, self_adjoint_evd_scratch};
+    use faer::linalg::evd::{
+        ComputeEigenvectors, SelfAdjointEvdParams, self_adjoint_evd, self_adjoint_evd_scratch,
+    };
     let n = a.nrows();
     let par = parallelism(n);
+    let mut params: SelfAdjointEvdParams = faer::Auto::<f64>::auto();
+    params.tridiag.par_threshold = usize::MAX;
     let mut u = DMatrix::zeros(n, n);
     let mut s = faer::diag::Diag::<f64>::zeros(n);
-    let scratch =
-        self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, Default::default());
+    let scratch = self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, params.into());
     self_adjoint_evd(
         view(a),
         s.as_mut(),
         Some(view_mut(&mut u)),
         par,
         MemStack::new(&mut MemBuffer::new(scratch)),
-        Default::default(),
+        params.into(),
     )
     .map_err(|_| failed("the symmetric eigensolver"))?;
     Ok((s.column_vector().iter().copied().collect(), u))
