@@ -6,7 +6,8 @@
 //!   non-classical with one dashpot (low-rank Woodbury) and with a dashpot
 //!   beside every spring (complex modes of the state matrix, and the
 //!   Hessenberg reduction with shifted solves), all vs a fresh complex LU
-//!   per frequency;
+//!   per frequency; and the resonance search over every output after the
+//!   grid;
 //! - damped free response n = 50 × 10⁴ samples: blocked e^{Ah} stepping vs
 //!   one matrix-vector product per step.
 
@@ -186,6 +187,20 @@ fn sweeps(c: &mut Criterion) {
                 .collect::<Vec<DVector<C64>>>()
         })
     });
+    g.finish();
+
+    // what /v1/mdof/sweep does after the grid: resonances and
+    // anti-resonances of every output, refined between grid points
+    let coarse: Vec<f64> = (0..400).map(|i| 0.01 + i as f64 * 0.0075).collect();
+    let mut g = c.benchmark_group("sweep_extrema_n200_x400_all_outputs");
+    g.sample_size(10);
+    for (name, model) in [("every_dashpot", &dashpots), ("rayleigh", &classical)] {
+        let e = sweep::reduce(model, &f, &outputs).unwrap();
+        let grid = sweep::evaluate(&e, &coarse, n, 0, &Deadline::none()).unwrap();
+        g.bench_function(name, |b| {
+            b.iter(|| sweep::extrema(&e, black_box(&coarse), &grid, 0, &Deadline::none()).unwrap())
+        });
+    }
     g.finish();
 }
 

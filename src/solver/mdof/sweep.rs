@@ -611,6 +611,24 @@ impl Evaluator {
         Some(row_times(b, o, &z))
     }
 
+    /// Output `o` alone, ready to be evaluated many times at ω ≤ `omega_max`
+    /// (the resonance search).
+    pub fn output(&self, o: usize, omega_max: f64) -> OutputResponse<'_> {
+        let fractions = match self {
+            Evaluator::Expansion {
+                basis,
+                coefficients: Coefficients::Terms(terms),
+                ..
+            } => Fractions::of(basis, terms, o, omega_max),
+            _ => None,
+        };
+        OutputResponse {
+            eval: self,
+            output: o,
+            fractions,
+        }
+    }
+
     /// X = B z(ω): the expansion's basis and coefficients, or the output
     /// rows of Q and (iωI − H)⁻¹Qᵀb.
     fn factors_at(&self, omega: f64) -> Option<(&DMatrix<f64>, Vec<C64>)> {
@@ -630,6 +648,195 @@ impl Evaluator {
 /// Σₖ B_ok zₖ.
 fn row_times(b: &DMatrix<f64>, o: usize, z: &[C64]) -> C64 {
     z.iter().enumerate().map(|(k, zk)| zk * b[(o, k)]).sum()
+}
+
+/// One output of an expansion of independent terms as partial fractions,
+/// X_o(ω) = Σⱼ rⱼ / (αⱼ − γⱼω² + i(βⱼ + δⱼω)):
+/// - a mode: r = B_or gᵣ over λᵣ − ω² + iωdᵣ (5.6.5);
+/// - a pole: r = B_ok ρ s over iω − μ;
+/// - a conjugate pair in columns k, k+1, B_ok(u + ũ) + B_o,k+1·i(u − ũ) with
+///   u = s/(iω − μ), ũ = s̃/(iω − μ̄): the poles μ and μ̄ with residues
+///   s(B_ok + iB_o,k+1) and s̃(B_ok − iB_o,k+1).
+///
+/// Each fraction costs one real reciprocal, r·d̄/|d|², in one loop the
+/// compiler vectorises, where [`Evaluator::at_output`] takes a complex
+/// division per column (two per pair); the resonance search evaluates
+/// single outputs thousands of times.
+pub struct Fractions {
+    blocks: Vec<FractionBlock>,
+}
+
+/// Lanes per block of [`Fractions`]: one AVX2 register of f64.
+const LANES: usize = 4;
+
+/// [`LANES`] fractions side by side; padding has r = 0 over d = 1.
+#[derive(Clone, Copy)]
+struct FractionBlock {
+    alpha: [f64; LANES],
+    gamma: [f64; LANES],
+    beta: [f64; LANES],
+    delta: [f64; LANES],
+    r_re: [f64; LANES],
+    r_im: [f64; LANES],
+}
+
+const PADDING: FractionBlock = FractionBlock {
+    alpha: [1.0; LANES],
+    gamma: [0.0; LANES],
+    beta: [0.0; LANES],
+    delta: [0.0; LANES],
+    r_re: [0.0; LANES],
+    r_im: [0.0; LANES],
+};
+
+/// Coefficients and residues up to this size keep |d|² and r·d̄ finite for
+/// every ω up to the same bound.
+const FRACTION_RANGE: f64 = 1e150;
+
+/// |d|² below this counts as too near a pole for the fast path (subnormal
+/// range, or an exact zero).
+const FRACTION_FLOOR: f64 = 1e-280;
+
+impl Fractions {
+    /// Output `o` of `terms` with basis `b`, for ω ≤ `omega_max`; `None`
+    /// when a coefficient is too large for the products to stay finite.
+    fn of(b: &DMatrix<f64>, terms: &[Term], o: usize, omega_max: f64) -> Option<Fractions> {
+        let w = omega_max.abs().max(1.0);
+        let fits = |x: f64, scale: f64| x.abs() * scale <= FRACTION_RANGE;
+        let mut blocks = Vec::new();
+        let mut count = 0;
+        let mut ok = true;
+        let mut push = |alpha: f64, gamma: f64, beta: f64, delta: f64, r: C64| {
+            if r == ZERO {
+                return;
+            }
+            ok &= fits(alpha, 1.0)
+                && fits(beta, 1.0)
+                && fits(gamma, w * w)
+                && fits(delta, w)
+                && fits(r.re, 1.0)
+                && fits(r.im, 1.0);
+            let l = count % LANES;
+            if l == 0 {
+                blocks.push(PADDING);
+            }
+            let blk: &mut FractionBlock = blocks.last_mut().expect("pushed above");
+            (blk.alpha[l], blk.gamma[l], blk.beta[l], blk.delta[l]) = (alpha, gamma, beta, delta);
+            (blk.r_re[l], blk.r_im[l]) = (r.re, r.im);
+            count += 1;
+        };
+        let i = C64::new(0.0, 1.0);
+        let mut k = 0;
+        while k < terms.len() {
+            match terms[k] {
+                Term::Mode {
+                    lambda,
+                    damping,
+                    gain,
+                } => push(lambda, 1.0, 0.0, damping, gain * b[(o, k)]),
+                Term::Pole { mu, s, rho } => push(-mu.re, 0.0, -mu.im, 1.0, rho * s * b[(o, k)]),
+                Term::Pair {
+                    mu,
+                    s,
+                    s_conj,
+                    imaginary: false,
+                } if k + 1 < terms.len() => {
+                    let (re, im) = (b[(o, k)], b[(o, k + 1)]);
+                    push(-mu.re, 0.0, -mu.im, 1.0, s * (re + i * im));
+                    push(-mu.re, 0.0, mu.im, 1.0, s_conj * (re - i * im));
+                    k += 1;
+                }
+                Term::Pair { .. } => return None,
+            }
+            k += 1;
+        }
+        ok.then_some(Fractions { blocks })
+    }
+
+    /// X_o(ω); `None` when some |d|² is below [`FRACTION_FLOOR`] (then the
+    /// caller divides exactly).
+    pub fn at(&self, omega: f64) -> Option<C64> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { self.at_avx2(omega) };
+        }
+        self.sum(omega)
+    }
+
+    /// [`Fractions::sum`] in AVX2 registers (the compiler keeps the
+    /// reciprocals scalar otherwise).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn at_avx2(&self, omega: f64) -> Option<C64> {
+        use std::arch::x86_64::*;
+        // SAFETY: each load reads one [f64; LANES] = 4 doubles of a block.
+        let load = |x: &[f64; LANES]| unsafe { _mm256_loadu_pd(x.as_ptr()) };
+        let (w, w2, one) = (
+            _mm256_set1_pd(omega),
+            _mm256_set1_pd(omega * omega),
+            _mm256_set1_pd(1.0),
+        );
+        let (mut re, mut im) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        let mut floor = _mm256_set1_pd(f64::INFINITY);
+        for blk in &self.blocks {
+            let a = _mm256_fnmadd_pd(load(&blk.gamma), w2, load(&blk.alpha));
+            let b = _mm256_fmadd_pd(load(&blk.delta), w, load(&blk.beta));
+            let q = _mm256_fmadd_pd(a, a, _mm256_mul_pd(b, b));
+            floor = _mm256_min_pd(floor, q);
+            let inv = _mm256_div_pd(one, q);
+            let (r_re, r_im) = (load(&blk.r_re), load(&blk.r_im));
+            let x_re = _mm256_fmadd_pd(r_re, a, _mm256_mul_pd(r_im, b));
+            let x_im = _mm256_fmsub_pd(r_im, a, _mm256_mul_pd(r_re, b));
+            re = _mm256_fmadd_pd(x_re, inv, re);
+            im = _mm256_fmadd_pd(x_im, inv, im);
+        }
+        let lanes = |v: __m256d| {
+            let mut out = [0.0; LANES];
+            // SAFETY: stores 4 doubles into a [f64; 4].
+            unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) };
+            out
+        };
+        (lanes(floor).iter().all(|&q| q >= FRACTION_FLOOR))
+            .then(|| C64::new(lanes(re).iter().sum(), lanes(im).iter().sum()))
+    }
+
+    /// Σ r·d̄/|d|² with d = α − γω² + i(β + δω), lane by lane.
+    fn sum(&self, omega: f64) -> Option<C64> {
+        let w2 = omega * omega;
+        let (mut re, mut im, mut floor) = ([0.0; LANES], [0.0; LANES], [f64::INFINITY; LANES]);
+        for blk in &self.blocks {
+            for l in 0..LANES {
+                let a = blk.alpha[l] - blk.gamma[l] * w2;
+                let b = blk.beta[l] + blk.delta[l] * omega;
+                let q = a * a + b * b;
+                floor[l] = floor[l].min(q);
+                re[l] += (blk.r_re[l] * a + blk.r_im[l] * b) / q;
+                im[l] += (blk.r_im[l] * a - blk.r_re[l] * b) / q;
+            }
+        }
+        (floor.iter().all(|&q| q >= FRACTION_FLOOR))
+            .then(|| C64::new(re.iter().sum(), im.iter().sum()))
+    }
+}
+
+/// One output's response, by partial fractions where the expansion has
+/// independent terms, else by [`Evaluator::at_output`].
+pub struct OutputResponse<'a> {
+    eval: &'a Evaluator,
+    output: usize,
+    fractions: Option<Fractions>,
+}
+
+impl OutputResponse<'_> {
+    /// X_o(ω); `None` where the system is singular.
+    pub fn at(&self, omega: f64) -> Option<C64> {
+        self.fractions
+            .as_ref()
+            .and_then(|f| f.at(omega))
+            .or_else(|| self.eval.at_output(self.output, omega))
+    }
 }
 
 /// Multiplies a displacement response by (iω)ᵖ: velocity (p = 1) or
@@ -713,7 +920,6 @@ pub fn extrema(
 ) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
     let mut res = Vec::new();
     let mut anti = Vec::new();
-    let amp = |o: usize, w: f64| eval.at_output(o, w).map(|x| derivative(x, w, p).norm());
     let mut sorted = omegas.to_vec();
     sorted.sort_by(f64::total_cmp);
     let points_within =
@@ -736,10 +942,14 @@ pub fn extrema(
             undamped_zeros(eval, omegas, o, p, &mut anti);
             continue;
         }
+        let output = eval.output(o, hi);
+        let amp = |w: f64| output.at(w).map(|x| derivative(x, w, p).norm());
+        // this output's peaks so far are res[first..]
+        let first = res.len();
         let mut push_peak = |w: f64, amplitude: Option<f64>| {
-            if !res
+            if !res[first..]
                 .iter()
-                .any(|e: &Extremum| e.output == o && (e.omega - w).abs() <= 1e-6 * w)
+                .any(|e: &Extremum| (e.omega - w).abs() <= 1e-6 * w)
             {
                 res.push(Extremum {
                     output: o,
@@ -757,8 +967,8 @@ pub fn extrema(
                 continue;
             }
             deadline.check()?;
-            let peak = brent(|x| amp(o, x).unwrap_or(0.0), a, b, true);
-            let (Some(pa), Some(ea), Some(eb)) = (amp(o, peak), amp(o, a), amp(o, b)) else {
+            let peak = brent(|x| amp(x).unwrap_or(0.0), a, b, true);
+            let (Some(pa), Some(ea), Some(eb)) = (amp(peak), amp(a), amp(b)) else {
                 continue;
             };
             if pa > ea * (1.0 + 1e-12) && pa > eb * (1.0 + 1e-12) {
@@ -775,14 +985,14 @@ pub fn extrema(
                 deadline.check()?;
             }
             if m > l && m >= r {
-                let w = brent(|w| amp(o, w).unwrap_or(0.0), wl, wr, true);
-                push_peak(w, amp(o, w));
+                let w = brent(|w| amp(w).unwrap_or(0.0), wl, wr, true);
+                push_peak(w, amp(w));
             } else if m < l && m <= r {
-                let w = brent(|w| amp(o, w).unwrap_or(f64::INFINITY), wl, wr, false);
+                let w = brent(|w| amp(w).unwrap_or(f64::INFINITY), wl, wr, false);
                 anti.push(Extremum {
                     output: o,
                     omega: w,
-                    amplitude: amp(o, w),
+                    amplitude: amp(w),
                 });
             }
         }
@@ -1247,6 +1457,89 @@ mod tests {
             extrema(&e, &omegas, &r, 0, &past),
             Err(crate::solver::SolverError::DeadlineExceeded)
         ));
+    }
+
+    #[test]
+    fn partial_fractions_agree_with_the_expansion() {
+        let mut rayleigh = chain(6, 0.0, false);
+        rayleigh.add_rayleigh(0.02, 0.01);
+        let mut skew = chain(4, 0.1, false);
+        skew.stiffness[(0, 1)] += 0.2;
+        // pairs, overdamped real poles, a non-symmetric K, modes
+        for (model, method) in [
+            (chain(6, 0.08, false), Method::StateEigen),
+            (chain(5, 30.0, false), Method::StateEigen),
+            (skew, Method::StateEigen),
+            (rayleigh, Method::ModalSuperposition),
+        ] {
+            let n = model.dofs();
+            let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+            let outputs: Vec<usize> = (0..n).collect();
+            let e = reduce(&model, &f, &outputs).unwrap();
+            assert_eq!(e.method(), method);
+            for o in 0..n {
+                let out = e.output(o, 5.0);
+                let fr = out.fractions.as_ref().expect("independent terms");
+                for j in 0..500 {
+                    let w = j as f64 * 0.01;
+                    let exact = e.at_output(o, w).unwrap();
+                    // the dispatched path (AVX2 here) and the portable one
+                    for fast in [fr.at(w).unwrap(), fr.sum(w).unwrap()] {
+                        assert!(
+                            (fast - exact).norm() <= 1e-13 * exact.norm().max(1e-300),
+                            "{method:?} dof {o} ω={w}: {fast} vs {exact}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn partial_fractions_leave_singular_and_huge_cases_to_exact_division() {
+        // undamped: at ω = 1 (a natural frequency of 5.6.4's chain) the
+        // fast path declines and the exact one reports the singularity
+        let model = assemble(
+            &[1.0, 1.0],
+            &[
+                Spring {
+                    i: 0,
+                    j: None,
+                    stiffness: 1.0,
+                    damping: 0.0,
+                },
+                Spring {
+                    i: 0,
+                    j: Some(1),
+                    stiffness: 1.0,
+                    damping: 0.0,
+                },
+                Spring {
+                    i: 1,
+                    j: None,
+                    stiffness: 1.0,
+                    damping: 0.0,
+                },
+            ],
+        );
+        let f = complex_force(&[1.0, 0.0], &[0.0, 0.0]);
+        let e = reduce(&model, &f, &[0, 1]).unwrap();
+        let out = e.output(0, 2.0);
+        assert!(out.fractions.as_ref().unwrap().at(1.0).is_none());
+        assert!(out.at(1.0).is_none());
+        let w = 0.5;
+        assert!((out.at(w).unwrap() - e.at_output(0, w).unwrap()).norm() <= 1e-15);
+        // a frequency bound so large that |d|² could overflow: no fast path
+        assert!(e.output(0, 1e200).fractions.is_none());
+        // low-rank and Hessenberg evaluators have no fast path
+        let low = reduce(
+            &chain(7, 0.08, true),
+            &complex_force(&[1.0; 7], &[0.0; 7]),
+            &[2],
+        )
+        .unwrap();
+        assert_eq!(low.method(), Method::LowRankDamping);
+        assert!(low.output(0, 5.0).fractions.is_none());
     }
 
     #[test]
