@@ -909,8 +909,9 @@ pub struct Extremum {
 /// of the real response, found by bisection.
 ///
 /// A window holding [`RESOLVED`] grid points or more is left to the grid
-/// search, which finds that peak anyway. The deadline is checked per
-/// output and per window.
+/// search, which finds that peak anyway. Each output is evaluated through
+/// [`Evaluator::output`] (partial fractions where the terms are
+/// independent). The deadline is checked per output and per window.
 pub fn extrema(
     eval: &Evaluator,
     omegas: &[f64],
