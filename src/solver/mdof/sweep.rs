@@ -1241,6 +1241,20 @@ mod tests {
         assemble(&masses, &springs)
     }
 
+    /// 5.6.4's undamped chain: wall – k – m – k – m – k – wall, k = m = 1.
+    fn two_equal_masses() -> Model {
+        let spring = |i, j| Spring {
+            i,
+            j,
+            stiffness: 1.0,
+            damping: 0.0,
+        };
+        assemble(
+            &[1.0, 1.0],
+            &[spring(0, None), spring(0, Some(1)), spring(1, None)],
+        )
+    }
+
     fn check_against_direct(model: &Model, expect: Method) {
         let n = model.dofs();
         let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
@@ -1500,29 +1514,7 @@ mod tests {
     fn partial_fractions_leave_singular_and_huge_cases_to_exact_division() {
         // undamped: at ω = 1 (a natural frequency of 5.6.4's chain) the
         // fast path declines and the exact one reports the singularity
-        let model = assemble(
-            &[1.0, 1.0],
-            &[
-                Spring {
-                    i: 0,
-                    j: None,
-                    stiffness: 1.0,
-                    damping: 0.0,
-                },
-                Spring {
-                    i: 0,
-                    j: Some(1),
-                    stiffness: 1.0,
-                    damping: 0.0,
-                },
-                Spring {
-                    i: 1,
-                    j: None,
-                    stiffness: 1.0,
-                    damping: 0.0,
-                },
-            ],
-        );
+        let model = two_equal_masses();
         let f = complex_force(&[1.0, 0.0], &[0.0, 0.0]);
         let e = reduce(&model, &f, &[0, 1]).unwrap();
         let out = e.output(0, 2.0);
@@ -1569,27 +1561,7 @@ mod tests {
     #[test]
     fn undamped_extrema_are_exact() {
         // 5.6.4: equal two-mass chain, force on mass 1: poles at 1, √3, zero at √2
-        let springs = [
-            Spring {
-                i: 0,
-                j: None,
-                stiffness: 1.0,
-                damping: 0.0,
-            },
-            Spring {
-                i: 0,
-                j: Some(1),
-                stiffness: 1.0,
-                damping: 0.0,
-            },
-            Spring {
-                i: 1,
-                j: None,
-                stiffness: 1.0,
-                damping: 0.0,
-            },
-        ];
-        let model = assemble(&[1.0, 1.0], &springs);
+        let model = two_equal_masses();
         let f = complex_force(&[1.0, 0.0], &[0.0, 0.0]);
         let e = reduce(&model, &f, &[0, 1]).unwrap();
         let omegas: Vec<f64> = (0..=100).map(|i| 0.5 + i as f64 * 0.015).collect();
@@ -1613,27 +1585,7 @@ mod tests {
 
     #[test]
     fn classical_peaks_are_found_on_a_coarse_grid() {
-        let springs = [
-            Spring {
-                i: 0,
-                j: None,
-                stiffness: 1.0,
-                damping: 0.0,
-            },
-            Spring {
-                i: 0,
-                j: Some(1),
-                stiffness: 1.0,
-                damping: 0.0,
-            },
-            Spring {
-                i: 1,
-                j: None,
-                stiffness: 1.0,
-                damping: 0.0,
-            },
-        ];
-        let mut model = assemble(&[1.0, 1.0], &springs);
+        let mut model = two_equal_masses();
         model.add_rayleigh(0.0, 0.02);
         let f = complex_force(&[1.0, 0.0], &[0.0, 0.0]);
         let e = reduce(&model, &f, &[0]).unwrap();
