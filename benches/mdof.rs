@@ -1,6 +1,7 @@
 //! MDOF benchmarks, each beside an in-process baseline (and, for scipy, the
 //! companion script `benches/scipy_baseline.py` run in the same session):
-//! - dense modal n = 100, 500, 1000: faer (the service) vs nalgebra;
+//! - dense modal n = 100, 500, 1000: faer (the service) vs nalgebra, and
+//!   the whole undamped modal analysis the endpoint runs;
 //! - the 10 lowest modes of a 10⁵-DOF chain (sparse shift-invert Lanczos);
 //! - sweep n = 200 × 1000 frequencies: modal superposition (classical);
 //!   non-classical with one dashpot (low-rank Woodbury) and with a dashpot
@@ -18,6 +19,7 @@ use nalgebra::{DMatrix, DVector};
 use vibration_service::solver::Deadline;
 use vibration_service::solver::linalg::{self, C64};
 use vibration_service::solver::mdof::forced::{complex_force, steady_state};
+use vibration_service::solver::mdof::modal::{self, Normalization};
 use vibration_service::solver::mdof::model::{Spring, assemble};
 use vibration_service::solver::mdof::sparse::{Lumped, lowest_modes};
 use vibration_service::solver::mdof::state::state_form;
@@ -80,6 +82,11 @@ fn modal(c: &mut Criterion) {
         let (k, m) = dense_pair(n);
         g.bench_function(format!("faer_n{n}"), |b| {
             b.iter(|| linalg::sym_gen_eigen(black_box(&k), &m).unwrap())
+        });
+        // what /v1/modal adds: normalization, modal mass and stiffness
+        let model = Model::dense(m.clone(), k.clone(), None);
+        g.bench_function(format!("endpoint_undamped_n{n}"), |b| {
+            b.iter(|| modal::undamped(black_box(&model), None, Normalization::Mass).unwrap())
         });
         if n <= 500 {
             g.bench_function(format!("baseline_nalgebra_n{n}"), |b| {

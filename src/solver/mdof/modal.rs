@@ -88,7 +88,7 @@ pub fn undamped(model: &Model, count: Option<usize>, norm: Normalization) -> Sol
     let modes = raw
         .into_iter()
         .take(keep)
-        .map(|(lam, lam_im, shape)| make_mode(model, lam, lam_im, shape, scale, norm))
+        .map(|(lam, lam_im, shape)| make_mode(model, lam, lam_im, shape, scale, norm, symmetric))
         .collect();
     Ok(Modes {
         modes,
@@ -196,6 +196,11 @@ pub fn repeated_eigenvalue_warnings(
     warnings
 }
 
+/// One mode from an eigenpair. `m_orthonormal` shapes (the symmetric path:
+/// XᵀMX = I, XᵀKX = Λ) scaled to c·x have modal mass c² and modal
+/// stiffness c²λ, O(n) per mode; otherwise φᵀMφ and φᵀKφ come from the
+/// matrices, three matrix–vector products per mode (at n = 1000 those took
+/// 1.0 s against 0.2 s for the eigensolver).
 fn make_mode(
     model: &Model,
     lam: f64,
@@ -203,6 +208,7 @@ fn make_mode(
     shape: DVector<f64>,
     scale: f64,
     norm: Normalization,
+    m_orthonormal: bool,
 ) -> Mode {
     let rigid = lam_im == 0.0 && lam.abs() <= ZERO_TOLERANCE * scale;
     let (omega, growth) = if lam_im != 0.0 {
@@ -215,9 +221,21 @@ fn make_mode(
     } else {
         (None, Some((-lam).sqrt()))
     };
-    let shape = normalize(model, shape, norm);
-    let modal_mass = shape.dot(&(&model.mass * &shape));
-    let modal_stiffness = shape.dot(&(&model.stiffness * &shape));
+    let (shape, modal_mass, modal_stiffness) = if m_orthonormal {
+        let before = shape.norm_squared();
+        let shape = scale_shape(shape, |_| 1.0, norm);
+        let c2 = if before > 0.0 {
+            shape.norm_squared() / before
+        } else {
+            1.0
+        };
+        (shape, c2, c2 * lam)
+    } else {
+        let shape = normalize(model, shape, norm);
+        let modal_mass = shape.dot(&(&model.mass * &shape));
+        let modal_stiffness = shape.dot(&(&model.stiffness * &shape));
+        (shape, modal_mass, modal_stiffness)
+    };
     Mode {
         eigenvalue: if rigid { 0.0 } else { lam },
         eigenvalue_im: lam_im,
@@ -417,6 +435,58 @@ mod tests {
             (s1[0] - 1.0).abs() < 1e-14 && (s1[1] + 1.0).abs() < 1e-14,
             "{s1}"
         );
+    }
+
+    #[test]
+    fn modal_mass_and_stiffness_match_the_matrices_for_every_normalization() {
+        // a full (non-diagonal) SPD mass, a lumped chain and a free-free
+        // chain (a rigid-body mode): φᵀMφ and φᵀKφ from the matrices
+        let n = 7;
+        let mass = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                3.0 + i as f64
+            } else {
+                0.3 / (1.0 + (i as f64 - j as f64).abs())
+            }
+        });
+        let stiffness = DMatrix::from_fn(n, n, |i, j| {
+            let d = (i as f64 - j as f64).abs();
+            if i == j {
+                4.0 + 0.5 * i as f64
+            } else {
+                -1.0 / (1.0 + d * d)
+            }
+        });
+        let models = [
+            Model::dense(mass, stiffness, None),
+            chain(
+                &[1.0, 2.5, 0.7, 1.3],
+                &[1.0, 2.0, 3.0, 1.5, 0.5],
+                (true, true),
+            ),
+            chain(&[1.0, 2.0, 3.0], &[0.0, 1.0, 2.0, 0.0], (false, false)),
+        ];
+        for model in &models {
+            for norm in [Normalization::Mass, Normalization::Max, Normalization::Unit] {
+                let r = undamped(model, None, norm).unwrap();
+                assert!(r.symmetric);
+                for m in &r.modes {
+                    let mm = m.shape.dot(&(&model.mass * &m.shape));
+                    let mk = m.shape.dot(&(&model.stiffness * &m.shape));
+                    let tol = 1e-12 * (mm.abs() + mk.abs());
+                    assert!(
+                        (m.modal_mass - mm).abs() <= tol,
+                        "{norm:?}: {} vs {mm}",
+                        m.modal_mass
+                    );
+                    assert!(
+                        (m.modal_stiffness - mk).abs() <= tol,
+                        "{norm:?}: {} vs {mk}",
+                        m.modal_stiffness
+                    );
+                }
+            }
+        }
     }
 
     #[test]
