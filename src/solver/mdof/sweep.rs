@@ -658,10 +658,10 @@ fn row_times(b: &DMatrix<f64>, o: usize, z: &[C64]) -> C64 {
 ///   u = s/(iω − μ), ũ = s̃/(iω − μ̄): the poles μ and μ̄ with residues
 ///   s(B_ok + iB_o,k+1) and s̃(B_ok − iB_o,k+1).
 ///
-/// Each fraction costs one real reciprocal, r·d̄/|d|², in one loop the
-/// compiler vectorises, where [`Evaluator::at_output`] takes a complex
-/// division per column (two per pair); the resonance search evaluates
-/// single outputs thousands of times.
+/// Each fraction costs one real reciprocal, r·d̄/|d|², four at a time in
+/// AVX2 registers where the CPU has them, where [`Evaluator::at_output`]
+/// takes a complex division per column (two per pair); the resonance
+/// search evaluates single outputs thousands of times.
 pub struct Fractions {
     blocks: Vec<FractionBlock>,
 }
