@@ -1507,6 +1507,18 @@ mod tests {
                     }
                 }
             }
+            // and the per-output evaluator against a direct complex solve
+            for w in [0.05, 0.7, 1.31, 2.9] {
+                let direct = steady_state(&model, &f, w).unwrap();
+                for o in 0..n {
+                    let got = e.output(o, 5.0).at(w).unwrap();
+                    assert!(
+                        (got - direct[o]).norm() <= 1e-10 * direct[o].norm().max(1e-3),
+                        "{method:?} dof {o} ω={w}: {got} vs {}",
+                        direct[o]
+                    );
+                }
+            }
         }
     }
 
