@@ -1,7 +1,8 @@
 //! MDOF benchmarks, each beside an in-process baseline (and, for scipy, the
 //! companion script `benches/scipy_baseline.py` run in the same session):
-//! - dense modal n = 100, 500, 1000: faer (the service) vs nalgebra, and
-//!   the whole undamped modal analysis the endpoint runs;
+//! - dense modal n = 100 … 1000: the service's path (LAPACK's dsygvd from
+//!   n = 300 when one is loaded) vs faer alone and nalgebra, and the whole
+//!   undamped modal analysis the endpoint runs;
 //! - the 10 lowest modes of a 10⁵-DOF chain (sparse shift-invert Lanczos);
 //! - sweep n = 200 × 1000 frequencies: modal superposition (classical);
 //!   non-classical with one dashpot (low-rank Woodbury) and with a dashpot
@@ -78,10 +79,19 @@ fn nalgebra_gen_eigen(k: &DMatrix<f64>, m: &DMatrix<f64>) -> DVector<f64> {
 fn modal(c: &mut Criterion) {
     let mut g = c.benchmark_group("dense_modal");
     g.sample_size(10);
-    for n in [100, 500, 1000] {
+    eprintln!(
+        "dense_modal: LAPACK {}",
+        linalg::lapack::get().map_or("not loaded (faer only)", |l| l.name.as_str())
+    );
+    for n in [100, 200, 300, 500, 1000] {
         let (k, m) = dense_pair(n);
-        g.bench_function(format!("faer_n{n}"), |b| {
+        // the service's path: LAPACK's dsygvd from n = LAPACK_FROM when
+        // loaded, faer otherwise
+        g.bench_function(format!("service_n{n}"), |b| {
             b.iter(|| linalg::sym_gen_eigen(black_box(&k), &m).unwrap())
+        });
+        g.bench_function(format!("faer_only_n{n}"), |b| {
+            b.iter(|| linalg::faer_sym_gen_eigen(black_box(&k), &m).unwrap())
         });
         // what /v1/modal adds: normalization, modal mass and stiffness
         let model = Model::dense(m.clone(), k.clone(), None);

@@ -5,6 +5,8 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::solver::linalg::lapack::Choice;
+
 /// Default request body limit: 16 MiB.
 pub const DEFAULT_MAX_BODY_BYTES: usize = 16 * 1024 * 1024;
 /// Default largest time grid (samples per series).
@@ -93,6 +95,11 @@ pub struct ServeConfig {
         value_delimiter = ','
     )]
     pub cors_origins: Vec<String>,
+    /// LAPACK for the dense symmetric eigenproblems from n = 300: `auto`
+    /// (OpenBLAS's libopenblas.so.0 when installed), `off` (faer only), or
+    /// the path of a shared library exporting dsygvd_ and dsyevd_.
+    #[arg(long, env = "VIBRATION_LAPACK", default_value = "auto")]
+    pub lapack: Choice,
     /// Log format.
     #[arg(long, env = "VIBRATION_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,

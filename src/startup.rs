@@ -9,6 +9,7 @@ use axum::Router;
 use tokio::net::TcpListener;
 
 use crate::config::{Cli, Command, ServeConfig};
+use crate::solver::linalg::lapack;
 use crate::{api, telemetry};
 
 /// A bound, not yet running server.
@@ -100,6 +101,18 @@ pub fn main(cli: Cli) -> ExitCode {
 
 fn serve(config: ServeConfig) -> ExitCode {
     telemetry::init(config.log_format, &config.log);
+    match lapack::init(&config.lapack) {
+        Ok(Some(name)) => tracing::info!(
+            lapack = name,
+            from_order = lapack::LAPACK_FROM,
+            "dense symmetric eigenproblems use LAPACK"
+        ),
+        Ok(None) => tracing::info!("no LAPACK loaded: faer does every decomposition"),
+        Err(e) => {
+            tracing::error!(error = %e, "cannot load the configured LAPACK");
+            return ExitCode::FAILURE;
+        }
+    }
     let runtime = match tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()

@@ -132,8 +132,16 @@ fn matrix(v: &Value) -> DMatrix<f64> {
 #[tokio::test]
 async fn eigen_residuals_and_mass_orthogonality() {
     let app = spawn_app().await;
-    // a dense, fully coupled SPD model from a fixed recurrence
-    let n = 30;
+    // n = 320 takes LAPACK's dsygvd where the server loaded one
+    for n in [30, 320] {
+        dense_residuals(&app, n).await;
+    }
+    let _ = matrix(&json!([[1.0]]));
+}
+
+/// A dense, fully coupled SPD model of size n from a fixed recurrence:
+/// ‖KΦ − MΦΛ‖ and ΦᵀMΦ = I from the returned modes.
+async fn dense_residuals(app: &crate::helpers::TestApp, n: usize) {
     let mut s: u64 = 7;
     let mut rnd = || {
         s = s
@@ -169,10 +177,9 @@ async fn eigen_residuals_and_mass_orthogonality() {
         modes.iter().map(|md| md["eigenvalue"].as_f64().unwrap()),
     ));
     let res = (&k * &phi - &m * &phi * &lam).norm() / (k.norm() * phi.norm());
-    assert!(res < 1e-10, "‖KΦ − MΦΛ‖ relative = {res}");
+    assert!(res < 1e-10, "n = {n}: ‖KΦ − MΦΛ‖ relative = {res}");
     let orth = (phi.transpose() * &m * &phi - DMatrix::identity(n, n)).norm();
-    assert!(orth < 1e-10, "‖ΦᵀMΦ − I‖ = {orth}");
-    let _ = matrix(&json!([[1.0]]));
+    assert!(orth < 1e-10, "n = {n}: ‖ΦᵀMΦ − I‖ = {orth}");
 }
 
 #[tokio::test]

@@ -87,3 +87,44 @@ async fn sigterm_lets_the_in_flight_request_finish() {
     assert!(status.success(), "exit status {status}");
     assert!(!healthcheck(&addr), "the server should be gone");
 }
+
+#[test]
+fn a_lapack_that_cannot_be_loaded_stops_start_up() {
+    let addr = format!("127.0.0.1:{}", free_port());
+    let out = Command::new(BIN)
+        .args(["--bind", &addr, "--lapack", "/nonexistent/liblapack.so"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "started anyway: {stderr}");
+    assert!(
+        stderr.contains("/nonexistent/liblapack.so"),
+        "the error should name the library: {stderr}"
+    );
+}
+
+#[test]
+fn start_up_says_which_lapack_is_in_use() {
+    for (choice, expect) in [("off", "no LAPACK loaded"), ("auto", "")] {
+        let addr = format!("127.0.0.1:{}", free_port());
+        let mut child = Command::new(BIN)
+            .args(["--bind", &addr, "--lapack", choice, "--log-format", "json"])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        BufReader::new(child.stderr.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        child.kill().unwrap();
+        child.wait().unwrap();
+        let line: serde_json::Value = serde_json::from_str(&first)
+            .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {first}"));
+        let message = line["message"].as_str().unwrap_or_default();
+        assert!(message.contains("LAPACK"), "--lapack {choice}: {line}");
+        assert!(message.contains(expect), "--lapack {choice}: {line}");
+        if choice == "auto" && std::env::var_os("VIBRATION_REQUIRE_LAPACK").is_some() {
+            assert!(line["lapack"].is_string(), "no library loaded: {line}");
+        }
+    }
+}

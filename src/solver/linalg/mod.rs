@@ -3,7 +3,10 @@
 //!
 //! Matrices are nalgebra's column-major `DMatrix`; decompositions run in faer
 //! on zero-copy views of the same storage. nalgebra keeps what faer lacks
-//! (the matrix exponential). Parallelism is chosen per call
+//! (the matrix exponential). The dense symmetric eigenproblems from
+//! n = [`lapack::LAPACK_FROM`] go to LAPACK instead when one is loaded
+//! ([`lapack`]: OpenBLAS's is faster than faer there), with faer as the
+//! fallback. Parallelism is chosen per call
 //! ([`parallelism`]): sequential below [`PARALLEL_FROM`], where on 2 cores
 //! it matched or beat 2 threads and concurrency comes from serving requests
 //! side by side; 2 threads above it (the symmetric generalized problem at
@@ -11,6 +14,7 @@
 
 pub mod hessenberg;
 pub mod lanczos;
+pub mod lapack;
 
 use std::sync::Once;
 
@@ -42,6 +46,9 @@ pub fn parallelism(n: usize) -> Par {
 /// Complex double.
 pub type C64 = Complex<f64>;
 
+/// Real eigenvalues (ascending) and eigenvectors as columns.
+pub type Eigenpairs = (Vec<f64>, DMatrix<f64>);
+
 /// A faer view of an nalgebra matrix (no copy).
 pub fn view<T>(m: &DMatrix<T>) -> MatRef<'_, T> {
     MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
@@ -65,17 +72,31 @@ fn failed(what: &str) -> SolverError {
     }
 }
 
-/// Largest |aᵢⱼ − aⱼᵢ| relative to the largest |aᵢⱼ|: 0 for a symmetric matrix.
+/// Largest |aᵢ| (0 for an empty slice): a plain fold, twice as fast as
+/// nalgebra's generic `amax` on large matrices.
+pub fn amax(a: &[f64]) -> f64 {
+    a.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// Largest |aᵢⱼ − aⱼᵢ| relative to the largest |aᵢⱼ|: 0 for a symmetric
+/// matrix. Compared in 32 × 32 tiles, so that the transposed reads stay in
+/// cache (n = 1000: 2.4 ms, against 4 ms row by row with nalgebra's `amax`).
 pub fn asymmetry(a: &DMatrix<f64>) -> f64 {
-    let scale = a.amax();
+    const TILE: usize = 32;
+    let (n, d) = (a.nrows(), a.as_slice());
+    let scale = amax(d);
     if scale == 0.0 {
         return 0.0;
     }
-    let n = a.nrows();
     let mut worst = 0.0f64;
-    for j in 0..n {
-        for i in 0..j {
-            worst = worst.max((a[(i, j)] - a[(j, i)]).abs());
+    for jb in (0..n).step_by(TILE) {
+        for ib in (0..=jb).step_by(TILE) {
+            for j in jb..(jb + TILE).min(n) {
+                let column = &d[j * n..(j + 1) * n];
+                for i in ib..(ib + TILE).min(j) {
+                    worst = worst.max((column[i] - d[i * n + j]).abs());
+                }
+            }
         }
     }
     worst / scale
@@ -89,15 +110,23 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
 }
 
 /// Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric
-/// matrix: A = U diag(s) Uᵀ (faer's tridiagonal divide and conquer, lower
-/// triangle).
+/// matrix, A = U diag(s) Uᵀ: LAPACK's `dsyevd` where [`lapack::for_order`]
+/// has one, else (or if it fails) [`faer_sym_eigen`].
+pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
+    if let Some(found) = lapack::for_order(a.nrows()).and_then(|l| l.sym_eigen(a).ok()) {
+        return Ok(found);
+    }
+    faer_sym_eigen(a)
+}
+
+/// [`sym_eigen`] by faer's tridiagonal divide and conquer (lower triangle).
 ///
 /// The Householder tridiagonalisation always runs on one thread: it is
 /// bound by memory traffic (one symmetric matrix-vector product per column),
 /// and on 2 cores splitting it made the whole decomposition slower (n = 1000:
 /// 147 ms with a parallel tridiagonalisation, 128 ms with a sequential one
 /// and the divide and conquer and back-transformation on 2 threads).
-pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
+pub fn faer_sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
     use faer::linalg::evd::{
         ComputeEigenvectors, SelfAdjointEvdParams, self_adjoint_evd, self_adjoint_evd_scratch,
     };
@@ -147,26 +176,37 @@ pub fn cholesky(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 /// Symmetric-definite generalized eigenproblem K x = λ M x by Cholesky
 /// reduction: M = L Lᵀ, A = L⁻¹ K L⁻ᵀ = Y Λ Yᵀ, X = L⁻ᵀ Y, so that
 /// XᵀMX = I and XᵀKX = Λ (ascending). A diagonal M is scaled directly
-/// (A = M^{-1/2} K M^{-1/2}). `None` when M is not positive definite.
+/// (A = M^{-1/2} K M^{-1/2}, then [`sym_eigen`]); a full one goes to
+/// LAPACK's `dsygvd` where [`lapack::for_order`] has one, else (or if it
+/// does not converge) to [`faer_sym_gen_eigen`]. `None` when M is not
+/// positive definite.
 pub fn sym_gen_eigen(
     k: &DMatrix<f64>,
     m: &DMatrix<f64>,
 ) -> SolverResult<Option<(Vec<f64>, DMatrix<f64>)>> {
-    let n = k.nrows();
     if is_diagonal(m) {
-        if m.diagonal().iter().any(|&d| d.is_nan() || d <= 0.0) {
-            return Ok(None);
-        }
-        let s: Vec<f64> = m.diagonal().iter().map(|d| 1.0 / d.sqrt()).collect();
-        let a = DMatrix::from_fn(n, n, |i, j| s[i] * k[(i, j)] * s[j]);
-        let (vals, mut y) = sym_eigen(&a)?;
-        for (i, si) in s.iter().enumerate() {
-            for j in 0..n {
-                y[(i, j)] *= si;
-            }
-        }
-        return Ok(Some((vals, y)));
+        return scaled_by_diagonal_mass(k, m, sym_eigen);
     }
+    if let Some(l) = lapack::for_order(k.nrows()) {
+        match l.sym_gen_eigen(k, m) {
+            Ok(found) => return Ok(Some(found)),
+            Err(lapack::Failure::NotPositiveDefinite) => return Ok(None),
+            Err(_) => {}
+        }
+    }
+    faer_sym_gen_eigen(k, m)
+}
+
+/// [`sym_gen_eigen`] by faer alone: the Cholesky reduction with two
+/// triangular solves, or the scaling of a diagonal M.
+pub fn faer_sym_gen_eigen(
+    k: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+) -> SolverResult<Option<(Vec<f64>, DMatrix<f64>)>> {
+    if is_diagonal(m) {
+        return scaled_by_diagonal_mass(k, m, faer_sym_eigen);
+    }
+    let n = k.nrows();
     let Some(l) = cholesky(m) else {
         return Ok(None);
     };
@@ -177,8 +217,29 @@ pub fn sym_gen_eigen(
     solve_lower_triangular_in_place(lv, view_mut(&mut w), par);
     let mut a = w.transpose();
     solve_lower_triangular_in_place(lv, view_mut(&mut a), par);
-    let (vals, mut y) = sym_eigen(&a)?;
+    let (vals, mut y) = faer_sym_eigen(&a)?;
     solve_upper_triangular_in_place(lv.transpose(), view_mut(&mut y), par);
+    Ok(Some((vals, y)))
+}
+
+/// Diagonal M = S⁻²: A = S K S = Y Λ Yᵀ by `eig`, X = S Y.
+fn scaled_by_diagonal_mass(
+    k: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+    eig: fn(&DMatrix<f64>) -> SolverResult<Eigenpairs>,
+) -> SolverResult<Option<(Vec<f64>, DMatrix<f64>)>> {
+    let n = k.nrows();
+    if m.diagonal().iter().any(|&d| d.is_nan() || d <= 0.0) {
+        return Ok(None);
+    }
+    let s: Vec<f64> = m.diagonal().iter().map(|d| 1.0 / d.sqrt()).collect();
+    let a = DMatrix::from_fn(n, n, |i, j| s[i] * k[(i, j)] * s[j]);
+    let (vals, mut y) = eig(&a)?;
+    for (i, si) in s.iter().enumerate() {
+        for j in 0..n {
+            y[(i, j)] *= si;
+        }
+    }
     Ok(Some((vals, y)))
 }
 
@@ -262,12 +323,96 @@ mod tests {
         for n in [1, 3, 20] {
             let (k, m) = (spd(n, 1), spd(n, 2));
             let (vals, x) = sym_gen_eigen(&k, &m).unwrap().unwrap();
-            let lam = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vals.clone()));
-            let res = (&k * &x - &m * &x * &lam).norm() / (k.norm() * x.norm());
+            let (res, orth) = residual_and_orthogonality(&k, &m, &vals, &x);
             assert!(res < 1e-12, "n={n} residual {res}");
-            let orth = (x.transpose() * &m * &x - DMatrix::identity(n, n)).norm();
             assert!(orth < 1e-10, "n={n} XᵀMX − I = {orth}");
             assert!(vals.windows(2).all(|w| w[0] <= w[1]));
+        }
+    }
+
+    #[test]
+    fn asymmetry_finds_one_perturbed_entry_in_any_tile() {
+        let n = 70; // tiles of 32: 0..32, 32..64, 64..70
+        let a = spd(n, 6);
+        assert_eq!(asymmetry(&a), 0.0);
+        for (i, j) in [(0, 1), (5, 66), (40, 33), (69, 68), (64, 2)] {
+            let mut b = a.clone();
+            b[(i, j)] += 1e-3;
+            let expect = 1e-3 / amax(b.as_slice());
+            let got = asymmetry(&b);
+            assert!(
+                (got - expect).abs() <= 1e-12 * expect,
+                "({i}, {j}): {got} vs {expect}"
+            );
+        }
+        assert_eq!(asymmetry(&DMatrix::zeros(3, 3)), 0.0);
+    }
+
+    /// ‖KX − MXΛ‖ / (‖K‖‖X‖) and ‖XᵀMX − I‖.
+    fn residual_and_orthogonality(
+        k: &DMatrix<f64>,
+        m: &DMatrix<f64>,
+        vals: &[f64],
+        x: &DMatrix<f64>,
+    ) -> (f64, f64) {
+        let lam = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(vals));
+        let res = (k * x - m * x * &lam).norm() / (k.norm() * x.norm());
+        let orth = (x.transpose() * m * x - DMatrix::identity(k.nrows(), k.nrows())).norm();
+        (res, orth)
+    }
+
+    /// LAPACK, where one is loaded, against faer on the same problems.
+    /// `VIBRATION_REQUIRE_LAPACK=1` (set by scripts/test, which installs
+    /// OpenBLAS) makes a missing library a failure, not a skipped check.
+    #[test]
+    fn lapack_agrees_with_faer() {
+        let Some(l) = lapack::get() else {
+            assert!(
+                std::env::var_os("VIBRATION_REQUIRE_LAPACK").is_none(),
+                "VIBRATION_REQUIRE_LAPACK is set, but no LAPACK was loaded"
+            );
+            eprintln!("no LAPACK loaded: the faer path alone is tested");
+            return;
+        };
+        let n = lapack::LAPACK_FROM + 21;
+        let (k, m) = (spd(n, 4), spd(n, 5));
+        let (lv, lx) = l.sym_gen_eigen(&k, &m).unwrap();
+        let (fv, fx) = faer_sym_gen_eigen(&k, &m).unwrap().unwrap();
+        for (name, vals, x) in [("dsygvd", &lv, &lx), ("faer", &fv, &fx)] {
+            let (res, orth) = residual_and_orthogonality(&k, &m, vals, x);
+            assert!(
+                res < 1e-12 && orth < 1e-10,
+                "{name}: residual {res}, XᵀMX − I {orth}"
+            );
+        }
+        let top = fv[n - 1].abs();
+        for (j, (a, b)) in lv.iter().zip(&fv).enumerate() {
+            assert!((a - b).abs() <= 1e-12 * top, "λ{j}: dsygvd {a}, faer {b}");
+        }
+        // the service's path at this size is LAPACK's, and says "not
+        // positive definite" the same way as faer's Cholesky
+        assert_eq!(sym_gen_eigen(&k, &m).unwrap().unwrap().0, lv);
+        let not_pd = -&m;
+        assert_eq!(
+            l.sym_gen_eigen(&k, &not_pd).unwrap_err(),
+            lapack::Failure::NotPositiveDefinite
+        );
+        assert!(sym_gen_eigen(&k, &not_pd).unwrap().is_none());
+        assert!(faer_sym_gen_eigen(&k, &not_pd).unwrap().is_none());
+        // dsyevd: A = U diag(s) Uᵀ against faer
+        let (ls, lu) = l.sym_eigen(&k).unwrap();
+        let (fs, _) = faer_sym_eigen(&k).unwrap();
+        let id = DMatrix::identity(n, n);
+        let (res, orth) = residual_and_orthogonality(&k, &id, &ls, &lu);
+        assert!(
+            res < 1e-12 && orth < 1e-10,
+            "dsyevd: residual {res}, UᵀU − I {orth}"
+        );
+        for (j, (a, b)) in ls.iter().zip(&fs).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-12 * fs[n - 1].abs(),
+                "s{j}: dsyevd {a}, faer {b}"
+            );
         }
     }
 

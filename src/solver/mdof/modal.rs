@@ -266,7 +266,7 @@ pub fn scale_shape(
             let mm = modal_mass(&v);
             if mm > 0.0 { mm.sqrt() } else { v.norm() }
         }
-        Normalization::Max => v.amax(),
+        Normalization::Max => linalg::amax(v.as_slice()),
         Normalization::Unit => v.norm(),
     };
     if scale > 0.0 {
@@ -278,7 +278,7 @@ pub fn scale_shape(
 /// The sign rule of mode shapes: the first component of largest magnitude
 /// is positive.
 pub fn fix_sign(mut v: DVector<f64>) -> DVector<f64> {
-    let big = v.amax();
+    let big = linalg::amax(v.as_slice());
     if let Some(first) = v.iter().position(|x| x.abs() >= big * (1.0 - 1e-9))
         && v[first] < 0.0
     {
