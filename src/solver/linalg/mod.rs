@@ -330,6 +330,29 @@ mod tests {
         }
     }
 
+    /// The server calls LAPACK from several workers at once.
+    #[test]
+    fn lapack_calls_from_several_threads_agree() {
+        let Some(l) = lapack::get() else {
+            return; // `lapack_agrees_with_faer` says why
+        };
+        let n = lapack::LAPACK_FROM;
+        let (k, m) = (spd(n, 8), spd(n, 9));
+        let (alone, _) = l.sym_gen_eigen(&k, &m).unwrap();
+        let together: Vec<Vec<f64>> = std::thread::scope(|s| {
+            let calls: Vec<_> = (0..4)
+                .map(|_| s.spawn(|| l.sym_gen_eigen(&k, &m).unwrap().0))
+                .collect();
+            calls.into_iter().map(|c| c.join().unwrap()).collect()
+        });
+        let top = alone[n - 1].abs();
+        for vals in together {
+            for (a, b) in vals.iter().zip(&alone) {
+                assert!((a - b).abs() <= 1e-12 * top, "{a} vs {b} alone");
+            }
+        }
+    }
+
     #[test]
     fn asymmetry_finds_one_perturbed_entry_in_any_tile() {
         let n = 70; // tiles of 32: 0..32, 32..64, 64..70
