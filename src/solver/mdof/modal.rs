@@ -84,11 +84,19 @@ pub fn undamped(model: &Model, count: Option<usize>, norm: Normalization) -> Sol
     raw.sort_by(|a, b| a.0.total_cmp(&b.0));
     let scale = raw.iter().map(|r| r.0.hypot(r.1)).fold(0.0, f64::max);
     repeated_warnings(&raw, scale, symmetric, &mut warnings);
-    let keep = count.unwrap_or(n).min(n);
+    raw.truncate(count.unwrap_or(n).min(n));
+    let forms = if symmetric {
+        // M-orthonormal shapes: XᵀMX = I, XᵀKX = Λ
+        raw.iter().map(|r| (1.0, r.0)).collect()
+    } else {
+        quadratic_forms(model, &raw)
+    };
     let modes = raw
         .into_iter()
-        .take(keep)
-        .map(|(lam, lam_im, shape)| make_mode(model, lam, lam_im, shape, scale, norm, symmetric))
+        .zip(forms)
+        .map(|((lam, lam_im, shape), (mass, stiffness))| {
+            make_mode(lam, lam_im, shape, (mass, stiffness), scale, norm)
+        })
         .collect();
     Ok(Modes {
         modes,
@@ -196,19 +204,35 @@ pub fn repeated_eigenvalue_warnings(
     warnings
 }
 
-/// One mode from an eigenpair. `m_orthonormal` shapes (the symmetric path:
-/// XᵀMX = I, XᵀKX = Λ) scaled to c·x have modal mass c² and modal
-/// stiffness c²λ, O(n) per mode; otherwise φᵀMφ and φᵀKφ come from the
-/// matrices, three matrix–vector products per mode (at n = 1000 those took
-/// 1.0 s against 0.2 s for the eigensolver).
+/// (φᵀMφ, φᵀKφ) of each unscaled shape, from two matrix products MΦ and
+/// KΦ (the general path; per-mode matrix–vector products took 1.0 s at
+/// n = 1000).
+fn quadratic_forms(model: &Model, raw: &[(f64, f64, DVector<f64>)]) -> Vec<(f64, f64)> {
+    let phi = DMatrix::from_columns(&raw.iter().map(|r| r.2.clone()).collect::<Vec<_>>());
+    if phi.ncols() == 0 {
+        return Vec::new();
+    }
+    let (m_phi, k_phi) = (
+        linalg::matmul(&model.mass, &phi),
+        linalg::matmul(&model.stiffness, &phi),
+    );
+    (0..phi.ncols())
+        .map(|j| {
+            let p = phi.column(j);
+            (p.dot(&m_phi.column(j)), p.dot(&k_phi.column(j)))
+        })
+        .collect()
+}
+
+/// One mode from an eigenpair and its shape's (φᵀMφ, φᵀKφ): the shape
+/// scaled to c·φ has modal mass c²φᵀMφ and modal stiffness c²φᵀKφ.
 fn make_mode(
-    model: &Model,
     lam: f64,
     lam_im: f64,
     shape: DVector<f64>,
+    (raw_mass, raw_stiffness): (f64, f64),
     scale: f64,
     norm: Normalization,
-    m_orthonormal: bool,
 ) -> Mode {
     let rigid = lam_im == 0.0 && lam.abs() <= ZERO_TOLERANCE * scale;
     let (omega, growth) = if lam_im != 0.0 {
@@ -221,20 +245,12 @@ fn make_mode(
     } else {
         (None, Some((-lam).sqrt()))
     };
-    let (shape, modal_mass, modal_stiffness) = if m_orthonormal {
-        let before = shape.norm_squared();
-        let shape = scale_shape(shape, |_| 1.0, norm);
-        let c2 = if before > 0.0 {
-            shape.norm_squared() / before
-        } else {
-            1.0
-        };
-        (shape, c2, c2 * lam)
+    let before = shape.norm_squared();
+    let shape = scale_shape(shape, |_| raw_mass, norm);
+    let c2 = if before > 0.0 {
+        shape.norm_squared() / before
     } else {
-        let shape = normalize(model, shape, norm);
-        let modal_mass = shape.dot(&(&model.mass * &shape));
-        let modal_stiffness = shape.dot(&(&model.stiffness * &shape));
-        (shape, modal_mass, modal_stiffness)
+        1.0
     };
     Mode {
         eigenvalue: if rigid { 0.0 } else { lam },
@@ -242,20 +258,16 @@ fn make_mode(
         omega,
         growth_rate: growth,
         shape,
-        modal_mass,
-        modal_stiffness,
+        modal_mass: c2 * raw_mass,
+        modal_stiffness: c2 * raw_stiffness,
         rigid,
     }
 }
 
 /// Scales a shape (mass: φᵀMφ = 1 when positive, else unit norm) and fixes
-/// its sign: the first component of largest magnitude is positive.
-pub fn normalize(model: &Model, v: DVector<f64>, norm: Normalization) -> DVector<f64> {
-    scale_shape(v, |v| v.dot(&(&model.mass * v)), norm)
-}
-
-/// [`normalize`] with the modal mass φᵀMφ given as a function (a lumped or
-/// sparse mass needs no dense M).
+/// its sign (the first component of largest magnitude is positive), with
+/// the modal mass φᵀMφ given as a function (a lumped or sparse mass needs
+/// no dense M).
 pub fn scale_shape(
     mut v: DVector<f64>,
     modal_mass: impl FnOnce(&DVector<f64>) -> f64,
@@ -439,8 +451,9 @@ mod tests {
 
     #[test]
     fn modal_mass_and_stiffness_match_the_matrices_for_every_normalization() {
-        // a full (non-diagonal) SPD mass, a lumped chain and a free-free
-        // chain (a rigid-body mode): φᵀMφ and φᵀKφ from the matrices
+        // a full (non-diagonal) SPD mass, a lumped chain, a free-free chain
+        // (a rigid-body mode) and a non-symmetric model: φᵀMφ and φᵀKφ from
+        // the matrices
         let n = 7;
         let mass = DMatrix::from_fn(n, n, |i, j| {
             if i == j {
@@ -457,19 +470,30 @@ mod tests {
                 -1.0 / (1.0 + d * d)
             }
         });
+        // the same equations with rows scaled (non-symmetric M and K, the
+        // general path; the modes are unchanged)
+        let rows = DMatrix::from_fn(n, n, |i, j| if i == j { 1.0 + i as f64 } else { 0.0 });
+        let general = Model::dense(&rows * &mass, &rows * &stiffness, None);
         let models = [
-            Model::dense(mass, stiffness, None),
-            chain(
-                &[1.0, 2.5, 0.7, 1.3],
-                &[1.0, 2.0, 3.0, 1.5, 0.5],
-                (true, true),
+            (Model::dense(mass, stiffness, None), true),
+            (
+                chain(
+                    &[1.0, 2.5, 0.7, 1.3],
+                    &[1.0, 2.0, 3.0, 1.5, 0.5],
+                    (true, true),
+                ),
+                true,
             ),
-            chain(&[1.0, 2.0, 3.0], &[0.0, 1.0, 2.0, 0.0], (false, false)),
+            (
+                chain(&[1.0, 2.0, 3.0], &[0.0, 1.0, 2.0, 0.0], (false, false)),
+                true,
+            ),
+            (general, false),
         ];
-        for model in &models {
+        for (model, symmetric) in &models {
             for norm in [Normalization::Mass, Normalization::Max, Normalization::Unit] {
                 let r = undamped(model, None, norm).unwrap();
-                assert!(r.symmetric);
+                assert_eq!(r.symmetric, *symmetric);
                 for m in &r.modes {
                     let mm = m.shape.dot(&(&model.mass * &m.shape));
                     let mk = m.shape.dot(&(&model.stiffness * &m.shape));
