@@ -468,6 +468,45 @@ async fn sweep_finds_resonances_and_the_antiresonance_of_5_6_4() {
 }
 
 #[tokio::test]
+async fn extrema_on_rounding_noise_are_marked_and_warned_of() {
+    let app = spawn_app().await;
+    // 60 masses with a dashpot beside every spring, driven at DOF 0: the
+    // far end responds at ~1e-16 of the near end
+    let n = 60;
+    let mut amplitude = vec![0.0; n];
+    amplitude[0] = 1.0;
+    let body = json!({"model": chain(&vec![1.0; n], &vec![1.0; n + 1], 0.1),
+        "force": {"amplitude": amplitude},
+        "frequencies": {"unit": "rad_s", "start": 0.02, "end": 2.1, "points": 300}});
+    let s = app.post("/v1/mdof/sweep", &body).await.expect(200);
+    let all: Vec<&Value> = s["resonances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(s["antiresonances"].as_array().unwrap())
+        .collect();
+    let noisy: Vec<u64> = all
+        .iter()
+        .filter(|e| e["rounding_noise"] == true)
+        .map(|e| e["dof"].as_u64().unwrap())
+        .collect();
+    assert!(!noisy.is_empty(), "{}", s["warnings"]);
+    // only far DOFs, and none of the driven one
+    assert!(noisy.iter().all(|&d| d > 10), "{noisy:?}");
+    let warning = s["warnings"][0].as_str().unwrap();
+    assert!(
+        warning.starts_with(&format!("{} of the {} ", noisy.len(), all.len())),
+        "{warning}"
+    );
+    // 5.6.4's two masses: nothing to warn of
+    let body = json!({"model": chain(&[1.0, 1.0], &[1.0; 3], 0.0), "force": {"amplitude": [1.0, 0.0]},
+        "frequencies": {"unit": "rad_s", "start": 0.5, "end": 2.0, "points": 151}});
+    let s = app.post("/v1/mdof/sweep", &body).await.expect(200);
+    assert_eq!(s["warnings"], json!([]), "{s}");
+    assert_eq!(s["antiresonances"][0]["rounding_noise"], false, "{s}");
+}
+
+#[tokio::test]
 async fn model_errors_point_at_the_entry() {
     let app = spawn_app().await;
     let ok_k = json!([[2, -1], [-1, 2]]);

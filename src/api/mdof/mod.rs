@@ -574,6 +574,12 @@ pub struct Extremum {
     pub frequency: FrequencyOut,
     /// Amplitude there; null at an undamped resonance (infinite).
     pub amplitude: Option<f64>,
+    /// True when |X| here (and at the neighbouring grid points) is below
+    /// 1e-9 of the sum of the modal terms it is computed from: rounding
+    /// noise far below the other DOFs' response, not a physical peak or
+    /// notch, so its frequency and amplitude are not reliable. Not checked
+    /// on the Hessenberg path (always false there).
+    pub rounding_noise: bool,
 }
 
 /// A many-DOF frequency sweep.
@@ -595,6 +601,8 @@ pub struct MdofSweepResponse {
     pub resonances: Vec<Extremum>,
     /// Minima of |X_j| (exact zeros when undamped), refined likewise.
     pub antiresonances: Vec<Extremum>,
+    /// Notes on the results (extrema on rounding noise).
+    pub warnings: Vec<String>,
 }
 
 fn sweep_of(
@@ -644,12 +652,14 @@ fn sweep_of(
     let eval = sweep::reduce(&model, &f, &outputs).map_err(solver_err)?;
     let resp = sweep::evaluate(&eval, &omegas, outputs.len(), p, deadline).map_err(solver_err)?;
     let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p, deadline).map_err(solver_err)?;
+    let warnings = noise_warning(&res, &anti, &outputs).into_iter().collect();
     let ext = |v: Vec<sweep::Extremum>| {
         v.into_iter()
             .map(|e| Extremum {
                 dof: outputs[e.output],
                 frequency: FrequencyOut::from_rad_s(e.omega),
                 amplitude: e.amplitude,
+                rounding_noise: e.at_noise,
             })
             .collect()
     };
@@ -669,7 +679,31 @@ fn sweep_of(
             .collect(),
         resonances: ext(res),
         antiresonances: ext(anti),
+        warnings,
     })
+}
+
+/// One warning naming the DOFs whose extrema sit on rounding noise.
+fn noise_warning(
+    res: &[sweep::Extremum],
+    anti: &[sweep::Extremum],
+    outputs: &[usize],
+) -> Option<String> {
+    let all = res.len() + anti.len();
+    let noisy: Vec<&sweep::Extremum> = res.iter().chain(anti).filter(|e| e.at_noise).collect();
+    if noisy.is_empty() {
+        return None;
+    }
+    let mut dofs: Vec<usize> = noisy.iter().map(|e| outputs[e.output]).collect();
+    dofs.sort_unstable();
+    dofs.dedup();
+    let shown: Vec<String> = dofs.iter().take(10).map(usize::to_string).collect();
+    let more = if dofs.len() > 10 { ", …" } else { "" };
+    Some(format!(
+        "{} of the {all} resonances and anti-resonances (at DOFs {}{more}) lie on rounding noise: |X| there is below 1e-9 of the sum of the modal terms it is computed from, so they are marked rounding_noise and their frequencies and amplitudes are not reliable",
+        noisy.len(),
+        shown.join(", ")
+    ))
 }
 
 fn sweep_table(s: &MdofSweepResponse) -> Table {

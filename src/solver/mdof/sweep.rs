@@ -898,7 +898,15 @@ pub struct Extremum {
     pub omega: f64,
     /// Amplitude there; `None` at an undamped resonance (infinite).
     pub amplitude: Option<f64>,
+    /// The response here is rounding noise ([`NOISE`]), not a physical
+    /// peak or notch.
+    pub at_noise: bool,
 }
+
+/// |X| below this fraction of Σₖ|B_ok zₖ|, the terms it is summed from, is
+/// rounding noise: cancellation leaves at most ~10⁷ ε of that sum (eigenvector
+/// errors included, up to the condition limit) as signal.
+pub const NOISE: f64 = 1e-9;
 
 /// Resonances (interior maxima of |X|) and anti-resonances (interior
 /// minima), each refined by Brent's method between the neighbouring
@@ -938,6 +946,7 @@ pub fn extrema(
                     output: o,
                     omega: w,
                     amplitude: None,
+                    at_noise: false,
                 });
             }
             undamped_zeros(eval, omegas, o, p, &mut anti);
@@ -956,6 +965,7 @@ pub fn extrema(
                     output: o,
                     omega: w,
                     amplitude,
+                    at_noise: false,
                 });
             }
         };
@@ -994,14 +1004,98 @@ pub fn extrema(
                     output: o,
                     omega: w,
                     amplitude: amp(w),
+                    at_noise: false,
                 });
             }
+        }
+    }
+    if let Some(floor) = NoiseFloor::of(eval, omegas, responses, p) {
+        for (e, peak) in res
+            .iter_mut()
+            .map(|e| (e, true))
+            .chain(anti.iter_mut().map(|e| (e, false)))
+        {
+            e.at_noise = floor.covers(e, peak);
         }
     }
     let key = |e: &Extremum| (e.output, e.omega);
     res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     Ok((res, anti))
+}
+
+/// Where each output's grid response is rounding noise: |X_o(ωⱼ)| <
+/// [`NOISE`]·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)|, the sums taken for the whole grid as one
+/// matrix product |B|·|Z|. Expansions only (the Hessenberg path's solves
+/// are not checked).
+struct NoiseFloor {
+    /// The grid, ascending.
+    sorted: Vec<f64>,
+    /// NOISE·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)| at the j-th frequency of `sorted`.
+    floor: DMatrix<f64>,
+    /// Whether |X_o(ωⱼ)| is below it.
+    noise: DMatrix<bool>,
+}
+
+impl NoiseFloor {
+    fn of(
+        eval: &Evaluator,
+        omegas: &[f64],
+        responses: &[Vec<Option<C64>>],
+        p: i32,
+    ) -> Option<NoiseFloor> {
+        let Evaluator::Expansion {
+            basis,
+            coefficients,
+            ..
+        } = eval
+        else {
+            return None;
+        };
+        let mut order: Vec<usize> = (0..omegas.len()).collect();
+        order.sort_by(|&a, &b| omegas[a].total_cmp(&omegas[b]));
+        let sorted: Vec<f64> = order.iter().map(|&j| omegas[j]).collect();
+        let mut z_abs = DMatrix::<f64>::zeros(basis.ncols(), sorted.len());
+        for (j, &w) in sorted.iter().enumerate() {
+            match coefficients.at(w) {
+                Some(z) => z_abs
+                    .column_mut(j)
+                    .iter_mut()
+                    .zip(&z)
+                    .for_each(|(a, zk)| *a = zk.norm()),
+                None => z_abs.column_mut(j).fill(f64::NAN), // singular: not noise
+            }
+        }
+        let mut floor = linalg::matmul(&basis.abs(), &z_abs);
+        for (j, &w) in sorted.iter().enumerate() {
+            floor.column_mut(j).scale_mut(NOISE * w.powi(p));
+        }
+        let noise = DMatrix::from_fn(responses.len(), sorted.len(), |o, j| {
+            responses[o][order[j]].is_some_and(|x| x.norm() < floor[(o, j)])
+        });
+        Some(NoiseFloor {
+            sorted,
+            floor,
+            noise,
+        })
+    }
+
+    /// Whether an extremum sits on noise: at both neighbouring grid points,
+    /// and, for a peak (a notch is small by nature), with an amplitude below
+    /// both neighbours' floors. An undamped resonance (infinite) never does.
+    fn covers(&self, e: &Extremum, peak: bool) -> bool {
+        let n = self.sorted.len();
+        let Some(amplitude) = e.amplitude else {
+            return false;
+        };
+        if n == 0 {
+            return false;
+        }
+        let k = self.sorted.partition_point(|&w| w < e.omega);
+        [k.saturating_sub(1), k.min(n - 1)]
+            .iter()
+            .all(|&j| self.noise[(e.output, j)] && (!peak || amplitude < self.floor[(e.output, j)]))
+    }
 }
 
 /// Grid points within a peak window ωₙ(1 ± 3ζ) from which the grid alone
@@ -1130,6 +1224,7 @@ fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut
                     output: o,
                     omega: w,
                     amplitude: eval.at_output(o, w).map(|x| derivative(x, w, p).norm()),
+                    at_noise: false,
                 });
             }
         }
@@ -1636,5 +1731,77 @@ mod tests {
                 assert!(e.at(x.omega + dw).unwrap()[0].norm() <= a * (1.0 + 1e-12));
             }
         }
+    }
+
+    /// A damped chain of n unit masses driven at DOF 0: the response decays
+    /// along it, so that the far end's is far below the near end's.
+    fn lossy_chain(n: usize, c: f64) -> Model {
+        let mut springs: Vec<Spring> = (0..n - 1)
+            .map(|i| Spring {
+                i,
+                j: Some(i + 1),
+                stiffness: 1.0,
+                damping: c * (1.0 + (i % 3) as f64),
+            })
+            .collect();
+        springs.push(Spring {
+            i: 0,
+            j: None,
+            stiffness: 1.0,
+            damping: 0.0,
+        });
+        assemble(&vec![1.0; n], &springs)
+    }
+
+    /// Every extremum of every output against a direct complex solve at its
+    /// frequency: those not marked `at_noise` match it to 1e-8; the marked
+    /// ones are where the true response is tiny (below 1e-6 of ‖X‖), and
+    /// where the expansion's value is not to be trusted.
+    fn extrema_against_direct_solves(model: &Model, expect: Method) -> usize {
+        let n = model.dofs();
+        let mut f = vec![0.0; n];
+        f[0] = 1.0;
+        let force = complex_force(&f, &vec![0.0; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        let e = reduce(model, &force, &outputs).unwrap();
+        assert_eq!(e.method(), expect);
+        let omegas: Vec<f64> = (0..300).map(|i| 0.02 + i as f64 * 0.007).collect();
+        let r = evaluate(&e, &omegas, n, 0, &Deadline::none()).unwrap();
+        let (res, anti) = extrema(&e, &omegas, &r, 0, &Deadline::none()).unwrap();
+        let mut noisy = 0;
+        for x in res.iter().chain(&anti) {
+            let d = steady_state(model, &force, x.omega).unwrap();
+            let (direct, amp) = (d[x.output].norm(), x.amplitude.unwrap());
+            if x.at_noise {
+                noisy += 1;
+                assert!(
+                    direct < 1e-6 * d.norm(),
+                    "{x:?}: marked as noise, but the direct solve gives {direct:e} of ‖X‖ = {:e}",
+                    d.norm()
+                );
+            } else {
+                assert!(
+                    (amp - direct).abs() <= 1e-8 * direct,
+                    "{x:?}: not marked as noise, but the direct solve gives {direct:e}"
+                );
+            }
+        }
+        noisy
+    }
+
+    #[test]
+    fn extrema_on_rounding_noise_are_marked() {
+        // dashpots beside every spring (state eigen), and Rayleigh damping
+        // (modal superposition): DOFs far from the drive respond at ~1e-16
+        let state = lossy_chain(60, 0.1);
+        assert!(extrema_against_direct_solves(&state, Method::StateEigen) > 0);
+        let mut rayleigh = lossy_chain(60, 0.0);
+        rayleigh.add_rayleigh(0.0, 0.2);
+        assert!(extrema_against_direct_solves(&rayleigh, Method::ModalSuperposition) > 0);
+        // a short chain has none
+        assert_eq!(
+            extrema_against_direct_solves(&lossy_chain(5, 0.1), Method::StateEigen),
+            0
+        );
     }
 }
