@@ -14,6 +14,8 @@ use std::sync::OnceLock;
 use libloading::Library;
 use nalgebra::DMatrix;
 
+use super::Eigenpairs;
+
 /// Size from which the symmetric eigenproblems go to LAPACK when loaded.
 pub const LAPACK_FROM: usize = 300;
 
@@ -178,84 +180,80 @@ impl Lapack {
     /// K x = λ M x for symmetric K and positive definite M (`dsygvd`,
     /// itype 1, lower triangles): eigenvalues ascending and X with
     /// XᵀMX = I, XᵀKX = Λ.
-    pub fn sym_gen_eigen(
-        &self,
-        k: &DMatrix<f64>,
-        m: &DMatrix<f64>,
-    ) -> Result<(Vec<f64>, DMatrix<f64>), Failure> {
+    pub fn sym_gen_eigen(&self, k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<Eigenpairs, Failure> {
         let n = dim(k)?;
-        let (mut a, mut b) = (k.clone(), m.clone());
+        let (mut x, mut b) = (k.clone(), m.clone());
         let mut w = vec![0.0; k.nrows()];
-        let call = |a: *mut f64, b: *mut f64, w: *mut f64, work: &mut Workspace| {
-            let mut info = 0;
-            // SAFETY: a, b are n × n column-major with leading dimension n,
+        let (x_ptr, b_ptr, w_ptr) = (x.as_mut_ptr(), b.as_mut_ptr(), w.as_mut_ptr());
+        query_then_call(n, |work, info| {
+            // SAFETY: x, b are n × n column-major with leading dimension n,
             // w holds n values, and work/iwork hold lwork/liwork entries
-            // (or one each for the workspace query, lwork = liwork = −1).
+            // (one each for the query, lwork = liwork = −1).
             unsafe {
                 (self.dsygvd)(
                     &1,
                     b"V".as_ptr(),
                     b"L".as_ptr(),
                     &n,
-                    a,
+                    x_ptr,
                     &n,
-                    b,
+                    b_ptr,
                     &n,
-                    w,
+                    w_ptr,
                     work.work.as_mut_ptr(),
                     &work.lwork,
                     work.iwork.as_mut_ptr(),
                     &work.liwork,
-                    &mut info,
+                    info,
                     1,
                     1,
-                );
+                )
             }
-            info
-        };
-        let mut work = Workspace::query();
-        call(a.as_mut_ptr(), b.as_mut_ptr(), w.as_mut_ptr(), &mut work);
-        work = work.sized(n);
-        let info = call(a.as_mut_ptr(), b.as_mut_ptr(), w.as_mut_ptr(), &mut work);
-        outcome(info, n)?;
-        Ok((w, a))
+        })?;
+        Ok((w, x))
     }
 
     /// A = U diag(s) Uᵀ for symmetric A (`dsyevd`, lower triangle):
     /// eigenvalues ascending, U orthonormal.
-    pub fn sym_eigen(&self, a: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), Failure> {
+    pub fn sym_eigen(&self, a: &DMatrix<f64>) -> Result<Eigenpairs, Failure> {
         let n = dim(a)?;
         let mut u = a.clone();
         let mut s = vec![0.0; a.nrows()];
-        let call = |u: *mut f64, s: *mut f64, work: &mut Workspace| {
-            let mut info = 0;
+        let (u_ptr, s_ptr) = (u.as_mut_ptr(), s.as_mut_ptr());
+        query_then_call(n, |work, info| {
             // SAFETY: as in `sym_gen_eigen`.
             unsafe {
                 (self.dsyevd)(
                     b"V".as_ptr(),
                     b"L".as_ptr(),
                     &n,
-                    u,
+                    u_ptr,
                     &n,
-                    s,
+                    s_ptr,
                     work.work.as_mut_ptr(),
                     &work.lwork,
                     work.iwork.as_mut_ptr(),
                     &work.liwork,
-                    &mut info,
+                    info,
                     1,
                     1,
-                );
+                )
             }
-            info
-        };
-        let mut work = Workspace::query();
-        call(u.as_mut_ptr(), s.as_mut_ptr(), &mut work);
-        work = work.sized(n);
-        let info = call(u.as_mut_ptr(), s.as_mut_ptr(), &mut work);
-        outcome(info, n)?;
+        })?;
         Ok((s, u))
     }
+}
+
+/// A LAPACK routine run as LAPACK expects: a workspace query (lwork =
+/// liwork = −1), then the call with the workspace it asked for; `call`
+/// writes its `info`.
+fn query_then_call(n: i32, mut call: impl FnMut(&mut Workspace, &mut i32)) -> Result<(), Failure> {
+    let mut info = 0;
+    let mut work = Workspace::query();
+    call(&mut work, &mut info);
+    let mut work = work.sized(n);
+    call(&mut work, &mut info);
+    outcome(info, n)
 }
 
 /// The matrix order as LAPACK's integer, for n ≤ [`LAPACK_UP_TO`] (so
