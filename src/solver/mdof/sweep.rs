@@ -1009,7 +1009,7 @@ pub fn extrema(
             }
         }
     }
-    if let Some(floor) = NoiseFloor::of(eval, omegas, responses, p) {
+    if let Some(floor) = NoiseFloor::of(eval, omegas, responses, p, deadline)? {
         for (e, peak) in res
             .iter_mut()
             .map(|e| (e, true))
@@ -1026,8 +1026,8 @@ pub fn extrema(
 
 /// Where each output's grid response is rounding noise: |X_o(ωⱼ)| <
 /// [`NOISE`]·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)|, the sums taken for the whole grid as one
-/// matrix product |B|·|Z|. Expansions only (the Hessenberg path's solves
-/// are not checked).
+/// matrix product |B|·|Z| per block of frequencies. Expansions only (the
+/// Hessenberg path's solves are not checked).
 struct NoiseFloor {
     /// The grid, ascending.
     sorted: Vec<f64>,
@@ -1043,41 +1043,52 @@ impl NoiseFloor {
         omegas: &[f64],
         responses: &[Vec<Option<C64>>],
         p: i32,
-    ) -> Option<NoiseFloor> {
+        deadline: &Deadline,
+    ) -> SolverResult<Option<NoiseFloor>> {
         let Evaluator::Expansion {
             basis,
             coefficients,
             ..
         } = eval
         else {
-            return None;
+            return Ok(None);
         };
         let mut order: Vec<usize> = (0..omegas.len()).collect();
         order.sort_by(|&a, &b| omegas[a].total_cmp(&omegas[b]));
         let sorted: Vec<f64> = order.iter().map(|&j| omegas[j]).collect();
-        let mut z_abs = DMatrix::<f64>::zeros(basis.ncols(), sorted.len());
-        for (j, &w) in sorted.iter().enumerate() {
-            match coefficients.at(w) {
-                Some(z) => z_abs
-                    .column_mut(j)
-                    .iter_mut()
-                    .zip(&z)
-                    .for_each(|(a, zk)| *a = zk.norm()),
-                None => z_abs.column_mut(j).fill(f64::NAN), // singular: not noise
+        let b_abs = basis.abs();
+        let mut floor = DMatrix::<f64>::zeros(responses.len(), sorted.len());
+        // in blocks of frequencies, as in `evaluate`, so that |Z| stays small
+        const BLOCK: usize = 256;
+        for start in (0..sorted.len()).step_by(BLOCK) {
+            deadline.check()?;
+            let block = &sorted[start..(start + BLOCK).min(sorted.len())];
+            let mut z_abs = DMatrix::<f64>::zeros(basis.ncols(), block.len());
+            for (j, &w) in block.iter().enumerate() {
+                match coefficients.at(w) {
+                    Some(z) => z_abs
+                        .column_mut(j)
+                        .iter_mut()
+                        .zip(&z)
+                        .for_each(|(a, zk)| *a = zk.norm()),
+                    None => z_abs.column_mut(j).fill(f64::NAN), // singular: not noise
+                }
             }
-        }
-        let mut floor = linalg::matmul(&basis.abs(), &z_abs);
-        for (j, &w) in sorted.iter().enumerate() {
-            floor.column_mut(j).scale_mut(NOISE * w.powi(p));
+            let sums = linalg::matmul(&b_abs, &z_abs);
+            for (j, &w) in block.iter().enumerate() {
+                floor
+                    .column_mut(start + j)
+                    .copy_from(&(sums.column(j) * (NOISE * w.powi(p))));
+            }
         }
         let noise = DMatrix::from_fn(responses.len(), sorted.len(), |o, j| {
             responses[o][order[j]].is_some_and(|x| x.norm() < floor[(o, j)])
         });
-        Some(NoiseFloor {
+        Ok(Some(NoiseFloor {
             sorted,
             floor,
             noise,
-        })
+        }))
     }
 
     /// Whether an extremum sits on noise: at both neighbouring grid points,
