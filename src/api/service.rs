@@ -9,6 +9,7 @@ use utoipa::ToSchema;
 
 use super::AppState;
 use super::problem::ApiError;
+use crate::solver::linalg::lapack;
 
 /// Health report.
 #[derive(Debug, Serialize, ToSchema)]
@@ -18,6 +19,10 @@ pub struct Health {
     pub status: String,
     /// Version of the service.
     pub version: String,
+    /// The LAPACK loaded for the dense symmetric eigenproblems from 300
+    /// DOFs (`--lapack`); null when faer does all the work.
+    #[schema(example = "libopenblas.so.0")]
+    pub lapack: Option<String>,
 }
 
 /// Liveness: answers at once, even while every worker is busy.
@@ -27,6 +32,7 @@ pub async fn health() -> Json<Health> {
     Json(Health {
         status: "ok".into(),
         version: env!("CARGO_PKG_VERSION").into(),
+        lapack: lapack::get().map(|l| l.name.clone()),
     })
 }
 

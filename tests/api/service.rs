@@ -12,6 +12,14 @@ async fn health_reports_ok_and_version() {
     assert_eq!(body["status"], "ok");
     assert_eq!(body["version"], env!("CARGO_PKG_VERSION"));
     assert!(!a.header("x-request-id").is_empty(), "{a}");
+    // which LAPACK the dense symmetric eigenproblems use (null: faer only)
+    assert!(
+        body["lapack"].is_string() || body["lapack"].is_null(),
+        "{body}"
+    );
+    if std::env::var_os("VIBRATION_REQUIRE_LAPACK").is_some() {
+        assert!(body["lapack"].is_string(), "{body}");
+    }
 }
 
 #[tokio::test]
