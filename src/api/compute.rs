@@ -2,12 +2,19 @@
 //!
 //! At most `workers` computations run at once on tokio's blocking threads;
 //! up to `queue` more wait for a worker. Past that a request is answered 503
-//! with `Retry-After` at once. Each computation gets a [`Deadline`]: waiting
+//! with `Retry-After` at once: [`admission`] decides before the body is read,
+//! so that an overloaded server spends nothing on requests it turns away
+//! (parsing a large model took the CPU from the admitted ones and held up
+//! `/health`; benches/load.rs). Each computation gets a [`Deadline`]: waiting
 //! plus running past it is a 503, and the solver's loops stop by themselves.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use axum::extract::{Request, State};
+use axum::http::Method;
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
 use tokio::sync::Semaphore;
 
 use super::metrics::Metrics;
@@ -50,21 +57,13 @@ impl ComputePool {
         }
     }
 
-    /// Runs `job` on a blocking thread within the deadline.
+    /// Runs `job` on a blocking thread within the deadline (the request was
+    /// admitted by [`admission`]).
     pub async fn run<T, F>(&self, job: F) -> Result<T, ApiError>
     where
         T: Send + 'static,
         F: FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
     {
-        let Ok(admitted) = self.admission.clone().try_acquire_owned() else {
-            self.metrics.rejected.inc();
-            return Err(ApiError::unavailable(
-                "overloaded",
-                "The service is overloaded",
-                "every worker is busy and the queue is full; retry shortly",
-                1,
-            ));
-        };
         let started = Instant::now();
         let deadline = Deadline::after(self.deadline);
         let worker = tokio::time::timeout(self.deadline, self.workers.clone().acquire_owned())
@@ -73,7 +72,7 @@ impl ComputePool {
             .map_err(|_| ApiError::internal("the compute pool is closed"))?;
         let metrics = self.metrics.clone();
         let handle = tokio::task::spawn_blocking(move || {
-            let _held = (admitted, worker, InFlight::enter(metrics));
+            let _held = (worker, InFlight::enter(metrics));
             job(&deadline)
         });
         let left = self.deadline.saturating_sub(started.elapsed());
@@ -84,6 +83,45 @@ impl ComputePool {
                 Err(ApiError::internal("the computation failed unexpectedly"))
             }
             Ok(Ok(result)) => result,
+        }
+    }
+}
+
+/// Middleware: every POST (the computations) takes one of the pool's
+/// `workers + queue` places before its body is parsed, and keeps it until
+/// its response is ready. With none left it is answered 503 at once; its
+/// body (up to `max_body_bytes`) is read and dropped unparsed, so that the
+/// client, still sending, gets the answer rather than a broken pipe.
+pub async fn admission(
+    State((pool, max_body_bytes)): State<(ComputePool, usize)>,
+    req: Request,
+    next: Next,
+) -> Response {
+    if req.method() != Method::POST {
+        return next.run(req).await;
+    }
+    let Ok(_place) = pool.admission.clone().try_acquire_owned() else {
+        pool.metrics.rejected.inc();
+        drain(req.into_body(), max_body_bytes).await;
+        return ApiError::unavailable(
+            "overloaded",
+            "The service is overloaded",
+            "every worker is busy and the queue is full; retry shortly",
+            1,
+        )
+        .into_response();
+    };
+    next.run(req).await
+}
+
+/// Reads and drops a body's frames, up to `limit` bytes.
+async fn drain(mut body: axum::body::Body, limit: usize) {
+    use http_body_util::BodyExt;
+    let mut read = 0;
+    while read <= limit {
+        match body.frame().await {
+            Some(Ok(frame)) => read += frame.data_ref().map_or(0, |d| d.len()),
+            _ => return,
         }
     }
 }

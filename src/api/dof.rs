@@ -1,5 +1,6 @@
 //! `/v1/dof-count`: n = 3r + 2p − N_c (2D) or 6r + 3p − N_c (3D), 5.2.4.
 
+use crate::api::Serialized;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -222,7 +223,7 @@ fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
 pub async fn dof_count(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<DofCountRequest>,
-) -> Result<axum::Json<DofCountResponse>, ApiError> {
+) -> Result<Serialized<DofCountResponse>, ApiError> {
     app.compute_json(move |_, _| dof_count_of(req)).await
 }
 

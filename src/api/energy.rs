@@ -1,6 +1,7 @@
 //! `/v1/sdof/linearize`: the energy method for a nonlinear one-coordinate
 //! system (5.2.4), T = ½ a(q) q̇², V = V(q).
 
+use crate::api::Serialized;
 use std::collections::BTreeMap;
 
 use axum::extract::State;
@@ -202,7 +203,7 @@ fn linearize_of(
 pub async fn linearize(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<LinearizeRequest>,
-) -> Result<axum::Json<LinearizeResponse>, ApiError> {
+) -> Result<Serialized<LinearizeResponse>, ApiError> {
     app.compute_json(move |limits, deadline| linearize_of(req, limits.max_samples, deadline))
         .await
 }

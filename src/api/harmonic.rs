@@ -1,6 +1,6 @@
 //! `POST /v1/harmonic`: amplitudes of harmonic motion (5.1.4).
 
-use axum::Json;
+use crate::api::Serialized;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -126,7 +126,7 @@ fn known(req: &HarmonicRequest, check: &mut Check) -> Option<KnownAmplitude> {
 pub async fn harmonic(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<HarmonicRequest>,
-) -> Result<Json<HarmonicResponse>, ApiError> {
+) -> Result<Serialized<HarmonicResponse>, ApiError> {
     app.compute_json(move |_, _| {
         let mut check = Check::new();
         let k = known(&req, &mut check);

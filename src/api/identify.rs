@@ -1,5 +1,6 @@
 //! `/v1/identify/*`: parameters from measurements (5.3.2, 5.4.6).
 
+use crate::api::Serialized;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -291,7 +292,7 @@ fn decay_of(
 pub async fn free_decay(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<FreeDecayRequest>,
-) -> Result<axum::Json<FreeDecayResponse>, ApiError> {
+) -> Result<Serialized<FreeDecayResponse>, ApiError> {
     app.compute_json(move |limits, deadline| decay_of(req, limits, deadline))
         .await
 }
@@ -445,7 +446,7 @@ fn half_power_of(
 pub async fn half_power(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<HalfPowerRequest>,
-) -> Result<axum::Json<HalfPowerResponse>, ApiError> {
+) -> Result<Serialized<HalfPowerResponse>, ApiError> {
     app.compute_json(move |limits, deadline| half_power_of(req, limits, deadline))
         .await
 }
@@ -720,7 +721,7 @@ fn frf_of(
 pub async fn frf(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<FrfRequest>,
-) -> Result<axum::Json<FrfResponse>, ApiError> {
+) -> Result<Serialized<FrfResponse>, ApiError> {
     app.compute_json(move |limits, deadline| frf_of(req, limits, deadline))
         .await
 }

@@ -17,7 +17,14 @@ use super::problem::ApiError;
 #[derive(Debug, Clone)]
 pub struct ApiJson<T>(pub T);
 
-impl<S: Send + Sync, T: DeserializeOwned + ToSchema> FromRequest<S> for ApiJson<T> {
+/// Bodies larger than this are parsed on a blocking thread: a model of a
+/// few hundred DOFs is megabytes of JSON, milliseconds of parsing that
+/// would otherwise hold up the async runtime (and `/health`).
+const PARSE_INLINE_UP_TO: usize = 64 * 1024;
+
+impl<S: Send + Sync, T: DeserializeOwned + ToSchema + Send + 'static> FromRequest<S>
+    for ApiJson<T>
+{
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
@@ -47,7 +54,13 @@ impl<S: Send + Sync, T: DeserializeOwned + ToSchema> FromRequest<S> for ApiJson<
                 )
             }
         })?;
-        parse(&bytes).map(ApiJson)
+        if bytes.len() <= PARSE_INLINE_UP_TO {
+            return parse(&bytes).map(ApiJson);
+        }
+        tokio::task::spawn_blocking(move || parse(&bytes))
+            .await
+            .map_err(|_| ApiError::internal("parsing the request failed unexpectedly"))?
+            .map(ApiJson)
     }
 }
 

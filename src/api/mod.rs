@@ -78,7 +78,7 @@ impl AppState {
 
     /// Runs `job` on the compute pool and answers its value as JSON, after
     /// checking that every number in it is finite.
-    pub async fn compute_json<T, F>(&self, job: F) -> Result<axum::Json<T>, ApiError>
+    pub async fn compute_json<T, F>(&self, job: F) -> Result<Serialized<T>, ApiError>
     where
         T: serde::Serialize + Send + 'static,
         F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
@@ -86,7 +86,10 @@ impl AppState {
         self.compute(move |limits, deadline| {
             let value = job(limits, deadline)?;
             finite::check(&value).map_err(ApiError::not_finite)?;
-            Ok(axum::Json(value))
+            Ok(Serialized(
+                axum::response::IntoResponse::into_response(axum::Json(value)),
+                std::marker::PhantomData,
+            ))
         })
         .await
     }
@@ -300,10 +303,29 @@ pub fn router(config: &ServeConfig) -> Router {
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
         .layer(axum::middleware::from_fn_with_state(
+            (state.pool.clone(), config.max_body_bytes),
+            compute::admission,
+        ))
+        .layer(axum::middleware::from_fn_with_state(
             state.metrics.clone(),
             metrics::track,
         ))
         .layer(DefaultBodyLimit::max(config.max_body_bytes))
         .layer(middleware)
         .with_state(state)
+}
+
+/// A JSON response body already serialized on the compute pool: a large
+/// answer (megabytes of mode shapes or series) costs milliseconds to write,
+/// which would otherwise be spent on the async runtime that answers
+/// `/health`. `T` is the type written, for the handler's signature.
+pub struct Serialized<T>(
+    axum::response::Response,
+    std::marker::PhantomData<fn() -> T>,
+);
+
+impl<T> axum::response::IntoResponse for Serialized<T> {
+    fn into_response(self) -> axum::response::Response {
+        self.0
+    }
 }

@@ -1,6 +1,7 @@
 //! `/v1/signal/features` (5.1.3), and the sampled-signal input shared with
 //! `/v1/identify/free-decay`.
 
+use crate::api::Serialized;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -247,7 +248,7 @@ fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse
 pub async fn features(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<FeaturesRequest>,
-) -> Result<axum::Json<FeaturesResponse>, ApiError> {
+) -> Result<Serialized<FeaturesResponse>, ApiError> {
     app.compute_json(move |limits, _| features_of(req, limits))
         .await
 }

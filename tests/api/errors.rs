@@ -290,6 +290,16 @@ async fn a_full_pool_answers_503_and_health_stays_up() {
         a.expect_problem(503, None);
         assert_eq!(a.header("retry-after"), "1", "{a}");
         app.get("/health").await.expect(200);
+        // a large body is turned away before it is parsed, and the client
+        // still gets the 503 (not a broken pipe while it sends)
+        let n = 300;
+        let dense: Vec<Vec<f64>> = (0..n)
+            .map(|i| (0..n).map(|j| if i == j { 2.0 } else { 0.0 }).collect())
+            .collect();
+        let big = json!({"model": {"mass": dense, "stiffness": dense}});
+        let a = app.post("/v1/modal", &big).await;
+        a.expect_problem(503, None);
+        assert_eq!(a.header("retry-after"), "1", "{a}");
     }
     assert_eq!(busy.await.unwrap().unwrap(), 200);
     assert!(running, "the slow computation was never seen in flight");

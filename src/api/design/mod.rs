@@ -1,5 +1,6 @@
 //! `/v1/design/*`: tuned absorbers (5.6.4) and suspensions (5.4.7).
 
+use crate::api::Serialized;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -190,7 +191,7 @@ fn absorber_of(req: AbsorberRequest) -> Result<AbsorberResponse, ApiError> {
 pub async fn absorber(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<AbsorberRequest>,
-) -> Result<axum::Json<AbsorberResponse>, ApiError> {
+) -> Result<Serialized<AbsorberResponse>, ApiError> {
     app.compute_json(move |_, _| absorber_of(req)).await
 }
 
@@ -284,6 +285,6 @@ fn suspension_of(req: SuspensionRequest) -> Result<SuspensionResponse, ApiError>
 pub async fn suspension(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<SuspensionRequest>,
-) -> Result<axum::Json<SuspensionResponse>, ApiError> {
+) -> Result<Serialized<SuspensionResponse>, ApiError> {
     app.compute_json(move |_, _| suspension_of(req)).await
 }

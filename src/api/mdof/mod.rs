@@ -3,6 +3,7 @@
 
 pub mod input;
 
+use crate::api::Serialized;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::Response;
@@ -337,7 +338,7 @@ fn modal_of(
 pub async fn modal(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<ModalRequest>,
-) -> Result<axum::Json<ModalResponse>, ApiError> {
+) -> Result<Serialized<ModalResponse>, ApiError> {
     app.compute_json(move |limits, deadline| modal_of(req, limits, deadline))
         .await
 }
@@ -439,7 +440,7 @@ fn free_of(
 pub async fn free_response(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<MdofFreeRequest>,
-) -> Result<axum::Json<MdofFreeResponse>, ApiError> {
+) -> Result<Serialized<MdofFreeResponse>, ApiError> {
     app.compute_json(move |limits, deadline| free_of(req, limits, deadline))
         .await
 }
@@ -534,7 +535,7 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
 pub async fn forced_response(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<MdofForcedRequest>,
-) -> Result<axum::Json<MdofForcedResponse>, ApiError> {
+) -> Result<Serialized<MdofForcedResponse>, ApiError> {
     app.compute_json(move |limits, _| forced_of(req, limits))
         .await
 }

@@ -2,7 +2,7 @@
 
 pub mod input;
 
-use axum::Json;
+use crate::api::Serialized;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::Response;
@@ -132,7 +132,7 @@ fn properties_of(system: &System) -> Result<PropertiesResponse, ApiError> {
 pub async fn properties(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<PropertiesRequest>,
-) -> Result<Json<PropertiesResponse>, ApiError> {
+) -> Result<Serialized<PropertiesResponse>, ApiError> {
     app.compute_json(move |_, _| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
@@ -213,7 +213,7 @@ pub struct FreeResponseResponse {
 pub async fn free_response(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<FreeResponseRequest>,
-) -> Result<Json<FreeResponseResponse>, ApiError> {
+) -> Result<Serialized<FreeResponseResponse>, ApiError> {
     app.compute_json(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
@@ -348,7 +348,7 @@ pub struct ForcedResponseResponse {
 pub async fn forced_response(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<ForcedResponseRequest>,
-) -> Result<Json<ForcedResponseResponse>, ApiError> {
+) -> Result<Serialized<ForcedResponseResponse>, ApiError> {
     app.compute_json(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
