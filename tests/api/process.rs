@@ -105,7 +105,7 @@ fn a_lapack_that_cannot_be_loaded_stops_start_up() {
 
 #[test]
 fn start_up_says_which_lapack_is_in_use() {
-    for (choice, expect) in [("off", "no LAPACK loaded"), ("auto", "")] {
+    for choice in ["off", "auto"] {
         let addr = format!("127.0.0.1:{}", free_port());
         let mut child = Command::new(BIN)
             .args(["--bind", &addr, "--lapack", choice, "--log-format", "json"])
@@ -120,11 +120,19 @@ fn start_up_says_which_lapack_is_in_use() {
         child.wait().unwrap();
         let line: serde_json::Value = serde_json::from_str(&first)
             .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {first}"));
+        // the message and the `lapack` field agree: a library named, or none
         let message = line["message"].as_str().unwrap_or_default();
-        assert!(message.contains("LAPACK"), "--lapack {choice}: {line}");
-        assert!(message.contains(expect), "--lapack {choice}: {line}");
-        if choice == "auto" && std::env::var_os("VIBRATION_REQUIRE_LAPACK").is_some() {
-            assert!(line["lapack"].is_string(), "no library loaded: {line}");
+        let loaded = line["lapack"].is_string();
+        let expect = if loaded {
+            "dense symmetric eigenproblems use LAPACK"
+        } else {
+            "no LAPACK loaded: faer does every decomposition"
+        };
+        assert_eq!(message, expect, "--lapack {choice}: {line}");
+        if choice == "off" {
+            assert!(!loaded, "--lapack off loaded one: {line}");
+        } else if std::env::var_os("VIBRATION_REQUIRE_LAPACK").is_some() {
+            assert!(loaded, "no library loaded: {line}");
         }
     }
 }
