@@ -263,26 +263,39 @@ impl Term {
 /// Relative size of off-diagonal ΦᵀCΦ under which damping counts as classical.
 const CLASSICAL_TOLERANCE: f64 = 1e-9;
 
-/// Reduces the model once for `force` and the `outputs` DOFs.
+/// Reduces the model once for `force` and the `outputs` DOFs: modal
+/// coordinates when they decouple (or nearly, [`Method::LowRankDamping`]);
+/// otherwise complex modes, of the state form in modal coordinates when
+/// M, K are a symmetric definite pair and C is symmetric, else of the
+/// physical state matrix; the Hessenberg reduction when an eigenvalue is
+/// ill-conditioned.
 pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverResult<Evaluator> {
-    if let Some(e) = modal_expansion(model, force, outputs)? {
-        return Ok(e);
-    }
-    let (a, b) = state_and_input(model, force)?;
-    let symmetric = model.is_symmetric()
-        && model
+    let symmetric_damping = || {
+        model
             .damping
             .as_ref()
-            .is_none_or(|c| linalg::asymmetry(c) <= 1e-12);
-    let found = if symmetric {
+            .is_none_or(|c| linalg::asymmetry(c) <= 1e-12)
+    };
+    if let Some(modal) = modal_expansion(model, force, outputs)? {
+        match modal {
+            Modal::Reduced(e) => return Ok(e),
+            Modal::Coupled(coupled) if symmetric_damping() => {
+                if let Some(e) = modal_state_expansion(&coupled, outputs)? {
+                    return Ok(e);
+                }
+                let (a, b) = state_and_input(model, force)?;
+                return Ok(hessenberg(&a, &b, outputs));
+            }
+            Modal::Coupled(_) => {}
+        }
+    }
+    let (a, b) = state_and_input(model, force)?;
+    let found = if model.is_symmetric() && symmetric_damping() {
         symmetric_state_expansion(model, &a, force, outputs)?
     } else {
         general_state_expansion(&a, &b, outputs)?
     };
-    if let Some(e) = found {
-        return Ok(e);
-    }
-    Ok(hessenberg(&a, &b, outputs))
+    Ok(found.unwrap_or_else(|| hessenberg(&a, &b, outputs)))
 }
 
 /// The state matrix A and input b = [0; M⁻¹F] (5.6.5).
@@ -329,15 +342,18 @@ fn hessenberg(a: &DMatrix<f64>, b: &DVector<C64>, outputs: &[usize]) -> Evaluato
 }
 
 /// Largest eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (or ‖V‖‖V⁻¹‖) for the
-/// eigen-expansion paths; beyond it the Hessenberg path is taken.
-const EIGEN_CONDITION_LIMIT: f64 = 1e8;
+/// eigen-expansion paths; beyond it the Hessenberg path is taken. A
+/// defective eigenvalue comes out of the eigensolver split by rounding into
+/// two with κ ~ ε^(−1/2) ≈ 7·10⁷ (a free-free chain with dashpots only
+/// between its masses: 6.7·10⁷ and 8.2·10⁷), so the limit sits well below
+/// that; an accepted expansion is then accurate to about κε ≈ 2·10⁻¹⁰.
+const EIGEN_CONDITION_LIMIT: f64 = 1e6;
 
 /// Complex modes of symmetric M, C, K (5.6.5): right eigenvectors of A are
 /// ψ = [φ; λφ] and left ones wᵀ = [φᵀ(λM + C), φᵀM], so
 /// (iωI − A)⁻¹b = Σₖ ψₖ (φₖᵀF) / (aₖ (iω − λₖ)) with aₖ = wₖᵀψₖ =
-/// 2λₖφₖᵀMφₖ + φₖᵀCφₖ: no inverse of the eigenvector matrix. Conjugate
-/// pairs are summed in real form, so only Im λ ≥ 0 is kept. `None` when an
-/// eigenvalue is ill-conditioned (nearly defective).
+/// 2λₖφₖᵀMφₖ + φₖᵀCφₖ: no inverse of the eigenvector matrix. `None` when
+/// an eigenvalue is ill-conditioned (nearly defective).
 fn symmetric_state_expansion(
     model: &Model,
     a: &DMatrix<f64>,
@@ -356,8 +372,7 @@ fn symmetric_state_expansion(
         times(&model.mass, &phi),
         model.damping.as_ref().map(|c| times(c, &phi)),
     );
-    let mut basis = Vec::new();
-    let mut terms = Vec::new();
+    let mut modes = Vec::with_capacity(keep.len());
     for (j, &k) in keep.iter().enumerate() {
         let l = lambda[k];
         let p = phi.column(j);
@@ -368,46 +383,151 @@ fn symmetric_state_expansion(
         let dot = |x: &DVector<C64>| -> C64 { p.iter().zip(x.iter()).map(|(a, b)| a * b).sum() };
         let ak = l * dot(&mp) * 2.0 + dot(&cp);
         let w_norm = ((&cp + &mp * l).norm_squared() + mp.norm_squared()).sqrt();
-        let psi_norm = p.norm() * (1.0 + l.norm_sqr()).sqrt();
-        let kappa = w_norm * psi_norm / ak.norm();
-        if !(kappa.is_finite() && kappa <= EIGEN_CONDITION_LIMIT) {
+        if !is_well_conditioned(l, ak, w_norm, p.norm()) {
             return Ok(None);
         }
-        let s = (p.transpose() * force)[0] / ak;
-        let shape: Vec<C64> = outputs.iter().map(|&o| p[o]).collect();
-        if l.im == 0.0 {
-            // a real pole: the residue φφᵀ/a is real; rotate φ to be real
+        // a real pole: the residue φφᵀ/a is real; rotate φ to be real
+        let rotate = if l.im == 0.0 {
             let big = p
                 .iter()
                 .copied()
                 .max_by(|x, y| x.norm().total_cmp(&y.norm()));
-            let c = big.map_or(C64::new(1.0, 0.0), |b| b.conj() / b.norm());
-            basis.push(shape.iter().map(|x| (x * c).re).collect::<Vec<_>>());
+            big.map_or(C64::new(1.0, 0.0), |b| b.conj() / b.norm())
+        } else {
+            C64::new(1.0, 0.0)
+        };
+        modes.push(ComplexMode {
+            lambda: l,
+            shape: outputs.iter().map(|&o| p[o] * rotate).collect(),
+            s: (p.transpose() * force)[0] / ak / rotate,
+            s_conj: (p.map(|x| x.conj()).transpose() * force)[0] / ak.conj(),
+        });
+    }
+    Ok(Some(complex_mode_expansion(modes, outputs.len())))
+}
+
+/// The eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (ψ = [φ; λφ]) is at most
+/// [`EIGEN_CONDITION_LIMIT`].
+fn is_well_conditioned(lambda: C64, a: C64, w_norm: f64, phi_norm: f64) -> bool {
+    let psi_norm = phi_norm * (1.0 + lambda.norm_sqr()).sqrt();
+    let kappa = w_norm * psi_norm / a.norm();
+    kappa.is_finite() && kappa <= EIGEN_CONDITION_LIMIT
+}
+
+/// A complex mode's share of the response at the outputs, ψ s/(iω − λ)
+/// with s = φᵀF/a, and for a pair its conjugate's s̃ = φ̄ᵀF/ā; the shape of
+/// a real pole is real.
+struct ComplexMode {
+    lambda: C64,
+    shape: Vec<C64>,
+    s: C64,
+    s_conj: C64,
+}
+
+/// The expansion over complex modes of Im λ ≥ 0, conjugate pairs summed in
+/// real form: a real pole is one column, a pair two (φ_re, φ_im).
+fn complex_mode_expansion(modes: Vec<ComplexMode>, outputs: usize) -> Evaluator {
+    let mut basis = Vec::new();
+    let mut terms = Vec::new();
+    for m in modes {
+        if m.lambda.im == 0.0 {
+            basis.push(m.shape.iter().map(|x| x.re).collect::<Vec<_>>());
             terms.push(Term::Pole {
-                mu: l,
-                s: s / c,
+                mu: m.lambda,
+                s: m.s,
                 rho: C64::new(1.0, 0.0),
             });
         } else {
-            let s_conj = (p.map(|x| x.conj()).transpose() * force)[0] / ak.conj();
-            basis.push(shape.iter().map(|x| x.re).collect());
-            basis.push(shape.iter().map(|x| x.im).collect());
+            basis.push(m.shape.iter().map(|x| x.re).collect());
+            basis.push(m.shape.iter().map(|x| x.im).collect());
             for imaginary in [false, true] {
                 terms.push(Term::Pair {
-                    mu: l,
-                    s,
-                    s_conj,
+                    mu: m.lambda,
+                    s: m.s,
+                    s_conj: m.s_conj,
                     imaginary,
                 });
             }
         }
     }
-    let basis = DMatrix::from_fn(outputs.len(), basis.len(), |o, k| basis[k][o]);
-    Ok(Some(Evaluator::Expansion {
+    let basis = DMatrix::from_fn(outputs, basis.len(), |o, k| basis[k][o]);
+    Evaluator::Expansion {
         method: Method::StateEigen,
         basis,
         coefficients: Coefficients::Terms(terms),
-    }))
+    }
+}
+
+/// Complex modes of the state form in the undamped modes' coordinates
+/// (Φ M-orthonormal, ΦᵀKΦ = Λ, D = ΦᵀCΦ, x = Φq): with u = Sq, v = λq and
+/// sᵣ = √λᵣ (1 where λᵣ ≤ [`RIGID`] λₘₐₓ: rigid-body and unstable modes),
+///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v],
+/// which for a positive definite K is [[0, Ω], [−Ω, −D]]: skew-symmetric
+/// but for D, and its Schur iteration ran 10 % faster than the physical
+/// A's (benches/mdof.rs), with no M⁻¹ to form. q is recovered from u and v
+/// by least squares, qᵣ = (sᵣuᵣ + λ̄vᵣ)/(sᵣ² + |λ|²). As in
+/// [`symmetric_state_expansion`], with M = I and C = D: a = 2λqᵀq + qᵀDq,
+/// w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). `None` when an eigenvalue
+/// is ill-conditioned.
+/// Undamped eigenvalues below this fraction of the largest are rigid-body
+/// modes: their coordinate is not scaled (√λ would be rounding noise).
+const RIGID: f64 = 1e-10;
+
+fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<Option<Evaluator>> {
+    let n = coupled.lambda.len();
+    let top = coupled.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+    let scale: Vec<f64> = coupled
+        .lambda
+        .iter()
+        .map(|&l| if l > RIGID * top { l.sqrt() } else { 1.0 })
+        .collect();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    for r in 0..n {
+        a[(r, n + r)] = scale[r];
+        a[(n + r, r)] = -coupled.lambda[r] / scale[r];
+    }
+    a.view_mut((n, n), (n, n)).copy_from(&(-&coupled.d));
+    let (lambda, z) = linalg::eigen(&a)?;
+    let keep: Vec<usize> = (0..2 * n).filter(|&k| lambda[k].im >= 0.0).collect();
+    let pairs = keep.iter().filter(|&&k| lambda[k].im > 0.0).count();
+    if 2 * pairs + (keep.len() - pairs) != 2 * n {
+        return Ok(None);
+    }
+    let q = DMatrix::from_fn(n, keep.len(), |r, j| {
+        let (k, s) = (keep[j], scale[r]);
+        (z[(r, k)] * s + z[(n + r, k)] * lambda[k].conj()) / (s * s + lambda[k].norm_sqr())
+    });
+    let dq = times(&coupled.d, &q);
+    let phi_out = DMatrix::from_fn(outputs.len(), n, |o, r| coupled.phi[(outputs[o], r)]);
+    let shapes = times(&phi_out, &q);
+    let g = DVector::from_vec(coupled.gain.clone());
+    let mut modes = Vec::with_capacity(keep.len());
+    for (j, &k) in keep.iter().enumerate() {
+        let (l, qj, dqj) = (lambda[k], q.column(j), dq.column(j));
+        let a = l * qj.dot(&qj) * 2.0 + qj.dot(&dqj);
+        let w_norm = ((dqj + qj * l).norm_squared() + qj.norm_squared()).sqrt();
+        if !is_well_conditioned(l, a, w_norm, qj.norm()) {
+            return Ok(None);
+        }
+        let rotate = if l.im == 0.0 {
+            let big = qj
+                .iter()
+                .copied()
+                .max_by(|x, y| x.norm().total_cmp(&y.norm()));
+            big.map_or(C64::new(1.0, 0.0), |b| b.conj() / b.norm())
+        } else {
+            C64::new(1.0, 0.0)
+        };
+        let gq: C64 = qj.iter().zip(g.iter()).map(|(x, y)| x * y).sum();
+        let gq_conj: C64 = qj.iter().zip(g.iter()).map(|(x, y)| x.conj() * y).sum();
+        modes.push(ComplexMode {
+            lambda: l,
+            shape: shapes.column(j).iter().map(|x| x * rotate).collect(),
+            s: gq / a / rotate,
+            s_conj: gq_conj / a.conj(),
+        });
+    }
+    Ok(Some(complex_mode_expansion(modes, outputs.len())))
 }
 
 /// M·Φ for a real M and complex Φ, as two real products.
@@ -460,12 +580,13 @@ fn general_state_expansion(
 /// Modal coordinates when M, K are symmetric and M positive definite
 /// (Φ M-orthonormal, gains g = ΦᵀF): superposition when ΦᵀCΦ is diagonal
 /// (no damping, Rayleigh, modal, or proportional dashpots), the low-rank
-/// coupling when C touches few DOFs; `None` otherwise.
+/// coupling when C touches few DOFs; otherwise the coupled modal data
+/// ([`Modal::Coupled`]). `None` when M, K are not a symmetric definite pair.
 fn modal_expansion(
     model: &Model,
     force: &DVector<C64>,
     outputs: &[usize],
-) -> SolverResult<Option<Evaluator>> {
+) -> SolverResult<Option<Modal>> {
     if !model.is_symmetric() {
         return Ok(None);
     }
@@ -517,18 +638,39 @@ fn modal_expansion(
                 if model.damping_kind == DampingKind::General {
                     let full = linalg::matmul(&phi.transpose(), &c_phi);
                     if !off_diagonal_is_negligible(n, &diag, |i, j| full[(i, j)]) {
-                        return Ok(None);
+                        return Ok(Some(Modal::Coupled(Coupled {
+                            lambda,
+                            phi,
+                            gain,
+                            d: full,
+                        })));
                     }
                 }
                 (Method::ModalSuperposition, modes(&lambda, diag, &gain))
             }
         },
     };
-    Ok(Some(Evaluator::Expansion {
+    Ok(Some(Modal::Reduced(Evaluator::Expansion {
         method,
         basis,
         coefficients,
-    }))
+    })))
+}
+
+/// What the undamped modes give: the reduced system, or the modal data of
+/// a damping that couples the modes.
+enum Modal {
+    Reduced(Evaluator),
+    Coupled(Coupled),
+}
+
+/// Undamped eigenvalues ωᵣ², M-orthonormal shapes Φ, gains g = ΦᵀF and
+/// D = ΦᵀCΦ with off-diagonal entries that matter.
+struct Coupled {
+    lambda: Vec<f64>,
+    phi: DMatrix<f64>,
+    gain: Vec<C64>,
+    d: DMatrix<f64>,
 }
 
 /// One [`Term::Mode`] per mode.
@@ -1448,6 +1590,108 @@ mod tests {
         skew.stiffness[(0, 1)] += 0.2;
         assert!(!skew.is_symmetric());
         check_against_direct(&skew, Method::StateEigen);
+    }
+
+    /// The same expansion built from the physical state matrix A (with M
+    /// and C) and from the state form in modal coordinates.
+    fn both_state_expansions(model: &Model, f: &DVector<C64>, outputs: &[usize]) -> [Evaluator; 2] {
+        let Some(Modal::Coupled(coupled)) = modal_expansion(model, f, outputs).unwrap() else {
+            panic!("the damping should couple the modes");
+        };
+        let modal = modal_state_expansion(&coupled, outputs)
+            .unwrap()
+            .expect("modal form");
+        let (a, _) = state_and_input(model, f).unwrap();
+        let physical = symmetric_state_expansion(model, &a, f, outputs)
+            .unwrap()
+            .expect("physical form");
+        [modal, physical]
+    }
+
+    #[test]
+    fn modal_and_physical_state_forms_agree_with_direct_solves() {
+        // light and heavy dashpots everywhere, and a free-free chain held
+        // by a dashpot alone (a rigid-body mode: λᵣ = 0, unscaled in the
+        // modal form; the state matrix's eigenvalue 0 is simple)
+        let mut free = chain(5, 0.3, false);
+        free.stiffness[(0, 0)] -= 1.0;
+        let (rigid, _) = linalg::sym_gen_eigen(&free.stiffness, &free.mass)
+            .unwrap()
+            .unwrap();
+        assert!(rigid[0].abs() < 1e-12, "{rigid:?}");
+        for model in [chain(6, 0.08, false), chain(5, 30.0, false), free] {
+            let n = model.dofs();
+            let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+            let outputs: Vec<usize> = (0..n).collect();
+            for (which, e) in both_state_expansions(&model, &f, &outputs)
+                .into_iter()
+                .enumerate()
+            {
+                assert_eq!(e.method(), Method::StateEigen);
+                for w in [0.05, 0.7, 1.31, 2.9] {
+                    let direct = steady_state(&model, &f, w).unwrap();
+                    let got = e.at(w).unwrap();
+                    let scale = direct.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+                    for o in 0..n {
+                        assert!(
+                            (got[o] - direct[o]).norm() <= 1e-10 * scale,
+                            "form {which}, n = {n}, ω = {w}, dof {o}: {} vs {}",
+                            got[o],
+                            direct[o]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_rigid_body_mode_without_damping_is_defective_and_takes_hessenberg() {
+        // free-free, dashpots only between the masses: λ = 0 is a double,
+        // defective eigenvalue of the state matrix (x = a + bt), which the
+        // eigensolver splits into ±7·10⁻⁹ with κ ≈ 7·10⁷
+        let mut free = chain(5, 0.3, false);
+        free.stiffness[(0, 0)] -= 1.0;
+        free.damping.as_mut().unwrap()[(0, 0)] -= 0.3;
+        let n = free.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        let Some(Modal::Coupled(coupled)) = modal_expansion(&free, &f, &outputs).unwrap() else {
+            panic!("the damping should couple the modes");
+        };
+        assert!(modal_state_expansion(&coupled, &outputs).unwrap().is_none());
+        let (a, _) = state_and_input(&free, &f).unwrap();
+        assert!(
+            symmetric_state_expansion(&free, &a, &f, &outputs)
+                .unwrap()
+                .is_none()
+        );
+        let e = reduce(&free, &f, &outputs).unwrap();
+        assert_eq!(e.method(), Method::Hessenberg);
+        for w in [0.05, 0.7, 1.31, 2.9] {
+            let direct = steady_state(&free, &f, w).unwrap();
+            let got = e.at(w).unwrap();
+            let scale = direct.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+            for o in 0..n {
+                assert!(
+                    (got[o] - direct[o]).norm() <= 1e-10 * scale,
+                    "ω = {w}, dof {o}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_indefinite_symmetric_mass_takes_the_physical_state_form() {
+        // no modal coordinates without a definite M: the physical A, with
+        // the symmetric left eigenvectors, still gives the exact response
+        let mut model = chain(4, 0.2, false);
+        model.mass[(3, 3)] = -0.5;
+        let n = model.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        assert!(modal_expansion(&model, &f, &outputs).unwrap().is_none());
+        check_against_direct(&model, Method::StateEigen);
     }
 
     #[test]
