@@ -386,16 +386,7 @@ fn symmetric_state_expansion(
         if !is_well_conditioned(l, ak, w_norm, p.norm()) {
             return Ok(None);
         }
-        // a real pole: the residue φφᵀ/a is real; rotate φ to be real
-        let rotate = if l.im == 0.0 {
-            let big = p
-                .iter()
-                .copied()
-                .max_by(|x, y| x.norm().total_cmp(&y.norm()));
-            big.map_or(C64::new(1.0, 0.0), |b| b.conj() / b.norm())
-        } else {
-            C64::new(1.0, 0.0)
-        };
+        let rotate = real_rotation(l, p.iter());
         modes.push(ComplexMode {
             lambda: l,
             shape: outputs.iter().map(|&o| p[o] * rotate).collect(),
@@ -404,6 +395,19 @@ fn symmetric_state_expansion(
         });
     }
     Ok(Some(complex_mode_expansion(modes, outputs.len())))
+}
+
+/// For a real pole the residue φφᵀ/a is real: the unit factor that makes
+/// the shape real (the conjugate phase of its largest entry); 1 for a pair.
+fn real_rotation<'a>(lambda: C64, shape: impl Iterator<Item = &'a C64>) -> C64 {
+    let one = C64::new(1.0, 0.0);
+    if lambda.im != 0.0 {
+        return one;
+    }
+    shape
+        .copied()
+        .max_by(|x, y| x.norm().total_cmp(&y.norm()))
+        .map_or(one, |b| b.conj() / b.norm())
 }
 
 /// The eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (ψ = [φ; λφ]) is at most
@@ -509,15 +513,7 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
         if !is_well_conditioned(l, a, w_norm, qj.norm()) {
             return Ok(None);
         }
-        let rotate = if l.im == 0.0 {
-            let big = qj
-                .iter()
-                .copied()
-                .max_by(|x, y| x.norm().total_cmp(&y.norm()));
-            big.map_or(C64::new(1.0, 0.0), |b| b.conj() / b.norm())
-        } else {
-            C64::new(1.0, 0.0)
-        };
+        let rotate = real_rotation(l, qj.iter());
         let gq: C64 = qj.iter().zip(g.iter()).map(|(x, y)| x * y).sum();
         let gq_conj: C64 = qj.iter().zip(g.iter()).map(|(x, y)| x.conj() * y).sum();
         modes.push(ComplexMode {
@@ -1628,19 +1624,7 @@ mod tests {
                 .enumerate()
             {
                 assert_eq!(e.method(), Method::StateEigen);
-                for w in [0.05, 0.7, 1.31, 2.9] {
-                    let direct = steady_state(&model, &f, w).unwrap();
-                    let got = e.at(w).unwrap();
-                    let scale = direct.iter().fold(0.0f64, |m, x| m.max(x.norm()));
-                    for o in 0..n {
-                        assert!(
-                            (got[o] - direct[o]).norm() <= 1e-10 * scale,
-                            "form {which}, n = {n}, ω = {w}, dof {o}: {} vs {}",
-                            got[o],
-                            direct[o]
-                        );
-                    }
-                }
+                agrees_with_direct_solves(&model, &f, &e, &format!("form {which}, n = {n}"));
             }
         }
     }
@@ -1668,14 +1652,20 @@ mod tests {
         );
         let e = reduce(&free, &f, &outputs).unwrap();
         assert_eq!(e.method(), Method::Hessenberg);
+        agrees_with_direct_solves(&free, &f, &e, "Hessenberg");
+    }
+
+    /// Every output of `e` (all DOFs) within 10⁻¹⁰ of the largest |X| of a
+    /// direct complex solve, at four frequencies.
+    fn agrees_with_direct_solves(model: &Model, f: &DVector<C64>, e: &Evaluator, what: &str) {
         for w in [0.05, 0.7, 1.31, 2.9] {
-            let direct = steady_state(&free, &f, w).unwrap();
+            let direct = steady_state(model, f, w).unwrap();
             let got = e.at(w).unwrap();
             let scale = direct.iter().fold(0.0f64, |m, x| m.max(x.norm()));
-            for o in 0..n {
+            for (o, (g, d)) in got.iter().zip(direct.iter()).enumerate() {
                 assert!(
-                    (got[o] - direct[o]).norm() <= 1e-10 * scale,
-                    "ω = {w}, dof {o}"
+                    (g - d).norm() <= 1e-10 * scale,
+                    "{what}, ω = {w}, dof {o}: {g} vs {d}"
                 );
             }
         }
