@@ -44,11 +44,21 @@ async fn sigterm_lets_the_in_flight_request_finish() {
         .spawn()
         .unwrap();
     let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut first = String::new();
-    stderr.read_line(&mut first).unwrap();
-    let line: serde_json::Value = serde_json::from_str(&first)
-        .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {first}"));
-    assert_eq!(line["level"], "INFO", "{line}");
+    // every start-up line is JSON at INFO; the listener is bound once the
+    // "listening" line is out (the LAPACK line comes before the bind)
+    loop {
+        let mut next = String::new();
+        assert!(
+            stderr.read_line(&mut next).unwrap() > 0,
+            "the server exited"
+        );
+        let line: serde_json::Value = serde_json::from_str(&next)
+            .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {next}"));
+        assert_eq!(line["level"], "INFO", "{line}");
+        if line["message"] == "vibration-service listening" {
+            break;
+        }
+    }
     assert!(healthcheck(&addr));
 
     // a request that takes a while, then SIGTERM while it runs
