@@ -9,7 +9,9 @@
 //! - overload: more clients than workers plus queue (`--queue` 8 here), so
 //!   some are turned away with 503 at once.
 //!
-//! Run with `cargo bench --bench load` (`LOAD_SECS`, default 4, per phase).
+//! Run with `cargo bench --bench load` (`LOAD_SECS`, default 4, per phase;
+//! `LOAD_GZIP=1` makes the clients accept gzip, as browsers and
+//! `curl --compressed` do).
 //! Every loop is bounded in time; only 127.0.0.1 is contacted.
 
 use std::time::{Duration, Instant};
@@ -75,13 +77,14 @@ async fn client_loop(
     let (mut ok, mut rejected) = (Vec::new(), 0);
     while Instant::now() < until {
         let t = Instant::now();
-        let r = client
+        let mut req = client
             .post(&url)
             .header("content-type", "application/json")
-            .body(body.clone())
-            .send()
-            .await
-            .expect("post");
+            .body(body.clone());
+        if std::env::var_os("LOAD_GZIP").is_some() {
+            req = req.header("accept-encoding", "gzip");
+        }
+        let r = req.send().await.expect("post");
         let status = r.status().as_u16();
         r.bytes().await.expect("body");
         match status {

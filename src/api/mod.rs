@@ -7,6 +7,7 @@ pub mod common;
 pub mod compute;
 pub mod design;
 pub mod dof;
+pub mod encoding;
 pub mod energy;
 pub mod finite;
 pub mod harmonic;
@@ -83,11 +84,13 @@ impl AppState {
         T: serde::Serialize + Send + 'static,
         F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
     {
+        let gzip = encoding::accepted();
         self.compute(move |limits, deadline| {
             let value = job(limits, deadline)?;
             finite::check(&value).map_err(ApiError::not_finite)?;
+            let body = serde_json::to_vec(&value).map_err(|e| ApiError::internal(e.to_string()))?;
             Ok(Serialized(
-                axum::response::IntoResponse::into_response(axum::Json(value)),
+                encoding::respond("application/json", body, gzip),
                 std::marker::PhantomData,
             ))
         })
@@ -108,8 +111,9 @@ impl AppState {
         F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
     {
         let format = render::negotiate(headers)?;
+        let gzip = encoding::accepted();
         self.compute(move |limits, deadline| {
-            render::respond(format, job(limits, deadline)?, table, figure)
+            render::respond(format, job(limits, deadline)?, table, figure, gzip)
         })
         .await
     }
@@ -302,6 +306,7 @@ pub fn router(config: &ServeConfig) -> Router {
         .route("/static/{*path}", axum::routing::get(playground::asset))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
+        .layer(axum::middleware::from_fn(encoding::negotiate))
         .layer(axum::middleware::from_fn_with_state(
             (state.pool.clone(), config.max_body_bytes),
             compute::admission,

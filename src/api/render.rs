@@ -1,7 +1,7 @@
 //! Content negotiation and the CSV and SVG forms of sweep results.
 
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
-use axum::response::{IntoResponse, Json, Response};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::Response;
 use plotters::prelude::*;
 use serde::Serialize;
 
@@ -250,28 +250,33 @@ pub fn respond<T: Serialize>(
     value: T,
     table: impl FnOnce(&T) -> Table,
     figure: impl FnOnce(&T) -> Figure,
+    gzip: bool,
 ) -> Result<Response, ApiError> {
     super::finite::check(&value).map_err(ApiError::not_finite)?;
-    Ok(match format {
-        Format::Json => Json(value).into_response(),
-        Format::Csv => with_type(table(&value).to_csv(), "text/csv; charset=utf-8"),
-        Format::Svg => {
-            let svg = figure(&value).to_svg().map_err(ApiError::internal)?;
-            with_type(svg, "image/svg+xml")
-        }
-    })
-}
-
-fn with_type(body: String, ct: &'static str) -> Response {
-    let mut res = body.into_response();
-    res.headers_mut()
-        .insert(header::CONTENT_TYPE, HeaderValue::from_static(ct));
-    res
+    let (body, content_type) = match format {
+        Format::Json => (
+            serde_json::to_vec(&value).map_err(|e| ApiError::internal(e.to_string()))?,
+            "application/json",
+        ),
+        Format::Csv => (
+            table(&value).to_csv().into_bytes(),
+            "text/csv; charset=utf-8",
+        ),
+        Format::Svg => (
+            figure(&value)
+                .to_svg()
+                .map_err(ApiError::internal)?
+                .into_bytes(),
+            "image/svg+xml",
+        ),
+    };
+    Ok(super::encoding::respond(content_type, body, gzip))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use axum::http::HeaderValue;
 
     fn accept(v: &str) -> Result<Format, ApiError> {
         let mut h = HeaderMap::new();

@@ -111,6 +111,88 @@ async fn large_responses_are_gzip_compressed() {
     assert_eq!(small.header("content-encoding"), "", "{small}");
 }
 
+/// The raw body and Content-Encoding of a POST with `accept_encoding`.
+async fn raw_post(
+    app: &crate::helpers::TestApp,
+    path: &str,
+    body: &serde_json::Value,
+    accept_encoding: Option<&str>,
+) -> (String, Vec<u8>) {
+    let mut req = app.client.post(app.url(path)).json(body);
+    if let Some(v) = accept_encoding {
+        req = req.header("accept-encoding", v);
+    }
+    let res = req.send().await.unwrap();
+    assert_eq!(res.status(), 200);
+    let encoding = res
+        .headers()
+        .get("content-encoding")
+        .map(|v| v.to_str().unwrap().to_owned())
+        .unwrap_or_default();
+    (encoding, res.bytes().await.unwrap().to_vec())
+}
+
+#[tokio::test]
+async fn gzip_bodies_decompress_to_the_plain_answer_large_and_small() {
+    use std::io::Read;
+    let app = spawn_app().await;
+    // 20 000 samples: ~1 MB of JSON, compressed in the compute job; 100
+    // samples: ~8 kB, compressed by the layer; and a CSV of the large one
+    for (samples, accept) in [(20_000, None), (100, None), (20_000, Some("text/csv"))] {
+        let body = json!({"system": {"mass": 1, "stiffness": 100}, "initial": {"displacement": 1},
+            "time": {"start": 0, "end": 1, "samples": samples}});
+        let path = "/v1/sdof/free-response";
+        let plain = {
+            let mut req = app.client.post(app.url(path)).json(&body);
+            if let Some(a) = accept {
+                req = req.header("accept", a);
+            }
+            req.send().await.unwrap().bytes().await.unwrap().to_vec()
+        };
+        let mut req = app
+            .client
+            .post(app.url(path))
+            .json(&body)
+            .header("accept-encoding", "br;q=1, gzip;q=0.8");
+        if let Some(a) = accept {
+            req = req.header("accept", a);
+        }
+        let res = req.send().await.unwrap();
+        assert_eq!(res.status(), 200);
+        assert_eq!(
+            res.headers()["content-encoding"],
+            "gzip",
+            "{samples} samples"
+        );
+        assert!(
+            res.headers()["vary"]
+                .to_str()
+                .unwrap()
+                .to_ascii_lowercase()
+                .contains("accept-encoding")
+        );
+        let zipped = res.bytes().await.unwrap();
+        assert!(
+            zipped.len() < plain.len() / 2,
+            "{} vs {}",
+            zipped.len(),
+            plain.len()
+        );
+        let mut out = Vec::new();
+        flate2::read::GzDecoder::new(&zipped[..])
+            .read_to_end(&mut out)
+            .unwrap();
+        assert_eq!(out, plain, "{samples} samples, accept {accept:?}");
+    }
+    // gzip refused with q=0: the plain body
+    let body = json!({"system": {"mass": 1, "stiffness": 100}, "initial": {"displacement": 1},
+        "time": {"start": 0, "end": 1, "samples": 20_000}});
+    let (encoding, _) = raw_post(&app, "/v1/sdof/free-response", &body, Some("gzip;q=0, br")).await;
+    assert_eq!(encoding, "");
+    let (encoding, _) = raw_post(&app, "/v1/sdof/free-response", &body, None).await;
+    assert_eq!(encoding, "");
+}
+
 #[tokio::test]
 async fn playground_is_served_from_the_binary() {
     let app = crate::helpers::spawn_app().await;
