@@ -17,6 +17,12 @@ use flate2::write::GzEncoder;
 /// Size from which a body is compressed in the compute job.
 pub const OFF_RUNTIME_FROM: usize = 64 * 1024;
 
+/// zlib level 1 for those: on 3.3 MB of mode shapes it took 33 ms against
+/// 200 ms at the default level 6, for a body 7 % larger (2.12× against
+/// 2.28× smaller than the JSON); most of these numbers are incompressible
+/// digits.
+const LEVEL: u32 = 1;
+
 tokio::task_local! {
     /// Whether the request being answered accepts gzip.
     static ACCEPTS_GZIP: bool;
@@ -67,7 +73,7 @@ pub fn accepts_gzip(value: &str) -> bool {
 pub fn respond(content_type: &'static str, body: Vec<u8>, gzip: bool) -> Response {
     let compressed = if gzip && body.len() >= OFF_RUNTIME_FROM {
         let mut encoder =
-            GzEncoder::new(Vec::with_capacity(body.len() / 4), Compression::default());
+            GzEncoder::new(Vec::with_capacity(body.len() / 2), Compression::new(LEVEL));
         encoder.write_all(&body).and_then(|_| encoder.finish()).ok()
     } else {
         None

@@ -172,6 +172,7 @@ async fn gzip_bodies_decompress_to_the_plain_answer_large_and_small() {
                 .contains("accept-encoding")
         );
         let zipped = res.bytes().await.unwrap();
+        // deterministic answers: 2.3× (level 1 in the job) and 2.5× (the layer)
         assert!(
             zipped.len() < plain.len() / 2,
             "{} vs {}",
