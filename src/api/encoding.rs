@@ -52,13 +52,11 @@ pub fn accepts_gzip(value: &str) -> bool {
     for entry in value.split(',') {
         let mut parts = entry.split(';');
         let coding = parts.next().unwrap_or("").trim().to_ascii_lowercase();
+        // no q means 1; an unreadable one counts as 0 (plain is always safe)
         let q = parts
-            .filter_map(|p| {
-                let (k, v) = p.split_once('=')?;
-                (k.trim().eq_ignore_ascii_case("q")).then(|| v.trim().parse::<f64>().ok())?
-            })
-            .next()
-            .unwrap_or(1.0);
+            .filter_map(|p| p.split_once('='))
+            .find(|(k, _)| k.trim().eq_ignore_ascii_case("q"))
+            .map_or(1.0, |(_, v)| v.trim().parse::<f64>().unwrap_or(0.0));
         match coding.as_str() {
             "gzip" | "x-gzip" => return q > 0.0,
             "*" => star = Some(q > 0.0),
@@ -107,6 +105,7 @@ mod tests {
             ("*;q=0", false),
             ("br, deflate", false),
             ("identity", false),
+            ("gzip;q=oops", false),
             ("", false),
         ] {
             assert_eq!(accepts_gzip(value), expect, "{value:?}");
@@ -121,7 +120,7 @@ mod tests {
         let res = respond("application/json", body.clone(), true);
         assert_eq!(res.headers()[header::CONTENT_ENCODING], "gzip");
         assert_eq!(res.headers()[header::CONTENT_TYPE], "application/json");
-        let bytes = futures_bytes(res);
+        let bytes = body_bytes(res);
         let mut out = Vec::new();
         flate2::read::GzDecoder::new(&bytes[..])
             .read_to_end(&mut out)
@@ -136,7 +135,7 @@ mod tests {
         }
     }
 
-    fn futures_bytes(res: Response) -> Vec<u8> {
+    fn body_bytes(res: Response) -> Vec<u8> {
         let rt = tokio::runtime::Builder::new_current_thread()
             .build()
             .unwrap();
