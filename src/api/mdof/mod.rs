@@ -576,10 +576,10 @@ pub struct Extremum {
     /// Amplitude there; null at an undamped resonance (infinite).
     pub amplitude: Option<f64>,
     /// True when |X| here (and at the neighbouring grid points) is below
-    /// 1e-9 of the sum of the modal terms it is computed from: rounding
-    /// noise far below the other DOFs' response, not a physical peak or
-    /// notch, so its frequency and amplitude are not reliable. Not checked
-    /// on the Hessenberg path (always false there).
+    /// 1e-9 of the sum of the terms it is computed from (modal terms, or on
+    /// the Hessenberg path the state-space components): rounding noise far
+    /// below the other DOFs' response, not a physical peak or notch, so its
+    /// frequency and amplitude are not reliable.
     pub rounding_noise: bool,
 }
 

@@ -983,6 +983,26 @@ pub fn derivative(x: C64, omega: f64, p: i32) -> C64 {
     x * C64::new(0.0, omega).powi(p)
 }
 
+/// X = B·Z for a block of frequencies: the expansion's basis and
+/// coefficients zₖ(ωⱼ), or the output rows of Q and
+/// (iωⱼI − H)⁻¹Qᵀb (one O(N²) solve each); `None` where singular.
+fn block_factors<'a>(
+    eval: &'a Evaluator,
+    chunk: &[f64],
+) -> (&'a DMatrix<f64>, Vec<Option<Vec<C64>>>) {
+    match eval {
+        Evaluator::Expansion {
+            basis,
+            coefficients,
+            ..
+        } => (basis, chunk.iter().map(|&w| coefficients.at(w)).collect()),
+        Evaluator::Hessenberg { h, q_out, c } => {
+            let shifts: Vec<C64> = chunk.iter().map(|&w| C64::new(0.0, w)).collect();
+            (q_out, solve_shifted(h, &shifts, c))
+        }
+    }
+}
+
 /// The responses `[output][frequency]` on a grid, as two real matrix
 /// products per block of frequencies: X = B·(Z_re + iZ_im), with B the
 /// expansion's basis and Z_kj = zₖ(ω_j), or B the output rows of Q and
@@ -998,17 +1018,7 @@ pub fn evaluate(
     const BLOCK: usize = 256;
     for chunk in omegas.chunks(BLOCK) {
         deadline.check()?;
-        let (basis, columns) = match eval {
-            Evaluator::Expansion {
-                basis,
-                coefficients,
-                ..
-            } => (basis, chunk.iter().map(|&w| coefficients.at(w)).collect()),
-            Evaluator::Hessenberg { h, q_out, c } => {
-                let shifts: Vec<C64> = chunk.iter().map(|&w| C64::new(0.0, w)).collect();
-                (q_out, solve_shifted(h, &shifts, c))
-            }
-        };
+        let (basis, columns) = block_factors(eval, chunk);
         let rows = basis.ncols();
         let mut z_re = DMatrix::<f64>::zeros(rows, chunk.len());
         let mut z_im = DMatrix::<f64>::zeros(rows, chunk.len());
@@ -1164,8 +1174,9 @@ pub fn extrema(
 
 /// Where each output's grid response is rounding noise: |X_o(ωⱼ)| <
 /// [`NOISE`]·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)|, the sums taken for the whole grid as one
-/// matrix product |B|·|Z| per block of frequencies. Expansions only (the
-/// Hessenberg path's solves are not checked).
+/// matrix product |B|·|Z| per block of frequencies ([`block_factors`]: for
+/// the Hessenberg path B is Q's output rows and Z the shifted solves, which
+/// this pass repeats once, O(N²) per frequency).
 struct NoiseFloor {
     /// The grid, ascending.
     sorted: Vec<f64>,
@@ -1183,27 +1194,21 @@ impl NoiseFloor {
         p: i32,
         deadline: &Deadline,
     ) -> SolverResult<Option<NoiseFloor>> {
-        let Evaluator::Expansion {
-            basis,
-            coefficients,
-            ..
-        } = eval
-        else {
-            return Ok(None);
-        };
         let mut order: Vec<usize> = (0..omegas.len()).collect();
         order.sort_by(|&a, &b| omegas[a].total_cmp(&omegas[b]));
         let sorted: Vec<f64> = order.iter().map(|&j| omegas[j]).collect();
-        let b_abs = basis.abs();
         let mut floor = DMatrix::<f64>::zeros(responses.len(), sorted.len());
         // in blocks of frequencies, as in `evaluate`, so that |Z| stays small
         const BLOCK: usize = 256;
+        let mut b_abs = None;
         for start in (0..sorted.len()).step_by(BLOCK) {
             deadline.check()?;
             let block = &sorted[start..(start + BLOCK).min(sorted.len())];
+            let (basis, columns) = block_factors(eval, block);
+            let b_abs = b_abs.get_or_insert_with(|| basis.abs());
             let mut z_abs = DMatrix::<f64>::zeros(basis.ncols(), block.len());
-            for (j, &w) in block.iter().enumerate() {
-                match coefficients.at(w) {
+            for (j, column) in columns.into_iter().enumerate() {
+                match column {
                     Some(z) => z_abs
                         .column_mut(j)
                         .iter_mut()
@@ -1212,7 +1217,7 @@ impl NoiseFloor {
                     None => z_abs.column_mut(j).fill(f64::NAN), // singular: not noise
                 }
             }
-            let sums = linalg::matmul(&b_abs, &z_abs);
+            let sums = linalg::matmul(b_abs, &z_abs);
             for (j, &w) in block.iter().enumerate() {
                 floor
                     .column_mut(start + j)
@@ -2008,7 +2013,11 @@ mod tests {
         f[0] = 1.0;
         let force = complex_force(&f, &vec![0.0; n]);
         let outputs: Vec<usize> = (0..n).collect();
-        let e = reduce(model, &force, &outputs).unwrap();
+        let e = if expect == Method::Hessenberg {
+            reduce_by_hessenberg(model, &force, &outputs).unwrap()
+        } else {
+            reduce(model, &force, &outputs).unwrap()
+        };
         assert_eq!(e.method(), expect);
         let omegas: Vec<f64> = (0..300).map(|i| 0.02 + i as f64 * 0.007).collect();
         let r = evaluate(&e, &omegas, n, 0, &Deadline::none()).unwrap();
@@ -2036,10 +2045,14 @@ mod tests {
 
     #[test]
     fn extrema_on_rounding_noise_are_marked() {
-        // dashpots beside every spring (state eigen), and Rayleigh damping
-        // (modal superposition): DOFs far from the drive respond at ~1e-16
+        // dashpots beside every spring (state eigen, then Hessenberg), and
+        // Rayleigh damping (modal superposition): DOFs far from the drive
+        // respond at ~1e-16
         let state = lossy_chain(60, 0.1);
         assert!(extrema_against_direct_solves(&state, Method::StateEigen) > 0);
+        // the same model through the Hessenberg reduction: B = Q's output
+        // rows, Z the shifted solves
+        assert!(extrema_against_direct_solves(&state, Method::Hessenberg) > 0);
         let mut rayleigh = lossy_chain(60, 0.0);
         rayleigh.add_rayleigh(0.0, 0.2);
         assert!(extrema_against_direct_solves(&rayleigh, Method::ModalSuperposition) > 0);
