@@ -111,25 +111,26 @@ async fn large_responses_are_gzip_compressed() {
     assert_eq!(small.header("content-encoding"), "", "{small}");
 }
 
-/// The raw body and Content-Encoding of a POST with `accept_encoding`.
+/// The Content-Encoding and Vary of a POST with `accept_encoding`.
 async fn raw_post(
     app: &crate::helpers::TestApp,
     path: &str,
     body: &serde_json::Value,
     accept_encoding: Option<&str>,
-) -> (String, Vec<u8>) {
+) -> (String, String) {
     let mut req = app.client.post(app.url(path)).json(body);
     if let Some(v) = accept_encoding {
         req = req.header("accept-encoding", v);
     }
     let res = req.send().await.unwrap();
     assert_eq!(res.status(), 200);
-    let encoding = res
-        .headers()
-        .get("content-encoding")
-        .map(|v| v.to_str().unwrap().to_owned())
-        .unwrap_or_default();
-    (encoding, res.bytes().await.unwrap().to_vec())
+    let header = |name: &str| {
+        res.headers()
+            .get(name)
+            .map(|v| v.to_str().unwrap().to_ascii_lowercase())
+            .unwrap_or_default()
+    };
+    (header("content-encoding"), header("vary"))
 }
 
 #[tokio::test]
@@ -185,13 +186,18 @@ async fn gzip_bodies_decompress_to_the_plain_answer_large_and_small() {
             .unwrap();
         assert_eq!(out, plain, "{samples} samples, accept {accept:?}");
     }
-    // gzip refused with q=0: the plain body
     let body = json!({"system": {"mass": 1, "stiffness": 100}, "initial": {"displacement": 1},
         "time": {"start": 0, "end": 1, "samples": 20_000}});
-    let (encoding, _) = raw_post(&app, "/v1/sdof/free-response", &body, Some("gzip;q=0, br")).await;
-    assert_eq!(encoding, "");
-    let (encoding, _) = raw_post(&app, "/v1/sdof/free-response", &body, None).await;
-    assert_eq!(encoding, "");
+    // gzip refused, or not asked for: the plain body, still marked as
+    // varying with Accept-Encoding for caches
+    for accept in [Some("gzip;q=0, br"), None] {
+        let (encoding, vary) = raw_post(&app, "/v1/sdof/free-response", &body, accept).await;
+        assert_eq!(encoding, "", "{accept:?}");
+        assert!(
+            vary.contains("accept-encoding"),
+            "{accept:?}: vary {vary:?}"
+        );
+    }
 }
 
 #[tokio::test]
