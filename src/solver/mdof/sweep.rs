@@ -1157,14 +1157,13 @@ pub fn extrema(
             }
         }
     }
-    if let Some(floor) = NoiseFloor::of(eval, omegas, responses, p, deadline)? {
-        for (e, peak) in res
-            .iter_mut()
-            .map(|e| (e, true))
-            .chain(anti.iter_mut().map(|e| (e, false)))
-        {
-            e.at_noise = floor.covers(e, peak);
-        }
+    let floor = NoiseFloor::of(eval, omegas, responses, p, deadline)?;
+    for (e, peak) in res
+        .iter_mut()
+        .map(|e| (e, true))
+        .chain(anti.iter_mut().map(|e| (e, false)))
+    {
+        e.at_noise = floor.covers(e, peak);
     }
     let key = |e: &Extremum| (e.output, e.omega);
     res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
@@ -1193,7 +1192,7 @@ impl NoiseFloor {
         responses: &[Vec<Option<C64>>],
         p: i32,
         deadline: &Deadline,
-    ) -> SolverResult<Option<NoiseFloor>> {
+    ) -> SolverResult<NoiseFloor> {
         let mut order: Vec<usize> = (0..omegas.len()).collect();
         order.sort_by(|&a, &b| omegas[a].total_cmp(&omegas[b]));
         let sorted: Vec<f64> = order.iter().map(|&j| omegas[j]).collect();
@@ -1227,11 +1226,11 @@ impl NoiseFloor {
         let noise = DMatrix::from_fn(responses.len(), sorted.len(), |o, j| {
             responses[o][order[j]].is_some_and(|x| x.norm() < floor[(o, j)])
         });
-        Ok(Some(NoiseFloor {
+        Ok(NoiseFloor {
             sorted,
             floor,
             noise,
-        }))
+        })
     }
 
     /// Whether an extremum sits on noise: at both neighbouring grid points,
