@@ -17,10 +17,12 @@ use flate2::write::GzEncoder;
 /// Size from which a body is compressed in the compute job.
 pub const OFF_RUNTIME_FROM: usize = 64 * 1024;
 
-/// zlib level 1 for those: on 3.3 MB of mode shapes it took 33 ms against
+/// zlib level 1 for those: on 3.3 MB of JSON shaped like mode shapes
+/// (random 17-digit floats; measured with C zlib) it took 33 ms against
 /// 200 ms at the default level 6, for a body 7 % larger (2.12× against
-/// 2.28× smaller than the JSON); most of these numbers are incompressible
-/// digits.
+/// 2.28× smaller than the JSON), since most of the digits are
+/// incompressible; in the load test it doubled the throughput of gzip
+/// clients.
 const LEVEL: u32 = 1;
 
 tokio::task_local! {
