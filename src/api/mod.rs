@@ -88,9 +88,8 @@ impl AppState {
         self.compute(move |limits, deadline| {
             let value = job(limits, deadline)?;
             finite::check(&value).map_err(ApiError::not_finite)?;
-            let body = serde_json::to_vec(&value).map_err(|e| ApiError::internal(e.to_string()))?;
             Ok(Serialized(
-                encoding::respond("application/json", body, gzip),
+                render::json(&value, gzip)?,
                 std::marker::PhantomData,
             ))
         })

@@ -254,10 +254,7 @@ pub fn respond<T: Serialize>(
 ) -> Result<Response, ApiError> {
     super::finite::check(&value).map_err(ApiError::not_finite)?;
     let (body, content_type) = match format {
-        Format::Json => (
-            serde_json::to_vec(&value).map_err(|e| ApiError::internal(e.to_string()))?,
-            "application/json",
-        ),
+        Format::Json => return json(&value, gzip),
         Format::Csv => (
             table(&value).to_csv().into_bytes(),
             "text/csv; charset=utf-8",
@@ -271,6 +268,13 @@ pub fn respond<T: Serialize>(
         ),
     };
     Ok(super::encoding::respond(content_type, body, gzip))
+}
+
+/// `value` as a JSON response (gzip from [`super::encoding::OFF_RUNTIME_FROM`]
+/// bytes when `gzip`); the caller has checked that its numbers are finite.
+pub fn json<T: Serialize>(value: &T, gzip: bool) -> Result<Response, ApiError> {
+    let body = serde_json::to_vec(value).map_err(|e| ApiError::internal(e.to_string()))?;
+    Ok(super::encoding::respond("application/json", body, gzip))
 }
 
 #[cfg(test)]
