@@ -10,6 +10,8 @@
 //!   Hessenberg reduction with shifted solves), all vs a fresh complex LU
 //!   per frequency; and the resonance search over every output after the
 //!   grid;
+//! - the general eigensolver (N = 400, 600): the service's multishift QR
+//!   shift count vs faer's default;
 //! - damped free response n = 50 × 10⁴ samples: blocked e^{Ah} stepping vs
 //!   one matrix-vector product per step.
 
@@ -251,5 +253,48 @@ fn free_response(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, modal, sweeps, free_response);
+/// The general eigensolver behind the state-eigen sweep and the damped
+/// modes: the service's shift count ([`linalg::eigen`]) against faer's
+/// default driver, on chain state matrices (dashpots beside every spring)
+/// and a random one.
+fn general_eigen(c: &mut Criterion) {
+    let dashpots = |n: usize| {
+        let mut m = chain(n, 0.5);
+        let c = m.damping.as_mut().unwrap();
+        for i in 0..n - 1 {
+            let d = 0.01 * (1.0 + (i % 5) as f64);
+            c[(i, i)] += d;
+            c[(i + 1, i + 1)] += d;
+            c[(i, i + 1)] -= d;
+            c[(i + 1, i)] -= d;
+        }
+        state_form(&m).unwrap().a
+    };
+    let mut s: u64 = 7;
+    let random = DMatrix::from_fn(400, 400, |_, _| {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    });
+    let mut g = c.benchmark_group("general_eigen");
+    g.sample_size(10);
+    for (name, a) in [
+        ("chain_state_N400", dashpots(200)),
+        ("chain_state_N600", dashpots(300)),
+        ("random_N400", random),
+    ] {
+        g.bench_function(format!("service_{name}"), |b| {
+            b.iter(|| linalg::eigen(black_box(&a)).unwrap())
+        });
+        g.bench_function(format!("faer_default_{name}"), |b| {
+            b.iter(|| {
+                faer::linalg::solvers::Eigen::new_from_real(linalg::view(black_box(&a))).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, modal, sweeps, general_eigen, free_response);
 criterion_main!(benches);

@@ -243,14 +243,102 @@ fn scaled_by_diagonal_mass(
     Ok(Some((vals, y)))
 }
 
-/// Eigenvalues and (unit) eigenvectors of a general real matrix,
-/// A V = V diag(λ) (faer: Hessenberg–Schur, then back-substitution).
+/// Eigenvalues and eigenvectors of a general real matrix,
+/// A V = V diag(λ) (faer: Hessenberg–Schur, then back-substitution), with
+/// the multishift QR's shift count and deflation window of
+/// [`shift_count`]. A conjugate pair comes out as adjacent columns v, v̄.
 pub fn eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<C64>, DMatrix<C64>)> {
+    use faer::linalg::evd::{ComputeEigenvectors, EvdParams, evd_real, evd_scratch};
     parallelism(0);
-    let evd = faer::linalg::solvers::Eigen::new_from_real(view(a))
-        .map_err(|_| failed("the eigensolver"))?;
-    let s = evd.S().column_vector().iter().copied().collect();
-    Ok((s, to_dmatrix(evd.U())))
+    let n = a.nrows();
+    let mut params: EvdParams = faer::Auto::<f64>::auto();
+    if SHIFTS_TUNED.contains(&n) {
+        params.schur.recommended_shift_count = shift_count;
+        params.schur.recommended_deflation_window = deflation_window;
+    }
+    let (mut re, mut im) = (
+        faer::diag::Diag::<f64>::zeros(n),
+        faer::diag::Diag::<f64>::zeros(n),
+    );
+    let mut packed = DMatrix::<f64>::zeros(n, n);
+    let scratch = evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        Par::Seq,
+        params.into(),
+    );
+    evd_real(
+        view(a),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        Some(view_mut(&mut packed)),
+        Par::Seq,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        params.into(),
+    )
+    .map_err(|_| failed("the eigensolver"))?;
+    let (re, im) = (re.column_vector(), im.column_vector());
+    let mut lambda = vec![C64::new(0.0, 0.0); n];
+    let mut v = DMatrix::<C64>::zeros(n, n);
+    let mut k = 0;
+    while k < n {
+        lambda[k] = C64::new(re[k], im[k]);
+        if im[k] == 0.0 || k + 1 == n {
+            v.column_mut(k)
+                .iter_mut()
+                .zip(packed.column(k).iter())
+                .for_each(|(x, &r)| *x = C64::new(r, 0.0));
+            k += 1;
+        } else {
+            // a pair λ, λ̄ is packed as the columns (Re v, Im v)
+            lambda[k + 1] = lambda[k].conj();
+            for i in 0..n {
+                let (r, s) = (packed[(i, k)], packed[(i, k + 1)]);
+                v[(i, k)] = C64::new(r, s);
+                v[(i, k + 1)] = C64::new(r, -s);
+            }
+            k += 2;
+        }
+    }
+    Ok((lambda, v))
+}
+
+/// Orders for which [`eigen`] sets its own shift count: faer's defaults
+/// elsewhere.
+const SHIFTS_TUNED: std::ops::RangeInclusive<usize> = 150..=1000;
+
+/// Shifts per multishift QR sweep: max(12, N/25) rounded down to even
+/// from N = 150, faer's defaults below (the deflation window's own QR).
+/// faer's default from 150 (32 shifts, 64 from N = 590, with a window of
+/// N/log₂N) ran 10–35 % slower on the sweep's state matrices and no
+/// faster on random ones (faer 0.24, one thread; benches/mdof.rs,
+/// `general_eigen`, and a scan of 6–64 shifts at N = 100 … 1000):
+///
+/// | N | chain state matrix | random |
+/// | --- | --- | --- |
+/// | 400 | 77.5 → 65.5 ms | 79.6 → 69.8 ms |
+/// | 600 | 277 → 176 ms | 220 → 178 ms |
+/// | 1000 | 775 → 717 ms (modal coordinates) | 700 → 702 ms |
+extern "C" fn shift_count(n: usize, _active: usize) -> usize {
+    match n {
+        0..30 => 2,
+        30..60 => 4,
+        60..150 => 12,
+        _ => ((n / 25) & !1).max(12),
+    }
+}
+
+/// The aggressive-early-deflation window: twice [`shift_count`] from
+/// N = 150, faer's defaults below.
+extern "C" fn deflation_window(n: usize, active: usize) -> usize {
+    match n {
+        0..30 => 2,
+        30..60 => 4,
+        60..150 => 10,
+        _ => 2 * shift_count(n, active),
+    }
 }
 
 /// Solves A X = B by LU with partial pivoting (real).
@@ -458,13 +546,49 @@ mod tests {
 
     #[test]
     fn general_eigen_reconstructs_the_matrix() {
-        let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, -2.0, -0.1, 1.0, 0.5, 0.0, -1.0]);
-        let (vals, v) = eigen(&a).unwrap();
-        let ac = a.map(|x| C64::new(x, 0.0));
-        for (j, l) in vals.iter().enumerate() {
-            let col = v.column(j);
-            let r = (&ac * col - col * *l).norm();
-            assert!(r < 1e-12, "λ={l} residual {r}");
+        let small =
+            DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, -2.0, -0.1, 1.0, 0.5, 0.0, -1.0]);
+        // 160 and 400 take the tuned shift count
+        let mut state: u64 = 11;
+        let mut random = |n: usize| {
+            DMatrix::from_fn(n, n, |_, _| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+        };
+        for a in [small, random(160), random(400)] {
+            let n = a.nrows();
+            let (vals, v) = eigen(&a).unwrap();
+            let ac = a.map(|x| C64::new(x, 0.0));
+            let residual = (&ac * &v
+                - &v * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vals.clone())))
+            .column_iter()
+            .map(|c| c.norm())
+            .fold(0.0, f64::max);
+            let scale = a.norm();
+            assert!(
+                residual < 1e-12 * scale,
+                "n = {n}: max ‖Av − λv‖ = {residual:e}, ‖A‖ = {scale}"
+            );
+            // a different method: faer's own driver with its default shifts
+            let reference = faer::linalg::solvers::Eigen::new_from_real(view(&a)).unwrap();
+            let theirs: Vec<C64> = reference.S().column_vector().iter().copied().collect();
+            let nearest = |x: &C64, list: &[C64]| {
+                list.iter()
+                    .map(|y| (x - y).norm())
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let worst = vals
+                .iter()
+                .map(|x| nearest(x, &theirs))
+                .chain(theirs.iter().map(|y| nearest(y, &vals)))
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 1e-10 * scale,
+                "n = {n}: eigenvalues differ from faer's by {worst:e}"
+            );
         }
     }
 
