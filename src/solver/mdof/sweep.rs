@@ -345,7 +345,9 @@ fn hessenberg(a: &DMatrix<f64>, b: &DVector<C64>, outputs: &[usize]) -> Evaluato
 /// eigen-expansion paths; beyond it the Hessenberg path is taken. A
 /// defective eigenvalue comes out of the eigensolver split by rounding into
 /// two with κ ~ ε^(−1/2) ≈ 7·10⁷ (a free-free chain with dashpots only
-/// between its masses: 6.7·10⁷ and 8.2·10⁷), so the limit sits well below
+/// between its masses: 6.7·10⁷ and 8.2·10⁷ in the physical state form;
+/// the modal form splits that mode off first, [`modal_state_expansion`]),
+/// so the limit sits well below
 /// that; an accepted expansion is then accurate to about κε ≈ 2·10⁻¹⁰.
 const EIGEN_CONDITION_LIMIT: f64 = 1e6;
 
@@ -394,7 +396,11 @@ fn symmetric_state_expansion(
             s_conj: (p.map(|x| x.conj()).transpose() * force)[0] / ak.conj(),
         });
     }
-    Ok(Some(complex_mode_expansion(modes, outputs.len())))
+    Ok(Some(complex_mode_expansion(
+        Vec::new(),
+        modes,
+        outputs.len(),
+    )))
 }
 
 /// For a real pole the residue φφᵀ/a is real: the unit factor that makes
@@ -429,10 +435,14 @@ struct ComplexMode {
 }
 
 /// The expansion over complex modes of Im λ ≥ 0, conjugate pairs summed in
-/// real form: a real pole is one column, a pair two (φ_re, φ_im).
-fn complex_mode_expansion(modes: Vec<ComplexMode>, outputs: usize) -> Evaluator {
-    let mut basis = Vec::new();
-    let mut terms = Vec::new();
+/// real form: a real pole is one column, a pair two (φ_re, φ_im); after
+/// the columns (output rows of φᵣ) and terms of the modes on their own.
+fn complex_mode_expansion(
+    on_their_own: Vec<(Vec<f64>, Term)>,
+    modes: Vec<ComplexMode>,
+    outputs: usize,
+) -> Evaluator {
+    let (mut basis, mut terms): (Vec<Vec<f64>>, Vec<Term>) = on_their_own.into_iter().unzip();
     for m in modes {
         if m.lambda.im == 0.0 {
             basis.push(m.shape.iter().map(|x| x.re).collect::<Vec<_>>());
@@ -462,10 +472,21 @@ fn complex_mode_expansion(modes: Vec<ComplexMode>, outputs: usize) -> Evaluator 
     }
 }
 
+/// Undamped eigenvalues below this fraction of the largest are rigid-body
+/// modes: their coordinate is not scaled (√λ would be rounding noise).
+const RIGID: f64 = 1e-10;
+
 /// Complex modes of the state form in the undamped modes' coordinates
-/// (Φ M-orthonormal, ΦᵀKΦ = Λ, D = ΦᵀCΦ, x = Φq): with u = Sq, v = λq and
-/// sᵣ = √λᵣ (1 where λᵣ ≤ [`RIGID`] λₘₐₓ: rigid-body and unstable modes),
-///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v],
+/// (Φ M-orthonormal, ΦᵀKΦ = Λ, D = ΦᵀCΦ, x = Φq).
+///
+/// A mode whose row of D is negligible off the diagonal
+/// ([`CLASSICAL_TOLERANCE`]) is on its own, qᵣ = gᵣ/(λᵣ − ω² + iωdᵣᵣ)
+/// ([`Term::Mode`]): above all the rigid-body mode of a free structure
+/// whose dashpots sit between its masses, whose λ = 0 is a defective
+/// eigenvalue of the state matrix (x = a + bt) that no eigen-expansion
+/// can hold. The other m modes, with u = Sq, v = λq and sᵣ = √λᵣ (1 where
+/// λᵣ ≤ [`RIGID`] λₘₐₓ: rigid-body and unstable modes), solve
+///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v]  (2m × 2m),
 /// which for a positive definite K is [[0, Ω], [−Ω, −D]]: skew-symmetric
 /// but for D, and its Schur iteration ran 10 % faster than the physical
 /// A's (benches/mdof.rs), with no M⁻¹ to form. q is recovered from u and v
@@ -473,24 +494,35 @@ fn complex_mode_expansion(modes: Vec<ComplexMode>, outputs: usize) -> Evaluator 
 /// [`symmetric_state_expansion`], with M = I and C = D: a = 2λqᵀq + qᵀDq,
 /// w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). `None` when an eigenvalue
 /// is ill-conditioned.
-/// Undamped eigenvalues below this fraction of the largest are rigid-body
-/// modes: their coordinate is not scaled (√λ would be rounding noise).
-const RIGID: f64 = 1e-10;
-
 fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<Option<Evaluator>> {
-    let n = coupled.lambda.len();
+    let (alone, linked) = decoupled_modes(&coupled.d);
+    let output_rows =
+        |r: usize| -> Vec<f64> { outputs.iter().map(|&o| coupled.phi[(o, r)]).collect() };
+    let on_their_own: Vec<(Vec<f64>, Term)> = alone
+        .iter()
+        .map(|&r| {
+            let term = Term::Mode {
+                lambda: coupled.lambda[r],
+                damping: coupled.d[(r, r)],
+                gain: coupled.gain[r],
+            };
+            (output_rows(r), term)
+        })
+        .collect();
+    let n = linked.len();
+    let lambda_r: Vec<f64> = linked.iter().map(|&r| coupled.lambda[r]).collect();
+    let d = DMatrix::from_fn(n, n, |i, j| coupled.d[(linked[i], linked[j])]);
     let top = coupled.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
-    let scale: Vec<f64> = coupled
-        .lambda
+    let scale: Vec<f64> = lambda_r
         .iter()
         .map(|&l| if l > RIGID * top { l.sqrt() } else { 1.0 })
         .collect();
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     for r in 0..n {
         a[(r, n + r)] = scale[r];
-        a[(n + r, r)] = -coupled.lambda[r] / scale[r];
+        a[(n + r, r)] = -lambda_r[r] / scale[r];
     }
-    a.view_mut((n, n), (n, n)).copy_from(&(-&coupled.d));
+    a.view_mut((n, n), (n, n)).copy_from(&(-&d));
     let (lambda, z) = linalg::eigen(&a)?;
     let keep: Vec<usize> = (0..2 * n).filter(|&k| lambda[k].im >= 0.0).collect();
     let pairs = keep.iter().filter(|&&k| lambda[k].im > 0.0).count();
@@ -501,10 +533,12 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
         let (k, s) = (keep[j], scale[r]);
         (z[(r, k)] * s + z[(n + r, k)] * lambda[k].conj()) / (s * s + lambda[k].norm_sqr())
     });
-    let dq = times(&coupled.d, &q);
-    let phi_out = DMatrix::from_fn(outputs.len(), n, |o, r| coupled.phi[(outputs[o], r)]);
+    let dq = times(&d, &q);
+    let phi_out = DMatrix::from_fn(outputs.len(), n, |o, r| {
+        coupled.phi[(outputs[o], linked[r])]
+    });
     let shapes = times(&phi_out, &q);
-    let g = DVector::from_vec(coupled.gain.clone());
+    let g: Vec<C64> = linked.iter().map(|&r| coupled.gain[r]).collect();
     let mut modes = Vec::with_capacity(keep.len());
     for (j, &k) in keep.iter().enumerate() {
         let (l, qj, dqj) = (lambda[k], q.column(j), dq.column(j));
@@ -514,8 +548,8 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
             return Ok(None);
         }
         let rotate = real_rotation(l, qj.iter());
-        let gq: C64 = qj.iter().zip(g.iter()).map(|(x, y)| x * y).sum();
-        let gq_conj: C64 = qj.iter().zip(g.iter()).map(|(x, y)| x.conj() * y).sum();
+        let gq: C64 = qj.iter().zip(&g).map(|(x, y)| x * y).sum();
+        let gq_conj: C64 = qj.iter().zip(&g).map(|(x, y)| x.conj() * y).sum();
         modes.push(ComplexMode {
             lambda: l,
             shape: shapes.column(j).iter().map(|x| x * rotate).collect(),
@@ -523,7 +557,19 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
             s_conj: gq_conj / a.conj(),
         });
     }
-    Ok(Some(complex_mode_expansion(modes, outputs.len())))
+    Ok(Some(complex_mode_expansion(
+        on_their_own,
+        modes,
+        outputs.len(),
+    )))
+}
+
+/// The modes whose row of D has no off-diagonal entry above
+/// [`CLASSICAL_TOLERANCE`] times D's largest entry, and the others.
+fn decoupled_modes(d: &DMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
+    let n = d.nrows();
+    let floor = CLASSICAL_TOLERANCE * linalg::amax(d.as_slice()).max(f64::MIN_POSITIVE);
+    (0..n).partition(|&r| (0..n).all(|s| s == r || d[(r, s)].abs() <= floor))
 }
 
 /// M·Φ for a real M and complex Φ, as two real products.
@@ -1634,10 +1680,11 @@ mod tests {
     }
 
     #[test]
-    fn a_rigid_body_mode_without_damping_is_defective_and_takes_hessenberg() {
+    fn a_rigid_body_mode_without_damping_is_on_its_own() {
         // free-free, dashpots only between the masses: λ = 0 is a double,
         // defective eigenvalue of the state matrix (x = a + bt), which the
-        // eigensolver splits into ±7·10⁻⁹ with κ ≈ 7·10⁷
+        // eigensolver splits into ±7·10⁻⁹ with κ ≈ 7·10⁷; the rigid-body
+        // mode's row of D = ΦᵀCΦ is zero, so it is split off exactly
         let mut free = chain(5, 0.3, false);
         free.stiffness[(0, 0)] -= 1.0;
         free.damping.as_mut().unwrap()[(0, 0)] -= 0.3;
@@ -1647,7 +1694,12 @@ mod tests {
         let Some(Modal::Coupled(coupled)) = modal_expansion(&free, &f, &outputs).unwrap() else {
             panic!("the damping should couple the modes");
         };
-        assert!(modal_state_expansion(&coupled, &outputs).unwrap().is_none());
+        assert_eq!(
+            decoupled_modes(&coupled.d).0,
+            vec![0],
+            "only the rigid-body mode is alone"
+        );
+        // the physical state form holds the defective eigenvalue and declines
         let (a, _) = state_and_input(&free, &f).unwrap();
         assert!(
             symmetric_state_expansion(&free, &a, &f, &outputs)
@@ -1655,8 +1707,44 @@ mod tests {
                 .is_none()
         );
         let e = reduce(&free, &f, &outputs).unwrap();
-        assert_eq!(e.method(), Method::Hessenberg);
-        agrees_with_direct_solves(&free, &f, &e, "Hessenberg");
+        assert_eq!(e.method(), Method::StateEigen);
+        let Evaluator::Expansion {
+            coefficients: Coefficients::Terms(terms),
+            ..
+        } = &e
+        else {
+            panic!("an expansion");
+        };
+        assert!(
+            matches!(terms[0], Term::Mode { lambda, .. } if lambda.abs() < 1e-12),
+            "{:?}",
+            terms[0]
+        );
+        agrees_with_direct_solves(&free, &f, &e, "rigid mode on its own");
+        let hessenberg = reduce_by_hessenberg(&free, &f, &outputs).unwrap();
+        agrees_with_direct_solves(&free, &f, &hessenberg, "Hessenberg");
+        // and the extrema are those of the Hessenberg reduction, which
+        // needs no eigenvectors
+        let omegas: Vec<f64> = (1..120).map(|i| i as f64 * 0.025).collect();
+        let found = |e: &Evaluator| {
+            let grid = evaluate(e, &omegas, n, 0, &Deadline::none()).unwrap();
+            extrema(e, &omegas, &grid, 0, &Deadline::none()).unwrap()
+        };
+        let ((res, anti), (res_h, anti_h)) = (found(&e), found(&hessenberg));
+        for (ours, theirs, what) in [
+            (&res, &res_h, "resonances"),
+            (&anti, &anti_h, "anti-resonances"),
+        ] {
+            assert!(!ours.is_empty(), "{what}: none found");
+            assert_eq!(ours.len(), theirs.len(), "{what}: {ours:?} vs {theirs:?}");
+            for (x, y) in ours.iter().zip(theirs.iter()) {
+                assert_eq!(x.output, y.output, "{what}: {x:?} vs {y:?}");
+                assert!(
+                    (x.omega - y.omega).abs() <= 1e-6 * y.omega,
+                    "{what}: {x:?} vs {y:?}"
+                );
+            }
+        }
     }
 
     /// Every output of `e` (all DOFs) within 10⁻¹⁰ of the largest |X| of a
