@@ -312,7 +312,7 @@ const SHIFTS_TUNED: std::ops::RangeInclusive<usize> = 150..=1000;
 /// Shifts per multishift QR sweep: max(12, N/25) rounded down to even
 /// from N = 150, faer's defaults below (the deflation window's own QR).
 /// faer's default from 150 (32 shifts, 64 from N = 590, with a window of
-/// N/log₂N) ran 10–35 % slower on the sweep's state matrices and no
+/// N/log₂N) ran 1.1–1.5× slower on the sweep's state matrices and no
 /// faster on random ones (faer 0.24, one thread; benches/mdof.rs,
 /// `general_eigen`, and a scan of 6–64 shifts at N = 100 … 1000):
 ///
