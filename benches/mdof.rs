@@ -54,6 +54,21 @@ fn chain(n: usize, dashpot_on_first: f64) -> Model {
     assemble(&masses, &springs)
 }
 
+/// [`chain`] with 0.5 N·s/m on the first mass and a dashpot beside every
+/// spring, not proportional to it (non-classical, full-rank damping).
+fn dashpot_chain(n: usize) -> Model {
+    let mut m = chain(n, 0.5);
+    let c = m.damping.as_mut().unwrap();
+    for i in 0..n - 1 {
+        let d = 0.01 * (1.0 + (i % 5) as f64);
+        c[(i, i)] += d;
+        c[(i + 1, i + 1)] += d;
+        c[(i, i + 1)] -= d;
+        c[(i + 1, i)] -= d;
+    }
+    m
+}
+
 /// A dense SPD pair (K, M) of size n.
 fn dense_pair(n: usize) -> (DMatrix<f64>, DMatrix<f64>) {
     let mut s: u64 = 42;
@@ -152,19 +167,7 @@ fn sweeps(c: &mut Criterion) {
     let mut classical = chain(n, 0.0);
     classical.add_rayleigh(0.01, 0.01);
     let general = chain(n, 0.5);
-    // dashpots beside every spring, not proportional to them
-    let dashpots = {
-        let mut m = chain(n, 0.5);
-        let c = m.damping.as_mut().unwrap();
-        for i in 0..n - 1 {
-            let d = 0.01 * (1.0 + (i % 5) as f64);
-            c[(i, i)] += d;
-            c[(i + 1, i + 1)] += d;
-            c[(i, i + 1)] -= d;
-            c[(i + 1, i)] -= d;
-        }
-        m
-    };
+    let dashpots = dashpot_chain(n);
     let mut g = c.benchmark_group("sweep_n200_x1000");
     g.sample_size(10);
     g.bench_function("classical_modal_superposition", |b| {
@@ -258,18 +261,7 @@ fn free_response(c: &mut Criterion) {
 /// default driver, on chain state matrices (dashpots beside every spring)
 /// and a random one.
 fn general_eigen(c: &mut Criterion) {
-    let dashpots = |n: usize| {
-        let mut m = chain(n, 0.5);
-        let c = m.damping.as_mut().unwrap();
-        for i in 0..n - 1 {
-            let d = 0.01 * (1.0 + (i % 5) as f64);
-            c[(i, i)] += d;
-            c[(i + 1, i + 1)] += d;
-            c[(i, i + 1)] -= d;
-            c[(i + 1, i)] -= d;
-        }
-        state_form(&m).unwrap().a
-    };
+    let dashpots = |n: usize| state_form(&dashpot_chain(n)).unwrap().a;
     let mut s: u64 = 7;
     let random = DMatrix::from_fn(400, 400, |_, _| {
         s = s
