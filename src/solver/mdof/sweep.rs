@@ -510,6 +510,13 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
         })
         .collect();
     let n = linked.len();
+    if n == 0 {
+        return Ok(Some(complex_mode_expansion(
+            on_their_own,
+            Vec::new(),
+            outputs.len(),
+        )));
+    }
     let lambda_r: Vec<f64> = linked.iter().map(|&r| coupled.lambda[r]).collect();
     let d = DMatrix::from_fn(n, n, |i, j| coupled.d[(linked[i], linked[j])]);
     let top = coupled.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
@@ -1745,6 +1752,25 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn decoupled_modes_are_the_rows_of_d_without_off_diagonal_entries() {
+        let d = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                1.0, 0.0, 0.0, 1e-12, //
+                0.0, 2.0, 0.5, 0.0, //
+                0.0, 0.5, 3.0, 0.0, //
+                1e-12, 0.0, 0.0, 0.0,
+            ],
+        );
+        assert_eq!(decoupled_modes(&d), (vec![0, 3], vec![1, 2]));
+        assert_eq!(
+            decoupled_modes(&DMatrix::identity(2, 2)),
+            (vec![0, 1], vec![])
+        );
     }
 
     /// Every output of `e` (all DOFs) within 10⁻¹⁰ of the largest |X| of a
