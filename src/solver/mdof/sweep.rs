@@ -820,6 +820,34 @@ impl Evaluator {
         }
     }
 
+    /// The evaluator for the resonance search, when it is not this one: the
+    /// low-rank path's complex modes (of the state form in modal
+    /// coordinates, D = ŨSŨᵀ) once [`expansion_pays`] for these outputs,
+    /// since Woodbury costs O(n r²) per output and frequency where the
+    /// complex modes' partial fractions cost O(n); `None` otherwise, or
+    /// when an eigenvalue is ill-conditioned.
+    fn for_refinement(&self, outputs: usize) -> SolverResult<Option<Evaluator>> {
+        let Evaluator::Expansion {
+            basis,
+            coefficients: Coefficients::LowRank(l),
+            ..
+        } = self
+        else {
+            return Ok(None);
+        };
+        if !expansion_pays(l.lambda.len(), l.s.len(), outputs) {
+            return Ok(None);
+        }
+        let us = DMatrix::from_fn(l.u.nrows(), l.u.ncols(), |i, a| l.u[(i, a)] * l.s[a]);
+        let coupled = Coupled {
+            lambda: l.lambda.clone(),
+            phi: basis.clone(),
+            gain: l.gain.clone(),
+            d: linalg::matmul(&us, &l.u.transpose()),
+        };
+        modal_state_expansion(&coupled, &(0..outputs).collect::<Vec<_>>())
+    }
+
     /// X = B z(ω): the expansion's basis and coefficients, or the output
     /// rows of Q and (iωI − H)⁻¹Qᵀb.
     fn factors_at(&self, omega: f64) -> Option<(&DMatrix<f64>, Vec<C64>)> {
@@ -839,6 +867,22 @@ impl Evaluator {
 /// Σₖ B_ok zₖ.
 fn row_times(b: &DMatrix<f64>, o: usize, z: &[C64]) -> C64 {
     z.iter().enumerate().map(|(k, zk)| zk * b[(o, k)]).sum()
+}
+
+/// Whether the resonance search over `outputs` DOFs of an n-DOF model
+/// with damping of rank r costs more by Woodbury than by the complex
+/// modes. Up to 2n extrema per output, ~15 evaluations each; one costs
+/// ~12 ns · n(1 + r²) by Woodbury, ~0.27 ns · 2n as partial fractions,
+/// after an eigendecomposition of ~1 ns · (2n)³ (n = 200, this machine:
+/// 4.8 µs, 0.11 µs, 60 ms). Measured (n = 200, all outputs, 400-point
+/// grid): Woodbury's search took 3.8 s (r = 1), 16.6 s (5) and 121 s
+/// (25); the complex modes' eigendecomposition and search 0.2 s.
+fn expansion_pays(n: usize, r: usize, outputs: usize) -> bool {
+    let (n, r) = (n as f64, r as f64);
+    let evaluations = outputs as f64 * 2.0 * n * 15.0;
+    let woodbury = evaluations * 12.0 * n * (1.0 + r * r);
+    let modes = 8.0 * n * n * n + evaluations * 0.27 * 2.0 * n;
+    woodbury > modes
 }
 
 /// One output of an expansion of independent terms as partial fractions,
@@ -1128,6 +1172,27 @@ pub fn extrema(
     p: i32,
     deadline: &Deadline,
 ) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
+    let refined = eval.for_refinement(responses.len())?;
+    search_extrema(
+        eval,
+        refined.as_ref().unwrap_or(eval),
+        omegas,
+        responses,
+        p,
+        deadline,
+    )
+}
+
+/// [`extrema`] with the grid's evaluator `eval` (its rounding-noise floor)
+/// and `search` for the peak windows and the refinement.
+fn search_extrema(
+    eval: &Evaluator,
+    search: &Evaluator,
+    omegas: &[f64],
+    responses: &[Vec<Option<C64>>],
+    p: i32,
+    deadline: &Deadline,
+) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
     let mut res = Vec::new();
     let mut anti = Vec::new();
     let mut sorted = omegas.to_vec();
@@ -1141,7 +1206,7 @@ pub fn extrema(
         });
     for (o, series) in responses.iter().enumerate() {
         deadline.check()?;
-        if let Some(poles) = undamped_poles(eval, o) {
+        if let Some(poles) = undamped_poles(search, o) {
             for &w in poles.iter().filter(|&&w| w >= lo && w <= hi) {
                 res.push(Extremum {
                     output: o,
@@ -1150,10 +1215,10 @@ pub fn extrema(
                     at_noise: false,
                 });
             }
-            undamped_zeros(eval, omegas, o, p, &mut anti);
+            undamped_zeros(search, omegas, o, p, &mut anti);
             continue;
         }
-        let output = eval.output(o, hi);
+        let output = search.output(o, hi);
         let amp = |w: f64| output.at(w).map(|x| derivative(x, w, p).norm());
         // this output's peaks so far are res[first..]
         let first = res.len();
@@ -1170,7 +1235,13 @@ pub fn extrema(
                 });
             }
         };
-        for (w, delta) in peak_windows(eval, o) {
+        // the grid's own windows too (the low-rank path's undamped modes
+        // with their modal damping): each set holds peaks the other misses
+        let mut windows = peak_windows(search, o);
+        if !std::ptr::eq(eval, search) {
+            windows.extend(peak_windows(eval, o));
+        }
+        for (w, delta) in windows {
             if w < lo || w > hi {
                 continue;
             }
@@ -1749,6 +1820,68 @@ mod tests {
                 assert!(
                     (x.omega - y.omega).abs() <= 1e-6 * y.omega,
                     "{what}: {x:?} vs {y:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_low_rank_resonance_search_takes_the_complex_modes_when_they_pay() {
+        assert!(
+            !expansion_pays(200, 1, 1),
+            "one output: Woodbury is cheaper"
+        );
+        assert!(expansion_pays(200, 1, 200) && expansion_pays(200, 25, 3));
+        // a 40-mass chain with a dashpot on its first mass: low rank
+        let model = chain(40, 0.2, true);
+        let n = model.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        let e = reduce(&model, &f, &outputs).unwrap();
+        assert_eq!(e.method(), Method::LowRankDamping);
+        let search = e
+            .for_refinement(n)
+            .unwrap()
+            .expect("the complex modes pay for 40 outputs");
+        assert_eq!(search.method(), Method::StateEigen);
+        agrees_with_direct_solves(&model, &f, &search, "the low-rank model's complex modes");
+        // every extremum found is a local extremum of the direct solve, and
+        // the search by Woodbury alone finds no strong one it lacks
+        let omegas: Vec<f64> = (1..150).map(|i| i as f64 * 0.02).collect();
+        let grid = evaluate(&e, &omegas, n, 0, &Deadline::none()).unwrap();
+        let (res, anti) = extrema(&e, &omegas, &grid, 0, &Deadline::none()).unwrap();
+        let (res_w, anti_w) = search_extrema(&e, &e, &omegas, &grid, 0, &Deadline::none()).unwrap();
+        let direct = |x: &Extremum, w: f64| steady_state(&model, &f, w).unwrap()[x.output].norm();
+        let largest: Vec<f64> = grid
+            .iter()
+            .map(|s| s.iter().flatten().map(|x| x.norm()).fold(0.0, f64::max))
+            .collect();
+        for (found, by_woodbury, peak) in [(&res, &res_w, true), (&anti, &anti_w, false)] {
+            let strong =
+                |x: &&Extremum| !x.at_noise && x.amplitude.unwrap() > 1e-6 * largest[x.output];
+            assert!(found.iter().filter(strong).count() > n, "{found:?}");
+            for x in found.iter().filter(strong) {
+                let (at, left, right) = (
+                    direct(x, x.omega),
+                    direct(x, x.omega * (1.0 - 1e-6)),
+                    direct(x, x.omega * (1.0 + 1e-6)),
+                );
+                let extremal = if peak {
+                    at >= left.max(right) * (1.0 - 1e-12)
+                } else {
+                    at <= left.min(right) * (1.0 + 1e-12)
+                };
+                assert!(
+                    extremal,
+                    "{x:?}: |X| = {left:e}, {at:e}, {right:e} by direct solves"
+                );
+            }
+            for y in by_woodbury.iter().filter(strong) {
+                assert!(
+                    found.iter().any(
+                        |x| x.output == y.output && (x.omega - y.omega).abs() <= 1e-6 * y.omega
+                    ),
+                    "{y:?} found by Woodbury alone"
                 );
             }
         }
