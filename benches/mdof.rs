@@ -9,7 +9,7 @@
 //!   beside every spring (complex modes of the state matrix, and the
 //!   Hessenberg reduction with shifted solves), all vs a fresh complex LU
 //!   per frequency; and the resonance search over every output after the
-//!   grid;
+//!   grid (for the low-rank model on its complex modes);
 //! - the general eigensolver (N = 400, 600): the service's multishift QR
 //!   shift count vs faer's default;
 //! - damped free response n = 50 × 10⁴ samples: blocked e^{Ah} stepping vs
@@ -216,7 +216,11 @@ fn sweeps(c: &mut Criterion) {
     let coarse: Vec<f64> = (0..400).map(|i| 0.01 + i as f64 * 0.0075).collect();
     let mut g = c.benchmark_group("sweep_extrema_n200_x400_all_outputs");
     g.sample_size(10);
-    for (name, model) in [("every_dashpot", &dashpots), ("rayleigh", &classical)] {
+    for (name, model) in [
+        ("every_dashpot", &dashpots),
+        ("rayleigh", &classical),
+        ("one_dashpot_low_rank", &general),
+    ] {
         let e = sweep::reduce(model, &f, &outputs).unwrap();
         let grid = sweep::evaluate(&e, &coarse, n, 0, &Deadline::none()).unwrap();
         g.bench_function(name, |b| {
