@@ -876,8 +876,8 @@ fn row_times(b: &DMatrix<f64>, o: usize, z: &[C64]) -> C64 {
 /// after an eigendecomposition of ~1 ns · (2n)³ (n = 200, this machine:
 /// 4.8 µs, 0.11 µs, 60 ms). Measured (n = 200, all outputs, 400-point
 /// grid): Woodbury's search took 3.8 s (r = 1), 16.6 s (5) and 121 s
-/// (25); the complex modes' eigendecomposition and search 0.73 s (r = 1,
-/// criterion), 0.65 s and 0.40 s.
+/// (25); on the complex modes, eigendecomposition included, 0.73 s
+/// (r = 1, criterion).
 fn expansion_pays(n: usize, r: usize, outputs: usize) -> bool {
     let (n, r) = (n as f64, r as f64);
     let evaluations = outputs as f64 * 2.0 * n * 15.0;
