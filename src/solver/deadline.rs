@@ -27,6 +27,17 @@ impl Deadline {
         Self { at: None }
     }
 
+    /// Whether work expected to take `estimate` from now would end before
+    /// the deadline: for a step that cannot check it (a dense
+    /// decomposition), taken only when it would.
+    pub fn allows(&self, estimate: Duration) -> bool {
+        self.at.is_none_or(|at| {
+            Instant::now()
+                .checked_add(estimate)
+                .is_some_and(|end| end < at)
+        })
+    }
+
     /// `Err(DeadlineExceeded)` once the deadline has passed.
     pub fn check(&self) -> SolverResult<()> {
         match self.at {
@@ -38,3 +49,16 @@ impl Deadline {
 
 /// Iterations between two deadline checks in tight loops.
 pub const CHECK_EVERY: usize = 4096;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn allows_what_ends_before_the_deadline() {
+        let d = Deadline::after(Duration::from_secs(60));
+        assert!(d.allows(Duration::from_secs(1)));
+        assert!(!d.allows(Duration::from_secs(120)));
+        assert!(Deadline::none().allows(Duration::from_secs(1_000_000)));
+    }
+}

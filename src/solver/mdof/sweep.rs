@@ -2,6 +2,8 @@
 //! O(n²) or less per frequency; resonances and anti-resonances refined
 //! between grid points.
 
+use std::time::Duration;
+
 use nalgebra::{DMatrix, DVector};
 
 use super::Model;
@@ -824,9 +826,14 @@ impl Evaluator {
     /// low-rank path's complex modes (of the state form in modal
     /// coordinates, D = ŨSŨᵀ) once [`expansion_pays`] for these outputs,
     /// since Woodbury costs O(n r²) per output and frequency where the
-    /// complex modes' partial fractions cost O(n); `None` otherwise, or
-    /// when an eigenvalue is ill-conditioned.
-    fn for_refinement(&self, outputs: usize) -> SolverResult<Option<Evaluator>> {
+    /// complex modes' partial fractions cost O(n); `None` otherwise, when
+    /// the eigendecomposition (which cannot stop at the deadline) would not
+    /// end before it, or when an eigenvalue is ill-conditioned.
+    fn for_refinement(
+        &self,
+        outputs: usize,
+        deadline: &Deadline,
+    ) -> SolverResult<Option<Evaluator>> {
         let Evaluator::Expansion {
             basis,
             coefficients: Coefficients::LowRank(l),
@@ -835,7 +842,12 @@ impl Evaluator {
         else {
             return Ok(None);
         };
-        if !expansion_pays(l.lambda.len(), l.s.len(), outputs) {
+        let n = l.lambda.len();
+        if !expansion_pays(n, l.s.len(), outputs)
+            || !deadline.allows(Duration::from_secs_f64(
+                STATE_EIGEN_SECONDS_PER_N3 * (2 * n).pow(3) as f64,
+            ))
+        {
             return Ok(None);
         }
         let us = DMatrix::from_fn(l.u.nrows(), l.u.ncols(), |i, a| l.u[(i, a)] * l.s[a]);
@@ -868,6 +880,11 @@ impl Evaluator {
 fn row_times(b: &DMatrix<f64>, o: usize, z: &[C64]) -> C64 {
     z.iter().enumerate().map(|(k, zk)| zk * b[(o, k)]).sum()
 }
+
+/// Seconds per N³ of the N × N state eigendecomposition, ~1 ns here (N =
+/// 400: 62 ms, N = 600: 171 ms; benches/mdof.rs `general_eigen`), taken
+/// twice as a margin.
+const STATE_EIGEN_SECONDS_PER_N3: f64 = 2e-9;
 
 /// Whether the resonance search over `outputs` DOFs of an n-DOF model
 /// with damping of rank r costs more by Woodbury than by the complex
@@ -1173,7 +1190,7 @@ pub fn extrema(
     p: i32,
     deadline: &Deadline,
 ) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
-    let refined = eval.for_refinement(responses.len())?;
+    let refined = eval.for_refinement(responses.len(), deadline)?;
     search_extrema(
         eval,
         refined.as_ref().unwrap_or(eval),
@@ -1841,11 +1858,16 @@ mod tests {
         let e = reduce(&model, &f, &outputs).unwrap();
         assert_eq!(e.method(), Method::LowRankDamping);
         let search = e
-            .for_refinement(n)
+            .for_refinement(n, &Deadline::none())
             .unwrap()
             .expect("the complex modes pay for 40 outputs");
         assert_eq!(search.method(), Method::StateEigen);
         agrees_with_direct_solves(&model, &f, &search, "the low-rank model's complex modes");
+        let passed = Deadline::after(Duration::ZERO);
+        assert!(
+            e.for_refinement(n, &passed).unwrap().is_none(),
+            "no eigendecomposition that cannot end before the deadline"
+        );
         // every extremum found is a local extremum of the direct solve, and
         // the search by Woodbury alone finds no strong one it lacks
         let omegas: Vec<f64> = (1..150).map(|i| i as f64 * 0.02).collect();
