@@ -1182,7 +1182,9 @@ pub const NOISE: f64 = 1e-9;
 /// A window holding [`RESOLVED`] grid points or more is left to the grid
 /// search, which finds that peak anyway. Each output is evaluated through
 /// [`Evaluator::output`] (partial fractions where the terms are
-/// independent). The deadline is checked per output and per window.
+/// independent); the low-rank path searches on its complex modes when they
+/// pay ([`Evaluator::for_refinement`]). The deadline is checked per output
+/// and per window.
 pub fn extrema(
     eval: &Evaluator,
     omegas: &[f64],
