@@ -844,8 +844,9 @@ impl Evaluator {
         };
         let n = l.lambda.len();
         if !expansion_pays(n, l.s.len(), outputs)
+            // twice the estimate, as a margin
             || !deadline.allows(Duration::from_secs_f64(
-                STATE_EIGEN_SECONDS_PER_N3 * (2 * n).pow(3) as f64,
+                2.0 * STATE_EIGEN_SECONDS_PER_N3 * (2 * n).pow(3) as f64,
             ))
         {
             return Ok(None);
@@ -881,17 +882,16 @@ fn row_times(b: &DMatrix<f64>, o: usize, z: &[C64]) -> C64 {
     z.iter().enumerate().map(|(k, zk)| zk * b[(o, k)]).sum()
 }
 
-/// Seconds per N³ of the N × N state eigendecomposition, ~1 ns here (N =
-/// 400: 62 ms, N = 600: 171 ms; benches/mdof.rs `general_eigen`), taken
-/// twice as a margin.
-const STATE_EIGEN_SECONDS_PER_N3: f64 = 2e-9;
+/// Seconds per N³ of the N × N state eigendecomposition on this machine
+/// (N = 400: 62 ms, N = 600: 171 ms; benches/mdof.rs `general_eigen`).
+const STATE_EIGEN_SECONDS_PER_N3: f64 = 1e-9;
 
 /// Whether the resonance search over `outputs` DOFs of an n-DOF model
 /// with damping of rank r costs more by Woodbury than by the complex
 /// modes. Up to 2n extrema per output, ~15 evaluations each; one costs
 /// ~12 ns · n(1 + r²) by Woodbury, ~0.27 ns · 2n as partial fractions,
-/// after an eigendecomposition of ~1 ns · (2n)³ (n = 200, this machine:
-/// 4.8 µs, 0.11 µs, 60 ms). Measured (n = 200, all outputs, 400-point
+/// after an eigendecomposition of [`STATE_EIGEN_SECONDS_PER_N3`] · (2n)³
+/// (n = 200, this machine: 4.8 µs, 0.11 µs, 60 ms). Measured (n = 200, all outputs, 400-point
 /// grid): Woodbury's search took 3.8 s (r = 1), 16.6 s (5) and 121 s
 /// (25); on the complex modes, eigendecomposition included, 0.73 s
 /// (r = 1, criterion).
@@ -899,7 +899,8 @@ fn expansion_pays(n: usize, r: usize, outputs: usize) -> bool {
     let (n, r) = (n as f64, r as f64);
     let evaluations = outputs as f64 * 2.0 * n * 15.0;
     let woodbury = evaluations * 12.0 * n * (1.0 + r * r);
-    let modes = 8.0 * n * n * n + evaluations * 0.27 * 2.0 * n;
+    let eigen_ns = STATE_EIGEN_SECONDS_PER_N3 * 1e9 * (2.0 * n).powi(3);
+    let modes = eigen_ns + evaluations * 0.27 * 2.0 * n;
     woodbury > modes
 }
 
