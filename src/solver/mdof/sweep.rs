@@ -10,6 +10,7 @@ use super::Model;
 use super::model::DampingKind;
 use super::state::state_form;
 use crate::solver::linalg::hessenberg::solve_shifted;
+use crate::solver::linalg::tridiagonal;
 use crate::solver::linalg::{self, C64};
 use crate::solver::poly::bisect;
 use crate::solver::{Deadline, SolverResult};
@@ -522,35 +523,22 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
     let lambda_r: Vec<f64> = linked.iter().map(|&r| coupled.lambda[r]).collect();
     let d = DMatrix::from_fn(n, n, |i, j| coupled.d[(linked[i], linked[j])]);
     let top = coupled.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
-    let scale: Vec<f64> = lambda_r
-        .iter()
-        .map(|&l| if l > RIGID * top { l.sqrt() } else { 1.0 })
-        .collect();
-    let mut a = DMatrix::zeros(2 * n, 2 * n);
-    for r in 0..n {
-        a[(r, n + r)] = scale[r];
-        a[(n + r, r)] = -lambda_r[r] / scale[r];
-    }
-    a.view_mut((n, n), (n, n)).copy_from(&(-&d));
-    let (lambda, z) = linalg::eigen(&a)?;
-    let keep: Vec<usize> = (0..2 * n).filter(|&k| lambda[k].im >= 0.0).collect();
-    let pairs = keep.iter().filter(|&&k| lambda[k].im > 0.0).count();
-    if 2 * pairs + (keep.len() - pairs) != 2 * n {
+    let found = match tridiagonal_state_modes(&lambda_r, &d, top) {
+        Some(found) => Some(found),
+        None => dense_state_modes(&lambda_r, &d, top)?,
+    };
+    let Some((lambda, q)) = found else {
         return Ok(None);
-    }
-    let q = DMatrix::from_fn(n, keep.len(), |r, j| {
-        let (k, s) = (keep[j], scale[r]);
-        (z[(r, k)] * s + z[(n + r, k)] * lambda[k].conj()) / (s * s + lambda[k].norm_sqr())
-    });
+    };
     let dq = times(&d, &q);
     let phi_out = DMatrix::from_fn(outputs.len(), n, |o, r| {
         coupled.phi[(outputs[o], linked[r])]
     });
     let shapes = times(&phi_out, &q);
     let g: Vec<C64> = linked.iter().map(|&r| coupled.gain[r]).collect();
-    let mut modes = Vec::with_capacity(keep.len());
-    for (j, &k) in keep.iter().enumerate() {
-        let (l, qj, dqj) = (lambda[k], q.column(j), dq.column(j));
+    let mut modes = Vec::with_capacity(lambda.len());
+    for (j, &l) in lambda.iter().enumerate() {
+        let (qj, dqj) = (q.column(j), dq.column(j));
         let a = l * qj.dot(&qj) * 2.0 + qj.dot(&dqj);
         let w_norm = ((dqj + qj * l).norm_squared() + qj.norm_squared()).sqrt();
         if !is_well_conditioned(l, a, w_norm, qj.norm()) {
@@ -571,6 +559,150 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
         modes,
         outputs.len(),
     )))
+}
+
+/// The linked modes' eigenvalues in the closed upper half plane and their
+/// q (columns), from the dense eigendecomposition of
+/// [[0, S], [−ΛS⁻¹, −D]] ([`modal_state_expansion`]); `None` when the
+/// eigenvalues are not in conjugate pairs.
+fn dense_state_modes(
+    lambda_r: &[f64],
+    d: &DMatrix<f64>,
+    top: f64,
+) -> SolverResult<Option<(Vec<C64>, DMatrix<C64>)>> {
+    let n = lambda_r.len();
+    let scale: Vec<f64> = lambda_r
+        .iter()
+        .map(|&l| if l > RIGID * top { l.sqrt() } else { 1.0 })
+        .collect();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    for r in 0..n {
+        a[(r, n + r)] = scale[r];
+        a[(n + r, r)] = -lambda_r[r] / scale[r];
+    }
+    a.view_mut((n, n), (n, n)).copy_from(&(-d));
+    let (lambda, z) = linalg::eigen(&a)?;
+    let keep: Vec<usize> = (0..2 * n).filter(|&k| lambda[k].im >= 0.0).collect();
+    let pairs = keep.iter().filter(|&&k| lambda[k].im > 0.0).count();
+    if 2 * pairs + (keep.len() - pairs) != 2 * n {
+        return Ok(None);
+    }
+    let q = DMatrix::from_fn(n, keep.len(), |r, j| {
+        let (k, s) = (keep[j], scale[r]);
+        (z[(r, k)] * s + z[(n + r, k)] * lambda[k].conj()) / (s * s + lambda[k].norm_sqr())
+    });
+    Ok(Some((keep.iter().map(|&k| lambda[k]).collect(), q)))
+}
+
+/// Relative residual accepted from each pair of
+/// [`tridiagonal_state_modes`].
+const RESIDUAL_TOLERANCE: f64 = 1e-8;
+
+/// Relative error accepted in the completeness sums of
+/// [`tridiagonal_state_modes`].
+const COMPLETENESS_TOLERANCE: f64 = 1e-9;
+
+/// The linked modes as [`dense_state_modes`] gives them, through the
+/// tridiagonal–diagonal form instead of a dense eigensolver, when every
+/// λᵣ > [`RIGID`] λₘₐₓ. With S = diag(Λ^½, I), J = diag(I, −I), the
+/// symmetric linearization of λ²q + λDq + Λq = 0,
+///   [[Λ + λD, λI], [λI, −I]] [q; λq] = S (J + λB̃) S [q; λq] = 0,
+///   B̃ = [[Λ^−½DΛ^−½, Λ^−½], [Λ^−½, 0]],
+/// is reduced once, HᵀB̃H = T, HᵀJH = J₂ ([`tridiagonal::reduce`]); the
+/// eigenvalues of J₂ + λT come from the Aberth iteration seeded with each
+/// mode's own −dᵣᵣ/2 ± √(dᵣᵣ²/4 − λᵣ), O(N²) in all, the null vectors ψ
+/// from inverse iteration, O(N) each, and q = [Λ^−½ 0] Hψ. Nothing from
+/// that route is trusted unchecked: each pair must leave a residual
+/// ‖λ²q + λDq + Λq‖∞ ≤ [`RESIDUAL_TOLERANCE`] (|λ|² + |λ|‖D‖∞ + λₘₐₓ)‖q‖∞,
+/// and the set must
+/// be complete, Σₖ qₖqₖᵀ/aₖ = 0 and Σₖ λₖqₖqₖᵀ/aₖ = I over all 2m
+/// eigenvalues (aₖ = 2λₖqₖᵀqₖ + qₖᵀDqₖ: the blocks of Σψₖwₖᵀ/aₖ = I),
+/// to [`COMPLETENESS_TOLERANCE`] of the terms' size; else `None`,
+/// and the dense eigensolver runs.
+fn tridiagonal_state_modes(
+    lambda_r: &[f64],
+    d: &DMatrix<f64>,
+    top: f64,
+) -> Option<(Vec<C64>, DMatrix<C64>)> {
+    let m = lambda_r.len();
+    if m == 0 || lambda_r.iter().any(|&l| l.is_nan() || l <= RIGID * top) {
+        return None;
+    }
+    let s: Vec<f64> = lambda_r.iter().map(|l| l.sqrt()).collect();
+    let mut b = DMatrix::zeros(2 * m, 2 * m);
+    for j in 0..m {
+        for i in j..m {
+            b[(i, j)] = d[(i, j)] / (s[i] * s[j]);
+        }
+        b[(m + j, j)] = 1.0 / s[j];
+    }
+    let reduction = tridiagonal::reduce(b, m)?;
+    let mut guesses = Vec::with_capacity(2 * m);
+    for r in 0..m {
+        let (half, disc) = (-0.5 * d[(r, r)], 0.25 * d[(r, r)].powi(2) - lambda_r[r]);
+        // distinct seeds for repeated modes
+        let nudge = 1.0 + 1e-9 * (r % 17) as f64;
+        if disc < 0.0 {
+            guesses.push(C64::new(half, (-disc).sqrt() * nudge));
+        } else {
+            guesses.push(C64::new((half - disc.sqrt()) * nudge, 0.0));
+            guesses.push(C64::new((half + disc.sqrt()) * nudge, 0.0));
+        }
+    }
+    let lambda = reduction.eigenvalues(&guesses)?;
+    let (lambda, vectors) = reduction.eigenpairs(&lambda)?;
+    let psi = DMatrix::from_fn(2 * m, lambda.len(), |i, k| vectors[k][i]);
+    let mut hm = DMatrix::from_fn(m, 2 * m, |i, k| if i == k { 1.0 / s[i] } else { 0.0 });
+    reduction.times_h(&mut hm);
+    let q = times(&hm, &psi);
+    state_modes_are_accurate(&lambda, &q, lambda_r, d).then_some((lambda, q))
+}
+
+/// The residual and completeness checks of [`tridiagonal_state_modes`].
+fn state_modes_are_accurate(
+    lambda: &[C64],
+    q: &DMatrix<C64>,
+    lambda_r: &[f64],
+    d: &DMatrix<f64>,
+) -> bool {
+    let m = lambda_r.len();
+    let dq = times(d, q);
+    let d_norm = (0..m)
+        .map(|i| d.row(i).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let top = lambda_r.iter().fold(0.0f64, |a, &l| a.max(l));
+    let (mut y0, mut y1) = (q.clone(), q.clone());
+    let mut size = 0.0;
+    for (k, &l) in lambda.iter().enumerate() {
+        let (qk, dqk) = (q.column(k), dq.column(k));
+        let (mut q2, mut r2) = (0.0f64, 0.0f64);
+        for i in 0..m {
+            q2 = q2.max(qk[i].norm_sqr());
+            r2 = r2.max((qk[i] * (l * l + lambda_r[i]) + dqk[i] * l).norm_sqr());
+        }
+        let scale = l.norm_sqr() + l.norm() * d_norm + top;
+        let res = r2.sqrt();
+        if res.is_nan() || res > RESIDUAL_TOLERANCE * scale * q2.sqrt() {
+            return false;
+        }
+        let a = l * qk.dot(&qk) * 2.0 + qk.dot(&dqk);
+        // a pair's term and its conjugate: twice the real part
+        let weight = if l.im == 0.0 { 1.0 } else { 2.0 };
+        let c = a.inv() * weight;
+        y0.column_mut(k).iter_mut().for_each(|x| *x *= c);
+        y1.column_mut(k).iter_mut().for_each(|x| *x *= c * l);
+        size += weight * q2 / a.norm() * (1.0 + l.norm());
+    }
+    // Re(Q Yᵀ) = Q_re Y_reᵀ − Q_im Y_imᵀ
+    let (qr, qi) = (q.map(|x| x.re), q.map(|x| x.im));
+    let re_product = |y: &DMatrix<C64>| {
+        linalg::matmul(&qr, &y.map(|x| x.re).transpose())
+            - linalg::matmul(&qi, &y.map(|x| x.im).transpose())
+    };
+    let s0 = re_product(&y0);
+    let s1 = re_product(&y1) - DMatrix::<f64>::identity(m, m);
+    let tol = COMPLETENESS_TOLERANCE * size.max(1.0);
+    s0.amax() <= tol && s1.amax() <= tol
 }
 
 /// The modes whose row of D has no off-diagonal entry above
