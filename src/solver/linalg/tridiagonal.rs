@@ -77,14 +77,13 @@ fn reduce_with(mut b: DMatrix<f64>, positives: usize) -> Option<Reduction> {
         let t0 = k + 1;
         // the first −1 among the trailing indices
         let q0 = (t0..n).find(|&i| signature[i] < 0.0).unwrap_or(n);
-        for (lo, hi) in [(t0, q0), (q0, n)] {
-            if hi > lo + 1
-                && let Some(step) = reflector(&b, k, lo, hi)
-            {
-                apply_two_sided(&mut b, t0, &step);
-                steps.push(step);
-            }
-        }
+        let pair: Vec<Step> = [(t0, q0), (q0, n)]
+            .into_iter()
+            .filter(|&(lo, hi)| hi > lo + 1)
+            .filter_map(|(lo, hi)| reflector(&b, k, lo, hi))
+            .collect();
+        apply_two_sided(&mut b, t0, &pair);
+        steps.extend(pair);
         let (beta, gamma) = (b[(t0, k)], if q0 < n { b[(q0, k)] } else { 0.0 });
         let mut survivor = t0;
         if q0 > t0 && q0 < n && gamma != 0.0 {
@@ -107,6 +106,7 @@ fn reduce_with(mut b: DMatrix<f64>, positives: usize) -> Option<Reduction> {
                     c,
                     s: t * c,
                 };
+                mirror(&mut b, &[t0, q0]);
                 rotate_two_sided(&mut b, k, &step);
                 steps.push(step);
                 if !keep_p {
@@ -115,6 +115,7 @@ fn reduce_with(mut b: DMatrix<f64>, positives: usize) -> Option<Reduction> {
             }
         }
         if survivor != t0 {
+            mirror(&mut b, &[t0, survivor]);
             swap_two_sided(&mut b, k, t0, survivor);
             signature.swap(t0, survivor);
             steps.push(Step::Swap(t0, survivor));
@@ -151,49 +152,104 @@ fn reflector(b: &DMatrix<f64>, k: usize, lo: usize, hi: usize) -> Option<Step> {
     Some(Step::Reflector { start: lo, tau, v })
 }
 
-/// B ← G B G for a reflector G on the trailing block t0.. (and column and
-/// row k, which become β e_lo): w = τBv, w −= (τ/2)(vᵀw)v,
-/// B −= vwᵀ + wvᵀ.
+/// B ← G B G for the product G = I − VTVᵀ of reflectors on disjoint
+/// ranges of the trailing block t0.. (V = [v₁ v₂ …], T = diag(τ)), and
+/// column and row k, which become Σ βᵣ e_loᵣ: Y = BV,
+/// W = YT − ½VT(VᵀY)T, B −= VWᵀ + WVᵀ, in one pass over B for Y and one
+/// for the update (each column sits in at most one range).
 #[inline(always)]
-fn apply_two_sided(b: &mut DMatrix<f64>, t0: usize, step: &Step) {
-    let Step::Reflector { start, tau, v } = step else {
-        return;
-    };
-    let (n, lo, hi) = (b.nrows(), *start, start + v.len());
+fn apply_two_sided(b: &mut DMatrix<f64>, t0: usize, pair: &[Step]) {
+    let n = b.nrows();
     let k = t0 - 1;
-    // column k: G x = β e_lo, with β = x₀ − τ vᵀx (v₀ = 1)
-    let x_dot: f64 = (lo..hi).map(|i| b[(i, k)] * v[i - lo]).sum();
-    let beta = b[(lo, k)] - tau * x_dot;
-    for i in lo..hi {
-        b[(i, k)] = 0.0;
-        b[(k, i)] = 0.0;
+    let parts: Vec<(usize, f64, &[f64])> = pair
+        .iter()
+        .filter_map(|s| match s {
+            Step::Reflector { start, tau, v } => Some((*start, *tau, v.as_slice())),
+            _ => None,
+        })
+        .collect();
+    if parts.is_empty() {
+        return;
     }
-    b[(lo, k)] = beta;
-    b[(k, lo)] = beta;
+    // column k: G x = β e_lo per range, β = x₀ − τ vᵀx (v₀ = 1)
+    for &(lo, tau, v) in &parts {
+        let x_dot: f64 = (lo..lo + v.len()).map(|i| b[(i, k)] * v[i - lo]).sum();
+        let beta = b[(lo, k)] - tau * x_dot;
+        for i in lo..lo + v.len() {
+            b[(i, k)] = 0.0;
+            b[(k, i)] = 0.0;
+        }
+        b[(lo, k)] = beta;
+        b[(k, lo)] = beta;
+    }
     let data = b.as_mut_slice();
-    let mut w = vec![0.0; n - t0];
-    for (j, &vj) in (lo..hi).zip(v) {
-        let col = &data[j * n + t0..(j + 1) * n];
-        for (wi, &a) in w.iter_mut().zip(col) {
-            *wi = vj.mul_add(a, *wi);
-        }
-    }
-    w.iter_mut().for_each(|x| *x *= tau);
-    let half: f64 = 0.5 * tau * (lo..hi).map(|i| v[i - lo] * w[i - t0]).sum::<f64>();
-    for i in lo..hi {
-        w[i - t0] -= half * v[i - lo];
-    }
+    let len = n - t0;
+    // Y = BV from the lower triangle alone (as in dsymv): column j gives
+    // yᵣ[j..] += B[j.., j] vᵣ[j] and yᵣ[j] += B[j+1.., j]·vᵣ[j+1..]
+    let mut y: Vec<Vec<f64>> = vec![vec![0.0; len]; parts.len()];
     for j in t0..n {
-        let col = &mut data[j * n + t0..(j + 1) * n];
-        let wj = w[j - t0];
-        for (a, &vi) in col[lo - t0..hi - t0].iter_mut().zip(v) {
-            *a = (-vi).mul_add(wj, *a);
-        }
-        if (lo..hi).contains(&j) {
-            let vj = v[j - lo];
-            for (a, &wi) in col.iter_mut().zip(&w) {
-                *a = (-wi).mul_add(vj, *a);
+        let col = &data[j * n + j..(j + 1) * n];
+        for (r, &(lo, _, v)) in parts.iter().enumerate() {
+            let hi = lo + v.len();
+            let from = lo.max(j + 1);
+            if from < hi {
+                y[r][j - t0] += dot(&col[from - j..hi - j], &v[from - lo..]);
             }
+            if (lo..hi).contains(&j) {
+                let vj = v[j - lo];
+                for (yi, &a) in y[r][j - t0..].iter_mut().zip(col) {
+                    *yi = vj.mul_add(a, *yi);
+                }
+            }
+        }
+    }
+    // W = YT − ½ V T M T with M = VᵀY
+    let mut w = y.clone();
+    for (r, &(_, tau_r, _)) in parts.iter().enumerate() {
+        w[r].iter_mut().for_each(|x| *x *= tau_r);
+    }
+    for &(lo_s, tau_s, v_s) in &parts {
+        for (r, &(_, tau_r, _)) in parts.iter().enumerate() {
+            let m_sr = dot(v_s, &y[r][lo_s - t0..lo_s - t0 + v_s.len()]);
+            let c = 0.5 * tau_s * m_sr * tau_r;
+            for (x, &vi) in w[r][lo_s - t0..].iter_mut().zip(v_s) {
+                *x -= c * vi;
+            }
+        }
+    }
+    // B −= VWᵀ + WVᵀ on the lower triangle
+    for j in t0..n {
+        let col = &mut data[j * n + j..(j + 1) * n];
+        for (r, &(lo, _, v)) in parts.iter().enumerate() {
+            let hi = lo + v.len();
+            let from = lo.max(j);
+            let wj = w[r][j - t0];
+            if from < hi {
+                for (a, &vi) in col[from - j..hi - j].iter_mut().zip(&v[from - lo..]) {
+                    *a = (-vi).mul_add(wj, *a);
+                }
+            }
+            if (lo..hi).contains(&j) {
+                let vj = v[j - lo];
+                for (a, &wi) in col.iter_mut().zip(&w[r][j - t0..]) {
+                    *a = (-wi).mul_add(vj, *a);
+                }
+            }
+        }
+    }
+}
+
+/// Copies the lower triangle of rows and columns `idx` into the upper, so
+/// that they are whole before a rotation or swap touches them.
+#[inline(always)]
+fn mirror(b: &mut DMatrix<f64>, idx: &[usize]) {
+    let n = b.nrows();
+    for &p in idx {
+        for j in p + 1..n {
+            b[(p, j)] = b[(j, p)];
+        }
+        for i in 0..p {
+            b[(i, p)] = b[(p, i)];
         }
     }
 }
