@@ -694,15 +694,16 @@ impl Reduction {
     }
 
     /// (J₂ + sT)⁻¹Ty normalised, the step of inverse iteration for the
-    /// pencil ((J₂ + sT)⁻¹Tψ = ψ/(s − λ) for an eigenpair), s nudged by
-    /// ε|s| at an exact zero pivot.
+    /// pencil ((J₂ + sT)⁻¹Tψ = ψ/(s − λ) for an eigenpair). A shift that
+    /// is an eigenvalue to the last bit can leave an exact zero pivot or
+    /// overflow; s then moves by ±10⁻¹³|s|.
     fn inverse_step(&self, s: C64, y: &[C64]) -> Option<Vec<C64>> {
         let ty = self.t_times(y);
-        let mut x = self
-            .solve_shifted(s, &ty)
-            .or_else(|| self.solve_shifted(s * (1.0 + f64::EPSILON), &ty))?;
-        normalise(&mut x)?;
-        Some(x)
+        [1.0, 1.0 + 1e-13, 1.0 - 1e-13].into_iter().find_map(|f| {
+            let mut x = self.solve_shifted(s * f, &ty)?;
+            normalise(&mut x)?;
+            Some(x)
+        })
     }
 
     /// T y.
@@ -924,6 +925,59 @@ mod tests {
                 assert!(d.norm() <= 1e-12 * x.amax() * h.norm(), "n={n}: (Hx)_{i}");
             }
         }
+    }
+
+    #[test]
+    fn aberth_and_inverse_iteration_give_the_pencil_s_eigenpairs() {
+        // truth: det(J₂ + λT) = 0 ⇔ T⁻¹J₂ψ = −λψ, by the dense eigensolver
+        let (n, positives) = (24, 12);
+        let r = reduce(random_symmetric(n, 3), positives).expect("no breakdown");
+        let t = DMatrix::from_fn(n, n, |i, k| match i.abs_diff(k) {
+            0 => r.diag[i],
+            1 => r.off[i.min(k)],
+            _ => 0.0,
+        });
+        let j2 = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(r.signature.clone()));
+        let tj = t.clone().lu().solve(&j2).expect("T is invertible");
+        let (mu, _) = crate::solver::linalg::eigen(&tj).unwrap();
+        let truth: Vec<C64> = mu.iter().map(|m| -m).filter(|l| l.im >= 0.0).collect();
+        // seeds 10⁻³ off, as the sweep's modal guesses are
+        let seeds: Vec<C64> = truth
+            .iter()
+            .enumerate()
+            .map(|(k, l)| {
+                let off = C64::new(1e-3 * (k % 3) as f64, if l.im > 0.0 { 1e-3 } else { 0.0 });
+                l * (C64::new(1.0, 0.0) + off)
+            })
+            .collect();
+        let found = r.eigenvalues(&seeds).expect("converges");
+        let (values, vectors) = r.eigenpairs(&found).expect("pairs");
+        for l in &truth {
+            let near = values
+                .iter()
+                .map(|v| (v - l).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                near <= 1e-10 * l.norm().max(1.0),
+                "λ = {l}: nearest found {near:e} away"
+            );
+        }
+        let t_norm = t.amax();
+        for (l, psi) in values.iter().zip(&vectors) {
+            let res = r
+                .t_times(psi)
+                .iter()
+                .zip(psi)
+                .zip(&r.signature)
+                .map(|((tp, p), s)| (tp * l + p * *s).norm())
+                .fold(0.0, f64::max);
+            assert!(
+                res <= 1e-12 * (1.0 + l.norm() * t_norm),
+                "λ = {l}: ‖(J₂ + λT)ψ‖ = {res:e}"
+            );
+        }
+        // a seed pattern that cannot be right (too few eigenvalues) is refused
+        assert!(r.eigenvalues(&seeds[1..]).is_none());
     }
 
     #[test]

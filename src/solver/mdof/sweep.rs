@@ -487,16 +487,13 @@ const RIGID: f64 = 1e-10;
 /// ([`Term::Mode`]): above all the rigid-body mode of a free structure
 /// whose dashpots sit between its masses, whose λ = 0 is a defective
 /// eigenvalue of the state matrix (x = a + bt) that no eigen-expansion
-/// can hold. The other m modes, with u = Sq, v = λq and sᵣ = √λᵣ (1 where
-/// λᵣ ≤ [`RIGID`] λₘₐₓ: rigid-body and unstable modes), solve
-///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v]  (2m × 2m),
-/// which for a positive definite K is [[0, Ω], [−Ω, −D]]: skew-symmetric
-/// but for D, and its Schur iteration ran 10 % faster than the physical
-/// A's (benches/mdof.rs), with no M⁻¹ to form. q is recovered from u and v
-/// by least squares, qᵣ = (sᵣuᵣ + λ̄vᵣ)/(sᵣ² + |λ|²). As in
-/// [`symmetric_state_expansion`], with M = I and C = D: a = 2λqᵀq + qᵀDq,
-/// w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). `None` when an eigenvalue
-/// is ill-conditioned.
+/// can hold. The other m modes' eigenpairs of λ²q + λDq + Λq = 0 come
+/// from [`tridiagonal_state_modes`] (O(m²) after one reduction, and
+/// checked) when every λᵣ > 0, else or when its checks fail from
+/// [`dense_state_modes`] (a dense eigensolver of the 2m × 2m state
+/// matrix). As in [`symmetric_state_expansion`], with M = I and C = D:
+/// a = 2λqᵀq + qᵀDq, w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). `None`
+/// when an eigenvalue is ill-conditioned.
 fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<Option<Evaluator>> {
     let (alone, linked) = decoupled_modes(&coupled.d);
     let output_rows =
@@ -562,8 +559,14 @@ fn modal_state_expansion(coupled: &Coupled, outputs: &[usize]) -> SolverResult<O
 }
 
 /// The linked modes' eigenvalues in the closed upper half plane and their
-/// q (columns), from the dense eigendecomposition of
-/// [[0, S], [−ΛS⁻¹, −D]] ([`modal_state_expansion`]); `None` when the
+/// q (columns), from the dense eigendecomposition of the state form: with
+/// u = Sq, v = λq and sᵣ = √λᵣ (1 where λᵣ ≤ [`RIGID`] λₘₐₓ: rigid-body
+/// and unstable modes),
+///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v]  (2m × 2m),
+/// which for a positive definite K is [[0, Ω], [−Ω, −D]]: skew-symmetric
+/// but for D, and its Schur iteration ran 10 % faster than the physical
+/// A's (benches/mdof.rs), with no M⁻¹ to form. q is recovered from u and v
+/// by least squares, qᵣ = (sᵣuᵣ + λ̄vᵣ)/(sᵣ² + |λ|²). `None` when the
 /// eigenvalues are not in conjugate pairs.
 fn dense_state_modes(
     lambda_r: &[f64],
@@ -2078,6 +2081,137 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The modal data of a model whose damping couples its modes, with
+    /// the linked modes' λᵣ and D.
+    fn linked_modes(model: &Model) -> (Vec<f64>, DMatrix<f64>, f64) {
+        let n = model.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        let Some(Modal::Coupled(c)) = modal_expansion(model, &f, &outputs).unwrap() else {
+            panic!("the damping should couple the modes");
+        };
+        let linked = decoupled_modes(&c.d).1;
+        let lambda: Vec<f64> = linked.iter().map(|&r| c.lambda[r]).collect();
+        let d = DMatrix::from_fn(linked.len(), linked.len(), |i, j| {
+            c.d[(linked[i], linked[j])]
+        });
+        let top = c.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+        (lambda, d, top)
+    }
+
+    /// Every eigenvalue of `a` has one in `b` within tol·|λ| and back.
+    fn same_spectrum(a: &[C64], b: &[C64], tol: f64) -> Result<(), String> {
+        for (x, y, name) in [(a, b, "first"), (b, a, "second")] {
+            for l in x {
+                let near = y
+                    .iter()
+                    .map(|m| (m - l).norm())
+                    .fold(f64::INFINITY, f64::min);
+                if near > tol * l.norm() {
+                    return Err(format!("{l} of the {name} set is {near:e} from the other"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn the_tridiagonal_route_finds_the_dense_eigensolver_s_modes() {
+        for model in [
+            chain(6, 0.08, false),
+            chain(40, 0.05, false),
+            chain(25, 0.5, false),
+            chain(8, 3.0, false),
+        ] {
+            let n = model.dofs();
+            let (lambda_r, d, top) = linked_modes(&model);
+            let (tri, q) = tridiagonal_state_modes(&lambda_r, &d, top)
+                .unwrap_or_else(|| panic!("n = {n}: the tridiagonal route declined"));
+            let (dense, _) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
+            assert_eq!(tri.len(), dense.len(), "n = {n}");
+            same_spectrum(&tri, &dense, 1e-10).unwrap_or_else(|e| panic!("n = {n}: {e}"));
+            // each pair solves λ²q + λDq + Λq = 0 (the check it passed, redone)
+            let dq = times(&d, &q);
+            for (k, &l) in tri.iter().enumerate() {
+                let qk = q.column(k);
+                let scale = qk.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+                for i in 0..lambda_r.len() {
+                    let r = qk[i] * (l * l + lambda_r[i]) + dq[(i, k)] * l;
+                    assert!(
+                        r.norm() <= 1e-9 * scale * (1.0 + l.norm_sqr()),
+                        "n = {n}, λ = {l}"
+                    );
+                }
+            }
+            check_against_direct(&model, Method::StateEigen);
+        }
+    }
+
+    #[test]
+    fn the_tridiagonal_route_s_checks_catch_a_missing_or_wrong_mode() {
+        let (lambda_r, d, top) = linked_modes(&chain(12, 0.1, false));
+        let (lambda, q) = tridiagonal_state_modes(&lambda_r, &d, top).expect("accepted");
+        assert!(state_modes_are_accurate(&lambda, &q, &lambda_r, &d));
+        // one mode left out: complete no more
+        let k = lambda.len() / 2;
+        let fewer: Vec<C64> = (0..lambda.len())
+            .filter(|&j| j != k)
+            .map(|j| lambda[j])
+            .collect();
+        let q_fewer = q.clone().remove_column(k);
+        assert!(!state_modes_are_accurate(&fewer, &q_fewer, &lambda_r, &d));
+        // one mode's eigenvalue moved by 10⁻⁶: its residual shows it
+        let mut moved = lambda.clone();
+        moved[k] *= 1.0 + 1e-6;
+        assert!(!state_modes_are_accurate(&moved, &q, &lambda_r, &d));
+    }
+
+    #[test]
+    fn twin_chains_with_double_eigenvalues_take_the_tridiagonal_route() {
+        // two identical, unconnected damped chains: every eigenvalue is
+        // double and semisimple (one eigenvector per chain), which inverse
+        // iteration alone cannot split; the cluster's space is taken whole
+        let one = chain(5, 0.1, false);
+        let n = 2 * one.dofs();
+        let mut twin = one.clone();
+        let grow = |m: &DMatrix<f64>| {
+            let h = m.nrows();
+            DMatrix::from_fn(2 * h, 2 * h, |i, j| {
+                if i / h == j / h {
+                    m[(i % h, j % h)]
+                } else {
+                    0.0
+                }
+            })
+        };
+        twin.mass = grow(&one.mass);
+        twin.stiffness = grow(&one.stiffness);
+        twin.damping = one.damping.as_ref().map(grow);
+        assert_eq!(twin.dofs(), n);
+        let (lambda_r, d, top) = linked_modes(&twin);
+        let (tri, _) = tridiagonal_state_modes(&lambda_r, &d, top)
+            .expect("the double eigenvalues are taken as clusters");
+        let (dense, _) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
+        same_spectrum(&tri, &dense, 1e-9).unwrap();
+        let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        let e = reduce(&twin, &f, &outputs).unwrap();
+        assert_eq!(e.method(), Method::StateEigen);
+        agrees_with_direct_solves(&twin, &f, &e, "twin chains");
+    }
+
+    #[test]
+    fn a_linked_rigid_body_mode_leaves_the_tridiagonal_route_to_the_dense_one() {
+        // free-free with a dashpot to the ground: the rigid-body mode is
+        // damped, so linked, and λ = 0 has no Λ^−½
+        let mut free = chain(6, 0.3, false);
+        free.stiffness[(0, 0)] -= 1.0;
+        let (lambda_r, d, top) = linked_modes(&free);
+        assert!(lambda_r.iter().any(|l| l.abs() <= RIGID * top));
+        assert!(tridiagonal_state_modes(&lambda_r, &d, top).is_none());
+        check_against_direct(&free, Method::StateEigen);
     }
 
     #[test]
