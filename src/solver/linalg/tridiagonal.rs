@@ -13,6 +13,13 @@
 //! √((1 + t)/(1 − t)): the reduction declines beyond [`ROTATION_LIMIT`]
 //! (a breakdown, as in non-symmetric Lanczos); H is not orthogonal, so
 //! the caller checks what it computes through it.
+//!
+//! The pencil J₂ + λT then gives its eigenvalues to the Ehrlich–Aberth
+//! iteration, O(N) per root and sweep through the three-term recurrence of
+//! det(J₂ + λT), and its eigenvectors to inverse iteration, O(N) each
+//! ([`Reduction::eigenvalues`], [`Reduction::eigenpairs`]): the eigenpairs
+//! of a symmetric quadratic eigenproblem in O(N²) after the O(N³)
+//! reduction, where a dense eigensolver's Schur iteration costs ~10N³.
 
 use nalgebra::DMatrix;
 
