@@ -290,13 +290,6 @@ fn swap_two_sided(b: &mut DMatrix<f64>, k: usize, i: usize, j: usize) {
 }
 
 impl Reduction {
-    /// Hᵀx, in place, for the columns of x (N rows).
-    pub fn h_transpose_times(&self, x: &mut DMatrix<f64>) {
-        for mut col in x.column_iter_mut() {
-            self.each_step(col.as_mut_slice(), false);
-        }
-    }
-
     /// Y·H, in place, for the rows of y (N columns).
     pub fn times_h(&self, y: &mut DMatrix<f64>) {
         #[cfg(target_arch = "x86_64")]
@@ -344,45 +337,6 @@ impl Reduction {
                 }
                 &Step::Swap(i, j) => y.swap_columns(i, j),
             }
-        }
-    }
-
-    /// H·x for a complex vector x (each factor applied, last first).
-    pub fn h_times(&self, x: &[C64]) -> Vec<C64> {
-        let mut re: Vec<f64> = x.iter().map(|z| z.re).collect();
-        let mut im: Vec<f64> = x.iter().map(|z| z.im).collect();
-        self.each_step(&mut re, true);
-        self.each_step(&mut im, true);
-        re.into_iter()
-            .zip(im)
-            .map(|(a, b)| C64::new(a, b))
-            .collect()
-    }
-
-    /// G x for every factor in turn: last first (`reverse`, H x) or first
-    /// first (Hᵀx; each factor is symmetric).
-    fn each_step(&self, x: &mut [f64], reverse: bool) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { self.each_step_avx2(x, reverse) };
-        }
-        self.each_step_with(x, reverse)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn each_step_avx2(&self, x: &mut [f64], reverse: bool) {
-        self.each_step_with(x, reverse)
-    }
-
-    /// [`Reduction::each_step`], inlined into each instruction-set variant.
-    #[inline(always)]
-    fn each_step_with(&self, x: &mut [f64], reverse: bool) {
-        let n = self.steps.len();
-        for k in 0..n {
-            apply_to_vector(&self.steps[if reverse { n - 1 - k } else { k }], x);
         }
     }
 
@@ -819,26 +773,6 @@ fn start_vector(n: usize, c: usize) -> Vec<C64> {
         .collect()
 }
 
-/// G x for one factor (each is symmetric, so also Gᵀx).
-#[inline(always)]
-fn apply_to_vector(step: &Step, x: &mut [f64]) {
-    match step {
-        Step::Reflector { start, tau, v } => {
-            let seg = &mut x[*start..start + v.len()];
-            let t = tau * dot(seg, v);
-            for (a, &vi) in seg.iter_mut().zip(v) {
-                *a = (-t).mul_add(vi, *a);
-            }
-        }
-        &Step::Rotation { p, q, c, s } => {
-            let (a, b) = (x[p], x[q]);
-            x[p] = c * a - s * b;
-            x[q] = c * b - s * a;
-        }
-        &Step::Swap(i, j) => x.swap(i, j),
-    }
-}
-
 /// xᵀy with four partial sums (so that it vectorises).
 #[inline(always)]
 fn dot(x: &[f64], y: &[f64]) -> f64 {
@@ -919,18 +853,6 @@ mod tests {
             );
             let (p2, p) = (r.signature.iter().filter(|&&s| s > 0.0).count(), positives);
             assert_eq!(p2, p, "the signature's inertia is kept (Sylvester)");
-            // Hᵀ x and H x agree with the explicit H
-            let x = DMatrix::from_fn(n, 2, |i, c| (i + 3 * c) as f64 - 0.5 * n as f64);
-            let mut htx = x.clone();
-            r.h_transpose_times(&mut htx);
-            assert!((&htx - h.transpose() * &x).amax() <= 1e-12 * x.amax() * h.norm());
-            let xc: Vec<C64> = (0..n).map(|i| C64::new(x[(i, 0)], x[(i, 1)])).collect();
-            let hx = r.h_times(&xc);
-            let want = &h * &x;
-            for i in 0..n {
-                let d = hx[i] - C64::new(want[(i, 0)], want[(i, 1)]);
-                assert!(d.norm() <= 1e-12 * x.amax() * h.norm(), "n={n}: (Hx)_{i}");
-            }
         }
     }
 
