@@ -123,7 +123,7 @@ fn reduce_with(mut b: DMatrix<f64>, positives: usize) -> Option<Reduction> {
         }
         if survivor != t0 {
             mirror(&mut b, &[t0, survivor]);
-            swap_two_sided(&mut b, k, t0, survivor);
+            swap_two_sided(&mut b, t0, survivor);
             signature.swap(t0, survivor);
             steps.push(Step::Swap(t0, survivor));
         }
@@ -281,12 +281,11 @@ fn rotate_two_sided(b: &mut DMatrix<f64>, k: usize, step: &Step) {
     }
 }
 
-/// Exchanges indices i and j of B (rows and columns k..).
+/// Exchanges indices i and j of B (rows and columns).
 #[inline(always)]
-fn swap_two_sided(b: &mut DMatrix<f64>, k: usize, i: usize, j: usize) {
+fn swap_two_sided(b: &mut DMatrix<f64>, i: usize, j: usize) {
     b.swap_rows(i, j);
     b.swap_columns(i, j);
-    debug_assert!(k < i);
 }
 
 impl Reduction {
@@ -618,14 +617,7 @@ impl Reduction {
     /// vectors are T-orthogonal as eigenvectors must be.
     fn ritz(&self, basis: &[Vec<C64>]) -> Option<(Vec<C64>, DMatrix<C64>)> {
         let c = basis.len();
-        let jp = |x: &[C64], y: &[C64]| -> C64 {
-            x.iter()
-                .zip(y)
-                .zip(&self.signature)
-                .map(|((a, b), s)| a * b * *s)
-                .sum()
-        };
-        let a = DMatrix::from_fn(c, c, |i, j| jp(&basis[i], &basis[j]));
+        let a = DMatrix::from_fn(c, c, |i, j| self.j_product(&basis[i], &basis[j]));
         let b = DMatrix::from_fn(c, c, |i, j| self.t_product(&basis[i], &basis[j]));
         let m = -b.lu().solve(&a)?;
         let mean = m.trace() / c as f64;
@@ -686,8 +678,16 @@ impl Reduction {
 
     /// −ψᵀJ₂ψ / ψᵀTψ.
     fn rayleigh_quotient(&self, y: &[C64]) -> C64 {
-        let j: C64 = y.iter().zip(&self.signature).map(|(v, s)| v * v * *s).sum();
-        -j / self.t_product(y, y)
+        -self.j_product(y, y) / self.t_product(y, y)
+    }
+
+    /// xᵀJ₂y (bilinear, no conjugate).
+    fn j_product(&self, x: &[C64], y: &[C64]) -> C64 {
+        x.iter()
+            .zip(y)
+            .zip(&self.signature)
+            .map(|((a, b), s)| a * b * *s)
+            .sum()
     }
 
     /// xᵀT y (bilinear, no conjugate).
