@@ -21,6 +21,21 @@ pub const DEFAULT_MAX_SPARSE_DOFS: usize = 200_000;
 pub const DEFAULT_DEADLINE_SECS: f64 = 10.0;
 /// Default number of computations that may wait for a worker.
 pub const DEFAULT_QUEUE: usize = 64;
+/// Default memory budget of one computation (its worker process): 4 GiB.
+pub const DEFAULT_MEMORY_BUDGET_BYTES: u64 = 4 << 30;
+/// Default largest answer body: 128 MiB.
+pub const DEFAULT_MAX_ANSWER_BYTES: usize = 128 << 20;
+/// Default cap on open client connections.
+pub const DEFAULT_MAX_CONNECTIONS: usize = 1024;
+/// Default time a client has to send a request's headers, in seconds.
+pub const DEFAULT_HEADER_TIMEOUT_SECS: f64 = 10.0;
+/// Default time a client has to send a request's whole body, in seconds.
+pub const DEFAULT_BODY_TIMEOUT_SECS: f64 = 30.0;
+/// Default time a connection may stay silent (idle keep-alive, a stalled
+/// read or write), in seconds.
+pub const DEFAULT_IDLE_TIMEOUT_SECS: f64 = 60.0;
+/// Default time in-flight requests get after SIGTERM, in seconds.
+pub const DEFAULT_SHUTDOWN_GRACE_SECS: f64 = 30.0;
 
 /// vibration-service: an HTTP service for vibration computations.
 #[derive(Debug, Parser)]
@@ -41,6 +56,10 @@ pub enum Command {
     Openapi,
     /// Exit 0 when the service at --bind answers GET /health with 200.
     Healthcheck,
+    /// Internal: a compute worker, started by the server itself (requests
+    /// on standard input, answers on standard output).
+    #[command(hide = true)]
+    Worker,
 }
 
 /// Log output format.
@@ -87,6 +106,35 @@ pub struct ServeConfig {
     /// Computations that may wait for a worker before requests get 503.
     #[arg(long, env = "VIBRATION_QUEUE", default_value_t = DEFAULT_QUEUE)]
     pub queue: usize,
+    /// Memory one computation may use, in bytes: the data limit
+    /// (setrlimit RLIMIT_DATA) of each worker process. A computation that
+    /// needs more ends with a 422 `memory-budget-exceeded`.
+    #[arg(long, env = "VIBRATION_MEMORY_BUDGET_BYTES", default_value_t = DEFAULT_MEMORY_BUDGET_BYTES)]
+    pub memory_budget_bytes: u64,
+    /// Largest answer body in bytes; a larger answer is a 422
+    /// `answer-too-large` instead.
+    #[arg(long, env = "VIBRATION_MAX_ANSWER_BYTES", default_value_t = DEFAULT_MAX_ANSWER_BYTES)]
+    pub max_answer_bytes: usize,
+    /// Open client connections at most; more are closed at once.
+    #[arg(long, env = "VIBRATION_MAX_CONNECTIONS", default_value_t = DEFAULT_MAX_CONNECTIONS)]
+    pub max_connections: usize,
+    /// Seconds a client has to send a request's headers.
+    #[arg(long, env = "VIBRATION_HEADER_TIMEOUT_SECS", default_value_t = DEFAULT_HEADER_TIMEOUT_SECS)]
+    pub header_timeout_secs: f64,
+    /// Seconds a client has to send a request's whole body (408 after).
+    #[arg(long, env = "VIBRATION_BODY_TIMEOUT_SECS", default_value_t = DEFAULT_BODY_TIMEOUT_SECS)]
+    pub body_timeout_secs: f64,
+    /// Seconds a connection may stay silent (idle keep-alive, a stalled
+    /// read, or a client that stops reading its answer) before it is closed.
+    #[arg(long, env = "VIBRATION_IDLE_TIMEOUT_SECS", default_value_t = DEFAULT_IDLE_TIMEOUT_SECS)]
+    pub idle_timeout_secs: f64,
+    /// Seconds in-flight requests get after SIGTERM before the server
+    /// closes every connection and exits.
+    #[arg(long, env = "VIBRATION_SHUTDOWN_GRACE_SECS", default_value_t = DEFAULT_SHUTDOWN_GRACE_SECS)]
+    pub shutdown_grace_secs: f64,
+    /// The executable started as a compute worker (default: this one).
+    #[arg(long, env = "VIBRATION_WORKER_EXE", hide = true)]
+    pub worker_exe: Option<std::path::PathBuf>,
     /// Allowed CORS origins, comma separated; `*` (the default) allows any.
     #[arg(
         long,
@@ -124,6 +172,18 @@ impl ServeConfig {
 
     /// The compute deadline as a duration (at least 1 ms).
     pub fn deadline(&self) -> Duration {
-        Duration::from_secs_f64(self.deadline_secs.max(0.001))
+        seconds(self.deadline_secs)
     }
+
+    /// BLAS threads per worker process, so that workers × threads ≤ CPUs.
+    pub fn threads_per_worker(&self) -> usize {
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        (cpus / self.worker_count()).max(1)
+    }
+}
+
+/// A configured number of seconds as a duration (at least 1 ms; a value
+/// that is not a finite number counts as a day).
+pub fn seconds(secs: f64) -> Duration {
+    Duration::try_from_secs_f64(secs.max(0.001)).unwrap_or(Duration::from_secs(86_400))
 }

@@ -3,28 +3,66 @@
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use axum::Router;
 use tokio::net::TcpListener;
 
-use crate::config::{Cli, Command, ServeConfig};
+use crate::api::common::Limits;
+use crate::api::compute::Front;
+use crate::api::metrics::Metrics;
+use crate::config::{Cli, Command, LogFormat, ServeConfig, seconds};
+use crate::server::{self, ConnectionLimits};
 use crate::solver::linalg::lapack;
+use crate::worker::WorkerPool;
+use crate::worker::pool::Spawn;
+use crate::worker::protocol::WorkerSettings;
 use crate::{api, telemetry};
 
-/// A bound, not yet running server.
+/// A bound, not yet running server, with its workers started.
 pub struct Application {
     listener: TcpListener,
     router: Router,
+    draining: Arc<AtomicBool>,
+    limits: ConnectionLimits,
 }
 
 impl Application {
-    /// Binds `config.bind` (port 0 picks a free port) and builds the app.
+    /// Binds `config.bind` (port 0 picks a free port), starts the worker
+    /// processes and builds the app.
     pub async fn build(config: &ServeConfig) -> std::io::Result<Self> {
         let listener = TcpListener::bind(config.bind).await?;
+        let metrics = Arc::new(Metrics::new());
+        let pool = WorkerPool::start(
+            worker_spawn(config)?,
+            config.worker_count(),
+            config.queue,
+            config.deadline(),
+            metrics.clone(),
+        )
+        .await?;
+        let draining = Arc::new(AtomicBool::new(false));
+        let front = Front {
+            pool,
+            draining: draining.clone(),
+            max_body_bytes: config.max_body_bytes,
+            body_timeout: seconds(config.body_timeout_secs),
+        };
         Ok(Self {
             listener,
-            router: api::router(config),
+            router: api::router(config, front, metrics),
+            draining,
+            limits: ConnectionLimits {
+                max_connections: config.max_connections,
+                header_timeout: seconds(config.header_timeout_secs),
+                // never shorter than a computation: the server does not
+                // read the socket while a worker computes
+                idle_timeout: seconds(config.idle_timeout_secs)
+                    .max(config.deadline() + Duration::from_secs(5)),
+                shutdown_grace: seconds(config.shutdown_grace_secs),
+            },
         })
     }
 
@@ -33,12 +71,39 @@ impl Application {
         self.listener.local_addr()
     }
 
-    /// Serves until SIGINT or SIGTERM, then lets in-flight requests finish.
+    /// Serves until SIGINT or SIGTERM, then lets in-flight requests finish
+    /// within the shutdown grace period.
     pub async fn run_until_stopped(self) -> std::io::Result<()> {
-        axum::serve(self.listener, self.router)
-            .with_graceful_shutdown(shutdown_signal())
-            .await
+        server::serve(
+            self.listener,
+            self.router,
+            self.limits,
+            self.draining,
+            shutdown_signal(),
+        )
+        .await
     }
+}
+
+/// How the server starts its workers.
+fn worker_spawn(config: &ServeConfig) -> std::io::Result<Spawn> {
+    let exe = match &config.worker_exe {
+        Some(exe) => exe.clone(),
+        None => std::env::current_exe()?,
+    };
+    Ok(Spawn {
+        exe,
+        settings: WorkerSettings {
+            limits: Limits::of(config),
+            max_body_bytes: config.max_body_bytes,
+            max_answer_bytes: config.max_answer_bytes,
+            memory_budget_bytes: config.memory_budget_bytes,
+            lapack: config.lapack.to_string(),
+            log_json: config.log_format == LogFormat::Json,
+            log: config.log.clone(),
+        },
+        threads: config.threads_per_worker(),
+    })
 }
 
 async fn shutdown_signal() {
@@ -60,7 +125,6 @@ async fn shutdown_signal() {
         () = ctrl_c => {},
         () = term => {},
     }
-    tracing::info!("shutdown requested; finishing in-flight requests");
 }
 
 /// `GET /health` on `addr` (0.0.0.0 becomes 127.0.0.1) with a plain TCP
@@ -95,6 +159,7 @@ pub fn main(cli: Cli) -> ExitCode {
                 ExitCode::FAILURE
             }
         }
+        Some(Command::Worker) => crate::worker::child::run(),
         Some(Command::Serve) | None => serve(cli.serve),
     }
 }

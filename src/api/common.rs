@@ -100,12 +100,27 @@ impl<'de> Deserialize<'de> for Count {
 }
 
 /// Limits on the size of computations, from the configuration.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Limits {
     pub max_samples: usize,
     pub max_frequencies: usize,
     pub max_dofs: usize,
     pub max_sparse_dofs: usize,
+    /// Largest answer body in bytes.
+    pub max_answer_bytes: usize,
+}
+
+impl Limits {
+    /// The limits a configuration sets.
+    pub fn of(config: &crate::config::ServeConfig) -> Self {
+        Self {
+            max_samples: config.max_samples,
+            max_frequencies: config.max_frequencies,
+            max_dofs: config.max_dofs,
+            max_sparse_dofs: config.max_sparse_dofs,
+            max_answer_bytes: config.max_answer_bytes,
+        }
+    }
 }
 
 /// A signed value with |v| ≤ 1e12 (schema of list items).

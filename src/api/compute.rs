@@ -1,108 +1,76 @@
-//! A bounded pool for CPU-heavy work, off the async runtime.
+//! Where computations run: the server hands each POST to a worker process
+//! ([`dispatch`]); in the worker the handlers run it under the request's
+//! [`Deadline`] ([`with_deadline`]).
 //!
-//! At most `workers` computations run at once on tokio's blocking threads;
-//! up to `queue` more wait for a worker. Past that a request is answered 503
-//! with `Retry-After` at once: [`admission`] decides before the body is read,
-//! so that an overloaded server spends nothing on requests it turns away
-//! (parsing a large model took the CPU from the admitted ones and held up
-//! `/health`; benches/load.rs). Each computation gets a [`Deadline`]: waiting
-//! plus running past it is a 503, and the solver's loops stop by themselves.
+//! Admission comes after the body: a request takes one of the pool's
+//! `workers + queue` places only once its whole body has arrived (within
+//! `--body-timeout-secs`), so that slow or stalled senders hold a
+//! connection, never a place. With no place left the answer is 503 at once.
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
+use axum::body::{Body, Bytes};
 use axum::extract::{Request, State};
-use axum::http::Method;
+use axum::http::{Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
-use tokio::sync::Semaphore;
+use http_body_util::BodyExt;
 
-use super::metrics::Metrics;
 use super::problem::ApiError;
 use crate::solver::Deadline;
+use crate::worker::WorkerPool;
 
-/// Counts a computation in flight until dropped (also when the job panics).
-struct InFlight(Arc<Metrics>);
-
-impl InFlight {
-    fn enter(metrics: Arc<Metrics>) -> Self {
-        metrics.in_flight.inc();
-        Self(metrics)
-    }
+tokio::task_local! {
+    /// The deadline of the request the worker is answering.
+    static DEADLINE: Deadline;
 }
 
-impl Drop for InFlight {
-    fn drop(&mut self) {
-        self.0.in_flight.dec();
-    }
+/// Runs `fut` (a request through the handlers) under `deadline`.
+pub async fn with_deadline<F: Future>(deadline: Deadline, fut: F) -> F::Output {
+    DEADLINE.scope(deadline, fut).await
 }
 
-/// The pool; cheap to clone.
+/// The deadline of the request being answered (none outside
+/// [`with_deadline`]: tests of the handlers' helpers).
+pub fn current_deadline() -> Deadline {
+    DEADLINE
+        .try_with(|d| *d)
+        .unwrap_or_else(|_| Deadline::none())
+}
+
+/// The server's side of the computations.
 #[derive(Clone)]
-pub struct ComputePool {
-    admission: Arc<Semaphore>,
-    workers: Arc<Semaphore>,
-    deadline: Duration,
-    metrics: Arc<Metrics>,
+pub struct Front {
+    pub pool: WorkerPool,
+    /// Set once SIGTERM has arrived: `/ready` answers 503.
+    pub draining: Arc<AtomicBool>,
+    pub max_body_bytes: usize,
+    pub body_timeout: Duration,
 }
 
-impl ComputePool {
-    /// A pool of `workers` with a waiting room of `queue` and a deadline.
-    pub fn new(workers: usize, queue: usize, deadline: Duration, metrics: Arc<Metrics>) -> Self {
-        Self {
-            admission: Arc::new(Semaphore::new(workers + queue)),
-            workers: Arc::new(Semaphore::new(workers)),
-            deadline,
-            metrics,
-        }
-    }
-
-    /// Runs `job` on a blocking thread within the deadline (the request was
-    /// admitted by [`admission`]).
-    pub async fn run<T, F>(&self, job: F) -> Result<T, ApiError>
-    where
-        T: Send + 'static,
-        F: FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
-    {
-        let started = Instant::now();
-        let deadline = Deadline::after(self.deadline);
-        let worker = tokio::time::timeout(self.deadline, self.workers.clone().acquire_owned())
-            .await
-            .map_err(|_| ApiError::deadline())?
-            .map_err(|_| ApiError::internal("the compute pool is closed"))?;
-        let metrics = self.metrics.clone();
-        let handle = tokio::task::spawn_blocking(move || {
-            let _held = (worker, InFlight::enter(metrics));
-            job(&deadline)
-        });
-        let left = self.deadline.saturating_sub(started.elapsed());
-        match tokio::time::timeout(left, handle).await {
-            Err(_) => Err(ApiError::deadline()),
-            Ok(Err(join)) => {
-                tracing::error!(error = %join, "computation panicked");
-                Err(ApiError::internal("the computation failed unexpectedly"))
-            }
-            Ok(Ok(result)) => result,
-        }
+impl Front {
+    /// Whether the server takes new work (`/ready`).
+    pub fn ready(&self) -> bool {
+        !self.draining.load(Ordering::Relaxed) && self.pool.can_take_work()
     }
 }
 
-/// Middleware: every POST (the computations) takes one of the pool's
-/// `workers + queue` places before its body is parsed, and keeps it until
-/// its response is ready. With none left it is answered 503 at once; its
-/// body (up to `max_body_bytes`) is read and dropped unparsed, so that the
-/// client, still sending, gets the answer rather than a broken pipe.
-pub async fn admission(
-    State((pool, max_body_bytes)): State<(ComputePool, usize)>,
-    req: Request,
-    next: Next,
-) -> Response {
+/// Route middleware on the server: a POST's body is read (limit and
+/// timeout), admitted, and answered by a worker; other methods go on to
+/// the route.
+pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> Response {
     if req.method() != Method::POST {
         return next.run(req).await;
     }
-    let Ok(_place) = pool.admission.clone().try_acquire_owned() else {
-        pool.metrics.rejected.inc();
-        drain(req.into_body(), max_body_bytes).await;
+    let (parts, body) = req.into_parts();
+    let body = match read_body(body, front.max_body_bytes, front.body_timeout).await {
+        Ok(b) => b,
+        Err(e) => return e.into_response(),
+    };
+    let Some(_place) = front.pool.admit() else {
+        front.pool.rejected();
         return ApiError::unavailable(
             "overloaded",
             "The service is overloaded",
@@ -111,17 +79,45 @@ pub async fn admission(
         )
         .into_response();
     };
-    next.run(req).await
+    let admitted_at = tokio::time::Instant::now();
+    front
+        .pool
+        .call(&parts, body, admitted_at)
+        .await
+        .unwrap_or_else(IntoResponse::into_response)
 }
 
-/// Reads and drops a body's frames, up to `limit` bytes.
-async fn drain(mut body: axum::body::Body, limit: usize) {
-    use http_body_util::BodyExt;
-    let mut read = 0;
-    while read <= limit {
-        match body.frame().await {
-            Some(Ok(frame)) => read += frame.data_ref().map_or(0, |d| d.len()),
-            _ => return,
-        }
+/// The whole body, at most `limit` bytes (413 past it), within `timeout`
+/// (408 past it).
+async fn read_body(body: Body, limit: usize, timeout: Duration) -> Result<Bytes, ApiError> {
+    let limited = http_body_util::Limited::new(body, limit);
+    match tokio::time::timeout(timeout, limited.collect()).await {
+        Err(_) => Err(ApiError::new(
+            StatusCode::REQUEST_TIMEOUT,
+            "body-timeout",
+            "The request body was not sent in time",
+            format!(
+                "the whole body must arrive within {} s (--body-timeout-secs)",
+                timeout.as_secs_f64()
+            ),
+        )),
+        Ok(Err(e)) if e.is::<http_body_util::LengthLimitError>() => Err(body_too_large(limit)),
+        Ok(Err(e)) => Err(ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "unreadable-body",
+            "The body could not be read",
+            e.to_string(),
+        )),
+        Ok(Ok(collected)) => Ok(collected.to_bytes()),
     }
+}
+
+/// 413: the body is over `--max-body-bytes`.
+pub fn body_too_large(limit: usize) -> ApiError {
+    ApiError::new(
+        StatusCode::PAYLOAD_TOO_LARGE,
+        "body-too-large",
+        "The request body is too large",
+        format!("the request body exceeds the limit of {limit} bytes (--max-body-bytes)"),
+    )
 }

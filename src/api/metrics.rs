@@ -17,9 +17,61 @@ use prometheus_client::registry::Registry;
 /// Labels of the per-request metrics.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, EncodeLabelSet)]
 pub struct RequestLabels {
-    pub method: String,
+    pub method: &'static str,
     pub route: String,
     pub status: u16,
+}
+
+/// The method label: one of a closed set, so that no client can grow the
+/// metrics with method tokens of its own.
+pub fn method_label(method: &axum::http::Method) -> &'static str {
+    use axum::http::Method;
+    const KNOWN: [(Method, &str); 7] = [
+        (Method::GET, "GET"),
+        (Method::POST, "POST"),
+        (Method::HEAD, "HEAD"),
+        (Method::OPTIONS, "OPTIONS"),
+        (Method::PUT, "PUT"),
+        (Method::DELETE, "DELETE"),
+        (Method::PATCH, "PATCH"),
+    ];
+    KNOWN
+        .iter()
+        .find(|(m, _)| m == method)
+        .map_or("other", |(_, l)| l)
+}
+
+/// Why a worker process was replaced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Replaced {
+    /// Its computation ran past the deadline.
+    Deadline,
+    /// Its computation needed more than the memory budget.
+    Memory,
+    /// It ended otherwise (a crash).
+    Crash,
+    /// Its client went away before the answer.
+    Abandoned,
+    /// It kept too much memory after an answer.
+    Recycled,
+}
+
+impl Replaced {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Replaced::Deadline => "deadline",
+            Replaced::Memory => "memory",
+            Replaced::Crash => "crash",
+            Replaced::Abandoned => "abandoned",
+            Replaced::Recycled => "recycled",
+        }
+    }
+}
+
+/// Label of the replacement counter.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, EncodeLabelSet)]
+pub struct ReasonLabel {
+    pub reason: &'static str,
 }
 
 fn latency_histogram() -> Histogram {
@@ -33,6 +85,8 @@ pub struct Metrics {
     pub latency: Family<RequestLabels, Histogram, fn() -> Histogram>,
     pub in_flight: Gauge,
     pub rejected: Counter,
+    pub workers: Gauge,
+    pub workers_replaced: Family<ReasonLabel, Counter>,
 }
 
 impl Metrics {
@@ -45,6 +99,18 @@ impl Metrics {
         );
         let in_flight = Gauge::default();
         let rejected = Counter::default();
+        let workers = Gauge::default();
+        let workers_replaced = Family::<ReasonLabel, Counter>::default();
+        registry.register(
+            "worker_processes",
+            "Worker processes alive",
+            workers.clone(),
+        );
+        registry.register(
+            "workers_replaced",
+            "Worker processes killed or lost and started anew, by reason",
+            workers_replaced.clone(),
+        );
         registry.register("http_requests", "HTTP requests answered", requests.clone());
         registry.register(
             "http_request_duration_seconds",
@@ -53,7 +119,7 @@ impl Metrics {
         );
         registry.register(
             "computations_in_flight",
-            "Computations running on the worker pool",
+            "Computations running in a worker process",
             in_flight.clone(),
         );
         registry.register(
@@ -67,7 +133,18 @@ impl Metrics {
             latency,
             in_flight,
             rejected,
+            workers,
+            workers_replaced,
         }
+    }
+
+    /// Counts a replaced worker.
+    pub fn replaced(&self, reason: Replaced) {
+        self.workers_replaced
+            .get_or_create(&ReasonLabel {
+                reason: reason.as_str(),
+            })
+            .inc();
     }
 
     /// The metrics in Prometheus text format.
@@ -84,19 +161,30 @@ impl Default for Metrics {
     }
 }
 
-/// Middleware recording each request under its route template.
+/// Middleware recording each request under its route template, with one
+/// log line at `info` (method, route, status, duration, request id).
 pub async fn track(State(metrics): State<Arc<Metrics>>, req: Request, next: Next) -> Response {
     let started = Instant::now();
-    let method = req.method().to_string();
+    let method = method_label(req.method());
     let route = req
         .extensions()
         .get::<MatchedPath>()
         .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
+    let id = super::request_id::of(&req);
     let res = next.run(req).await;
+    let status = res.status().as_u16();
+    tracing::info!(
+        method,
+        route = route.as_str(),
+        status,
+        duration_ms = started.elapsed().as_secs_f64() * 1e3,
+        request_id = id.as_str(),
+        "request"
+    );
     let labels = RequestLabels {
         method,
         route,
-        status: res.status().as_u16(),
+        status,
     };
     metrics.requests.get_or_create(&labels).inc();
     metrics

@@ -1,7 +1,9 @@
 //! The HTTP layer: routes, request/response types, problem details.
 //!
 //! Handlers are stateless: each checks its request (422 naming every bad
-//! field), runs the solver on the compute pool and maps the result.
+//! field), runs the solver and maps the result. On the server every POST
+//! is handed to a worker process (`compute::dispatch`), where the same
+//! handlers run.
 
 pub mod common;
 pub mod compute;
@@ -18,6 +20,7 @@ pub mod metrics;
 pub mod playground;
 pub mod problem;
 pub mod render;
+pub mod request_id;
 pub mod sdof;
 pub mod service;
 pub mod signal;
@@ -27,14 +30,12 @@ use std::sync::Arc;
 
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
-use axum::http::{HeaderName, Method, Request, header};
+use axum::http::{HeaderName, Method, header};
 use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::compression::CompressionLayer;
 use tower_http::compression::predicate::{NotForContentType, Predicate, SizeAbove};
 use tower_http::cors::{AllowOrigin, CorsLayer};
-use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
-use tower_http::trace::TraceLayer;
 use utoipa::OpenApi;
 use utoipa::openapi::{self as oa, RefOr};
 use utoipa_axum::router::OpenApiRouter;
@@ -42,43 +43,24 @@ use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
 use self::common::Limits;
-use self::compute::ComputePool;
+use self::compute::Front;
 use self::metrics::Metrics;
 use self::problem::{ApiError, PROBLEM_JSON};
 use crate::config::ServeConfig;
 use crate::solver::Deadline;
 
-/// Shared state of the handlers (configuration and pools, no data).
+/// Shared state of the handlers (configuration, no data).
 #[derive(Clone)]
 pub struct AppState {
     pub limits: Limits,
-    pub pool: ComputePool,
     pub metrics: Arc<Metrics>,
+    /// The server's side of the computations; `None` in a worker.
+    pub front: Option<Front>,
 }
 
 impl AppState {
-    /// State from the configuration.
-    pub fn new(config: &ServeConfig) -> Self {
-        let metrics = Arc::new(Metrics::new());
-        Self {
-            limits: Limits {
-                max_samples: config.max_samples,
-                max_frequencies: config.max_frequencies,
-                max_dofs: config.max_dofs,
-                max_sparse_dofs: config.max_sparse_dofs,
-            },
-            pool: ComputePool::new(
-                config.worker_count(),
-                config.queue,
-                config.deadline(),
-                metrics.clone(),
-            ),
-            metrics,
-        }
-    }
-
-    /// Runs `job` on the compute pool and answers its value as JSON, after
-    /// checking that every number in it is finite.
+    /// Runs `job` and answers its value as JSON, after checking that every
+    /// number in it is finite.
     pub async fn compute_json<T, F>(&self, job: F) -> Result<Serialized<T>, ApiError>
     where
         T: serde::Serialize + Send + 'static,
@@ -89,15 +71,15 @@ impl AppState {
             let value = job(limits, deadline)?;
             finite::check(&value).map_err(ApiError::not_finite)?;
             Ok(Serialized(
-                render::json(&value, gzip)?,
+                render::json(&value, gzip, limits.max_answer_bytes)?,
                 std::marker::PhantomData,
             ))
         })
         .await
     }
 
-    /// Runs `job` on the compute pool and answers its value in the
-    /// representation `Accept` asks for: JSON, CSV (`table`) or SVG (`figure`).
+    /// Runs `job` and answers its value in the representation `Accept`
+    /// asks for: JSON, CSV (`table`) or SVG (`figure`).
     pub async fn compute_negotiated<T, F>(
         &self,
         headers: &axum::http::HeaderMap,
@@ -112,19 +94,21 @@ impl AppState {
         let format = render::negotiate(headers)?;
         let gzip = encoding::accepted();
         self.compute(move |limits, deadline| {
-            render::respond(format, job(limits, deadline)?, table, figure, gzip)
+            let value = job(limits, deadline)?;
+            render::respond(format, value, table, figure, gzip, limits.max_answer_bytes)
         })
         .await
     }
 
-    /// Runs `job` (checks and numerics) on the compute pool.
+    /// Runs `job` (checks and numerics) under the request's deadline. This
+    /// happens in a worker process, which answers one request at a time, so
+    /// the job runs on the worker's own thread.
     pub async fn compute<T, F>(&self, job: F) -> Result<T, ApiError>
     where
         T: Send + 'static,
         F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
     {
-        let limits = self.limits;
-        self.pool.run(move |deadline| job(&limits, deadline)).await
+        job(&self.limits, &compute::current_deadline())
     }
 }
 
@@ -169,6 +153,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(identify::frf))
         .routes(routes!(dof::joints))
         .routes(routes!(service::health))
+        .routes(routes!(service::ready))
         .routes(routes!(service::metrics))
 }
 
@@ -274,49 +259,66 @@ fn cors(config: &ServeConfig) -> CorsLayer {
         .expose_headers([HeaderName::from_static("x-request-id"), header::RETRY_AFTER])
 }
 
-/// The whole application: API routes, docs, fallbacks and middleware.
-pub fn router(config: &ServeConfig) -> Router {
-    let state = AppState::new(config);
+/// The server's application: API routes (each POST answered by a worker
+/// process), docs, fallbacks and middleware.
+pub fn router(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> Router {
+    let state = AppState {
+        limits: Limits::of(config),
+        metrics: metrics.clone(),
+        front: Some(front.clone()),
+    };
     let (routes, _) = api_routes().split_for_parts();
     let doc = openapi();
-    let x_request_id = HeaderName::from_static("x-request-id");
-    let middleware = ServiceBuilder::new()
-        .layer(SetRequestIdLayer::new(x_request_id.clone(), MakeRequestUuid))
-        .layer(
-            TraceLayer::new_for_http().make_span_with(|req: &Request<_>| {
-                let id = req
-                    .headers()
-                    .get("x-request-id")
-                    .and_then(|v| v.to_str().ok())
-                    .unwrap_or("-");
-                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
-            }),
-        )
-        .layer(PropagateRequestIdLayer::new(x_request_id))
-        .layer(cors(config))
-        .layer(CompressionLayer::new().compress_when(SizeAbove::new(1024).and(NotForContentType::GRPC)))
-        .layer(CatchPanicLayer::custom(|_| {
-            use axum::response::IntoResponse;
-            ApiError::internal("the request failed unexpectedly").into_response()
-        }));
     routes
+        .route_layer(axum::middleware::from_fn_with_state(
+            front,
+            compute::dispatch,
+        ))
         .merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
         .route("/", axum::routing::get(playground::index))
         .route("/static/{*path}", axum::routing::get(playground::asset))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
-        .layer(axum::middleware::from_fn(encoding::negotiate))
         .layer(axum::middleware::from_fn_with_state(
-            (state.pool.clone(), config.max_body_bytes),
-            compute::admission,
-        ))
-        .layer(axum::middleware::from_fn_with_state(
-            state.metrics.clone(),
+            metrics,
             metrics::track,
         ))
-        .layer(DefaultBodyLimit::max(config.max_body_bytes))
-        .layer(middleware)
+        .layer(
+            ServiceBuilder::new()
+                .layer(axum::middleware::from_fn(request_id::assign))
+                .layer(cors(config))
+                .layer(
+                    CompressionLayer::new()
+                        .compress_when(SizeAbove::new(1024).and(NotForContentType::GRPC)),
+                )
+                .layer(catch_panic()),
+        )
         .with_state(state)
+}
+
+/// A worker's application: the API routes alone, computed in place.
+pub fn worker_router(settings: &crate::worker::protocol::WorkerSettings) -> Router {
+    let state = AppState {
+        limits: settings.limits,
+        metrics: Arc::new(Metrics::new()),
+        front: None,
+    };
+    let (routes, _) = api_routes().split_for_parts();
+    routes
+        .fallback(service::not_found)
+        .method_not_allowed_fallback(service::method_not_allowed)
+        .layer(axum::middleware::from_fn(encoding::negotiate))
+        .layer(DefaultBodyLimit::max(settings.max_body_bytes))
+        .layer(catch_panic())
+        .with_state(state)
+}
+
+fn catch_panic() -> CatchPanicLayer<fn(Box<dyn std::any::Any + Send>) -> axum::response::Response> {
+    fn answer(_: Box<dyn std::any::Any + Send>) -> axum::response::Response {
+        use axum::response::IntoResponse;
+        ApiError::internal("the request failed unexpectedly").into_response()
+    }
+    CatchPanicLayer::custom(answer as fn(_) -> _)
 }
 
 /// A JSON response body already serialized on the compute pool: a large

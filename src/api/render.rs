@@ -251,10 +251,11 @@ pub fn respond<T: Serialize>(
     table: impl FnOnce(&T) -> Table,
     figure: impl FnOnce(&T) -> Figure,
     gzip: bool,
+    max_bytes: usize,
 ) -> Result<Response, ApiError> {
     super::finite::check(&value).map_err(ApiError::not_finite)?;
     let (body, content_type) = match format {
-        Format::Json => return json(&value, gzip),
+        Format::Json => return json(&value, gzip, max_bytes),
         Format::Csv => (
             table(&value).to_csv().into_bytes(),
             "text/csv; charset=utf-8",
@@ -267,14 +268,61 @@ pub fn respond<T: Serialize>(
             "image/svg+xml",
         ),
     };
+    if body.len() > max_bytes {
+        return Err(answer_too_large(max_bytes));
+    }
     Ok(super::encoding::respond(content_type, body, gzip))
 }
 
 /// `value` as a JSON response (gzip from [`super::encoding::OFF_RUNTIME_FROM`]
 /// bytes when `gzip`); the caller has checked that its numbers are finite.
-pub fn json<T: Serialize>(value: &T, gzip: bool) -> Result<Response, ApiError> {
-    let body = serde_json::to_vec(value).map_err(|e| ApiError::internal(e.to_string()))?;
-    Ok(super::encoding::respond("application/json", body, gzip))
+/// Writing stops as soon as the body passes `max_bytes`: a 422.
+pub fn json<T: Serialize>(value: &T, gzip: bool, max_bytes: usize) -> Result<Response, ApiError> {
+    let mut body = Bounded {
+        bytes: Vec::new(),
+        max: max_bytes,
+    };
+    match serde_json::to_writer(&mut body, value) {
+        Ok(()) => Ok(super::encoding::respond(
+            "application/json",
+            body.bytes,
+            gzip,
+        )),
+        Err(e) if e.is_io() => Err(answer_too_large(max_bytes)),
+        Err(e) => Err(ApiError::internal(e.to_string())),
+    }
+}
+
+/// A buffer that refuses to grow past `max` bytes.
+struct Bounded {
+    bytes: Vec<u8>,
+    max: usize,
+}
+
+impl std::io::Write for Bounded {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.bytes.len() + buf.len() > self.max {
+            return Err(std::io::Error::other("the answer is over its limit"));
+        }
+        self.bytes.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// 422: the answer would be larger than `--max-answer-bytes`.
+pub fn answer_too_large(max_bytes: usize) -> ApiError {
+    ApiError::new(
+        axum::http::StatusCode::UNPROCESSABLE_ENTITY,
+        "answer-too-large",
+        "The answer is too large",
+        format!(
+            "the answer would exceed the limit of {max_bytes} bytes (--max-answer-bytes); ask for fewer points, modes or outputs"
+        ),
+    )
 }
 
 #[cfg(test)]

@@ -36,6 +36,42 @@ pub async fn health() -> Json<Health> {
     })
 }
 
+/// Readiness report.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Readiness {
+    /// "ready", or why not: "draining" after SIGTERM, "busy" when no
+    /// worker process can take work (all busy with a full queue, or being
+    /// restarted).
+    #[schema(example = "ready")]
+    pub status: String,
+}
+
+/// Readiness: 200 while the service takes new computations; 503 while no
+/// worker can take work and while draining after SIGTERM, so that a load
+/// balancer sends the traffic elsewhere.
+#[utoipa::path(get, path = "/ready", tag = "service",
+    responses(
+        (status = 200, description = "New computations are taken", body = Readiness),
+        (status = 503, description = "Busy or draining", body = Readiness)))]
+pub async fn ready(State(app): State<AppState>) -> (StatusCode, Json<Readiness>) {
+    let status = match &app.front {
+        Some(front) if front.draining.load(std::sync::atomic::Ordering::Relaxed) => "draining",
+        Some(front) if !front.ready() => "busy",
+        _ => "ready",
+    };
+    let code = if status == "ready" {
+        StatusCode::OK
+    } else {
+        StatusCode::SERVICE_UNAVAILABLE
+    };
+    (
+        code,
+        Json(Readiness {
+            status: status.into(),
+        }),
+    )
+}
+
 /// Prometheus metrics (OpenMetrics text): requests and latency per route
 /// and status, computations in flight and rejected.
 #[utoipa::path(get, path = "/metrics", tag = "service",

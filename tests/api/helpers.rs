@@ -102,6 +102,7 @@ pub async fn spawn_app() -> TestApp {
 pub async fn spawn_with(tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
     let mut config = ServeConfig {
         bind: "127.0.0.1:0".parse().unwrap(),
+        worker_exe: Some(env!("CARGO_BIN_EXE_vibration-service").into()),
         ..Default::default()
     };
     tweak(&mut config);

@@ -54,6 +54,17 @@ impl std::str::FromStr for Choice {
     }
 }
 
+impl std::fmt::Display for Choice {
+    /// The flag's value that parses back to this choice.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Choice::Auto => f.write_str("auto"),
+            Choice::Off => f.write_str("off"),
+            Choice::Path(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
 /// The library names tried by [`Choice::Auto`].
 const AUTO_CANDIDATES: [&str; 2] = ["libopenblas.so.0", "libopenblas.so"];
 

@@ -1,0 +1,81 @@
+//! `x-request-id`: a client's own id is kept when it is a short token of
+//! safe characters; otherwise the server makes one. The request carries it
+//! to the handlers and the log line, and the answer carries it back.
+
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use axum::extract::Request;
+use axum::http::{HeaderName, HeaderValue};
+use axum::middleware::Next;
+use axum::response::Response;
+
+/// The header.
+pub const X_REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
+
+/// Longest client-sent id that is kept.
+pub const MAX_LEN: usize = 64;
+
+/// Whether a client's id is kept: 1 to [`MAX_LEN`] of `A–Z a–z 0–9 . _ : -`.
+pub fn is_safe(id: &[u8]) -> bool {
+    (1..=MAX_LEN).contains(&id.len())
+        && id
+            .iter()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'.' | b'_' | b':' | b'-'))
+}
+
+/// A new id: this process's random prefix and a counter.
+fn fresh() -> HeaderValue {
+    static PREFIX: OnceLock<u32> = OnceLock::new();
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let prefix = PREFIX.get_or_init(|| {
+        let t = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        t ^ std::process::id().rotate_left(16)
+    });
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    HeaderValue::try_from(format!("{prefix:08x}-{n:012x}"))
+        .unwrap_or_else(|_| HeaderValue::from_static("-"))
+}
+
+/// Middleware: sets the request's id and copies it onto the answer.
+pub async fn assign(mut req: Request, next: Next) -> Response {
+    let id = req
+        .headers()
+        .get(X_REQUEST_ID)
+        .filter(|v| is_safe(v.as_bytes()))
+        .cloned()
+        .unwrap_or_else(fresh);
+    req.headers_mut().insert(X_REQUEST_ID, id.clone());
+    let mut res = next.run(req).await;
+    res.headers_mut().insert(X_REQUEST_ID, id);
+    res
+}
+
+/// The id of a request that went through [`assign`] ("-" otherwise).
+pub fn of(req: &Request) -> String {
+    req.headers()
+        .get(X_REQUEST_ID)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("-")
+        .to_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_short_tokens_of_safe_characters_are_kept() {
+        assert!(is_safe(b"abc-123_X.y:z"));
+        assert!(is_safe(&[b'a'; MAX_LEN]));
+        assert!(!is_safe(&[b'a'; MAX_LEN + 1]));
+        assert!(!is_safe(b""));
+        assert!(!is_safe(b"a b"));
+        assert!(!is_safe(b"a\"b"));
+        assert!(!is_safe("é".as_bytes()));
+        assert!(is_safe(fresh().as_bytes()));
+        assert_ne!(fresh(), fresh());
+    }
+}

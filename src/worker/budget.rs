@@ -1,0 +1,110 @@
+//! The memory budget of a worker process: a hard data limit from the
+//! kernel, and an allocator that turns a refused allocation into a known
+//! exit status.
+//!
+//! `setrlimit(RLIMIT_DATA)` bounds the private writable memory of the
+//! process (heap, anonymous maps, thread stacks), whoever allocates it:
+//! our code, faer, nalgebra or OpenBLAS. A Rust allocation past it returns
+//! null, and [`BudgetAllocator`] then ends the worker with
+//! [`OUT_OF_BUDGET`] instead of the abort Rust would print, so that the
+//! server can tell a request that needs too much memory from a crash.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Exit status of a worker that ran out of its memory budget.
+pub const OUT_OF_BUDGET: i32 = 86;
+
+static IN_WORKER: AtomicBool = AtomicBool::new(false);
+
+/// The system allocator, except that in a worker a refused allocation ends
+/// the process with [`OUT_OF_BUDGET`]. Install it in the binary:
+/// `#[global_allocator] static A: BudgetAllocator = BudgetAllocator;`.
+pub struct BudgetAllocator;
+
+#[cold]
+fn refused() {
+    if IN_WORKER.load(Ordering::Relaxed) {
+        // SAFETY: _exit only ends the process; nothing is unwound or freed.
+        unsafe { libc::_exit(OUT_OF_BUDGET) }
+    }
+}
+
+fn checked(p: *mut u8) -> *mut u8 {
+    if p.is_null() {
+        refused();
+    }
+    p
+}
+
+// SAFETY: every call is forwarded to `System` unchanged; only a null
+// result is looked at.
+unsafe impl GlobalAlloc for BudgetAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        checked(unsafe { System.alloc(layout) })
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        checked(unsafe { System.alloc_zeroed(layout) })
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        checked(unsafe { System.realloc(ptr, layout, new_size) })
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+/// Limits this process's data segment to what it uses now plus `bytes`,
+/// and makes a refused allocation end it with [`OUT_OF_BUDGET`].
+pub fn enter(bytes: u64) -> std::io::Result<()> {
+    let total = data_bytes().saturating_add(bytes);
+    let limit = libc::rlimit {
+        rlim_cur: total as libc::rlim_t,
+        rlim_max: total as libc::rlim_t,
+    };
+    // SAFETY: setrlimit reads the struct it is given.
+    if unsafe { libc::setrlimit(libc::RLIMIT_DATA, &limit) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    IN_WORKER.store(true, Ordering::Relaxed);
+    Ok(())
+}
+
+/// The data segment of this process in bytes (`VmData`; 0 when unknown).
+fn data_bytes() -> u64 {
+    let Ok(status) = std::fs::read_to_string("/proc/self/status") else {
+        return 0;
+    };
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmData:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        .map_or(0, |kb| kb * 1024)
+}
+
+/// Resident memory of this process in bytes (0 when /proc is unreadable).
+pub fn resident_bytes() -> u64 {
+    let Ok(statm) = std::fs::read_to_string("/proc/self/statm") else {
+        return 0;
+    };
+    let pages: u64 = statm
+        .split_whitespace()
+        .nth(1)
+        .and_then(|p| p.parse().ok())
+        .unwrap_or(0);
+    // SAFETY: sysconf has no preconditions.
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+    pages * page.max(0) as u64
+}
+
+/// Hands freed heap memory back to the system (glibc's `malloc_trim`).
+pub fn trim() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only walks the allocator's own free lists.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}

@@ -1,0 +1,139 @@
+//! The worker's side: read a request, run the handlers on it, write the
+//! answer; until the server closes the input.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter};
+use std::os::fd::FromRawFd;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use axum::Router;
+use axum::body::Body;
+use axum::http::{HeaderName, HeaderValue, Request};
+use http_body_util::BodyExt;
+use tower::ServiceExt;
+
+use super::budget;
+use super::protocol::{self, AnswerHead, RequestHead, WorkerSettings};
+use crate::api::{self, problem::ApiError};
+use crate::config::LogFormat;
+use crate::solver::linalg::lapack;
+
+/// Takes this process's standard output for the frames and points file
+/// descriptor 1 at standard error, so that nothing else can write into a
+/// frame.
+fn frame_output() -> std::io::Result<File> {
+    // SAFETY: dup and dup2 on the process's own standard descriptors.
+    unsafe {
+        let fd = libc::dup(1);
+        if fd < 0 || libc::dup2(2, 1) < 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok(File::from_raw_fd(fd))
+    }
+}
+
+/// Dies with the server: SIGKILL when the parent exits.
+fn follow_parent() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: prctl with PR_SET_PDEATHSIG takes a signal number.
+    unsafe {
+        libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+    }
+}
+
+/// Entry point of `vibration-service worker`.
+pub fn run() -> ExitCode {
+    follow_parent();
+    match serve() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("vibration-service worker: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn serve() -> std::io::Result<()> {
+    let mut output = BufWriter::new(frame_output()?);
+    let mut input = BufReader::new(std::io::stdin().lock());
+    let mut line = String::new();
+    input.read_line(&mut line)?;
+    if line.is_empty() {
+        return Ok(());
+    }
+    let settings: WorkerSettings = serde_json::from_str(&line)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))?;
+    let format = if settings.log_json {
+        LogFormat::Json
+    } else {
+        LogFormat::Text
+    };
+    crate::telemetry::init(format, &settings.log);
+    let choice = settings.lapack.parse().unwrap_or(lapack::Choice::Auto);
+    lapack::init(&choice).map_err(std::io::Error::other)?;
+    let router = api::worker_router(&settings);
+    budget::enter(settings.memory_budget_bytes)?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()?;
+    while let Some((head, body)) =
+        protocol::read_frame::<RequestHead>(&mut input, settings.max_body_bytes)?
+    {
+        let (head, body) = runtime.block_on(answer(&router, head, body));
+        protocol::write_frame(&mut output, &head, &body)?;
+    }
+    Ok(())
+}
+
+/// Runs one request through the handlers.
+async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHead, Vec<u8>) {
+    let deadline = crate::solver::Deadline::after(Duration::from_millis(head.deadline_ms));
+    let res = match request(head, body) {
+        Ok(req) => {
+            let call = router.clone().oneshot(req);
+            match api::compute::with_deadline(deadline, call).await {
+                Ok(res) => res,
+                Err(never) => match never {},
+            }
+        }
+        Err(e) => axum::response::IntoResponse::into_response(e),
+    };
+    let (parts, body) = res.into_parts();
+    let body = match body.collect().await {
+        Ok(b) => b.to_bytes().to_vec(),
+        Err(_) => Vec::new(),
+    };
+    let headers = parts
+        .headers
+        .iter()
+        .filter_map(|(k, v)| Some((k.as_str().to_owned(), v.to_str().ok()?.to_owned())))
+        .collect();
+    if body.len() > 1 << 20 {
+        budget::trim();
+    }
+    let head = AnswerHead {
+        status: parts.status.as_u16(),
+        headers,
+        resident_bytes: budget::resident_bytes(),
+    };
+    (head, body)
+}
+
+fn request(head: RequestHead, body: Vec<u8>) -> Result<Request<Body>, ApiError> {
+    let bad =
+        |what: &str| ApiError::internal(format!("the server sent a request with a bad {what}"));
+    let mut req = Request::builder()
+        .method(head.method.as_str())
+        .uri(head.uri.as_str())
+        .body(Body::from(body))
+        .map_err(|_| bad("method or URI"))?;
+    let headers = req.headers_mut();
+    for (k, v) in head.headers {
+        let (Ok(k), Ok(v)) = (HeaderName::try_from(k), HeaderValue::try_from(v)) else {
+            return Err(bad("header"));
+        };
+        headers.append(k, v);
+    }
+    Ok(req)
+}

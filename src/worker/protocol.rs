@@ -1,0 +1,162 @@
+//! The frames between the server and a worker: one request in, one answer
+//! out, over the worker's standard input and output.
+//!
+//! A frame is `[u32 head length][head as JSON][u64 body length][body]`,
+//! lengths little-endian. Both sides refuse a frame over its limit before
+//! reading it, so a broken peer cannot make the other allocate without
+//! bound.
+
+use std::io::{self, Read, Write};
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
+
+/// Largest frame head (method, URI, headers).
+pub const MAX_HEAD_BYTES: usize = 1 << 20;
+
+/// What the server sends: the request as the client sent it.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct RequestHead {
+    pub method: String,
+    pub uri: String,
+    pub headers: Vec<(String, String)>,
+    /// Time left to the computation's deadline, in milliseconds.
+    pub deadline_ms: u64,
+}
+
+/// What the worker sends back before the answer's body.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct AnswerHead {
+    pub status: u16,
+    pub headers: Vec<(String, String)>,
+    /// The worker's resident memory after the answer, in bytes (0 when
+    /// unknown); the server replaces a worker that keeps too much.
+    pub resident_bytes: u64,
+}
+
+/// The first line a worker reads: its settings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct WorkerSettings {
+    pub limits: crate::api::common::Limits,
+    pub max_body_bytes: usize,
+    pub max_answer_bytes: usize,
+    pub memory_budget_bytes: u64,
+    pub lapack: String,
+    pub log_json: bool,
+    pub log: String,
+}
+
+fn too_large(what: &str, n: u64, limit: usize) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::InvalidData,
+        format!("frame {what} of {n} bytes is over the limit of {limit}"),
+    )
+}
+
+fn encode_head(head: &impl Serialize) -> io::Result<Vec<u8>> {
+    serde_json::to_vec(head).map_err(io::Error::other)
+}
+
+fn decode_head<H: DeserializeOwned>(bytes: &[u8]) -> io::Result<H> {
+    serde_json::from_slice(bytes).map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e))
+}
+
+/// Writes one frame (blocking).
+pub fn write_frame(w: &mut impl Write, head: &impl Serialize, body: &[u8]) -> io::Result<()> {
+    let head = encode_head(head)?;
+    w.write_all(&(head.len() as u32).to_le_bytes())?;
+    w.write_all(&head)?;
+    w.write_all(&(body.len() as u64).to_le_bytes())?;
+    w.write_all(body)?;
+    w.flush()
+}
+
+/// Reads one frame (blocking); `Ok(None)` at a clean end of input.
+pub fn read_frame<H: DeserializeOwned>(
+    r: &mut impl Read,
+    max_body: usize,
+) -> io::Result<Option<(H, Vec<u8>)>> {
+    let mut len = [0u8; 4];
+    match r.read_exact(&mut len) {
+        Err(e) if e.kind() == io::ErrorKind::UnexpectedEof => return Ok(None),
+        other => other?,
+    }
+    let head_len = u32::from_le_bytes(len) as usize;
+    if head_len > MAX_HEAD_BYTES {
+        return Err(too_large("head", head_len as u64, MAX_HEAD_BYTES));
+    }
+    let mut head = vec![0; head_len];
+    r.read_exact(&mut head)?;
+    let mut len = [0u8; 8];
+    r.read_exact(&mut len)?;
+    let body_len = u64::from_le_bytes(len);
+    if body_len > max_body as u64 {
+        return Err(too_large("body", body_len, max_body));
+    }
+    let mut body = vec![0; body_len as usize];
+    r.read_exact(&mut body)?;
+    Ok(Some((decode_head(&head)?, body)))
+}
+
+/// Writes one frame (async).
+pub async fn send_frame(
+    w: &mut (impl AsyncWrite + Unpin),
+    head: &impl Serialize,
+    body: &[u8],
+) -> io::Result<()> {
+    let head = encode_head(head)?;
+    w.write_all(&(head.len() as u32).to_le_bytes()).await?;
+    w.write_all(&head).await?;
+    w.write_all(&(body.len() as u64).to_le_bytes()).await?;
+    w.write_all(body).await?;
+    w.flush().await
+}
+
+/// Reads one frame (async); an end of input is an error here.
+pub async fn receive_frame<H: DeserializeOwned>(
+    r: &mut (impl AsyncRead + Unpin),
+    max_body: usize,
+) -> io::Result<(H, Vec<u8>)> {
+    let head_len = r.read_u32_le().await? as usize;
+    if head_len > MAX_HEAD_BYTES {
+        return Err(too_large("head", head_len as u64, MAX_HEAD_BYTES));
+    }
+    let mut head = vec![0; head_len];
+    r.read_exact(&mut head).await?;
+    let body_len = r.read_u64_le().await?;
+    if body_len > max_body as u64 {
+        return Err(too_large("body", body_len, max_body));
+    }
+    let mut body = vec![0; body_len as usize];
+    r.read_exact(&mut body).await?;
+    Ok((decode_head(&head)?, body))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frame_reads_back_as_written_and_an_oversized_one_is_refused() {
+        let head = AnswerHead {
+            status: 200,
+            headers: vec![("content-type".into(), "application/json".into())],
+            resident_bytes: 7,
+        };
+        let mut buf = Vec::new();
+        write_frame(&mut buf, &head, b"{\"a\":1}").unwrap();
+        let (back, body): (AnswerHead, Vec<u8>) =
+            read_frame(&mut buf.as_slice(), 100).unwrap().unwrap();
+        assert_eq!((back.status, back.resident_bytes), (200, 7));
+        assert_eq!(back.headers, head.headers);
+        assert_eq!(body, b"{\"a\":1}");
+        let refused = read_frame::<AnswerHead>(&mut buf.as_slice(), 3).unwrap_err();
+        assert_eq!(refused.kind(), io::ErrorKind::InvalidData, "{refused}");
+        assert!(
+            read_frame::<AnswerHead>(&mut [].as_slice(), 3)
+                .unwrap()
+                .is_none()
+        );
+    }
+}
