@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use axum::body::{Body, Bytes};
-use axum::extract::{Request, State};
+use axum::extract::{MatchedPath, Request, State};
 use axum::http::{Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
@@ -57,9 +57,15 @@ impl Front {
     }
 }
 
+/// Routes answered on the server itself: closed-form work whose cost does
+/// not grow with anything in the request (no grid, no model, no loop), so
+/// that it can neither hang nor take memory; a round trip to a worker
+/// would cost more than the formulas.
+pub const IN_PROCESS: &[&str] = &["/v1/sdof/properties"];
+
 /// Route middleware on the server: a POST's body is read (limit and
-/// timeout), admitted, and answered by a worker; other methods go on to
-/// the route.
+/// timeout), admitted, and answered by a worker (or, on the
+/// [`IN_PROCESS`] routes, by the route); other methods go on to the route.
 pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> Response {
     if req.method() != Method::POST {
         return next.run(req).await;
@@ -69,6 +75,13 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
         Ok(b) => b,
         Err(e) => return e.into_response(),
     };
+    let in_process = parts
+        .extensions
+        .get::<MatchedPath>()
+        .is_some_and(|p| IN_PROCESS.contains(&p.as_str()));
+    if in_process {
+        return next.run(Request::from_parts(parts, Body::from(body))).await;
+    }
     let Some(_place) = front.pool.admit() else {
         front.pool.rejected();
         return ApiError::unavailable(

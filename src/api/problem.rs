@@ -35,7 +35,9 @@ pub struct Problem {
     pub status: u16,
     /// Explanation specific to this occurrence.
     pub detail: String,
-    /// The invalid parts of the request (422), empty otherwise.
+    /// The invalid parts of the request (422), empty otherwise; at most
+    /// the first 100, with the total in `detail`.
+    #[schema(max_items = 100)]
     pub errors: Vec<FieldError>,
 }
 
@@ -63,10 +65,20 @@ impl ApiError {
 
     /// 422 with the listed field errors.
     pub fn invalid(errors: Vec<FieldError>) -> Self {
+        let total = errors.len();
+        Self::invalid_of(errors, total)
+    }
+
+    /// 422 with `errors`, the first of `total` field errors.
+    pub fn invalid_of(errors: Vec<FieldError>, total: usize) -> Self {
         let detail = match errors.as_slice() {
-            [one] if one.pointer.is_empty() => one.message.clone(),
-            [one] => format!("{}: {}", one.pointer, one.message),
-            many => format!("{} problems in the request", many.len()),
+            [one] if total == 1 && one.pointer.is_empty() => one.message.clone(),
+            [one] if total == 1 => format!("{}: {}", one.pointer, one.message),
+            listed if listed.len() < total => format!(
+                "{total} problems in the request; the first {} are listed",
+                listed.len()
+            ),
+            _ => format!("{total} problems in the request"),
         };
         let mut e = Self::new(
             StatusCode::UNPROCESSABLE_ENTITY,

@@ -18,10 +18,19 @@ pub const MAX_TIME: f64 = 1e9;
 /// Largest damping ratio.
 pub const MAX_DAMPING_RATIO: f64 = 1e3;
 
-/// Accumulates [`FieldError`]s.
+/// Longest JSON of one number in an answer, with its separator
+/// (`-1.2345678901234567e-123,`).
+pub const JSON_BYTES_PER_NUMBER: usize = 25;
+
+/// Most field errors listed in one answer; the rest are counted.
+pub const MAX_LISTED_ERRORS: usize = 100;
+
+/// Accumulates [`FieldError`]s: the first [`MAX_LISTED_ERRORS`] of them,
+/// and the count of all.
 #[derive(Debug, Default)]
 pub struct Check {
     errors: Vec<FieldError>,
+    total: usize,
 }
 
 impl Check {
@@ -31,10 +40,13 @@ impl Check {
 
     /// Records that the value at `pointer` is invalid.
     pub fn fail(&mut self, pointer: impl Into<String>, message: impl Into<String>) {
-        self.errors.push(FieldError {
-            pointer: pointer.into(),
-            message: message.into(),
-        });
+        self.total += 1;
+        if self.errors.len() < MAX_LISTED_ERRORS {
+            self.errors.push(FieldError {
+                pointer: pointer.into(),
+                message: message.into(),
+            });
+        }
     }
 
     /// Checks lo ≤ v ≤ hi (the schema's minimum and maximum), returning v.
@@ -75,17 +87,57 @@ impl Check {
         }
     }
 
-    /// Whether nothing has failed so far.
-    pub fn is_ok(&self) -> bool {
-        self.errors.is_empty()
+    /// Cost before work: fails `pointer` when an answer of `numbers`
+    /// numbers could be longer than `max_bytes` of JSON (at
+    /// [`JSON_BYTES_PER_NUMBER`] each).
+    pub fn answer_size(&mut self, pointer: &str, numbers: usize, max_bytes: usize) {
+        let bytes = numbers.saturating_mul(JSON_BYTES_PER_NUMBER);
+        if bytes > max_bytes {
+            self.fail(
+                pointer,
+                format!(
+                    "asks for an answer of {numbers} numbers (up to {bytes} bytes of JSON), over the limit of {max_bytes} bytes (--max-answer-bytes)"
+                ),
+            );
+        }
     }
 
-    /// `Ok(())` when nothing failed, else a 422 listing every failure.
+    /// Whether nothing has failed so far.
+    pub fn is_ok(&self) -> bool {
+        self.total == 0
+    }
+
+    /// `Ok(())` when nothing failed, else a 422 listing the failures.
     pub fn finish(self) -> Result<(), ApiError> {
-        if self.errors.is_empty() {
+        if self.total == 0 {
             Ok(())
         } else {
-            Err(ApiError::invalid(self.errors))
+            Err(ApiError::invalid_of(self.errors, self.total))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_list_stops_at_its_cap_and_the_count_goes_on() {
+        let mut check = Check::new();
+        for i in 0..1000 {
+            check.fail(format!("/x/{i}"), "bad");
+        }
+        let e = check.finish().unwrap_err();
+        assert_eq!(e.problem.errors.len(), MAX_LISTED_ERRORS);
+        assert_eq!(e.problem.errors[99].pointer, "/x/99");
+        assert!(
+            e.problem.detail.starts_with("1000 problems"),
+            "{}",
+            e.problem.detail
+        );
+        let doc = serde_json::to_value(crate::api::openapi()).unwrap();
+        let published =
+            &doc["components"]["schemas"]["Problem"]["properties"]["errors"]["maxItems"];
+        assert_eq!(published.as_u64(), Some(MAX_LISTED_ERRORS as u64));
     }
 }

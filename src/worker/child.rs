@@ -80,11 +80,21 @@ fn serve() -> std::io::Result<()> {
     while let Some((head, body)) =
         protocol::read_frame::<RequestHead>(&mut input, settings.max_body_bytes)?
     {
-        let (head, body) = runtime.block_on(answer(&router, head, body));
+        let large = body.len() >= LARGE_BYTES;
+        let (mut head, body) = runtime.block_on(answer(&router, head, body));
+        if large || body.len() >= LARGE_BYTES {
+            // what a large request took, handed back and then measured
+            budget::trim();
+            head.resident_bytes = budget::resident_bytes();
+        }
         protocol::write_frame(&mut output, &head, &body)?;
     }
     Ok(())
 }
+
+/// A request or answer from this size on may have grown the heap: the
+/// worker then trims it and reports its resident memory.
+const LARGE_BYTES: usize = 1 << 20;
 
 /// Runs one request through the handlers.
 async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHead, Vec<u8>) {
@@ -109,13 +119,10 @@ async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHea
         .iter()
         .filter_map(|(k, v)| Some((k.as_str().to_owned(), v.to_str().ok()?.to_owned())))
         .collect();
-    if body.len() > 1 << 20 {
-        budget::trim();
-    }
     let head = AnswerHead {
         status: parts.status.as_u16(),
         headers,
-        resident_bytes: budget::resident_bytes(),
+        resident_bytes: 0,
     };
     (head, body)
 }

@@ -284,9 +284,10 @@ async fn a_full_pool_answers_503_and_health_stays_up() {
         tokio::time::sleep(std::time::Duration::from_millis(2)).await;
     }
     if running {
-        let a = app
-            .post("/v1/sdof/properties", &json!({"system": physical()}))
-            .await;
+        // (properties are answered on the server itself, without a worker)
+        let small = json!({"system": physical(), "initial": {"displacement": 1},
+            "time": {"start": 0, "end": 1, "samples": 3}});
+        let a = app.post("/v1/sdof/free-response", &small).await;
         a.expect_problem(503, None);
         assert_eq!(a.header("retry-after"), "1", "{a}");
         app.get("/health").await.expect(200);

@@ -11,6 +11,7 @@ mod identify;
 mod mdof;
 mod openapi;
 mod process;
+mod reliability;
 mod sdof_forced;
 mod sdof_free;
 mod sdof_sweep;

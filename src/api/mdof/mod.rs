@@ -196,6 +196,9 @@ fn sparse_modal(
             format!("must be between 1 and the number of DOFs ({})", m.len()),
         );
     }
+    if let Some((m, _)) = &parts {
+        check.answer_size("/modes", k.saturating_mul(m.len()), limits.max_answer_bytes);
+    }
     check.finish()?;
     let (masses, springs) = parts.ok_or_else(|| ApiError::internal("unchecked model"))?;
     let lumped = sparse::Lumped {
@@ -271,6 +274,22 @@ fn modal_of(
         check.fail(
             "/modes",
             format!("must be between 1 and the number of DOFs ({})", m.dofs()),
+        );
+    }
+    if let Some(m) = &model {
+        let n = m.dofs();
+        let k = req.modes.map_or(n, |c| c.0);
+        // shapes of the modes, and of the 2n damped modes (re and im)
+        let damped = if m.damping.is_some() { 4 * n * n } else { 0 };
+        let pointer = if req.modes.is_some() {
+            "/modes"
+        } else {
+            "/model"
+        };
+        check.answer_size(
+            pointer,
+            k.saturating_mul(n).saturating_add(damped),
+            limits.max_answer_bytes,
         );
     }
     check.finish()?;
@@ -634,9 +653,7 @@ fn sweep_of(
                     );
                 }
             }
-            if o.is_empty() {
-                check.fail("/outputs", "needs at least one DOF");
-            }
+            check.len("/outputs", o.len(), 1, limits.max_dofs);
             o.iter().map(|d| d.0).collect()
         }
     };
