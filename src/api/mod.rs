@@ -5,6 +5,7 @@
 //! is handed to a worker process (`compute::dispatch`), where the same
 //! handlers run.
 
+pub mod assets;
 pub mod common;
 pub mod compute;
 pub mod design;
@@ -199,8 +200,18 @@ fn add_error_responses(doc: &mut oa::OpenApi) {
                     problem_response("The body is not valid JSON", false),
                 );
                 r.insert(
+                    "408".into(),
+                    problem_response(
+                        "The body did not arrive within --body-timeout-secs (type body-timeout)",
+                        false,
+                    ),
+                );
+                r.insert(
                     "413".into(),
-                    problem_response("The body exceeds the size limit", false),
+                    problem_response(
+                        "The body exceeds --max-body-bytes (type body-too-large)",
+                        false,
+                    ),
                 );
                 r.insert(
                     "415".into(),
@@ -209,13 +220,20 @@ fn add_error_responses(doc: &mut oa::OpenApi) {
                 r.insert(
                     "422".into(),
                     problem_response(
-                        "The request is not valid; `errors` points at each bad field",
+                        "The request is not valid (type invalid-request; `errors` points at \
+each bad field, the first 100 of them), or it asks for more than the service gives one \
+computation: an answer over --max-answer-bytes (answer-too-large) or more memory than \
+--memory-budget-bytes (memory-budget-exceeded)",
                         false,
                     ),
                 );
                 r.insert(
                     "503".into(),
-                    problem_response("Overloaded, or the computation exceeded the deadline", true),
+                    problem_response(
+                        "Overloaded (type overloaded), or the computation exceeded the deadline \
+(deadline-exceeded) and was stopped",
+                        true,
+                    ),
                 );
             }
             if negotiated {
@@ -274,9 +292,7 @@ pub fn router(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> Rout
             front,
             compute::dispatch,
         ))
-        .merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
-        .route("/", axum::routing::get(playground::index))
-        .route("/static/{*path}", axum::routing::get(playground::asset))
+        .merge(static_routes(doc))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
         .layer(axum::middleware::from_fn_with_state(
@@ -294,6 +310,14 @@ pub fn router(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> Rout
                 .layer(catch_panic()),
         )
         .with_state(state)
+}
+
+/// The documentation and the playground, compressed once.
+fn static_routes(doc: oa::OpenApi) -> Router<AppState> {
+    Router::from(SwaggerUi::new("/docs").url("/openapi.json", doc))
+        .route("/", axum::routing::get(playground::index))
+        .route("/static/{*path}", axum::routing::get(playground::asset))
+        .layer(axum::middleware::from_fn(assets::gzip_once))
 }
 
 /// A worker's application: the API routes alone, computed in place.

@@ -223,3 +223,43 @@ async fn playground_is_served_from_the_binary() {
     }
     app.get("/static/nope.js").await.expect_problem(404, None);
 }
+
+#[tokio::test]
+async fn static_answers_are_compressed_once_and_decompress_to_the_plain_one() {
+    use std::io::Read;
+    let app = spawn_app().await;
+    for path in [
+        "/docs/swagger-ui-bundle.js",
+        "/openapi.json",
+        "/static/app.js",
+    ] {
+        let plain = app.get(path).await;
+        assert_eq!(plain.status, 200, "{plain}");
+        assert_eq!(plain.header("content-encoding"), "", "{plain}");
+        let mut zipped = Vec::new();
+        for _ in 0..2 {
+            let res = app
+                .client
+                .get(app.url(path))
+                .header("accept-encoding", "gzip")
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(res.status(), 200, "{path}");
+            assert_eq!(res.headers()["content-encoding"], "gzip", "{path}");
+            assert_eq!(
+                res.headers()["content-type"],
+                plain.header("content-type").as_str(),
+                "{path}"
+            );
+            zipped.push(res.bytes().await.unwrap());
+        }
+        // the second is the first, served from memory
+        assert_eq!(zipped[0], zipped[1], "{path}");
+        let mut out = String::new();
+        flate2::read::GzDecoder::new(&zipped[0][..])
+            .read_to_string(&mut out)
+            .unwrap();
+        assert_eq!(out, plain.text, "{path}");
+    }
+}
