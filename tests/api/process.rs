@@ -146,3 +146,86 @@ fn start_up_says_which_lapack_is_in_use() {
         }
     }
 }
+
+/// The worker processes of `pid` (its children).
+fn children(pid: u32) -> Vec<u32> {
+    let out = Command::new("pgrep")
+        .args(["-P", &pid.to_string()])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.trim().parse().ok())
+        .collect()
+}
+
+/// Whether `pid` still runs (a zombie waiting for its reaper does not).
+fn running(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| s.rsplit(')').next().map(|r| r.trim().starts_with('Z')))
+        .is_some_and(|zombie| !zombie)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_ends_within_the_grace_period_whatever_clients_do() {
+    use std::io::Write;
+    let addr = format!("127.0.0.1:{}", free_port());
+    let mut child = Command::new(BIN)
+        .env("VIBRATION_BIND", &addr)
+        .env("VIBRATION_SHUTDOWN_GRACE_SECS", "1")
+        .env("VIBRATION_DEADLINE_SECS", "60")
+        .env("VIBRATION_LOG", "warn")
+        .spawn()
+        .unwrap();
+    for _ in 0..200 {
+        if healthcheck(&addr) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(25));
+    }
+    let workers = children(child.id());
+    assert_eq!(workers.len(), 2, "workers {workers:?}");
+    // one socket with half-sent headers, one computation that never ends
+    let mut half = std::net::TcpStream::connect(&addr).unwrap();
+    half.write_all(b"GET /health HTTP/1.1\r\nHo").unwrap();
+    let body = serde_json::json!({"model": {"mass": [[1e-300]], "stiffness": [[-1]], "damping": [[-1]]},
+        "initial": {"displacement": [1]}, "time": {"values": [1]}});
+    let url = format!("http://{addr}/v1/mdof/free-response");
+    let stuck =
+        tokio::spawn(async move { reqwest::Client::new().post(url).json(&body).send().await });
+    let metrics = format!("http://{addr}/metrics");
+    for _ in 0..2000 {
+        let m = reqwest::get(&metrics).await.unwrap().text().await.unwrap();
+        if m.lines()
+            .any(|l| l.starts_with("vibration_computations_in_flight 1"))
+        {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(2)).await;
+    }
+    let started = std::time::Instant::now();
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = child.wait().unwrap();
+    let took = started.elapsed();
+    assert!(status.success(), "exit status {status}");
+    assert!(
+        took < Duration::from_secs(4),
+        "exited after {took:?} with a grace of 1 s"
+    );
+    // the stuck computation's client is cut off, and no worker is left
+    assert!(
+        stuck.await.unwrap().is_err(),
+        "the stuck request got an answer"
+    );
+    std::thread::sleep(Duration::from_millis(200));
+    let left: Vec<u32> = workers.into_iter().filter(|&p| running(p)).collect();
+    assert!(left.is_empty(), "workers still running: {left:?}");
+    drop(half);
+}
