@@ -158,6 +158,8 @@ fn main() {
     let config = ServeConfig {
         bind: "127.0.0.1:0".parse().expect("address"),
         queue: 8,
+        // the workers are the service's binary, not this bench's
+        worker_exe: Some(env!("CARGO_BIN_EXE_vibration-service").into()),
         ..Default::default()
     };
     let workers = config.worker_count();

@@ -71,6 +71,8 @@ fn end_to_end(c: &mut Criterion) {
         .unwrap();
     let config = ServeConfig {
         bind: "127.0.0.1:0".parse().unwrap(),
+        // the workers are the service's binary, not this bench's
+        worker_exe: Some(env!("CARGO_BIN_EXE_vibration-service").into()),
         ..Default::default()
     };
     let addr = rt.block_on(async {

@@ -192,7 +192,7 @@ fn serve(config: ServeConfig) -> ExitCode {
         let app = match Application::build(&config).await {
             Ok(app) => app,
             Err(e) => {
-                tracing::error!(bind = %config.bind, error = %e, "cannot bind");
+                tracing::error!(bind = %config.bind, error = %e, "cannot start: bind or workers");
                 return ExitCode::FAILURE;
             }
         };

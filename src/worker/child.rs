@@ -77,6 +77,7 @@ fn serve() -> std::io::Result<()> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
         .build()?;
+    protocol::write_frame(&mut output, &protocol::Hello::new(), &[])?;
     while let Some((head, body)) =
         protocol::read_frame::<RequestHead>(&mut input, settings.max_body_bytes)?
     {

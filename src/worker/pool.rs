@@ -29,6 +29,9 @@ const SLACK: Duration = Duration::from_millis(250);
 /// replaced, so that memory a large request took is given back.
 const RECYCLE_ABOVE_BYTES: u64 = 512 << 20;
 
+/// Time a new worker has to say it is ready.
+const START_WITHIN: Duration = Duration::from_secs(10);
+
 /// How to start a worker.
 #[derive(Debug, Clone)]
 pub struct Spawn {
@@ -67,11 +70,29 @@ impl Worker {
         line.push(b'\n');
         input.write_all(&line).await?;
         input.flush().await?;
-        Ok(Self {
-            child,
-            input,
-            output: BufReader::new(stdout),
-        })
+        let mut output = BufReader::new(stdout);
+        let hello = tokio::time::timeout(
+            START_WITHIN,
+            protocol::receive_frame::<protocol::Hello>(&mut output, 0),
+        )
+        .await;
+        match hello {
+            Ok(Ok((hello, _))) if hello == protocol::Hello::new() => Ok(Self {
+                child,
+                input,
+                output,
+            }),
+            Ok(Ok((hello, _))) => Err(std::io::Error::other(format!(
+                "{} is a worker of version {}, not {}",
+                spawn.exe.display(),
+                hello.version,
+                env!("CARGO_PKG_VERSION")
+            ))),
+            _ => Err(std::io::Error::other(format!(
+                "{} did not start as a worker within {START_WITHIN:?}",
+                spawn.exe.display()
+            ))),
+        }
     }
 }
 

@@ -35,6 +35,28 @@ pub struct AnswerHead {
     pub resident_bytes: u64,
 }
 
+/// The first frame a worker writes, once it is ready for requests.
+#[derive(Debug, Serialize, Deserialize, PartialEq, Eq)]
+pub struct Hello {
+    /// The worker's version, which must be the server's.
+    pub version: String,
+}
+
+impl Hello {
+    /// This build's hello.
+    pub fn new() -> Self {
+        Self {
+            version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
+}
+
+impl Default for Hello {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// The first line a worker reads: its settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WorkerSettings {

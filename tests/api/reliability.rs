@@ -323,3 +323,16 @@ async fn ready_says_when_no_worker_can_take_work() {
     settles(&app, 1.0, Duration::from_secs(2)).await;
     app.get("/ready").await.expect(200);
 }
+
+#[tokio::test]
+async fn a_worker_executable_that_is_no_worker_stops_start_up() {
+    for exe in ["/bin/cat", "/bin/true", "/nonexistent/worker"] {
+        let config = vibration_service::config::ServeConfig {
+            bind: "127.0.0.1:0".parse().unwrap(),
+            worker_exe: Some(exe.into()),
+            ..Default::default()
+        };
+        let built = vibration_service::startup::Application::build(&config).await;
+        assert!(built.is_err(), "{exe} was taken for a worker");
+    }
+}
