@@ -6,6 +6,7 @@ mod helpers;
 mod design;
 mod energy;
 mod errors;
+mod fuzz;
 mod harmonic;
 mod identify;
 mod mdof;
