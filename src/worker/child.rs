@@ -42,11 +42,29 @@ fn follow_parent() {
     }
 }
 
+/// Stack of the thread that answers the requests: the symbolic
+/// derivatives of `/v1/sdof/linearize` recurse through exmex as deep as
+/// the expression is long (a sum of 200 terms overflowed 8 MiB).
+const STACK_BYTES: usize = 256 << 20;
+
 /// Entry point of `vibration-service worker`.
 pub fn run() -> ExitCode {
     follow_parent();
-    match serve() {
-        Ok(()) => ExitCode::SUCCESS,
+    let served = std::thread::Builder::new()
+        .name("worker".into())
+        .stack_size(STACK_BYTES)
+        .spawn(serve)
+        .map_err(|e| e.to_string())
+        .and_then(|t| {
+            t.join()
+                .map_err(|_| "the worker thread panicked".to_owned())
+        });
+    match served {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("vibration-service worker: {e}");
+            ExitCode::FAILURE
+        }
         Err(e) => {
             eprintln!("vibration-service worker: {e}");
             ExitCode::FAILURE
