@@ -146,6 +146,7 @@ fn modal(c: &mut Criterion) {
                     springs: &springs,
                 },
                 10,
+                usize::MAX,
                 &Deadline::none(),
             )
             .unwrap()

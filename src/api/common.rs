@@ -108,6 +108,8 @@ pub struct Limits {
     pub max_sparse_dofs: usize,
     /// Largest answer body in bytes.
     pub max_answer_bytes: usize,
+    /// Memory one computation may use, in bytes.
+    pub memory_budget_bytes: u64,
 }
 
 impl Limits {
@@ -119,7 +121,15 @@ impl Limits {
             max_dofs: config.max_dofs,
             max_sparse_dofs: config.max_sparse_dofs,
             max_answer_bytes: config.max_answer_bytes,
+            memory_budget_bytes: config.memory_budget_bytes,
         }
+    }
+
+    /// Values a sparse factor may hold: the sparse modal path keeps up to
+    /// three factors' worth of 8-byte values (the factor, a Sturm-count
+    /// factor, scratch), within half the memory budget.
+    pub fn max_factor_nonzeros(&self) -> usize {
+        usize::try_from(self.memory_budget_bytes / 48).unwrap_or(usize::MAX)
     }
 }
 

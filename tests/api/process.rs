@@ -33,6 +33,21 @@ fn openapi_subcommand_prints_the_document() {
     );
 }
 
+/// Waits (at most ~4 s) until the server at `addr` has a computation in
+/// flight.
+async fn computation_in_flight(addr: &str) {
+    let metrics = format!("http://{addr}/metrics");
+    for _ in 0..2000 {
+        let m = reqwest::get(&metrics).await.unwrap().text().await.unwrap();
+        if m.lines()
+            .any(|l| l.starts_with("vibration_computations_in_flight 1"))
+        {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(2)).await;
+    }
+}
+
 #[tokio::test]
 async fn sigterm_lets_the_in_flight_request_finish() {
     let addr = format!("127.0.0.1:{}", free_port());
@@ -67,16 +82,7 @@ async fn sigterm_lets_the_in_flight_request_finish() {
     let url = format!("http://{addr}/v1/sdof/free-response");
     let slow =
         tokio::spawn(async move { reqwest::Client::new().post(url).json(&body).send().await });
-    let metrics = format!("http://{addr}/metrics");
-    for _ in 0..2000 {
-        let m = reqwest::get(&metrics).await.unwrap().text().await.unwrap();
-        if m.lines()
-            .any(|l| l.starts_with("vibration_computations_in_flight 1"))
-        {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(2)).await;
-    }
+    computation_in_flight(&addr).await;
     let killed = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -194,16 +200,7 @@ async fn sigterm_ends_within_the_grace_period_whatever_clients_do() {
     let url = format!("http://{addr}/v1/mdof/free-response");
     let stuck =
         tokio::spawn(async move { reqwest::Client::new().post(url).json(&body).send().await });
-    let metrics = format!("http://{addr}/metrics");
-    for _ in 0..2000 {
-        let m = reqwest::get(&metrics).await.unwrap().text().await.unwrap();
-        if m.lines()
-            .any(|l| l.starts_with("vibration_computations_in_flight 1"))
-        {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(2)).await;
-    }
+    computation_in_flight(&addr).await;
     let started = std::time::Instant::now();
     assert!(
         Command::new("kill")

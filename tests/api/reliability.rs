@@ -46,6 +46,14 @@ async fn settles(app: &TestApp, workers: f64, within: Duration) {
     }
 }
 
+/// A lumped chain of `n` unit masses, fixed at DOF 0's end.
+fn lumped_chain(n: usize) -> Value {
+    let springs: Vec<Value> = (0..n)
+        .map(|i| json!({"dofs": if i == 0 { vec![0] } else { vec![i - 1, i] }, "stiffness": 1}))
+        .collect();
+    json!({"masses": vec![1.0; n], "springs": springs})
+}
+
 /// The model whose free response sends nalgebra's matrix exponential into
 /// an unbounded squaring loop (it never checks a deadline).
 fn runaway_exponential() -> Value {
@@ -126,16 +134,7 @@ async fn a_computation_over_its_memory_budget_is_a_422_and_the_worker_is_replace
 async fn all_modes_of_a_huge_chain_are_refused_before_any_work() {
     let app = spawn_with(|_| {}).await;
     let n = 200_000;
-    let springs: Vec<Value> = (0..n)
-        .map(|i| {
-            if i == 0 {
-                json!({"dofs": [0], "stiffness": 1})
-            } else {
-                json!({"dofs": [i - 1, i], "stiffness": 1})
-            }
-        })
-        .collect();
-    let body = json!({"model": {"masses": vec![1.0; n], "springs": springs}, "modes": n});
+    let body = json!({"model": lumped_chain(n), "modes": n});
     let a = app.post("/v1/modal", &body).await;
     let p = a.expect_problem(422, Some("/modes"));
     assert!(
@@ -149,11 +148,8 @@ async fn all_modes_of_a_huge_chain_are_refused_before_any_work() {
 async fn a_sweep_with_a_million_outputs_is_refused_before_any_work() {
     let app = spawn_with(|_| {}).await;
     let n = 2000;
-    let springs: Vec<Value> = (0..n)
-        .map(|i| json!({"dofs": if i == 0 { vec![0] } else { vec![i - 1, i] }, "stiffness": 1}))
-        .collect();
     let force: Vec<f64> = (0..n).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect();
-    let body = json!({"model": {"masses": vec![1.0; n], "springs": springs},
+    let body = json!({"model": lumped_chain(n),
         "force": {"amplitude": force}, "frequencies": {"unit": "hz", "values": [1]},
         "outputs": vec![0; 1_000_000]});
     let a = app.post("/v1/mdof/sweep", &body).await;
@@ -365,4 +361,37 @@ async fn long_expressions_end_in_an_answer_not_a_crash() {
         0.0
     );
     still_serves(&app).await;
+}
+
+#[tokio::test]
+async fn a_spring_graph_that_fills_the_sparse_factor_is_refused_before_work() {
+    // 256 MiB: factors of at most 5.6 million values
+    let app = spawn_with(|c| c.memory_budget_bytes = 256 << 20).await;
+    // a chain plus 20 000 springs between pseudo-random masses: an
+    // expander, whose factor holds 14.6 million values (the chain's: 20 000)
+    let n = 10_000;
+    let mut springs = lumped_chain(n)["springs"].as_array().unwrap().clone();
+    let mut x: u64 = 12345;
+    for _ in 0..20_000 {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let (i, j) = ((x >> 33) as usize % n, (x >> 13) as usize % n);
+        if i != j {
+            springs.push(json!({"dofs": [i, j], "stiffness": 1}));
+        }
+    }
+    let body = json!({"model": {"masses": vec![1.0; n], "springs": springs}, "modes": 5});
+    let a = app.post("/v1/modal", &body).await;
+    let p = a.expect_problem(422, Some("/model/springs"));
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("--memory-budget-bytes"),
+        "{a}"
+    );
+    // the chain alone is answered
+    let body = json!({"model": lumped_chain(n), "modes": 5});
+    app.post("/v1/modal", &body).await.expect(200);
 }

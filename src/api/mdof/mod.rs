@@ -205,7 +205,8 @@ fn sparse_modal(
         masses: &masses,
         springs: &springs,
     };
-    let lowest = sparse::lowest_modes(&lumped, k, deadline).map_err(solver_err)?;
+    let lowest = sparse::lowest_modes(&lumped, k, limits.max_factor_nonzeros(), deadline)
+        .map_err(solver_err)?;
     let mut warnings = vec![format!(
         "the {k} lowest modes of {} DOFs by shift-invert thick-restart Lanczos on a sparse Cholesky factorization, {}",
         masses.len(),

@@ -137,14 +137,29 @@ pub struct LowestModes {
 /// inertia of K − σM (a Sturm count); any eigenvalue missed below the
 /// highest one is found by Lanczos again with the modes found so far
 /// deflated, and the check repeated.
+///
+/// Cost before work: the factor's fill is known from the symbolic
+/// factorization (AMD ordering) alone, and a model whose factor would hold
+/// more than `max_factor_nonzeros` values is refused before any numeric
+/// work (a spring graph can fill a factor quadratically in its DOFs).
 pub fn lowest_modes(
     model: &Lumped<'_>,
     count: usize,
+    max_factor_nonzeros: usize,
     deadline: &Deadline,
 ) -> SolverResult<LowestModes> {
     let n = model.masses.len();
     let count = count.min(n);
     deadline.check()?;
+    let fill = factor_nonzeros(model)?;
+    if fill > max_factor_nonzeros {
+        return Err(SolverError::InvalidInput {
+            parameter: "springs",
+            message: format!(
+                "this spring graph fills the sparse factor with {fill} values, more than the {max_factor_nonzeros} the memory budget allows (--memory-budget-bytes)"
+            ),
+        });
+    }
     let (llt, shift, scale) = factor(model)?;
     deadline.check()?;
     let mut modes = lanczos_modes(model, &llt, shift, count, &[], deadline)?;
@@ -240,6 +255,24 @@ fn eigenvalues_below(model: &Lumped<'_>, sigma: f64) -> SolverResult<Option<usiz
         }
     }
     Ok(None)
+}
+
+/// Values of the Cholesky factor of K − σM (the same pattern for every
+/// σ), from the symbolic factorization with the AMD ordering.
+fn factor_nonzeros(model: &Lumped<'_>) -> SolverResult<usize> {
+    use faer::sparse::linalg::cholesky::{SymmetricOrdering, factorize_symbolic_cholesky};
+    let a = model.shifted_lower(0.0)?;
+    let symbolic = factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        Default::default(),
+    )
+    .map_err(|_| SolverError::InvalidInput {
+        parameter: "springs",
+        message: "the sparse factorization could not be set up".into(),
+    })?;
+    Ok(symbolic.len_val())
 }
 
 /// The negative pivots of K − σM = L D Lᵀ; `None` at a zero pivot.
@@ -393,7 +426,7 @@ mod tests {
             masses: &m,
             springs: &s,
         };
-        let found = lowest_modes(&model, 6, &Deadline::none()).unwrap();
+        let found = lowest_modes(&model, 6, usize::MAX, &Deadline::none()).unwrap();
         assert!(found.count_confirmed);
         let modes = found.modes;
         for (j, mode) in modes.iter().enumerate() {
@@ -412,6 +445,50 @@ mod tests {
     }
 
     #[test]
+    fn a_filling_spring_graph_is_refused_before_numeric_work() {
+        // every mass tied to every other: the factor is dense, n(n+1)/2
+        let n = 60;
+        let mut springs = Vec::new();
+        for i in 0..n {
+            springs.push(Spring {
+                i,
+                j: None,
+                stiffness: 1.0,
+                damping: 0.0,
+            });
+            for j in i + 1..n {
+                springs.push(Spring {
+                    i,
+                    j: Some(j),
+                    stiffness: 1.0,
+                    damping: 0.0,
+                });
+            }
+        }
+        let masses = vec![1.0; n];
+        let model = Lumped {
+            masses: &masses,
+            springs: &springs,
+        };
+        assert_eq!(factor_nonzeros(&model).unwrap(), n * (n + 1) / 2);
+        match lowest_modes(&model, 2, 1000, &Deadline::none()) {
+            Err(SolverError::InvalidInput { parameter, message }) => {
+                assert_eq!(parameter, "springs");
+                assert!(message.contains("1830 values"), "{message}");
+            }
+            other => panic!("not refused: {:?}", other.map(|m| m.modes.len())),
+        }
+        // the chain's factor is a band: 2n − 1
+        let (m, s) = chain(500, true);
+        let chain = Lumped {
+            masses: &m,
+            springs: &s,
+        };
+        assert_eq!(factor_nonzeros(&chain).unwrap(), 2 * 500 - 1);
+        assert!(lowest_modes(&chain, 2, 2 * 500 - 1, &Deadline::none()).is_ok());
+    }
+
+    #[test]
     fn free_free_chain_finds_the_rigid_mode() {
         // λ_j = 4 sin²(jπ / (2n)), j = 0 … (rigid body at 0)
         let n = 500;
@@ -420,7 +497,7 @@ mod tests {
             masses: &m,
             springs: &s,
         };
-        let found = lowest_modes(&model, 3, &Deadline::none()).unwrap();
+        let found = lowest_modes(&model, 3, usize::MAX, &Deadline::none()).unwrap();
         assert!(found.count_confirmed);
         let modes = found.modes;
         assert!(modes[0].eigenvalue.abs() < 1e-9, "{}", modes[0].eigenvalue);
@@ -496,7 +573,7 @@ mod tests {
             masses: &m,
             springs: &s,
         };
-        let found = lowest_modes(&model, 5, &Deadline::none()).unwrap();
+        let found = lowest_modes(&model, 5, usize::MAX, &Deadline::none()).unwrap();
         assert!(found.count_confirmed);
         let modes = found.modes;
         let exact = |j: usize| fixed_fixed(n, j);
