@@ -13,7 +13,8 @@ memory of the server and its workers does not come back to its start
 (within 64 MiB) after the load.
 
 Usage: scripts/soak.py BINARY   (prints a summary and a last line
-"soak: N passed, M failed")
+"soak: N passed, M failed"; the server's log goes to SOAK_SERVER_LOG,
+default target/soak-server.log)
 """
 
 import http.client
@@ -180,7 +181,13 @@ def tree_rss(pid):
 def main():
     binary = sys.argv[1]
     env = dict(os.environ, **SETTINGS, VIBRATION_BIND=f"{HOST}:{PORT}")
-    server = subprocess.Popen([binary], env=env)
+    # the server's own lines (a warning per replaced worker) go to a file
+    log_path = os.environ.get("SOAK_SERVER_LOG", "target/soak-server.log")
+    try:
+        log = open(log_path, "w")
+    except OSError:
+        log = subprocess.DEVNULL
+    server = subprocess.Popen([binary], env=env, stdout=log, stderr=log)
     try:
         for _ in range(200):
             try:
