@@ -143,7 +143,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(mdof::modal))
         .routes(routes!(mdof::free_response))
         .routes(routes!(mdof::forced_response))
-        .routes(routes!(mdof::sweep))
+        .routes(routes!(mdof::frequency_sweep::sweep))
         .routes(routes!(design::absorber))
         .routes(routes!(design::suspension))
         .routes(routes!(energy::linearize))

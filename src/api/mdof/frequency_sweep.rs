@@ -1,0 +1,268 @@
+//! `/v1/mdof/sweep`: the steady-state response over a frequency grid, with
+//! resonances and anti-resonances (notes 5.6).
+
+use super::*;
+
+/// `POST /v1/mdof/sweep` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MdofSweepRequest {
+    #[schema(value_type = ModelDoc)]
+    pub model: ModelInput,
+    pub force: ForceInput,
+    #[schema(value_type = FrequencyGridDoc)]
+    pub frequencies: FrequencyGrid,
+    /// DOFs to report (0-based); default all.
+    #[schema(value_type = Option<Vec<usize>>, max_items = 2000)]
+    pub outputs: Option<Vec<Count>>,
+    /// Default `displacement`.
+    pub quantity: Option<QuantityInput>,
+}
+
+/// The swept response of one DOF.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DofSweep {
+    pub dof: usize,
+    /// Amplitude [m, m/s or m/s²]; null where the undamped system is singular.
+    pub amplitude: Vec<Option<f64>>,
+    /// Phase ∈ (−π, π] [rad]; null as above.
+    pub phase_rad: Vec<Option<f64>>,
+}
+
+/// A resonance or anti-resonance of one DOF.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Extremum {
+    pub dof: usize,
+    pub frequency: FrequencyOut,
+    /// Amplitude there; null at an undamped resonance (infinite).
+    pub amplitude: Option<f64>,
+    /// True when |X| here (and at the neighbouring grid points) is below
+    /// 1e-9 of the sum of the terms it is computed from (modal terms, or on
+    /// the Hessenberg path the state-space components): rounding noise far
+    /// below the other DOFs' response, not a physical peak or notch, so its
+    /// frequency and amplitude are not reliable.
+    pub rounding_noise: bool,
+}
+
+/// A many-DOF frequency sweep.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct MdofSweepResponse {
+    pub quantity: QuantityInput,
+    /// How the sweep was evaluated: `modal superposition` (classical
+    /// damping), `modal coordinates with low-rank damping` (a few dashpots),
+    /// `state-space eigendecomposition` or `state-space Hessenberg reduction`
+    /// (other non-classical damping).
+    pub method: String,
+    /// The grid's angular frequencies [rad/s].
+    pub frequency_rad_s: Vec<f64>,
+    /// The grid's frequencies [Hz].
+    pub frequency_hz: Vec<f64>,
+    pub responses: Vec<DofSweep>,
+    /// Maxima of |X_j|, refined between grid points (exact natural
+    /// frequencies when undamped).
+    pub resonances: Vec<Extremum>,
+    /// Minima of |X_j| (exact zeros when undamped), refined likewise.
+    pub antiresonances: Vec<Extremum>,
+    /// Notes on the results (extrema on rounding noise).
+    pub warnings: Vec<String>,
+}
+
+fn sweep_of(
+    req: MdofSweepRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<MdofSweepResponse, ApiError> {
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    let n = model.as_ref().map_or(0, Model::dofs);
+    let f = match model {
+        Some(_) => req.force.check(&mut check, "/force", n),
+        None => DVector::zeros(0),
+    };
+    let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
+    let outputs: Vec<usize> = match &req.outputs {
+        None => (0..n).collect(),
+        Some(_) if model.is_none() => Vec::new(),
+        Some(o) => {
+            for (i, d) in o.iter().enumerate() {
+                if d.0 >= n {
+                    check.fail(
+                        format!("/outputs/{i}"),
+                        format!(
+                            "DOF {} is out of range: the model has {n} DOFs (0-based)",
+                            d.0
+                        ),
+                    );
+                }
+            }
+            check.len("/outputs", o.len(), 1, limits.max_dofs);
+            o.iter().map(|d| d.0).collect()
+        }
+    };
+    if outputs.len().saturating_mul(omegas.len()) > limits.max_frequencies.max(limits.max_samples) {
+        check.fail(
+            "/frequencies",
+            "outputs × frequencies exceeds the limit (--max-frequencies)",
+        );
+    }
+    check.finish()?;
+    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let quantity = req.quantity.unwrap_or_default();
+    let p = sweep_quantity_power(quantity.into());
+    let eval = sweep::reduce(&model, &f, &outputs).map_err(solver_err)?;
+    let resp = sweep::evaluate(&eval, &omegas, outputs.len(), p, deadline).map_err(solver_err)?;
+    let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p, deadline).map_err(solver_err)?;
+    let warnings = noise_warning(&res, &anti, &outputs).into_iter().collect();
+    let ext = |v: Vec<sweep::Extremum>| {
+        v.into_iter()
+            .map(|e| Extremum {
+                dof: outputs[e.output],
+                frequency: FrequencyOut::from_rad_s(e.omega),
+                amplitude: e.amplitude,
+                rounding_noise: e.at_noise,
+            })
+            .collect()
+    };
+    Ok(MdofSweepResponse {
+        quantity,
+        method: eval.method().name().into(),
+        frequency_hz: omegas.iter().map(|&w| rad_s_to_hz(w)).collect(),
+        frequency_rad_s: omegas,
+        responses: outputs
+            .iter()
+            .zip(&resp)
+            .map(|(&dof, series)| DofSweep {
+                dof,
+                amplitude: series.iter().map(|x| x.map(|c| c.norm())).collect(),
+                phase_rad: series.iter().map(|x| x.map(|c| c.arg())).collect(),
+            })
+            .collect(),
+        resonances: ext(res),
+        antiresonances: ext(anti),
+        warnings,
+    })
+}
+
+/// One warning naming the DOFs whose extrema sit on rounding noise.
+fn noise_warning(
+    res: &[sweep::Extremum],
+    anti: &[sweep::Extremum],
+    outputs: &[usize],
+) -> Option<String> {
+    let all = res.len() + anti.len();
+    let noisy: Vec<&sweep::Extremum> = res.iter().chain(anti).filter(|e| e.at_noise).collect();
+    if noisy.is_empty() {
+        return None;
+    }
+    let mut dofs: Vec<usize> = noisy.iter().map(|e| outputs[e.output]).collect();
+    dofs.sort_unstable();
+    dofs.dedup();
+    let shown: Vec<String> = dofs.iter().take(10).map(usize::to_string).collect();
+    let more = if dofs.len() > 10 { ", …" } else { "" };
+    Some(format!(
+        "{} of the {all} resonances and anti-resonances (at DOFs {}{more}) lie on rounding noise: |X| there is below 1e-9 of the sum of the modal terms it is computed from, so they are marked rounding_noise and their frequencies and amplitudes are not reliable",
+        noisy.len(),
+        shown.join(", ")
+    ))
+}
+
+fn sweep_table(s: &MdofSweepResponse) -> Table {
+    let mut cols = vec![
+        (
+            "frequency_hz".to_owned(),
+            s.frequency_hz.iter().map(|&x| Some(x)).collect(),
+        ),
+        (
+            "frequency_rad_s".to_owned(),
+            s.frequency_rad_s.iter().map(|&x| Some(x)).collect(),
+        ),
+    ];
+    for r in &s.responses {
+        cols.push((format!("amplitude_dof{}", r.dof), r.amplitude.clone()));
+        cols.push((format!("phase_rad_dof{}", r.dof), r.phase_rad.clone()));
+    }
+    Table::new(cols)
+}
+
+fn sweep_figure(s: &MdofSweepResponse) -> Figure {
+    let pts = |y: &[Option<f64>]| {
+        s.frequency_hz
+            .iter()
+            .zip(y)
+            .filter_map(|(&x, y)| y.map(|y| (x, y)))
+            .collect()
+    };
+    let curves = |amp: bool| {
+        s.responses
+            .iter()
+            .map(|r| Curve {
+                name: format!("DOF {}", r.dof),
+                points: pts(if amp { &r.amplitude } else { &r.phase_rad }),
+            })
+            .collect()
+    };
+    let markers = s
+        .resonances
+        .iter()
+        .filter_map(|e| {
+            e.amplitude.map(|a| Marker {
+                label: format!("res {:.4} Hz", e.frequency.hz),
+                x: e.frequency.hz,
+                y: a,
+            })
+        })
+        .chain(s.antiresonances.iter().filter_map(|e| {
+            e.amplitude.filter(|&a| a > 0.0).map(|a| Marker {
+                label: format!("anti {:.4} Hz", e.frequency.hz),
+                x: e.frequency.hz,
+                y: a,
+            })
+        }))
+        .collect();
+    Figure {
+        title: format!("MDOF sweep ({})", s.method),
+        x_label: "Frequency [Hz]".into(),
+        log_x: render::wants_log(s.frequency_hz.iter().copied()),
+        panels: vec![
+            Panel {
+                y_label: "Amplitude".into(),
+                curves: curves(true),
+                markers,
+                log_y: render::wants_log(
+                    s.responses
+                        .iter()
+                        .flat_map(|r| r.amplitude.iter().flatten().copied()),
+                ),
+            },
+            Panel {
+                y_label: "Phase [rad]".into(),
+                curves: curves(false),
+                markers: Vec::new(),
+                log_y: false,
+            },
+        ],
+    }
+}
+
+/// Steady-state response over a frequency grid, with resonances and
+/// anti-resonances; JSON, or `Accept: image/svg+xml` / `text/csv`.
+#[utoipa::path(post, path = "/v1/mdof/sweep", tag = "mdof",
+    request_body = MdofSweepRequest,
+    responses((status = 200, description = "The swept responses",
+        content(
+            (MdofSweepResponse = "application/json"),
+            (String = "image/svg+xml"),
+            (String = "text/csv")))))]
+pub async fn sweep(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    ApiJson(req): ApiJson<MdofSweepRequest>,
+) -> Result<Response, ApiError> {
+    app.compute_negotiated(
+        &headers,
+        move |limits, deadline| sweep_of(req, limits, deadline),
+        sweep_table,
+        sweep_figure,
+    )
+    .await
+}
