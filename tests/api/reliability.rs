@@ -335,9 +335,11 @@ async fn a_worker_executable_that_is_no_worker_stops_start_up() {
 
 #[tokio::test]
 async fn long_expressions_end_in_an_answer_not_a_crash() {
+    // a deadline long enough for a debug build on a loaded machine: this
+    // part is about the stack, not the time
     let app = spawn_with(|c| {
         c.workers = Some(1);
-        c.deadline_secs = 1.0;
+        c.deadline_secs = 120.0;
     })
     .await;
     let linearize = |potential: String| json!({"coordinate": "q", "inertia": "1", "potential": potential, "range": [-1, 1]});
