@@ -29,11 +29,17 @@ async fn metric(app: &TestApp, name: &str) -> f64 {
 /// Waits (at most `within`) until no computation is in flight and every
 /// worker is alive again; panics with the metrics otherwise.
 async fn settles(app: &TestApp, workers: f64, within: Duration) {
+    waits_for(app, Some(workers), within).await;
+}
+
+/// Waits (at most `within`) until no computation is in flight and, when
+/// `workers` is given, that many workers are alive.
+async fn waits_for(app: &TestApp, workers: Option<f64>, within: Duration) {
     let started = Instant::now();
     loop {
         let busy = metric(app, "vibration_computations_in_flight").await;
         let alive = metric(app, "vibration_worker_processes").await;
-        if busy == 0.0 && alive == workers {
+        if busy == 0.0 && workers.is_none_or(|w| alive == w) {
             return;
         }
         if started.elapsed() > within {
@@ -87,8 +93,10 @@ async fn a_computation_in_foreign_code_is_killed_at_its_deadline() {
             "answered after {took:?}"
         );
     }
-    // within 1 s of the answers no computation runs and both workers are new
-    settles(&app, 2.0, Duration::from_secs(1)).await;
+    // within 1 s of the answers no computation runs; then both workers
+    // are new (starting a debug binary on a loaded machine takes a while)
+    waits_for(&app, None, Duration::from_secs(1)).await;
+    settles(&app, 2.0, Duration::from_secs(20)).await;
     let killed = metric(
         &app,
         "vibration_workers_replaced_total{reason=\"deadline\"}",
@@ -122,7 +130,7 @@ async fn a_computation_over_its_memory_budget_is_a_422_and_the_worker_is_replace
             .contains("--memory-budget-bytes"),
         "{a}"
     );
-    settles(&app, 1.0, Duration::from_secs(5)).await;
+    settles(&app, 1.0, Duration::from_secs(20)).await;
     assert_eq!(
         metric(&app, "vibration_workers_replaced_total{reason=\"memory\"}").await,
         1.0
@@ -316,7 +324,7 @@ async fn ready_says_when_no_worker_can_take_work() {
     assert!(seen, "/ready never said busy");
     app.get("/health").await.expect(200);
     assert_eq!(busy.await.unwrap().unwrap().status(), 503);
-    settles(&app, 1.0, Duration::from_secs(2)).await;
+    settles(&app, 1.0, Duration::from_secs(20)).await;
     app.get("/ready").await.expect(200);
 }
 
@@ -357,7 +365,7 @@ async fn long_expressions_end_in_an_answer_not_a_crash() {
     let product = vec!["q"; 300].join("*");
     let a = app.post("/v1/sdof/linearize", &linearize(product)).await;
     assert!(matches!(a.status.as_u16(), 422 | 503), "{a}");
-    settles(&app, 1.0, Duration::from_secs(5)).await;
+    settles(&app, 1.0, Duration::from_secs(20)).await;
     assert_eq!(
         metric(&app, "vibration_workers_replaced_total{reason=\"crash\"}").await,
         0.0
