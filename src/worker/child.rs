@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use axum::Router;
 use axum::body::Body;
-use axum::http::{HeaderName, HeaderValue, Request};
+use axum::http::Request;
 use http_body_util::BodyExt;
 use tower::ServiceExt;
 
@@ -59,12 +59,8 @@ pub fn run() -> ExitCode {
             t.join()
                 .map_err(|_| "the worker thread panicked".to_owned())
         });
-    match served {
-        Ok(Ok(())) => ExitCode::SUCCESS,
-        Ok(Err(e)) => {
-            eprintln!("vibration-service worker: {e}");
-            ExitCode::FAILURE
-        }
+    match served.and_then(|r| r.map_err(|e| e.to_string())) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("vibration-service worker: {e}");
             ExitCode::FAILURE
@@ -133,11 +129,7 @@ async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHea
         Ok(b) => b.to_bytes().to_vec(),
         Err(_) => Vec::new(),
     };
-    let headers = parts
-        .headers
-        .iter()
-        .filter_map(|(k, v)| Some((k.as_str().to_owned(), v.to_str().ok()?.to_owned())))
-        .collect();
+    let headers = protocol::header_pairs(&parts.headers);
     let head = AnswerHead {
         status: parts.status.as_u16(),
         headers,
@@ -154,12 +146,6 @@ fn request(head: RequestHead, body: Vec<u8>) -> Result<Request<Body>, ApiError> 
         .uri(head.uri.as_str())
         .body(Body::from(body))
         .map_err(|_| bad("method or URI"))?;
-    let headers = req.headers_mut();
-    for (k, v) in head.headers {
-        let (Ok(k), Ok(v)) = (HeaderName::try_from(k), HeaderValue::try_from(v)) else {
-            return Err(bad("header"));
-        };
-        headers.append(k, v);
-    }
+    protocol::append_headers(head.headers, req.headers_mut());
     Ok(req)
 }

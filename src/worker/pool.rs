@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use axum::body::{Body, Bytes};
-use axum::http::{HeaderName, HeaderValue, StatusCode, request};
+use axum::http::{StatusCode, request};
 use axum::response::Response;
 use tokio::io::{AsyncWriteExt, BufReader, BufWriter};
 use tokio::process::{Child, ChildStdin, ChildStdout, Command};
@@ -187,7 +187,7 @@ impl WorkerPool {
         let head = RequestHead {
             method: parts.method.to_string(),
             uri: parts.uri.to_string(),
-            headers: forwarded(&parts.headers),
+            headers: protocol::header_pairs(&parts.headers),
             deadline_ms: deadline
                 .saturating_duration_since(Instant::now())
                 .as_millis() as u64,
@@ -351,35 +351,11 @@ pub fn memory_budget(bytes: u64) -> ApiError {
     )
 }
 
-/// Request headers passed to the worker: all but the hop-by-hop ones.
-fn forwarded(headers: &axum::http::HeaderMap) -> Vec<(String, String)> {
-    const HOP: [&str; 6] = [
-        "connection",
-        "keep-alive",
-        "transfer-encoding",
-        "te",
-        "upgrade",
-        "content-length",
-    ];
-    headers
-        .iter()
-        .filter(|(k, _)| !HOP.contains(&k.as_str()))
-        .filter_map(|(k, v)| Some((k.as_str().to_owned(), v.to_str().ok()?.to_owned())))
-        .collect()
-}
-
 /// The worker's answer as a response.
 fn answer(head: AnswerHead, body: Vec<u8>) -> Response {
     let mut res = Response::new(Body::from(body));
     *res.status_mut() =
         StatusCode::from_u16(head.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
-    let headers = res.headers_mut();
-    for (k, v) in head.headers {
-        if let (Ok(k), Ok(v)) = (HeaderName::try_from(k), HeaderValue::try_from(v))
-            && k != axum::http::header::CONTENT_LENGTH
-        {
-            headers.append(k, v);
-        }
-    }
+    protocol::append_headers(head.headers, res.headers_mut());
     res
 }

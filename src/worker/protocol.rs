@@ -8,6 +8,7 @@
 
 use std::io::{self, Read, Write};
 
+use axum::http::{HeaderMap, HeaderName, HeaderValue};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
@@ -67,6 +68,39 @@ pub struct WorkerSettings {
     pub lapack: String,
     pub log_json: bool,
     pub log: String,
+}
+
+/// Headers a frame does not carry: the hop-by-hop ones, and the length
+/// (the frame's own).
+const NOT_CARRIED: [&str; 6] = [
+    "connection",
+    "keep-alive",
+    "transfer-encoding",
+    "te",
+    "upgrade",
+    "content-length",
+];
+
+/// A message's headers as frame pairs: those with a text value, less
+/// [`NOT_CARRIED`].
+pub fn header_pairs(headers: &HeaderMap) -> Vec<(String, String)> {
+    headers
+        .iter()
+        .filter(|(k, _)| !NOT_CARRIED.contains(&k.as_str()))
+        .filter_map(|(k, v)| Some((k.as_str().to_owned(), v.to_str().ok()?.to_owned())))
+        .collect()
+}
+
+/// Frame pairs back into `headers` (a pair that is no header, or one not
+/// carried, is left out).
+pub fn append_headers(pairs: Vec<(String, String)>, headers: &mut HeaderMap) {
+    for (k, v) in pairs {
+        if let (Ok(k), Ok(v)) = (HeaderName::try_from(k), HeaderValue::try_from(v))
+            && !NOT_CARRIED.contains(&k.as_str())
+        {
+            headers.append(k, v);
+        }
+    }
 }
 
 fn too_large(what: &str, n: u64, limit: usize) -> io::Error {
@@ -158,6 +192,28 @@ pub async fn receive_frame<H: DeserializeOwned>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn headers_travel_as_pairs_without_the_hop_by_hop_ones() {
+        let mut h = HeaderMap::new();
+        h.insert("content-type", HeaderValue::from_static("application/json"));
+        h.insert("content-length", HeaderValue::from_static("12"));
+        h.insert("connection", HeaderValue::from_static("keep-alive"));
+        h.append("vary", HeaderValue::from_static("origin"));
+        h.append("vary", HeaderValue::from_static("accept-encoding"));
+        h.insert("x-bytes", HeaderValue::from_bytes(b"\xff").unwrap());
+        let pairs = header_pairs(&h);
+        assert_eq!(pairs.len(), 3, "{pairs:?}");
+        let mut back = HeaderMap::new();
+        let mut with_bad = pairs.clone();
+        with_bad.push(("bad name".into(), "x".into()));
+        with_bad.push(("transfer-encoding".into(), "chunked".into()));
+        append_headers(with_bad, &mut back);
+        assert_eq!(back["content-type"], "application/json");
+        let vary: Vec<_> = back.get_all("vary").iter().collect();
+        assert_eq!(vary, ["origin", "accept-encoding"]);
+        assert_eq!(back.len(), 3);
+    }
 
     #[test]
     fn a_frame_reads_back_as_written_and_an_oversized_one_is_refused() {

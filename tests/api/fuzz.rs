@@ -37,23 +37,6 @@ struct Gen<'a> {
 }
 
 impl Gen<'_> {
-    fn resolve<'s>(&self, schema: &'s Value) -> &'s Value
-    where
-        Self: 's,
-    {
-        let mut s = schema;
-        for _ in 0..16 {
-            match s["$ref"]
-                .as_str()
-                .and_then(|r| r.strip_prefix("#/components/schemas/"))
-            {
-                Some(name) => s = &self.schemas[name],
-                None => break,
-            }
-        }
-        s
-    }
-
     fn number(&mut self, schema: &Value) -> f64 {
         let (lo, hi) = (schema["minimum"].as_f64(), schema["maximum"].as_f64());
         match self.rng.random_range(0..4) {
@@ -96,7 +79,7 @@ impl Gen<'_> {
         if depth > 8 || self.rng.random_bool(0.04) {
             return self.arbitrary(depth);
         }
-        let s = self.resolve(schema).clone();
+        let s = resolve(schema, self.schemas).clone();
         for key in ["oneOf", "anyOf"] {
             if let Some(alts) = s[key].as_array() {
                 let pick = alts[self.rng.random_range(0..alts.len())].clone();
