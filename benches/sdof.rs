@@ -2,6 +2,10 @@
 //! the formula of 5.4.3 (the baseline), and small requests end to end over
 //! loopback against `GET /health` (the baseline of the HTTP stack).
 //!
+//! The energy method's scan of the pendulum against a loop over the closed
+//! forms of V′ and V″ (the baseline), and a scan at the operation budget
+//! (`energy::MAX_OPERATIONS`), whose time is the budget's meaning.
+//!
 //! Run with `cargo bench --bench sdof`; compare the ratios printed by
 //! criterion for each group.
 
@@ -11,6 +15,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use serde_json::json;
 use vibration_service::config::ServeConfig;
 use vibration_service::solver::Deadline;
+use vibration_service::solver::energy::{self, Expression};
 use vibration_service::solver::grid::linspace;
 use vibration_service::solver::sdof::Sdof;
 use vibration_service::solver::sdof::forced::ExcitationKind;
@@ -134,5 +139,43 @@ fn end_to_end(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sdof_sweep, end_to_end);
+/// The pendulum of 5.2.4: V = −m g L cos θ, a = m L², on [−1, 4].
+fn linearize(c: &mut Criterion) {
+    let p: Vec<(String, f64)> = [("m", 1.0), ("g", 9.81), ("L", 2.0)]
+        .iter()
+        .map(|(k, v)| (k.to_string(), *v))
+        .collect();
+    let a = Expression::parse("inertia", "m*L^2", "theta", &p).unwrap();
+    let v = Expression::parse("potential", "-m*g*L*cos(theta)", "theta", &p).unwrap();
+    let points = 20_000;
+    let mut g = c.benchmark_group("linearize_pendulum_2e4");
+    g.bench_function("baseline_closed_form_loop", |b| {
+        b.iter(|| {
+            linspace(-1.0, 4.0, points + 1)
+                .iter()
+                .map(|&q| {
+                    let (s, c) = black_box(q).sin_cos();
+                    (9.81 * 2.0 * s, 9.81 * 2.0 * c)
+                })
+                .collect::<Vec<_>>()
+        })
+    });
+    g.bench_function("solver_equilibria", |b| {
+        b.iter(|| energy::equilibria(&a, &v, -1.0, 4.0, points, &Deadline::none()).unwrap())
+    });
+    g.finish();
+    // the costliest scan allowed: a product of 1 000 factors (the longest)
+    let product = vec!["q"; 1000].join("*");
+    let v = Expression::parse("potential", &product, "q", &[]).unwrap();
+    let one = Expression::parse("inertia", "1", "q", &[]).unwrap();
+    let points = energy::MAX_OPERATIONS / v.cost() - 1;
+    let mut g = c.benchmark_group("linearize_at_the_budget");
+    g.sample_size(10);
+    g.bench_function("product_of_1000_factors", |b| {
+        b.iter(|| energy::equilibria(&one, &v, 1.0, 2.0, points, &Deadline::none()).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, sdof_sweep, linearize, end_to_end);
 criterion_main!(benches);

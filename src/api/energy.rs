@@ -31,25 +31,54 @@ pub struct LinearizeRequest {
         example = "theta"
     )]
     pub coordinate: String,
-    /// a(q) in T = ½ a(q) q̇², e.g. `m*L^2`. Operators `+ - * / ^`,
-    /// functions `sin cos tan asin acos atan sinh cosh tanh exp ln log10
-    /// sqrt abs`, constants `PI`, `E`.
+    /// a(q) in T = ½ a(q) q̇², e.g. `m*L^2`. Operators `+ - * / ^` with
+    /// the usual precedence (`-q^2` is −(q²), `a^b^c` is a^(b^c)), numbers
+    /// like `2`, `0.5`, `1e-3`, functions `sin cos tan asin acos atan sinh
+    /// cosh tanh asinh acosh atanh exp ln log log2 log10 sqrt cbrt abs
+    /// signum floor ceil round trunc fract` of one argument and `atan2 min
+    /// max` of two (`atan2(y, x)`), constants `PI`, `TAU`, `E`; at most 64
+    /// levels of parentheses, signs and powers.
     #[schema(min_length = 1, max_length = 2000, example = "m*L^2")]
     pub inertia: String,
-    /// V(q), e.g. `-m*g*L*cos(theta)`.
+    /// V(q), e.g. `-m*g*L*cos(theta)`, in the syntax of `inertia`.
     #[schema(min_length = 1, max_length = 2000, example = "-m*g*L*cos(theta)")]
     pub potential: String,
     /// Values of the other symbols.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<BTreeMap<String, super::common::SignedValue>>)]
+    #[schema(schema_with = parameters_schema)]
     pub parameters: Option<BTreeMap<String, f64>>,
     /// [q_min, q_max], searched for every equilibrium.
     #[schema(min_items = 2, max_items = 2, value_type = Vec<super::common::SignedValue>, example = json!([-1.0, 4.0]))]
     pub range: Vec<f64>,
-    /// Grid intervals scanned for sign changes of V′ (default 20 000).
+    /// Grid intervals scanned for sign changes of V′ (default 20 000). The
+    /// scan's cost, (grid_points + 1) × the steps of `potential` (about one
+    /// per number, name and operator), may be at most 2·10⁸; a request over
+    /// it is refused (422 at `/grid_points`).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(value_type = Option<u64>, minimum = 10, maximum = 1_000_000)]
     pub grid_points: Option<Count>,
+}
+
+/// Most parameters of one request.
+const MAX_PARAMETERS: usize = 100;
+
+/// `parameters`: a map from names to signed values, at most
+/// [`MAX_PARAMETERS`] of them.
+fn parameters_schema() -> utoipa::openapi::Object {
+    utoipa::openapi::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::Type::Object)
+        .additional_properties(Some(
+            <super::common::SignedValue as utoipa::PartialSchema>::schema(),
+        ))
+        .property_names(Some(
+            utoipa::openapi::ObjectBuilder::new()
+                .schema_type(utoipa::openapi::schema::Type::String)
+                .pattern(Some("^[A-Za-z_][A-Za-z_0-9]*$"))
+                .max_length(Some(64)),
+        ))
+        .max_properties(Some(MAX_PARAMETERS))
+        .description(Some("Values of the other symbols, by name (letters, digits and `_`; not a function or constant)."))
+        .into()
 }
 
 /// How an equilibrium sits in V.
@@ -85,23 +114,19 @@ pub struct EquilibriumOut {
 #[derive(Debug, Serialize, ToSchema)]
 pub struct LinearizeResponse {
     pub coordinate: String,
+    /// At most 10 000: a range where V′ has more roots or near-roots on the
+    /// grid is refused (422 at `/range`) before they are refined.
+    #[schema(max_items = 10_000)]
     pub equilibria: Vec<EquilibriumOut>,
     pub warnings: Vec<String>,
 }
-
-/// Names exmex reads as functions or constants, not as parameters.
-const RESERVED: &[&str] = &[
-    "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh",
-    "exp", "ln", "log", "log2", "log10", "sqrt", "cbrt", "abs", "signum", "floor", "round", "ceil",
-    "trunc", "fract", "min", "max", "atan2", "PI", "TAU", "E",
-];
 
 fn is_name(s: &str) -> bool {
     let mut chars = s.chars();
     matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
         && s.len() <= 64
-        && !RESERVED.contains(&s)
+        && !energy::is_reserved(s)
 }
 
 fn linearize_of(
@@ -122,7 +147,7 @@ fn linearize_of(
         .unwrap_or_default()
         .into_iter()
         .collect();
-    check.len("/parameters", params.len(), 0, 100);
+    check.len("/parameters", params.len(), 0, MAX_PARAMETERS);
     for (name, v) in &params {
         let pointer = format!("/parameters/{}", name.replace('~', "~0").replace('/', "~1"));
         if !is_name(name) {

@@ -42,9 +42,9 @@ fn follow_parent() {
     }
 }
 
-/// Stack of the thread that answers the requests: the symbolic
-/// derivatives of `/v1/sdof/linearize` recurse through exmex as deep as
-/// the expression is long (a sum of 200 terms overflowed 8 MiB).
+/// Stack of the thread that answers the requests: far above what the
+/// service's own bounded recursions need (expressions nest at most 64
+/// levels), for code it does not control. Untouched pages cost nothing.
 const STACK_BYTES: usize = 256 << 20;
 
 /// Entry point of `vibration-service worker`.

@@ -4,7 +4,7 @@
 //! one of `workers` child processes (this binary started as `worker`),
 //! which runs the same handlers and sends the answer back. The isolation is
 //! hard rather than cooperative: a worker past its deadline is killed
-//! (SIGKILL), whatever code it is in (LAPACK, nalgebra, exmex, faer), and
+//! (SIGKILL), whatever code it is in (LAPACK, nalgebra, faer), and
 //! one that needs more memory than its budget is stopped by the kernel's
 //! data limit; either way the server answers a problem and starts a fresh
 //! worker, and the next request is served as usual.

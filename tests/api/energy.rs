@@ -115,6 +115,16 @@ async fn bad_expressions_point_at_the_field() {
         ),
         ("/range", json!({"range": [1, -1]})),
         ("/inertia", json!({"inertia": "-m"})),
+        // over the operation budget: refused before the scan
+        (
+            "/grid_points",
+            json!({"potential": vec!["exp(q/150)"; 150].join("*"), "grid_points": 1_000_000}),
+        ),
+        // 63 662 roots of V′ = cos(1000 q): refused before they are refined
+        (
+            "/range",
+            json!({"potential": "sin(1000*q)/1000", "range": [-100, 100], "grid_points": 1_000_000}),
+        ),
     ];
     for (pointer, patch) in cases {
         let mut body = base.clone();
@@ -129,6 +139,39 @@ async fn bad_expressions_point_at_the_field() {
             assert!(p["detail"].as_str().unwrap().contains("`c`"), "{p:#}");
         }
     }
+}
+
+#[tokio::test]
+async fn long_expressions_and_every_name_that_is_not_an_operator() {
+    let app = spawn_app().await;
+    // Π exp(q/150) over 150 factors − q = e^q − q: one minimum at 0, ωn = 1
+    // (symbolic second derivatives of this product outlasted any deadline)
+    let potential = vec!["exp(q/150)"; 150].join("*") + "-q";
+    let r = app
+        .post(
+            "/v1/sdof/linearize",
+            &json!({"coordinate": "q", "inertia": "1", "potential": potential, "range": [-1, 2]}),
+        )
+        .await
+        .expect(200);
+    let eq = &r["equilibria"][0];
+    close("q0", f(&eq["position"]), 0.0, 1e-12);
+    close("ωn", f(&eq["natural_frequency"]["rad_s"]), 1.0, 1e-12);
+    // `e` is a parameter (eccentricity, say), not Euler's number (that is `E`)
+    let r = app
+        .post(
+            "/v1/sdof/linearize",
+            &json!({"coordinate": "q", "inertia": "1", "potential": "0.5*e*q^2 + E*0",
+                "parameters": {"e": 4}, "range": [-1, 1]}),
+        )
+        .await
+        .expect(200);
+    close(
+        "ωn",
+        f(&r["equilibria"][0]["natural_frequency"]["rad_s"]),
+        2.0,
+        1e-12,
+    );
 }
 
 #[tokio::test]

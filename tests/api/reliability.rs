@@ -344,28 +344,20 @@ async fn a_worker_executable_that_is_no_worker_stops_start_up() {
 #[tokio::test]
 async fn long_expressions_end_in_an_answer_not_a_crash() {
     // a deadline long enough for a debug build on a loaded machine: this
-    // part is about the stack, not the time
+    // is about the stack and the cost model, not the time
     let app = spawn_with(|c| {
         c.workers = Some(1);
         c.deadline_secs = 120.0;
     })
     .await;
-    let linearize = |potential: String| json!({"coordinate": "q", "inertia": "1", "potential": potential, "range": [-1, 1]});
-    // a sum of 160 terms overflowed the stack and killed the whole server before; the worker's is larger
-    let sum = vec!["q^2"; 160].join("+");
-    let a = app.post("/v1/sdof/linearize", &linearize(sum)).await;
-    a.expect(200);
-    // the second derivative of a long product grows past any deadline or
-    // budget: it is stopped, and the worker replaced
-    let app = spawn_with(|c| {
-        c.workers = Some(1);
-        c.deadline_secs = 1.0;
-    })
-    .await;
-    let product = vec!["q"; 300].join("*");
-    let a = app.post("/v1/sdof/linearize", &linearize(product)).await;
-    assert!(matches!(a.status.as_u16(), 422 | 503), "{a}");
-    settles(&app, 1.0, Duration::from_secs(20)).await;
+    let linearize = |potential: String| json!({"coordinate": "q", "inertia": "1", "potential": potential, "range": [1, 2]});
+    // a sum of 160 terms overflowed the stack and killed the whole server
+    // before; a product of 1 000 factors is the longest (2 000 bytes), and
+    // its second derivative once grew past any deadline or budget
+    for potential in [vec!["q^2"; 160].join("+"), vec!["q"; 1000].join("*")] {
+        let a = app.post("/v1/sdof/linearize", &linearize(potential)).await;
+        a.expect(200);
+    }
     assert_eq!(
         metric(&app, "vibration_workers_replaced_total{reason=\"crash\"}").await,
         0.0
