@@ -17,6 +17,8 @@ pub const DEFAULT_MAX_FREQUENCIES: usize = 1_000_000;
 pub const DEFAULT_MAX_DOFS: usize = 2000;
 /// Default largest lumped model for the sparse modal path.
 pub const DEFAULT_MAX_SPARSE_DOFS: usize = 200_000;
+/// Default most springs of a lumped model.
+pub const DEFAULT_MAX_SPRINGS: usize = 1_000_000;
 /// Default compute deadline in seconds.
 pub const DEFAULT_DEADLINE_SECS: f64 = 10.0;
 /// Default number of computations that may wait for a worker.
@@ -97,6 +99,9 @@ pub struct ServeConfig {
     /// Largest lumped model for the k lowest modes (sparse path).
     #[arg(long, env = "VIBRATION_MAX_SPARSE_DOFS", default_value_t = DEFAULT_MAX_SPARSE_DOFS)]
     pub max_sparse_dofs: usize,
+    /// Most springs (and dashpots) of a lumped model.
+    #[arg(long, env = "VIBRATION_MAX_SPRINGS", default_value_t = DEFAULT_MAX_SPRINGS)]
+    pub max_springs: usize,
     /// Seconds a computation may run before it is abandoned with 503.
     #[arg(long, env = "VIBRATION_DEADLINE_SECS", default_value_t = DEFAULT_DEADLINE_SECS)]
     pub deadline_secs: f64,

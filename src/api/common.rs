@@ -20,16 +20,30 @@ pub fn non_null<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(
     T::deserialize(d).map(Some)
 }
 
-/// Declares a one-value string enum for schemas: `tag!(ForceTag, "force")`
-/// is the JSON string `"force"` (a discriminator of a `oneOf`).
+/// Declares a one-value string for a tagged union: `tag!(ForceTag, "force")`
+/// parses only the JSON string `"force"`, and its schema is
+/// `{"type": "string", "enum": ["force"]}` (the `kind` of a `oneOf` with a
+/// discriminator).
 macro_rules! tag {
     ($name:ident, $value:literal) => {
         #[doc = concat!("The string `\"", $value, "\"`.")]
-        #[derive(serde::Deserialize, utoipa::ToSchema)]
+        #[derive(serde::Deserialize)]
         pub enum $name {
             #[serde(rename = $value)]
             Tag,
         }
+
+        impl utoipa::PartialSchema for $name {
+            fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+                utoipa::openapi::ObjectBuilder::new()
+                    .schema_type(utoipa::openapi::schema::Type::String)
+                    .enum_values(Some([$value]))
+                    .description(Some(concat!("The string `\"", $value, "\"`.")))
+                    .into()
+            }
+        }
+
+        impl utoipa::ToSchema for $name {}
     };
 }
 pub(crate) use tag;
@@ -106,6 +120,8 @@ pub struct Limits {
     pub max_frequencies: usize,
     pub max_dofs: usize,
     pub max_sparse_dofs: usize,
+    /// Most springs of a lumped model.
+    pub max_springs: usize,
     /// Largest answer body in bytes.
     pub max_answer_bytes: usize,
     /// Memory one computation may use, in bytes.
@@ -120,6 +136,7 @@ impl Limits {
             max_frequencies: config.max_frequencies,
             max_dofs: config.max_dofs,
             max_sparse_dofs: config.max_sparse_dofs,
+            max_springs: config.max_springs,
             max_answer_bytes: config.max_answer_bytes,
             memory_budget_bytes: config.memory_budget_bytes,
         }

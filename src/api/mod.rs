@@ -246,10 +246,30 @@ computation: an answer over --max-answer-bytes (answer-too-large) or more memory
     }
 }
 
+/// The operationId of the operation at `path`: the path after `/v1/`, with
+/// `/` and `-` as `_` (`/v1/sdof/free-response` is `sdof_free_response`),
+/// so unique and stable as long as the paths are. Each path has one method.
+pub fn operation_id(path: &str) -> String {
+    path.trim_start_matches("/v1")
+        .trim_start_matches('/')
+        .replace(['/', '-'], "_")
+}
+
+/// Sets every operationId by [`operation_id`].
+fn name_operations(doc: &mut oa::OpenApi) {
+    for (path, item) in doc.paths.paths.iter_mut() {
+        let id = operation_id(path);
+        for op in [&mut item.get, &mut item.post].into_iter().flatten() {
+            op.operation_id = Some(id.clone());
+        }
+    }
+}
+
 /// The OpenAPI document of the service.
 pub fn openapi() -> oa::OpenApi {
     let (_, mut doc) = api_routes().split_for_parts();
     add_error_responses(&mut doc);
+    name_operations(&mut doc);
     doc.info.version = env!("CARGO_PKG_VERSION").into();
     doc
 }

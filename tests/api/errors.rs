@@ -314,3 +314,38 @@ async fn integral_numbers_count_as_integers() {
     let r = app.post("/v1/sdof/free-response", &body).await.expect(200);
     assert_eq!(r["time_s"].as_array().unwrap().len(), 3);
 }
+
+#[tokio::test]
+async fn model_sizes_over_their_flags_are_422_naming_the_flag() {
+    let app = spawn_with(|c| c.max_springs = 3).await;
+    let chain = |n: usize| {
+        let springs: Vec<_> = (0..n)
+            .map(|i| {
+                let dofs = if i == 0 {
+                    json!([0])
+                } else {
+                    json!([i - 1, i])
+                };
+                json!({"dofs": dofs, "stiffness": 1})
+            })
+            .collect();
+        json!({"model": {"masses": vec![1.0; n], "springs": springs}})
+    };
+    // three springs are allowed: the modal analysis of a 3-mass chain answers
+    app.post("/v1/modal", &chain(3)).await.expect(200);
+    let p = app
+        .post("/v1/modal", &chain(4))
+        .await
+        .expect_problem(422, Some("/model/springs"));
+    assert!(
+        p["detail"].as_str().unwrap().contains("--max-springs"),
+        "{p:#}"
+    );
+    // the sparse path (a few modes of a model of more than 500 masses)
+    // counts them too
+    let mut body = chain(501);
+    body["modes"] = json!(2);
+    app.post("/v1/modal", &body)
+        .await
+        .expect_problem(422, Some("/model/springs"));
+}

@@ -63,6 +63,130 @@ fn schema_bounds_match_the_enforced_limits() {
         s["FrequencyRange"]["properties"]["points"]["maximum"],
         DEFAULT_MAX_FREQUENCIES as u64
     );
+    // model sizes: rows, indices, springs, per-mode ratios
+    use vibration_service::config::{
+        DEFAULT_MAX_DOFS, DEFAULT_MAX_SPARSE_DOFS, DEFAULT_MAX_SPRINGS,
+    };
+    let (dofs, sparse) = (DEFAULT_MAX_DOFS as u64, DEFAULT_MAX_SPARSE_DOFS as u64);
+    assert_eq!(s["MatrixRow"]["maxItems"], dofs);
+    assert_eq!(s["DenseModel"]["properties"]["mass"]["maxItems"], dofs);
+    assert_eq!(s["DenseDofIndex"]["maximum"], dofs - 1);
+    assert_eq!(s["DofIndex"]["maximum"], sparse - 1);
+    assert_eq!(s["ModeRatios"]["maxItems"], sparse);
+    assert_eq!(s["LumpedModel"]["properties"]["masses"]["maxItems"], sparse);
+    assert_eq!(
+        s["LumpedModel"]["properties"]["springs"]["maxItems"],
+        DEFAULT_MAX_SPRINGS as u64
+    );
+}
+
+/// Every size a client controls has a bound in the schema: arrays
+/// `maxItems`, strings `maxLength` (or an enum or pattern), integers
+/// `maximum`, maps `maxProperties`, through every request body.
+#[test]
+fn every_request_size_is_bounded_in_the_schema() {
+    let doc: serde_json::Value = serde_json::from_str(CHECKED_IN).unwrap();
+    let schemas = &doc["components"]["schemas"];
+    let mut seen = std::collections::BTreeSet::new();
+    let mut unbounded = Vec::new();
+    fn walk(
+        s: &serde_json::Value,
+        at: String,
+        schemas: &serde_json::Value,
+        seen: &mut std::collections::BTreeSet<String>,
+        out: &mut Vec<String>,
+    ) {
+        if let Some(r) = s["$ref"].as_str() {
+            let name = r.rsplit('/').next().unwrap().to_string();
+            if seen.insert(name.clone()) {
+                walk(&schemas[&name], name, schemas, seen, out);
+            }
+            return;
+        }
+        let types: Vec<&str> = match &s["type"] {
+            serde_json::Value::String(t) => vec![t.as_str()],
+            serde_json::Value::Array(t) => t.iter().filter_map(|t| t.as_str()).collect(),
+            _ => vec![],
+        };
+        let lacks = |k: &str| s.get(k).is_none();
+        if types.contains(&"array") && lacks("maxItems") {
+            out.push(format!("{at}: array without maxItems"));
+        }
+        if types.contains(&"string") && lacks("maxLength") && lacks("enum") && lacks("pattern") {
+            out.push(format!("{at}: string without maxLength"));
+        }
+        if types.contains(&"integer") && lacks("maximum") {
+            out.push(format!("{at}: integer without maximum"));
+        }
+        if s["additionalProperties"].is_object() && lacks("maxProperties") {
+            out.push(format!("{at}: map without maxProperties"));
+        }
+        for (k, v) in s["properties"].as_object().into_iter().flatten() {
+            walk(v, format!("{at}.{k}"), schemas, seen, out);
+        }
+        for k in ["items", "additionalProperties"] {
+            if s[k].is_object() {
+                walk(&s[k], format!("{at}[{k}]"), schemas, seen, out);
+            }
+        }
+        for k in ["oneOf", "anyOf", "allOf"] {
+            for (i, v) in s[k].as_array().into_iter().flatten().enumerate() {
+                walk(v, format!("{at}|{i}"), schemas, seen, out);
+            }
+        }
+    }
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for op in item.as_object().unwrap().values() {
+            for media in op["requestBody"]["content"]
+                .as_object()
+                .into_iter()
+                .flatten()
+            {
+                walk(
+                    &media.1["schema"],
+                    path.clone(),
+                    schemas,
+                    &mut seen,
+                    &mut unbounded,
+                );
+            }
+        }
+    }
+    assert!(
+        unbounded.is_empty(),
+        "unbounded request sizes:\n{}",
+        unbounded.join("\n")
+    );
+}
+
+/// Generated clients need unique operationIds and tags that are the
+/// strings the server parses.
+#[test]
+fn operation_ids_are_unique_and_tags_are_their_strings() {
+    let doc: serde_json::Value = serde_json::from_str(CHECKED_IN).unwrap();
+    let mut ids = std::collections::BTreeSet::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            let id = op["operationId"].as_str().unwrap_or_default();
+            assert!(
+                ids.insert(id.to_string()),
+                "{method} {path}: operationId {id} is used twice"
+            );
+            assert_eq!(id, vibration_service::api::operation_id(path));
+        }
+    }
+    let s = &doc["components"]["schemas"];
+    for (tag, value) in [
+        ("ForceTag", "force"),
+        ("BaseTag", "base"),
+        ("RotorTag", "rotor"),
+        ("LinearTag", "linear"),
+        ("LogTag", "log"),
+    ] {
+        assert_eq!(s[tag]["enum"], serde_json::json!([value]), "{tag}");
+    }
+    let mapping = &s["Excitation"]["discriminator"]["mapping"];
+    assert_eq!(mapping["rotor"], "#/components/schemas/RotorExcitation");
 }
 
 /// Each path documents the problem answers it can give.

@@ -13,7 +13,7 @@ pub struct MdofSweepRequest {
     #[schema(value_type = FrequencyGridDoc)]
     pub frequencies: FrequencyGrid,
     /// DOFs to report (0-based); default all.
-    #[schema(value_type = Option<Vec<usize>>, max_items = 2000)]
+    #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, max_items = 2000)]
     pub outputs: Option<Vec<Count>>,
     /// Default `displacement`.
     pub quantity: Option<QuantityInput>,

@@ -45,7 +45,7 @@ pub struct SpringInput {
 pub struct SpringDoc {
     /// `[i, j]` between DOFs i and j (0-based, different), or `[i]` from DOF i
     /// to the ground.
-    #[schema(min_items = 1, max_items = 2)]
+    #[schema(value_type = Vec<DofIndexDoc>, min_items = 1, max_items = 2)]
     pub dofs: Vec<usize>,
     /// Stiffness k [N/m].
     #[schema(minimum = 0, maximum = 1e12)]
@@ -81,21 +81,42 @@ pub enum ModalDamping {
 #[schema(as = ModalDamping)]
 pub enum ModalDampingDoc {
     All(RatioValue),
-    PerMode(Vec<RatioValue>),
+    PerMode(ModeRatiosDoc),
 }
+
+/// One ζ per mode, lowest first (at most --max-sparse-dofs (200 000)).
+#[derive(Deserialize, ToSchema)]
+#[schema(as = ModeRatios, max_items = 200_000)]
+pub struct ModeRatiosDoc(pub Vec<RatioValue>);
+
+/// A 0-based DOF index (a model has at most --max-sparse-dofs (200 000)).
+#[derive(Deserialize, ToSchema)]
+#[schema(as = DofIndex, minimum = 0, maximum = 199_999)]
+pub struct DofIndexDoc(pub u64);
+
+/// A 0-based DOF index of a model for dense work (at most --max-dofs (2000)
+/// DOFs).
+#[derive(Deserialize, ToSchema)]
+#[schema(as = DenseDofIndex, minimum = 0, maximum = 1999)]
+pub struct DenseDofIndexDoc(pub u64);
+
+/// One row of an n×n matrix (n at most --max-dofs (2000)).
+#[derive(Deserialize, ToSchema)]
+#[schema(as = MatrixRow, min_items = 1, max_items = 2000)]
+pub struct MatrixRowDoc(pub Vec<SignedValue>);
 
 /// n×n matrices as lists of rows.
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DenseModel {
     /// Mass matrix M [kg] as rows (n×n, need not be symmetric).
-    #[schema(value_type = Vec<Vec<SignedValue>>, min_items = 1, max_items = 2000)]
+    #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
     pub mass: Vec<Vec<f64>>,
     /// Stiffness matrix K [N/m] as rows (n×n).
-    #[schema(value_type = Vec<Vec<SignedValue>>, min_items = 1, max_items = 2000)]
+    #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
     pub stiffness: Vec<Vec<f64>>,
     /// Damping matrix C [N·s/m] as rows (n×n); default none.
-    #[schema(value_type = Option<Vec<Vec<SignedValue>>>, max_items = 2000)]
+    #[schema(value_type = Option<Vec<MatrixRowDoc>>, max_items = 2000)]
     pub damping: Option<Vec<Vec<f64>>>,
     pub rayleigh: Option<Rayleigh>,
     #[schema(value_type = Option<ModalDampingDoc>)]
@@ -110,7 +131,8 @@ pub struct LumpedModel {
     /// --max-sparse-dofs (200 000) for the k lowest modes.
     #[schema(min_items = 1, max_items = 200000)]
     pub masses: Vec<PositiveMass>,
-    /// Springs and dashpots.
+    /// Springs and dashpots: at most --max-springs (1 000 000).
+    #[schema(max_items = 1_000_000)]
     pub springs: Vec<SpringDoc>,
     pub rayleigh: Option<Rayleigh>,
     #[schema(value_type = Option<ModalDampingDoc>)]
@@ -167,7 +189,13 @@ fn matrix(check: &mut Check, p: &str, rows: &[Vec<f64>], n: usize) -> Option<DMa
 
 impl ModelInput {
     /// Checks and builds the model (pointer `p`, e.g. "/model").
-    pub fn check(&self, check: &mut Check, p: &str, max_dofs: usize) -> Option<Model> {
+    pub fn check(
+        &self,
+        check: &mut Check,
+        p: &str,
+        max_dofs: usize,
+        max_springs: usize,
+    ) -> Option<Model> {
         let dense = self.mass.is_some() || self.stiffness.is_some() || self.damping.is_some();
         let lumped = self.masses.is_some() || self.springs.is_some();
         let mut model = match (dense, lumped) {
@@ -183,7 +211,7 @@ impl ModelInput {
                 return None;
             }
             (true, false) => self.dense(check, p, max_dofs)?,
-            (false, true) => self.lumped(check, p, max_dofs)?,
+            (false, true) => self.lumped(check, p, max_dofs, max_springs)?,
         };
         let n = model.dofs();
         if let Some(r) = self.rayleigh {
@@ -260,8 +288,14 @@ impl ModelInput {
         Some(Model::dense(mass, stiffness, damping))
     }
 
-    fn lumped(&self, check: &mut Check, p: &str, max_dofs: usize) -> Option<Model> {
-        let (masses, springs) = self.lumped_parts(check, p, max_dofs)?;
+    fn lumped(
+        &self,
+        check: &mut Check,
+        p: &str,
+        max_dofs: usize,
+        max_springs: usize,
+    ) -> Option<Model> {
+        let (masses, springs) = self.lumped_parts(check, p, max_dofs, max_springs)?;
         Some(assemble(&masses, &springs))
     }
 
@@ -288,6 +322,7 @@ impl ModelInput {
         check: &mut Check,
         p: &str,
         max_dofs: usize,
+        max_springs: usize,
     ) -> Option<(Vec<f64>, Vec<Spring>)> {
         let Some(masses) = &self.masses else {
             check.fail(format!("{p}/masses"), "required with springs");
@@ -311,6 +346,16 @@ impl ModelInput {
             );
             return None;
         };
+        if given.len() > max_springs {
+            check.fail(
+                format!("{p}/springs"),
+                format!(
+                    "has {} springs, more than {max_springs} (--max-springs)",
+                    given.len()
+                ),
+            );
+            return None;
+        }
         let mut springs = Vec::new();
         for (s, sp) in given.iter().enumerate() {
             let sp_p = format!("{p}/springs/{s}");

@@ -72,7 +72,7 @@ pub struct ComplexNumber {
 }
 
 fn checked_model(model: &ModelInput, check: &mut Check, limits: &Limits) -> Option<Model> {
-    model.check(check, "/model", limits.max_dofs)
+    model.check(check, "/model", limits.max_dofs, limits.max_springs)
 }
 
 // --------------------------------------------------------------------- modal
@@ -185,9 +185,12 @@ fn sparse_modal(
     deadline: &Deadline,
 ) -> Result<ModalResponse, ApiError> {
     let mut check = Check::new();
-    let parts = req
-        .model
-        .lumped_parts(&mut check, "/model", limits.max_sparse_dofs);
+    let parts = req.model.lumped_parts(
+        &mut check,
+        "/model",
+        limits.max_sparse_dofs,
+        limits.max_springs,
+    );
     let k = req.modes.map_or(0, |c| c.0);
     if let Some((m, _)) = &parts
         && (k == 0 || k > m.len())

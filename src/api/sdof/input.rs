@@ -214,7 +214,11 @@ pub struct RotorExcitation {
 /// A harmonic excitation: force, base motion or rotor, by `kind`.
 #[derive(Deserialize, ToSchema)]
 #[serde(untagged)]
-#[schema(as = Excitation)]
+#[schema(as = Excitation, discriminator(property_name = "kind", mapping(
+    ("force" = "#/components/schemas/ForceExcitation"),
+    ("base" = "#/components/schemas/BaseExcitation"),
+    ("rotor" = "#/components/schemas/RotorExcitation"),
+)))]
 pub enum ExcitationDoc {
     Force(ForceExcitation),
     Base(BaseExcitation),
@@ -257,7 +261,11 @@ pub struct SweepRotor {
 /// The excitation of a sweep (its frequency comes from the grid).
 #[derive(Deserialize, ToSchema)]
 #[serde(untagged)]
-#[schema(as = SweepExcitation)]
+#[schema(as = SweepExcitation, discriminator(property_name = "kind", mapping(
+    ("force" = "#/components/schemas/SweepForce"),
+    ("base" = "#/components/schemas/SweepBase"),
+    ("rotor" = "#/components/schemas/SweepRotor"),
+)))]
 pub enum SweepExcitationDoc {
     Force(SweepForce),
     Base(SweepBase),
