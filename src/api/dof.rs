@@ -1,6 +1,7 @@
 //! `/v1/dof-count`: n = 3r + 2p − N_c (2D) or 6r + 3p − N_c (3D), 5.2.4.
 
 use crate::api::Serialized;
+use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -89,7 +90,7 @@ pub struct JointCount {
     pub kind: JointKind,
     /// How many; default 1.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
     pub count: Option<super::common::Count>,
 }
 
@@ -99,23 +100,23 @@ pub struct JointCount {
 #[serde(deny_unknown_fields)]
 pub struct DofCountRequest {
     /// 2 or 3.
-    #[schema(minimum = 2, maximum = 3)]
-    pub dimension: u8,
+    #[schema(value_type = u8, minimum = 2, maximum = 3)]
+    pub dimension: super::common::Count,
     /// r, rigid bodies; default 0.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
     pub rigid_bodies: Option<super::common::Count>,
     /// p, particles; default 0.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
     pub particles: Option<super::common::Count>,
     /// N_c counted by hand; default 0.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
     pub constraints: Option<super::common::Count>,
     /// Connections, each counted by the constraint table.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(max_items = 1000)]
+    #[schema(nullable = false, max_items = 1000)]
     pub joints: Option<Vec<JointCount>>,
 }
 
@@ -155,7 +156,7 @@ fn count(check: &mut Check, pointer: &str, c: Option<super::common::Count>) -> u
 
 fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
     let mut check = Check::new();
-    let dim = match req.dimension {
+    let dim = match req.dimension.0 {
         2 => Dimension::Two,
         3 => Dimension::Three,
         _ => {
@@ -184,11 +185,12 @@ fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
                     constraints: n * each,
                 });
             }
-            None => check.fail(
+            None => check.rule(
+                Rule::Constraints,
                 format!("/joints/{i}/kind"),
                 format!(
                     "a {:?} joint does not exist in {} dimensions",
-                    j.kind, req.dimension
+                    j.kind, req.dimension.0
                 ),
             ),
         }
@@ -215,8 +217,9 @@ fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
     })
 }
 
-/// Counts the degrees of freedom of a system of rigid bodies and particles
-/// (notes 5.2.4).
+/// Counts the degrees of freedom of rigid bodies and particles.
+///
+/// By the formula of notes 5.2.4, from counted constraints or from joints.
 #[utoipa::path(post, path = "/v1/dof-count", tag = "sdof",
     request_body = DofCountRequest,
     responses((status = 200, description = "The count", body = DofCountResponse)))]
@@ -238,6 +241,9 @@ pub struct JointRow {
 }
 
 /// The constraint table used by `/v1/dof-count` (notes 5.2.4).
+///
+/// One row per joint kind: the constraints it imposes in 2D and in 3D
+/// (null where the joint does not exist in that dimension).
 #[utoipa::path(get, path = "/v1/dof-count/joints", tag = "sdof",
     responses((status = 200, description = "Constraints per joint kind", body = Vec<JointRow>)))]
 pub async fn joints() -> axum::Json<Vec<JointRow>> {

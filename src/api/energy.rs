@@ -2,6 +2,7 @@
 //! system (5.2.4), T = ½ a(q) q̇², V = V(q).
 
 use crate::api::Serialized;
+use crate::api::rules::Rule;
 use std::collections::BTreeMap;
 
 use axum::extract::State;
@@ -55,7 +56,7 @@ pub struct LinearizeRequest {
     /// per number, name and operator), may be at most 2·10⁸; a request over
     /// it is refused (422 at `/grid_points`).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<u64>, minimum = 10, maximum = 1_000_000)]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 10, maximum = 1_000_000)]
     pub grid_points: Option<Count>,
 }
 
@@ -136,7 +137,7 @@ fn linearize_of(
 ) -> Result<LinearizeResponse, ApiError> {
     let mut check = Check::new();
     if !is_name(&req.coordinate) {
-        check.fail(
+        check.rule(Rule::Expression,
             "/coordinate",
             "must be a name of letters, digits and _ (not starting with a digit, not a function or constant)",
         );
@@ -151,12 +152,13 @@ fn linearize_of(
     for (name, v) in &params {
         let pointer = format!("/parameters/{}", name.replace('~', "~0").replace('/', "~1"));
         if !is_name(name) {
-            check.fail(
+            check.rule(
+                Rule::Expression,
                 &pointer,
                 "must be a name of letters, digits and _ (not a function or constant)",
             );
         } else if *name == req.coordinate {
-            check.fail(&pointer, "is also the coordinate's name");
+            check.rule(Rule::Expression, &pointer, "is also the coordinate's name");
         }
         check.signed(&pointer, *v);
     }
@@ -165,7 +167,7 @@ fn linearize_of(
             check.range("/range/0", lo, -MAX_POSITION, MAX_POSITION);
             check.range("/range/1", hi, -MAX_POSITION, MAX_POSITION);
             if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
-                check.fail("/range", "needs q_min < q_max");
+                check.rule(Rule::Order, "/range", "needs q_min < q_max");
             }
             (lo, hi)
         }
@@ -220,8 +222,10 @@ fn linearize_of(
     })
 }
 
-/// Finds every equilibrium of T = ½ a(q) q̇², V(q) in a range and
-/// linearises about each (notes 5.2.4).
+/// Equilibria of T = ½ a(q) q̇², V(q) in a range, each linearised.
+///
+/// Finds every equilibrium in the range and linearises about each (notes
+/// 5.2.4).
 #[utoipa::path(post, path = "/v1/sdof/linearize", tag = "sdof",
     request_body = LinearizeRequest,
     responses((status = 200, description = "The equilibria", body = LinearizeResponse)))]

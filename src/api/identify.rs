@@ -1,6 +1,7 @@
 //! `/v1/identify/*`: parameters from measurements (5.3.2, 5.4.6).
 
 use crate::api::Serialized;
+use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -69,7 +70,7 @@ pub struct FreeDecayRequest {
     pub peaks: Option<Vec<PeakPoint>>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub signal: Option<DecaySignalIn>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    /// Absent or null: no static test (as its schema says).
     pub static_test: Option<StaticTest>,
 }
 
@@ -284,8 +285,10 @@ fn decay_of(
     })
 }
 
-/// Natural frequency and damping ratio from a free decay: T and δ, measured
-/// peaks, or a whole (noisy, offset) record (notes 5.3.2).
+/// Natural frequency and damping ratio from a free decay.
+///
+/// From T and δ, measured peaks, or a whole (noisy, offset) record (notes
+/// 5.3.2).
 #[utoipa::path(post, path = "/v1/identify/free-decay", tag = "identify",
     request_body = FreeDecayRequest,
     responses((status = 200, description = "The identified decay", body = FreeDecayResponse)))]
@@ -316,6 +319,7 @@ pub struct AmplitudeCurve {
 pub struct HalfPowerRequest {
     pub response: AmplitudeCurve,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false)]
     pub static_test: Option<StaticTest>,
 }
 
@@ -380,7 +384,8 @@ fn half_power_of(
     let n = c.frequency.len();
     check.len("/response/frequency", n, 5, limits.max_frequencies);
     if c.amplitude.len() != n {
-        check.fail(
+        check.rule(
+            Rule::Sizes,
             "/response/amplitude",
             format!("has {} entries but `frequency` has {n}", c.amplitude.len()),
         );
@@ -392,7 +397,8 @@ fn half_power_of(
     {
         check.fail(format!("/response/frequency/{i}"), "must be in [0, 1e9]");
     } else if let Some(i) = crate::solver::first_not_increasing(&c.frequency) {
-        check.fail(
+        check.rule(
+            Rule::Order,
             format!("/response/frequency/{i}"),
             "frequencies must increase strictly",
         );
@@ -438,8 +444,10 @@ fn half_power_of(
     })
 }
 
-/// Natural frequency and damping from a measured resonance curve: the
-/// half-power rule, its exact inversion, and a least-squares fit (notes 5.4.6).
+/// Natural frequency and damping from a measured resonance curve.
+///
+/// The half-power rule, its exact inversion, and a least-squares fit (notes
+/// 5.4.6).
 #[utoipa::path(post, path = "/v1/identify/half-power", tag = "identify",
     request_body = HalfPowerRequest,
     responses((status = 200, description = "The analysis", body = HalfPowerResponse)))]
@@ -472,6 +480,7 @@ pub struct FrfData {
     /// What the FRFs measure per unit force (default displacement:
     /// receptance; velocity: mobility; acceleration: accelerance).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false)]
     pub quantity: Option<super::sdof::QuantityInput>,
     /// One FRF per measured DOF, each as long as `frequency`.
     #[schema(min_items = 1, max_items = 2000)]
@@ -485,19 +494,20 @@ pub struct FrfRequest {
     pub frf: FrfData,
     /// How many modes to report (the most stable ones).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<u64>, minimum = 1, maximum = 50)]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 1, maximum = 50)]
     pub modes: Option<super::common::Count>,
     /// Largest model order of the stabilisation diagram (default 40, or
     /// 4 × modes).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(value_type = Option<u64>, minimum = 2, maximum = 200)]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 2, maximum = 200)]
     pub max_order: Option<super::common::Count>,
     /// [lo, hi] in `frf.unit`: only these frequencies are fitted.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(min_items = 2, max_items = 2, value_type = Option<Vec<super::common::FrequencyValue>>)]
+    #[schema(nullable = false, min_items = 2, max_items = 2, value_type = Option<Vec<super::common::FrequencyValue>>)]
     pub range: Option<Vec<f64>>,
     /// Also return the fitted FRFs (default false).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false)]
     pub reconstruct: Option<bool>,
 }
 
@@ -554,7 +564,8 @@ fn frf_of(
     check.len("/frf/frequency", nf, 1, limits.max_frequencies);
     check.len("/frf/responses", d.responses.len(), 1, limits.max_dofs);
     if nf.saturating_mul(d.responses.len()) > limits.max_samples.max(limits.max_frequencies) {
-        check.fail(
+        check.rule(
+            Rule::Cost,
             "/frf/responses",
             "responses × frequencies exceeds the sample limit",
         );
@@ -566,7 +577,8 @@ fn frf_of(
     {
         check.fail(format!("/frf/frequency/{i}"), "must be in [0, 1e9]");
     } else if let Some(i) = crate::solver::first_not_increasing(&d.frequency) {
-        check.fail(
+        check.rule(
+            Rule::Order,
             format!("/frf/frequency/{i}"),
             "frequencies must increase strictly",
         );
@@ -574,7 +586,8 @@ fn frf_of(
     for (o, r) in d.responses.iter().enumerate() {
         for (key, v) in [("re", &r.re), ("im", &r.im)] {
             if v.len() != nf {
-                check.fail(
+                check.rule(
+                    Rule::Sizes,
                     format!("/frf/responses/{o}/{key}"),
                     format!("has {} entries but `frequency` has {nf}", v.len()),
                 );
@@ -597,8 +610,12 @@ fn frf_of(
     let (lo, hi) = match req.range.as_deref() {
         None => (f64::NEG_INFINITY, f64::INFINITY),
         Some(&[lo, hi]) if lo < hi => (lo, hi),
+        Some(&[_, _]) => {
+            check.rule(Rule::Order, "/range", "must be [lo, hi] with lo < hi");
+            (0.0, 0.0)
+        }
         Some(_) => {
-            check.fail("/range", "must be [lo, hi] with lo < hi");
+            check.fail("/range", "must be [lo, hi]");
             (0.0, 0.0)
         }
     };
@@ -630,7 +647,8 @@ fn frf_of(
         _ => "/frf/responses".to_string(),
     };
     if w.len() < frf::points_needed(2) {
-        return Err(ApiError::field(
+        return Err(ApiError::rule(
+            Rule::Data,
             "/frf/frequency",
             format!(
                 "{} frequencies in range are too few: at least {} are needed",
@@ -712,9 +730,10 @@ fn frf_of(
     })
 }
 
-/// Experimental modal analysis: natural frequencies, damping ratios and
-/// shapes of several modes at once from measured FRFs (LSCF poles with a
-/// stabilisation diagram, LSFD residues).
+/// Experimental modal analysis of measured FRFs.
+///
+/// Natural frequencies, damping ratios and shapes of several modes at once
+/// (LSCF poles with a stabilisation diagram, LSFD residues).
 #[utoipa::path(post, path = "/v1/identify/frf", tag = "identify",
     request_body = FrfRequest,
     responses((status = 200, description = "The identified modes", body = FrfResponse)))]

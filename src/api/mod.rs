@@ -22,6 +22,7 @@ pub mod playground;
 pub mod problem;
 pub mod render;
 pub mod request_id;
+pub mod rules;
 pub mod sdof;
 pub mod service;
 pub mod signal;
@@ -122,6 +123,7 @@ single-DOF properties, free and forced response, sweeps, and more. SI units; \
 angles in radians; frequencies as {\"hz\": f} or {\"rad_s\": ω}. Errors are RFC 9457 \
 problem details (application/problem+json)."
     ),
+    servers((url = "http://127.0.0.1:8080", description = "A local instance, at the default --bind")),
     components(schemas(problem::Problem, problem::FieldError)),
     tags(
         (name = "sdof", description = "Single degree of freedom (notes 5.1–5.5)"),
@@ -255,12 +257,28 @@ pub fn operation_id(path: &str) -> String {
         .replace(['/', '-'], "_")
 }
 
-/// Sets every operationId by [`operation_id`].
+/// Sets every operationId by [`operation_id`], and lists the cross-field
+/// rules of each operation ([`rules::of`]) in its description and in its
+/// `x-rules` extension (their names).
 fn name_operations(doc: &mut oa::OpenApi) {
     for (path, item) in doc.paths.paths.iter_mut() {
         let id = operation_id(path);
+        let applied = rules::of(path);
         for op in [&mut item.get, &mut item.post].into_iter().flatten() {
             op.operation_id = Some(id.clone());
+            if applied.is_empty() {
+                continue;
+            }
+            let listed = rules::described(applied);
+            op.description = Some(match op.description.take() {
+                Some(d) if !d.is_empty() => format!("{d}\n\n{listed}"),
+                _ => listed,
+            });
+            let names: Vec<&str> = applied.iter().map(|r| r.name()).collect();
+            let x: oa::extensions::Extensions = [("x-rules", serde_json::json!(names))]
+                .into_iter()
+                .collect();
+            op.extensions.get_or_insert_with(Default::default).merge(x);
         }
     }
 }

@@ -5,6 +5,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use super::rules::Rule;
 use crate::solver::SolverError;
 
 /// Media type of every error body.
@@ -19,12 +20,19 @@ pub struct FieldError {
     /// What is wrong with it.
     #[schema(example = "must be greater than 0")]
     pub message: String,
+    /// The name of the cross-field rule it breaks (listed in the
+    /// operation's description); absent when it breaks the schema.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<String>, example = "sizes")]
+    pub rule: Option<&'static str>,
 }
 
 /// An RFC 9457 problem details object.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct Problem {
-    /// URI identifying the problem type.
+    /// URI identifying the problem type: `…:invalid-request` for a request
+    /// that breaks its schema, `…:<rule>` for one that breaks only the
+    /// cross-field rule `<rule>` of the operation.
     #[serde(rename = "type")]
     #[schema(example = "urn:vibration-service:problem:invalid-request")]
     pub type_: String,
@@ -80,14 +88,29 @@ impl ApiError {
             ),
             _ => format!("{total} problems in the request"),
         };
-        let mut e = Self::new(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            "invalid-request",
-            "The request is not valid",
-            detail,
-        );
+        // the first error's rule names the problem when every error has one
+        let rule = errors
+            .iter()
+            .map(|e| e.rule)
+            .collect::<Option<Vec<_>>>()
+            .and_then(|names| names.first().copied())
+            .and_then(|name| Rule::ALL.iter().find(|r| r.name() == name));
+        let (slug, title) = match rule {
+            Some(r) => (r.name(), r.title()),
+            None => ("invalid-request", "The request is not valid"),
+        };
+        let mut e = Self::new(StatusCode::UNPROCESSABLE_ENTITY, slug, title, detail);
         e.problem.errors = errors;
         e
+    }
+
+    /// 422: the request breaks the cross-field rule `rule` at `pointer`.
+    pub fn rule(rule: Rule, pointer: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::invalid(vec![FieldError {
+            pointer: pointer.into(),
+            message: message.into(),
+            rule: Some(rule.name()),
+        }])
     }
 
     /// 422 for one field.
@@ -95,6 +118,7 @@ impl ApiError {
         Self::invalid(vec![FieldError {
             pointer: pointer.into(),
             message: message.into(),
+            rule: None,
         }])
     }
 
@@ -127,7 +151,8 @@ impl ApiError {
 
     /// 422: a result of finite inputs is not a finite number.
     pub fn not_finite(err: super::finite::NotFinite) -> Self {
-        Self::field(
+        Self::rule(
+            Rule::Finite,
             "",
             format!(
                 "the request overflows: the result at {} is not a finite number",
@@ -150,25 +175,34 @@ impl ApiError {
     /// (`"frequency"` for a resonance) into a JSON pointer of the request.
     pub fn from_solver(err: SolverError, pointer_of: impl Fn(&str) -> String) -> Self {
         match err {
-            SolverError::InvalidInput { parameter, message } => {
-                Self::field(pointer_of(parameter), message)
+            SolverError::InvalidInput {
+                parameter,
+                condition,
+                message,
+            } => Self::rule(condition.into(), pointer_of(parameter), message),
+            SolverError::NotConverged { what } => {
+                Self::rule(Rule::Convergence, "", format!("{what} did not converge"))
             }
-            SolverError::Overflow { quantity } => Self::field(
+            SolverError::Overflow { quantity } => Self::rule(
+                Rule::Finite,
                 "",
                 format!(
                     "the request overflows: {quantity} is not a finite number for these inputs"
                 ),
             ),
-            SolverError::Resonance { omega_rad_s } => Self::field(
+            SolverError::Resonance { omega_rad_s } => Self::rule(
+                Rule::Resonance,
                 pointer_of("frequency"),
                 format!(
                     "the undamped system is driven exactly at its natural frequency {omega_rad_s} rad/s ({} Hz): there is no steady state",
                     omega_rad_s / std::f64::consts::TAU
                 ),
             ),
-            SolverError::Singular { what } => {
-                Self::field(pointer_of(what), format!("{what} is singular"))
-            }
+            SolverError::Singular { what } => Self::rule(
+                Rule::Singular,
+                pointer_of(what),
+                format!("{what} is singular"),
+            ),
             SolverError::DeadlineExceeded => Self::deadline(),
         }
     }

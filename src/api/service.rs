@@ -26,6 +26,9 @@ pub struct Health {
 }
 
 /// Liveness: answers at once, even while every worker is busy.
+///
+/// Also reports the version and the LAPACK loaded. It does not ask a
+/// worker: use `/ready` to learn whether computations are taken.
 #[utoipa::path(get, path = "/health", tag = "service",
     responses((status = 200, description = "The service is up", body = Health)))]
 pub async fn health() -> Json<Health> {
@@ -46,9 +49,10 @@ pub struct Readiness {
     pub status: String,
 }
 
-/// Readiness: 200 while the service takes new computations; 503 while no
-/// worker can take work and while draining after SIGTERM, so that a load
-/// balancer sends the traffic elsewhere.
+/// Readiness: 200 while the service takes new computations.
+///
+/// 503 while no worker can take work and while draining after SIGTERM, so
+/// that a load balancer sends the traffic elsewhere.
 #[utoipa::path(get, path = "/ready", tag = "service",
     responses(
         (status = 200, description = "New computations are taken", body = Readiness),
@@ -72,8 +76,10 @@ pub async fn ready(State(app): State<AppState>) -> (StatusCode, Json<Readiness>)
     )
 }
 
-/// Prometheus metrics (OpenMetrics text): requests and latency per route
-/// and status, computations in flight and rejected.
+/// Prometheus metrics in the OpenMetrics text format.
+///
+/// Requests and latency per route and status, computations in flight and
+/// rejected.
 #[utoipa::path(get, path = "/metrics", tag = "service",
     responses((status = 200, description = "Metrics in text format",
         content_type = "application/openmetrics-text", body = String)))]

@@ -2,6 +2,7 @@
 //! `/v1/identify/free-decay`.
 
 use crate::api::Serialized;
+use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -55,7 +56,8 @@ impl SampledIn<'_> {
         let out = match (self.time_s, self.sample_rate_hz) {
             (Some(t), None) => {
                 if t.len() != y.len() {
-                    check.fail(
+                    check.rule(
+                        Rule::Sizes,
                         format!("{pointer}/time_s"),
                         format!("has {} entries but `{key}` has {}", t.len(), y.len()),
                     );
@@ -71,8 +73,10 @@ impl SampledIn<'_> {
                 }
                 match Signal::from_times(t, y) {
                     Ok(s) => Some(s),
-                    Err(SolverError::InvalidInput { message, .. }) => {
-                        check.fail(format!("{pointer}/time_s"), message);
+                    Err(SolverError::InvalidInput {
+                        condition, message, ..
+                    }) => {
+                        check.rule(condition.into(), format!("{pointer}/time_s"), message);
                         None
                     }
                     Err(e) => {
@@ -240,8 +244,9 @@ fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse
     })
 }
 
-/// Mean, RMS, peak-to-peak, period and dominant frequency of a measured
-/// signal (notes 5.1.3).
+/// Mean, RMS, peak-to-peak, period and dominant frequency of a signal.
+///
+/// Of a measured signal (notes 5.1.3).
 #[utoipa::path(post, path = "/v1/signal/features", tag = "identify",
     request_body = FeaturesRequest,
     responses((status = 200, description = "The features", body = FeaturesResponse)))]

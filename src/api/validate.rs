@@ -2,6 +2,7 @@
 //! every problem with its JSON pointer.
 
 use super::problem::{ApiError, FieldError};
+use super::rules::Rule;
 
 /// Largest magnitude of a physical input (mass, stiffness, force,
 /// displacement…): 1e12 in SI units. Kept equal to the `maximum` of the
@@ -38,13 +39,23 @@ impl Check {
         Self::default()
     }
 
-    /// Records that the value at `pointer` is invalid.
+    /// Records that the value at `pointer` breaks its schema.
     pub fn fail(&mut self, pointer: impl Into<String>, message: impl Into<String>) {
+        self.push(pointer.into(), message.into(), None);
+    }
+
+    /// Records that the value at `pointer` breaks the cross-field `rule`.
+    pub fn rule(&mut self, rule: Rule, pointer: impl Into<String>, message: impl Into<String>) {
+        self.push(pointer.into(), message.into(), Some(rule.name()));
+    }
+
+    fn push(&mut self, pointer: String, message: String, rule: Option<&'static str>) {
         self.total += 1;
         if self.errors.len() < MAX_LISTED_ERRORS {
             self.errors.push(FieldError {
-                pointer: pointer.into(),
-                message: message.into(),
+                pointer,
+                message,
+                rule,
             });
         }
     }
@@ -93,7 +104,8 @@ impl Check {
     pub fn answer_size(&mut self, pointer: &str, numbers: usize, max_bytes: usize) {
         let bytes = numbers.saturating_mul(JSON_BYTES_PER_NUMBER);
         if bytes > max_bytes {
-            self.fail(
+            self.rule(
+                Rule::Cost,
                 pointer,
                 format!(
                     "asks for an answer of {numbers} numbers (up to {bytes} bytes of JSON), over the limit of {max_bytes} bytes (--max-answer-bytes)"

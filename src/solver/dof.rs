@@ -95,11 +95,14 @@ pub fn degrees_of_freedom(
     let coordinates = per_body * rigid_bodies + per_particle * particles;
     coordinates
         .checked_sub(constraints)
-        .ok_or_else(|| SolverError::InvalidInput {
-            parameter: "constraints",
-            message: format!(
+        .ok_or_else(|| {
+            SolverError::invalid(
+                "constraints",
+                super::Condition::Constraints,
+                format!(
                 "{constraints} constraints exceed the {coordinates} coordinates of the bodies and particles: the count is over-constrained (or a constraint is redundant)"
-            ),
+                ),
+            )
         })
 }
 

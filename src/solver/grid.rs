@@ -21,10 +21,11 @@ pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 /// x_i = a (b/a)^{i/(n-1)}.
 pub fn logspace(a: f64, b: f64, n: usize) -> SolverResult<Vec<f64>> {
     if !(a > 0.0 && b > 0.0) {
-        return Err(SolverError::InvalidInput {
-            parameter: "start",
-            message: "a logarithmic grid needs start and end greater than 0".into(),
-        });
+        return Err(SolverError::invalid(
+            "start",
+            super::Condition::Domain,
+            "a logarithmic grid needs start and end greater than 0",
+        ));
     }
     let (la, lb) = (a.ln(), b.ln());
     let mut v: Vec<f64> = linspace(la, lb, n).into_iter().map(f64::exp).collect();

@@ -19,7 +19,7 @@ pub mod sdof;
 pub mod signal;
 
 pub use deadline::Deadline;
-pub use error::{SolverError, SolverResult};
+pub use error::{Condition, SolverError, SolverResult};
 
 /// 2π.
 pub const TAU: f64 = std::f64::consts::TAU;

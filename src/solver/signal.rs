@@ -34,19 +34,21 @@ impl Signal {
     pub fn from_times(times: &[f64], values: &[f64]) -> SolverResult<(Self, bool)> {
         let n = times.len();
         if n != values.len() || n < 2 {
-            return Err(SolverError::InvalidInput {
-                parameter: "values",
-                message: "needs as many values as instants (at least 2)".into(),
-            });
+            return Err(SolverError::invalid(
+                "values",
+                super::Condition::Sizes,
+                "needs as many values as instants (at least 2)",
+            ));
         }
         if let Some(i) = super::first_not_increasing(times) {
-            return Err(SolverError::InvalidInput {
-                parameter: "time_s",
-                message: format!(
+            return Err(SolverError::invalid(
+                "time_s",
+                super::Condition::Order,
+                format!(
                     "must increase strictly: entry {i} does not exceed entry {}",
                     i - 1
                 ),
-            });
+            ));
         }
         let (t0, t1) = (times[0], times[n - 1]);
         let dt = (t1 - t0) / (n - 1) as f64;
@@ -256,10 +258,11 @@ pub struct Features {
 pub fn features(s: &Signal) -> SolverResult<Features> {
     let y = &s.values;
     if y.len() < MIN_SAMPLES {
-        return Err(SolverError::InvalidInput {
-            parameter: "values",
-            message: format!("needs at least {MIN_SAMPLES} samples"),
-        });
+        return Err(SolverError::invalid(
+            "values",
+            super::Condition::Data,
+            format!("needs at least {MIN_SAMPLES} samples"),
+        ));
     }
     let min = y.iter().copied().fold(f64::INFINITY, f64::min);
     let max = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);

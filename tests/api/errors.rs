@@ -349,3 +349,29 @@ async fn model_sizes_over_their_flags_are_422_naming_the_flag() {
         .await
         .expect_problem(422, Some("/model/springs"));
 }
+
+#[tokio::test]
+async fn a_broken_cross_field_rule_has_its_own_problem_type() {
+    let app = spawn_app().await;
+    // a 2×2 mass with a 1×1 stiffness: schema-valid, breaks `sizes`
+    let body = json!({"model": {"mass": [[1, 0], [0, 1]], "stiffness": [[1]]}});
+    let p = app
+        .post("/v1/modal", &body)
+        .await
+        .expect_problem(422, Some("/model/stiffness"));
+    assert_eq!(p["type"], "urn:vibration-service:problem:sizes", "{p:#}");
+    assert_eq!(p["errors"][0]["rule"], "sizes", "{p:#}");
+    // a mass over 1e12 breaks the schema: invalid-request, no rule
+    let body = json!({"model": {"mass": [[1e13]], "stiffness": [[1]]}});
+    let p = app.post("/v1/modal", &body).await.expect_problem(422, None);
+    assert_eq!(
+        p["type"], "urn:vibration-service:problem:invalid-request",
+        "{p:#}"
+    );
+    assert!(p["errors"][0].get("rule").is_none(), "{p:#}");
+    // the operation documents the rule it applied
+    let doc = app.get("/openapi.json").await.expect(200);
+    let op = &doc["paths"]["/v1/modal"]["post"];
+    assert!(op["x-rules"].as_array().unwrap().contains(&json!("sizes")));
+    assert!(op["description"].as_str().unwrap().contains("- `sizes`: "));
+}

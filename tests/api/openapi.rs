@@ -206,3 +206,25 @@ fn every_operation_documents_its_errors() {
         }
     }
 }
+
+/// What generated clients and readers of the spec see first: a short
+/// summary, a description, a server.
+#[test]
+fn every_operation_has_a_short_summary_and_a_description() {
+    let doc: serde_json::Value = serde_json::from_str(CHECKED_IN).unwrap();
+    assert!(doc["servers"][0]["url"].is_string());
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            let summary = op["summary"].as_str().unwrap_or_default();
+            assert!(
+                !summary.is_empty() && summary.chars().count() < 80 && !summary.contains('\n'),
+                "{method} {path}: summary {summary:?}"
+            );
+            let description = op["description"].as_str().unwrap_or_default();
+            assert!(
+                !description.is_empty(),
+                "{method} {path} has no description"
+            );
+        }
+    }
+}

@@ -276,9 +276,11 @@ fn suspension_of(req: SuspensionRequest) -> Result<SuspensionResponse, ApiError>
     })
 }
 
-/// Designs a base-excited suspension: the least damping meeting a peak
-/// magnification, then the softest-needed spring meeting a limit at and above
-/// a frequency (notes 5.4.7 Example 3, solved exactly).
+/// Designs a base-excited suspension for a peak and a limit.
+///
+/// The least damping meeting a peak magnification, then the softest-needed
+/// spring meeting a limit at and above a frequency (notes 5.4.7 Example 3,
+/// solved exactly).
 #[utoipa::path(post, path = "/v1/design/suspension", tag = "design",
     request_body = SuspensionRequest,
     responses((status = 200, description = "The suspension", body = SuspensionResponse)))]

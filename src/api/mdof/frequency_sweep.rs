@@ -2,6 +2,7 @@
 //! resonances and anti-resonances (notes 5.6).
 
 use super::*;
+use crate::api::rules::Rule;
 
 /// `POST /v1/mdof/sweep` request.
 #[derive(Debug, Deserialize, ToSchema)]
@@ -13,7 +14,7 @@ pub struct MdofSweepRequest {
     #[schema(value_type = FrequencyGridDoc)]
     pub frequencies: FrequencyGrid,
     /// DOFs to report (0-based); default all.
-    #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, max_items = 2000)]
+    #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, min_items = 1, max_items = 2000)]
     pub outputs: Option<Vec<Count>>,
     /// Default `displacement`.
     pub quantity: Option<QuantityInput>,
@@ -86,7 +87,8 @@ fn sweep_of(
         Some(o) => {
             for (i, d) in o.iter().enumerate() {
                 if d.0 >= n {
-                    check.fail(
+                    check.rule(
+                        Rule::Indices,
                         format!("/outputs/{i}"),
                         format!(
                             "DOF {} is out of range: the model has {n} DOFs (0-based)",
@@ -100,7 +102,8 @@ fn sweep_of(
         }
     };
     if outputs.len().saturating_mul(omegas.len()) > limits.max_frequencies.max(limits.max_samples) {
-        check.fail(
+        check.rule(
+            Rule::Cost,
             "/frequencies",
             "outputs × frequencies exceeds the limit (--max-frequencies)",
         );
@@ -244,8 +247,10 @@ fn sweep_figure(s: &MdofSweepResponse) -> Figure {
     }
 }
 
-/// Steady-state response over a frequency grid, with resonances and
-/// anti-resonances; JSON, or `Accept: image/svg+xml` / `text/csv`.
+/// Many-DOF steady-state response over a frequency grid.
+///
+/// With resonances and anti-resonances; JSON, or `Accept: image/svg+xml` /
+/// `text/csv`.
 #[utoipa::path(post, path = "/v1/mdof/sweep", tag = "mdof",
     request_body = MdofSweepRequest,
     responses((status = 200, description = "The swept responses",

@@ -1,5 +1,6 @@
 //! The many-DOF model and force of a request, and their checks.
 
+use crate::api::rules::Rule;
 use nalgebra::{DMatrix, DVector};
 use serde::Deserialize;
 use utoipa::ToSchema;
@@ -156,7 +157,8 @@ pub enum ModelDoc {
 
 fn matrix(check: &mut Check, p: &str, rows: &[Vec<f64>], n: usize) -> Option<DMatrix<f64>> {
     if rows.len() != n {
-        check.fail(
+        check.rule(
+            Rule::Sizes,
             p,
             format!("must have {n} rows (one per DOF), got {}", rows.len()),
         );
@@ -164,7 +166,8 @@ fn matrix(check: &mut Check, p: &str, rows: &[Vec<f64>], n: usize) -> Option<DMa
     }
     for (i, row) in rows.iter().enumerate() {
         if row.len() != n {
-            check.fail(
+            check.rule(
+                Rule::Sizes,
                 format!("{p}/{i}"),
                 format!(
                     "must have {n} entries (the matrix is {n}×{n}), got {}",
@@ -224,7 +227,8 @@ impl ModelInput {
                 ModalDamping::All(z) => vec![*z],
                 ModalDamping::PerMode(z) => {
                     if z.len() != n {
-                        check.fail(
+                        check.rule(
+                            Rule::Sizes,
                             format!("{p}/modal_damping"),
                             format!("needs one ratio per mode ({n}), got {}", z.len()),
                         );
@@ -242,7 +246,7 @@ impl ModelInput {
             if check.is_ok()
                 && let Err(e) = model.add_modal_damping(&zetas)
             {
-                check.fail(format!("{p}/modal_damping"), e.to_string());
+                check.rule(Rule::Domain, format!("{p}/modal_damping"), e.to_string());
             }
         }
         check.is_ok().then_some(model)
@@ -279,7 +283,8 @@ impl ModelInput {
             None => None,
         };
         if let Some(i) = (0..n).find(|&i| mass.row(i).iter().all(|&v| v == 0.0)) {
-            check.fail(
+            check.rule(
+                Rule::Singular,
                 format!("{p}/mass/{i}"),
                 "a row of zeros makes the mass matrix singular",
             );
@@ -330,7 +335,8 @@ impl ModelInput {
         };
         let n = masses.len();
         if n == 0 || n > max_dofs {
-            check.fail(
+            check.rule(
+                Rule::Cost,
                 format!("{p}/masses"),
                 format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"),
             );
@@ -364,7 +370,8 @@ impl ModelInput {
             let idx: Vec<usize> = sp.dofs.iter().map(|d| d.0).collect();
             for (t, &i) in idx.iter().enumerate() {
                 if i >= n {
-                    check.fail(
+                    check.rule(
+                        Rule::Indices,
                         format!("{sp_p}/dofs/{t}"),
                         format!("DOF {i} is out of range: the model has {n} DOFs (0-based)"),
                     );
@@ -383,7 +390,8 @@ impl ModelInput {
                     stiffness: k,
                     damping: c,
                 }),
-                [_, _] => check.fail(
+                [_, _] => check.rule(
+                    Rule::Indices,
                     format!("{sp_p}/dofs"),
                     "a spring joins two different DOFs (use one index for the ground)",
                 ),
@@ -413,7 +421,8 @@ impl ForceInput {
     /// The complex force F_j = f_j e^{iθ_j}, checked against `n` DOFs.
     pub fn check(&self, check: &mut Check, p: &str, n: usize) -> DVector<C64> {
         if self.amplitude.len() != n {
-            check.fail(
+            check.rule(
+                Rule::Sizes,
                 format!("{p}/amplitude"),
                 format!(
                     "needs one amplitude per DOF ({n}), got {}",
@@ -429,7 +438,8 @@ impl ForceInput {
             .clone()
             .unwrap_or_else(|| vec![0.0; self.amplitude.len()]);
         if phase.len() != self.amplitude.len() {
-            check.fail(
+            check.rule(
+                Rule::Sizes,
                 format!("{p}/phase_rad"),
                 format!("needs one phase per DOF ({n}), got {}", phase.len()),
             );

@@ -5,6 +5,7 @@ pub mod frequency_sweep;
 pub mod input;
 
 use crate::api::Serialized;
+use crate::api::rules::Rule;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::Response;
@@ -195,7 +196,8 @@ fn sparse_modal(
     if let Some((m, _)) = &parts
         && (k == 0 || k > m.len())
     {
-        check.fail(
+        check.rule(
+            Rule::Indices,
             "/modes",
             format!("must be between 1 and the number of DOFs ({})", m.len()),
         );
@@ -276,7 +278,8 @@ fn modal_of(
     if let (Some(k), Some(m)) = (req.modes, &model)
         && (k.0 == 0 || k.0 > m.dofs())
     {
-        check.fail(
+        check.rule(
+            Rule::Indices,
             "/modes",
             format!("must be between 1 and the number of DOFs ({})", m.dofs()),
         );
@@ -386,7 +389,11 @@ fn vector(check: &mut Check, p: &str, v: &Option<Vec<f64>>, n: usize) -> Vec<f64
         None => vec![0.0; n],
         Some(v) => {
             if v.len() != n {
-                check.fail(p, format!("needs one value per DOF ({n}), got {}", v.len()));
+                check.rule(
+                    Rule::Sizes,
+                    p,
+                    format!("needs one value per DOF ({n}), got {}", v.len()),
+                );
             }
             for (i, &x) in v.iter().enumerate() {
                 check.signed(&format!("{p}/{i}"), x);
@@ -437,7 +444,8 @@ fn free_of(
     );
     let v0 = vector(&mut check, "/initial/velocity", &req.initial.velocity, n);
     if n.saturating_mul(times.len()) > limits.max_samples {
-        check.fail(
+        check.rule(
+            Rule::Cost,
             "/time",
             format!(
                 "DOFs × samples = {} exceeds the limit of {} values (--max-samples)",
@@ -525,7 +533,8 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
     if let Some(t) = &times
         && n.saturating_mul(t.len()) > limits.max_samples
     {
-        check.fail(
+        check.rule(
+            Rule::Cost,
             "/time",
             format!(
                 "DOFs × samples exceeds the limit of {} values (--max-samples)",

@@ -1,5 +1,6 @@
 //! The SDOF system and excitation of a request, and their checks.
 
+use crate::api::rules::Rule;
 use serde::Deserialize;
 use utoipa::ToSchema;
 
@@ -136,7 +137,7 @@ impl SdofInput {
                 physical: true,
             }),
             Err(e) => {
-                check.fail(p, e.to_string());
+                check.rule(Rule::Domain, p, e.to_string());
                 None
             }
         }
@@ -334,7 +335,7 @@ impl ExcitationInput {
                     (ExcitationKind::Base, 1.0, a, system.sdof)
                 } else {
                     let Some(k) = system.stiffness else {
-                        check.fail(
+                        check.rule(Rule::Excitation,
                             format!("{sys_p}/stiffness"),
                             "a force excitation needs the stiffness to turn force into displacement (K = 1/k)",
                         );
@@ -393,20 +394,22 @@ fn rotor(
         match Sdof::from_physical(total, k, c) {
             Ok(sdof) => Some((ExcitationKind::Rotor, m0 / total, y0, sdof)),
             Err(err) => {
-                check.fail(sys_p, err.to_string());
+                check.rule(Rule::Domain, sys_p, err.to_string());
                 None
             }
         }
     } else {
         let Some(total) = system.mass else {
-            check.fail(
+            check.rule(
+                Rule::Excitation,
                 format!("{sys_p}/stiffness"),
                 "rotor excitation in the modal form needs the stiffness (K = m₀ωn²/k)",
             );
             return None;
         };
         if m0 > total {
-            check.fail(
+            check.rule(
+                Rule::Excitation,
                 format!("{p}/rotor_mass"),
                 format!("exceeds the machine's total mass k/ωn² = {total} kg"),
             );

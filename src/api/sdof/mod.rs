@@ -598,8 +598,10 @@ fn sweep_figure(s: &SweepResponse) -> Figure {
     }
 }
 
-/// Steady-state response over a frequency grid, with exact peak and
-/// half-power points; JSON, or `Accept: image/svg+xml` / `text/csv`.
+/// SDOF steady-state response over a frequency grid.
+///
+/// With exact peak and half-power points; JSON, or `Accept: image/svg+xml` /
+/// `text/csv`.
 #[utoipa::path(post, path = "/v1/sdof/sweep", tag = "sdof",
     request_body = SweepRequest,
     responses((status = 200, description = "The swept curves",

@@ -27,11 +27,11 @@ pub fn peak_magnification(zeta: f64) -> f64 {
 /// peak_magnification(ζ) − M_max finds it to full precision.
 pub fn least_damping(max_magnification: f64) -> SolverResult<f64> {
     if max_magnification.is_nan() || max_magnification <= 1.0 {
-        return Err(SolverError::InvalidInput {
-            parameter: "max_magnification",
-            message: "must exceed 1: a damped base-excited system always amplifies near resonance"
-                .into(),
-        });
+        return Err(SolverError::invalid(
+            "max_magnification",
+            crate::solver::Condition::Design,
+            "must exceed 1: a damped base-excited system always amplifies near resonance",
+        ));
     }
     let f = |z: f64| peak_magnification(z) - max_magnification;
     let (mut lo, mut hi) = (1e-300, 1.0);
@@ -39,10 +39,11 @@ pub fn least_damping(max_magnification: f64) -> SolverResult<f64> {
         lo = hi;
         hi *= 10.0;
         if hi > 1e150 {
-            return Err(SolverError::InvalidInput {
-                parameter: "max_magnification",
-                message: "is too close to 1 to be met by any finite damping".into(),
-            });
+            return Err(SolverError::invalid(
+                "max_magnification",
+                crate::solver::Condition::Design,
+                "is too close to 1 to be met by any finite damping",
+            ));
         }
     }
     Ok(bisect(f, lo, hi).unwrap_or(hi))
@@ -87,11 +88,14 @@ pub fn design(
     limit: f64,
 ) -> SolverResult<Suspension> {
     let zeta = least_damping(max_magnification)?;
-    let r1 = least_ratio(zeta, limit).ok_or_else(|| SolverError::InvalidInput {
-        parameter: "limit",
-        message: format!(
+    let r1 = least_ratio(zeta, limit).ok_or_else(|| {
+        SolverError::invalid(
+            "limit",
+            crate::solver::Condition::Design,
+            format!(
             "a magnification of {limit} is never exceeded once ζ = {zeta} meets max_magnification: any natural frequency meets the limit"
-        ),
+            ),
+        )
     })?;
     let wn = limit_omega / r1;
     let stiffness = mass * wn * wn;

@@ -44,10 +44,7 @@ pub struct Expression {
 
 /// Why an expression was refused: `which` is "inertia" or "potential".
 pub(super) fn bad(which: &'static str, message: String) -> SolverError {
-    SolverError::InvalidInput {
-        parameter: which,
-        message,
-    }
+    SolverError::invalid(which, crate::solver::Condition::Expression, message)
 }
 
 impl Expression {

@@ -16,7 +16,7 @@ pub use jet::{Jet, is_reserved};
 
 use super::deadline::CHECK_EVERY;
 use super::poly::bisect;
-use super::{Deadline, SolverResult};
+use super::{Condition, Deadline, SolverError, SolverResult};
 use expression::bad;
 
 /// Most operations of one request: evaluations of V × the steps of each
@@ -145,8 +145,9 @@ pub fn equilibria(
 fn check_scan_cost(potential: &Expression, points: usize) -> SolverResult<()> {
     let work = (points + 1).saturating_mul(potential.cost());
     if work > MAX_OPERATIONS {
-        return Err(bad(
+        return Err(SolverError::invalid(
             "grid_points",
+            Condition::Cost,
             format!(
                 "({points} grid intervals + 1) × {} steps of the potential = {work} operations, more than {MAX_OPERATIONS}: use fewer grid points or a shorter potential",
                 potential.cost()
@@ -166,8 +167,9 @@ fn check_refinement_cost(
     let evaluations = (points + 1).saturating_add(candidates.saturating_mul(EVALUATIONS_PER_ROOT));
     if candidates > MAX_EQUILIBRIA || evaluations.saturating_mul(potential.cost()) > MAX_OPERATIONS
     {
-        return Err(bad(
+        return Err(SolverError::invalid(
             "range",
+            Condition::Cost,
             format!(
                 "V′ has {candidates} roots or near-roots on the grid: more than this request may refine (at most {MAX_EQUILIBRIA}, and {MAX_OPERATIONS} operations in all); narrow the range"
             ),
@@ -260,7 +262,6 @@ fn classify(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::SolverError;
 
     fn params(p: &[(&str, f64)]) -> Vec<(String, f64)> {
         p.iter().map(|(k, v)| (k.to_string(), *v)).collect()

@@ -30,10 +30,7 @@ pub struct Decay {
 }
 
 fn invalid(parameter: &'static str, message: impl Into<String>) -> SolverError {
-    SolverError::InvalidInput {
-        parameter,
-        message: message.into(),
-    }
+    SolverError::invalid(parameter, crate::solver::Condition::Data, message)
 }
 
 /// ζ = δ/√(4π² + δ²), ωn = √(4π² + δ²)/T (5.3.2).

@@ -58,10 +58,7 @@ pub struct Identified {
 }
 
 fn invalid(parameter: &'static str, message: impl Into<String>) -> SolverError {
-    SolverError::InvalidInput {
-        parameter,
-        message: message.into(),
-    }
+    SolverError::invalid(parameter, crate::solver::Condition::Data, message)
 }
 
 /// The least number of frequencies an order-p fit needs: 2(p + 1)

@@ -25,10 +25,7 @@ pub struct HalfPower {
 }
 
 fn invalid(message: impl Into<String>) -> SolverError {
-    SolverError::InvalidInput {
-        parameter: "amplitude",
-        message: message.into(),
-    }
+    SolverError::invalid("amplitude", crate::solver::Condition::Data, message)
 }
 
 /// (ωn, ζ) from the two half-power frequencies, exactly (see the module).

@@ -65,9 +65,8 @@ pub fn largest(
         }
         start = keep;
     }
-    Err(SolverError::InvalidInput {
-        parameter: "modes",
-        message: "the Lanczos iteration did not converge".into(),
+    Err(SolverError::NotConverged {
+        what: "the Lanczos iteration",
     })
 }
 
@@ -102,9 +101,8 @@ fn extend(
         beta = norm(w);
         if beta <= 1e-13 * norm_aw.max(f64::MIN_POSITIVE) || !beta.is_finite() {
             if !beta.is_finite() {
-                return Err(SolverError::InvalidInput {
-                    parameter: "model",
-                    message: "the shifted operator gave a non-finite vector".into(),
+                return Err(SolverError::NotConverged {
+                    what: "the Lanczos iteration (the shifted operator gave a non-finite vector)",
                 });
             }
             // invariant subspace: carry on with a fresh orthogonal direction

@@ -66,11 +66,8 @@ pub fn to_dmatrix<T: nalgebra::Scalar + Copy>(m: MatRef<'_, T>) -> DMatrix<T> {
     DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
 
-fn failed(what: &str) -> SolverError {
-    SolverError::InvalidInput {
-        parameter: "model",
-        message: format!("{what} did not converge"),
-    }
+fn failed(what: &'static str) -> SolverError {
+    SolverError::NotConverged { what }
 }
 
 /// Largest |aᵢ| (0 for an empty slice): a plain fold, twice as fast as

@@ -128,16 +128,18 @@ impl Model {
     /// positive definite M.
     pub fn add_modal_damping(&mut self, zetas: &[f64]) -> SolverResult<()> {
         if !self.is_symmetric() {
-            return Err(SolverError::InvalidInput {
-                parameter: "modal_damping",
-                message: "modal damping needs symmetric mass and stiffness matrices".into(),
-            });
+            return Err(SolverError::invalid(
+                "modal_damping",
+                crate::solver::Condition::Domain,
+                "modal damping needs symmetric mass and stiffness matrices",
+            ));
         }
         let Some((vals, phi)) = linalg::sym_gen_eigen(&self.stiffness, &self.mass)? else {
-            return Err(SolverError::InvalidInput {
-                parameter: "modal_damping",
-                message: "modal damping needs a positive definite mass matrix".into(),
-            });
+            return Err(SolverError::invalid(
+                "modal_damping",
+                crate::solver::Condition::Domain,
+                "modal damping needs a positive definite mass matrix",
+            ));
         };
         let n = self.dofs();
         let d = DVector::from_fn(n, |i, _| {

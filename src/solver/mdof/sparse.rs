@@ -9,6 +9,7 @@ use nalgebra::DVector;
 
 use super::modal::{self, Normalization};
 use super::model::Spring;
+use crate::solver::Condition;
 use crate::solver::linalg::{self, lanczos};
 use crate::solver::{Deadline, SolverError, SolverResult};
 
@@ -57,9 +58,12 @@ impl Lumped<'_> {
                 });
             }
         }
-        SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| SolverError::InvalidInput {
-            parameter: "springs",
-            message: "the sparse stiffness matrix could not be built".into(),
+        SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| {
+            SolverError::invalid(
+                "springs",
+                Condition::Domain,
+                "the sparse stiffness matrix could not be built",
+            )
         })
     }
 
@@ -153,12 +157,13 @@ pub fn lowest_modes(
     deadline.check()?;
     let fill = factor_nonzeros(model)?;
     if fill > max_factor_nonzeros {
-        return Err(SolverError::InvalidInput {
-            parameter: "springs",
-            message: format!(
+        return Err(SolverError::invalid(
+            "springs",
+            Condition::Cost,
+            format!(
                 "this spring graph fills the sparse factor with {fill} values, more than the {max_factor_nonzeros} the memory budget allows (--memory-budget-bytes)"
             ),
-        });
+        ));
     }
     let (llt, shift, scale) = factor(model)?;
     deadline.check()?;
@@ -268,9 +273,12 @@ fn factor_nonzeros(model: &Lumped<'_>) -> SolverResult<usize> {
         SymmetricOrdering::Amd,
         Default::default(),
     )
-    .map_err(|_| SolverError::InvalidInput {
-        parameter: "springs",
-        message: "the sparse factorization could not be set up".into(),
+    .map_err(|_| {
+        SolverError::invalid(
+            "springs",
+            Condition::Domain,
+            "the sparse factorization could not be set up",
+        )
     })?;
     Ok(symbolic.len_val())
 }
@@ -284,9 +292,12 @@ fn negative_pivots(model: &Lumped<'_>, sigma: f64) -> SolverResult<Option<usize>
         SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
     };
     let a = model.shifted_lower(sigma)?;
-    let built = |_| SolverError::InvalidInput {
-        parameter: "springs",
-        message: "the sparse factorization could not be set up".into(),
+    let built = |_| {
+        SolverError::invalid(
+            "springs",
+            Condition::Domain,
+            "the sparse factorization could not be set up",
+        )
     };
     let symbolic = factorize_symbolic_cholesky(
         a.symbolic(),
@@ -357,10 +368,11 @@ fn factor(model: &Lumped<'_>) -> SolverResult<(Llt<usize, f64>, f64, f64)> {
             Ok(l) => return Ok((l, shift, scale)),
             Err(_) if shift == 0.0 => shift = -1e-8 * scale.max(f64::MIN_POSITIVE),
             Err(_) => {
-                return Err(SolverError::InvalidInput {
-                    parameter: "springs",
-                    message: "the stiffness matrix is not positive semi-definite".into(),
-                });
+                return Err(SolverError::invalid(
+                    "springs",
+                    Condition::Domain,
+                    "the stiffness matrix is not positive semi-definite",
+                ));
             }
         }
     }
@@ -472,7 +484,9 @@ mod tests {
         };
         assert_eq!(factor_nonzeros(&model).unwrap(), n * (n + 1) / 2);
         match lowest_modes(&model, 2, 1000, &Deadline::none()) {
-            Err(SolverError::InvalidInput { parameter, message }) => {
+            Err(SolverError::InvalidInput {
+                parameter, message, ..
+            }) => {
                 assert_eq!(parameter, "springs");
                 assert!(message.contains("1830 values"), "{message}");
             }

@@ -34,16 +34,18 @@ impl Sdof {
     pub fn new(omega_n: f64, zeta: f64) -> SolverResult<Self> {
         let zeta = if zeta < f64::MIN_POSITIVE { 0.0 } else { zeta };
         if !(omega_n.is_finite() && omega_n > 0.0) {
-            return Err(SolverError::InvalidInput {
-                parameter: "natural_frequency",
-                message: "must be a finite number greater than 0".into(),
-            });
+            return Err(SolverError::invalid(
+                "natural_frequency",
+                crate::solver::Condition::Domain,
+                "must be a finite number greater than 0",
+            ));
         }
         if !(zeta.is_finite() && zeta >= 0.0) {
-            return Err(SolverError::InvalidInput {
-                parameter: "damping_ratio",
-                message: "must be a finite number of at least 0".into(),
-            });
+            return Err(SolverError::invalid(
+                "damping_ratio",
+                crate::solver::Condition::Domain,
+                "must be a finite number of at least 0",
+            ));
         }
         Ok(Self { omega_n, zeta })
     }

@@ -1,0 +1,37 @@
+"""Schemathesis hooks for .ci/run: the one rule of the service that JSON
+Schema cannot state.
+
+`positive_data_acceptance` lets a schema-valid request be answered 422
+(.ci/schemathesis.toml, for every operation alike); this check then accepts
+such a 422 only when its problem `type` is one of the cross-field rules the
+operation documents in its `x-rules` extension (and in its description).
+Any other rejection of schema-valid data -- a schema that promises more
+than the server accepts -- still fails the run.
+"""
+
+import schemathesis
+
+PREFIX = "urn:vibration-service:problem:"
+
+
+@schemathesis.check
+def rejections_of_valid_data_name_a_documented_rule(ctx, response, case):
+    meta = case.meta
+    if meta is None or not meta.generation.mode.is_positive:
+        return None
+    if response.status_code != 422:
+        return None
+    documented = case.operation.definition.raw.get("x-rules", [])
+    try:
+        problem = response.json()
+    except ValueError:
+        raise AssertionError("a 422 without a problem body")
+    kind = problem.get("type", "")
+    rule = kind[len(PREFIX):] if kind.startswith(PREFIX) else kind
+    if rule not in documented:
+        raise AssertionError(
+            f"schema-valid data rejected as `{rule}`, not a documented rule "
+            f"of this operation ({', '.join(documented) or 'none'}): "
+            f"{problem.get('detail')}"
+        )
+    return None
