@@ -12,6 +12,7 @@ pub mod design;
 pub mod dof;
 pub mod encoding;
 pub mod energy;
+pub mod examples;
 pub mod finite;
 pub mod harmonic;
 pub mod identify;
@@ -257,7 +258,8 @@ pub fn operation_id(path: &str) -> String {
         .replace(['/', '-'], "_")
 }
 
-/// Sets every operationId by [`operation_id`], and lists the cross-field
+/// Sets every operationId by [`operation_id`], its request example
+/// ([`examples::request`]), and lists the cross-field
 /// rules of each operation ([`rules::of`]) in its description and in its
 /// `x-rules` extension (their names).
 fn name_operations(doc: &mut oa::OpenApi) {
@@ -266,6 +268,11 @@ fn name_operations(doc: &mut oa::OpenApi) {
         let applied = rules::of(path);
         for op in [&mut item.get, &mut item.post].into_iter().flatten() {
             op.operation_id = Some(id.clone());
+            if let Some(oa::RefOr::T(body)) = op.request_body.as_mut()
+                && let Some(oa::RefOr::T(json)) = body.content.get_mut("application/json")
+            {
+                json.example = examples::request(&id);
+            }
             if applied.is_empty() {
                 continue;
             }

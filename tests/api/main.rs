@@ -6,6 +6,7 @@ mod helpers;
 mod design;
 mod energy;
 mod errors;
+mod examples;
 mod fuzz;
 mod harmonic;
 mod identify;
