@@ -47,18 +47,26 @@ pub fn accepted() -> bool {
     ACCEPTS_GZIP.try_with(|v| *v).unwrap_or(false)
 }
 
-/// Whether an `Accept-Encoding` value allows gzip (RFC 9110 §12.5.3): a
-/// `gzip` (or `x-gzip`) entry with q > 0, or else `*` with q > 0.
-pub fn accepts_gzip(value: &str) -> bool {
-    let mut star = None;
-    for entry in value.split(',') {
+/// The entries of an `Accept` or `Accept-Encoding` value with their
+/// weights (RFC 9110 §12.4.2), in order: the lower-cased media range or
+/// coding, and q (1 when absent; an unreadable q counts as 0).
+pub fn weighted(value: &str) -> impl Iterator<Item = (String, f64)> + '_ {
+    value.split(',').map(|entry| {
         let mut parts = entry.split(';');
-        let coding = parts.next().unwrap_or("").trim().to_ascii_lowercase();
-        // no q means 1; an unreadable one counts as 0 (plain is always safe)
+        let name = parts.next().unwrap_or("").trim().to_ascii_lowercase();
         let q = parts
             .filter_map(|p| p.split_once('='))
             .find(|(k, _)| k.trim().eq_ignore_ascii_case("q"))
             .map_or(1.0, |(_, v)| v.trim().parse::<f64>().unwrap_or(0.0));
+        (name, q)
+    })
+}
+
+/// Whether an `Accept-Encoding` value allows gzip (RFC 9110 §12.5.3): a
+/// `gzip` (or `x-gzip`) entry with q > 0, or else `*` with q > 0.
+pub fn accepts_gzip(value: &str) -> bool {
+    let mut star = None;
+    for (coding, q) in weighted(value) {
         match coding.as_str() {
             "gzip" | "x-gzip" => return q > 0.0,
             "*" => star = Some(q > 0.0),

@@ -318,8 +318,15 @@ fn cors(config: &ServeConfig) -> CorsLayer {
     CorsLayer::new()
         .allow_origin(origins)
         .allow_methods([Method::GET, Method::POST, Method::OPTIONS])
-        .allow_headers([header::CONTENT_TYPE, header::ACCEPT])
+        .allow_headers([
+            header::CONTENT_TYPE,
+            header::ACCEPT,
+            header::AUTHORIZATION,
+            HeaderName::from_static("x-request-id"),
+        ])
         .expose_headers([HeaderName::from_static("x-request-id"), header::RETRY_AFTER])
+        // browsers may cache a preflight for 10 minutes
+        .max_age(std::time::Duration::from_secs(600))
 }
 
 /// The server's application: API routes (each POST answered by a worker

@@ -21,14 +21,8 @@ pub fn negotiate(headers: &HeaderMap) -> Result<Format, ApiError> {
     let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
         return Ok(Format::Json);
     };
-    let mut best: Option<(f32, Format)> = None;
-    for range in accept.split(',') {
-        let mut parts = range.split(';');
-        let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
-        let q = parts
-            .filter_map(|p| p.trim().strip_prefix("q="))
-            .find_map(|q| q.trim().parse::<f32>().ok())
-            .unwrap_or(1.0);
+    let mut best: Option<(f64, Format)> = None;
+    for (media, q) in super::encoding::weighted(accept) {
         let format = match media.as_str() {
             "application/json" | "application/*" | "*/*" => Format::Json,
             "image/svg+xml" | "image/*" => Format::Svg,
@@ -73,13 +67,20 @@ impl Table {
                     out.push(',');
                 }
                 if let Some(Some(v)) = col.get(r) {
-                    out.push_str(&v.to_string());
+                    out.push_str(&csv_number(*v));
                 }
             }
             out.push_str("\r\n");
         }
         out
     }
+}
+
+/// `v` in the shortest form that reads back to it, with an exponent where
+/// that is shorter (`1e-20`, not `0.00000000000000000001`): JSON's number
+/// syntax, which every CSV reader takes.
+fn csv_number(v: f64) -> String {
+    serde_json::to_string(&v).unwrap_or_default()
 }
 
 /// One curve of a plot panel.
@@ -254,6 +255,21 @@ pub fn respond<T: Serialize>(
     max_bytes: usize,
 ) -> Result<Response, ApiError> {
     super::finite::check(&value).map_err(ApiError::not_finite)?;
+    let mut res = negotiated(format, value, table, figure, gzip, max_bytes)?;
+    // the answer depends on Accept: caches must key on it
+    res.headers_mut()
+        .append(header::VARY, axum::http::HeaderValue::from_static("accept"));
+    Ok(res)
+}
+
+fn negotiated<T: Serialize>(
+    format: Format,
+    value: T,
+    table: impl FnOnce(&T) -> Table,
+    figure: impl FnOnce(&T) -> Figure,
+    gzip: bool,
+    max_bytes: usize,
+) -> Result<Response, ApiError> {
     let (body, content_type) = match format {
         Format::Json => return json(&value, gzip, max_bytes),
         Format::Csv => (
@@ -346,6 +362,11 @@ mod tests {
         );
         assert_eq!(accept("*/*").unwrap(), Format::Json);
         assert_eq!(accept("text/html").unwrap_err().problem.status, 406);
+        // one q-value reader for Accept and Accept-Encoding: an unreadable q is 0
+        assert_eq!(
+            accept("image/svg+xml;q=oops, text/csv;q=0.1").unwrap(),
+            Format::Csv
+        );
     }
 
     #[test]
@@ -354,7 +375,17 @@ mod tests {
             ("a".into(), vec![Some(1.0), Some(2.5)]),
             ("b".into(), vec![None, Some(-3.0)]),
         ]);
-        assert_eq!(t.to_csv(), "a,b\r\n1,\r\n2.5,-3\r\n");
+        assert_eq!(t.to_csv(), "a,b\r\n1.0,\r\n2.5,-3.0\r\n");
+    }
+
+    #[test]
+    fn csv_numbers_are_shortest_round_trip_with_exponents() {
+        for v in [1e-20, 1.0 / 3.0, -2.5e300, 123456789.0, 5e-324] {
+            let text = csv_number(v);
+            assert_eq!(text.parse::<f64>().unwrap(), v, "{text}");
+            assert!(text.len() <= 24, "{text}");
+        }
+        assert_eq!(csv_number(1e-20), "1e-20");
     }
 
     #[test]

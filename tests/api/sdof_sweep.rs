@@ -251,6 +251,16 @@ async fn svg_and_csv_representations() {
         .await;
     assert_eq!(csv.status, 200, "{csv}");
     assert!(csv.header("content-type").starts_with("text/csv"), "{csv}");
+    // negotiated answers say so to caches
+    assert!(csv.header("vary").contains("accept"), "{csv}");
+    // numbers in the shortest round-trip form: exponents, never 20 zeros
+    assert!(
+        csv.text
+            .lines()
+            .skip(1)
+            .all(|l| l.split(',').all(|c| c.len() <= 24)),
+        "{csv}"
+    );
     let lines: Vec<&str> = csv.text.lines().collect();
     assert_eq!(lines.len(), 51, "{csv}");
     assert_eq!(

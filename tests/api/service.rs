@@ -75,12 +75,22 @@ async fn cors_preflight_allows_any_origin_by_default() {
             &[
                 ("origin", "http://example.test"),
                 ("access-control-request-method", "POST"),
-                ("access-control-request-headers", "content-type"),
+                (
+                    "access-control-request-headers",
+                    "content-type,authorization,x-request-id",
+                ),
             ],
         )
         .await;
     assert!(a.status.is_success(), "{a}");
     assert_eq!(a.header("access-control-allow-origin"), "*", "{a}");
+    let allowed = a
+        .header("access-control-allow-headers")
+        .to_ascii_lowercase();
+    for h in ["content-type", "authorization", "x-request-id"] {
+        assert!(allowed.contains(h), "{h} not allowed: {a}");
+    }
+    assert_eq!(a.header("access-control-max-age"), "600", "{a}");
     assert!(
         a.header("access-control-allow-methods").contains("POST"),
         "{a}"
