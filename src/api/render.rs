@@ -255,23 +255,8 @@ pub fn respond<T: Serialize>(
     max_bytes: usize,
 ) -> Result<Response, ApiError> {
     super::finite::check(&value).map_err(ApiError::not_finite)?;
-    let mut res = negotiated(format, value, table, figure, gzip, max_bytes)?;
-    // the answer depends on Accept: caches must key on it
-    res.headers_mut()
-        .append(header::VARY, axum::http::HeaderValue::from_static("accept"));
-    Ok(res)
-}
-
-fn negotiated<T: Serialize>(
-    format: Format,
-    value: T,
-    table: impl FnOnce(&T) -> Table,
-    figure: impl FnOnce(&T) -> Figure,
-    gzip: bool,
-    max_bytes: usize,
-) -> Result<Response, ApiError> {
     let (body, content_type) = match format {
-        Format::Json => return json(&value, gzip, max_bytes),
+        Format::Json => return json(&value, gzip, max_bytes).map(vary_on_accept),
         Format::Csv => (
             table(&value).to_csv().into_bytes(),
             "text/csv; charset=utf-8",
@@ -287,7 +272,19 @@ fn negotiated<T: Serialize>(
     if body.len() > max_bytes {
         return Err(answer_too_large(max_bytes));
     }
-    Ok(super::encoding::respond(content_type, body, gzip))
+    Ok(vary_on_accept(super::encoding::respond(
+        content_type,
+        body,
+        gzip,
+    )))
+}
+
+/// Adds `Vary: accept`: the answer depends on `Accept`, so caches must
+/// key on it.
+fn vary_on_accept(mut res: Response) -> Response {
+    res.headers_mut()
+        .append(header::VARY, axum::http::HeaderValue::from_static("accept"));
+    res
 }
 
 /// `value` as a JSON response (gzip from [`super::encoding::OFF_RUNTIME_FROM`]

@@ -190,15 +190,17 @@ fn matrix(check: &mut Check, p: &str, rows: &[Vec<f64>], n: usize) -> Option<DMa
     Some(DMatrix::from_fn(n, n, |i, j| rows[i][j]))
 }
 
+/// The largest model a path takes: DOFs (`--max-dofs` or
+/// `--max-sparse-dofs`) and springs (`--max-springs`).
+#[derive(Debug, Clone, Copy)]
+pub struct ModelSizes {
+    pub dofs: usize,
+    pub springs: usize,
+}
+
 impl ModelInput {
     /// Checks and builds the model (pointer `p`, e.g. "/model").
-    pub fn check(
-        &self,
-        check: &mut Check,
-        p: &str,
-        max_dofs: usize,
-        max_springs: usize,
-    ) -> Option<Model> {
+    pub fn check(&self, check: &mut Check, p: &str, sizes: ModelSizes) -> Option<Model> {
         let dense = self.mass.is_some() || self.stiffness.is_some() || self.damping.is_some();
         let lumped = self.masses.is_some() || self.springs.is_some();
         let mut model = match (dense, lumped) {
@@ -213,8 +215,8 @@ impl ModelInput {
                 );
                 return None;
             }
-            (true, false) => self.dense(check, p, max_dofs)?,
-            (false, true) => self.lumped(check, p, max_dofs, max_springs)?,
+            (true, false) => self.dense(check, p, sizes.dofs)?,
+            (false, true) => self.lumped(check, p, sizes)?,
         };
         let n = model.dofs();
         if let Some(r) = self.rayleigh {
@@ -293,14 +295,8 @@ impl ModelInput {
         Some(Model::dense(mass, stiffness, damping))
     }
 
-    fn lumped(
-        &self,
-        check: &mut Check,
-        p: &str,
-        max_dofs: usize,
-        max_springs: usize,
-    ) -> Option<Model> {
-        let (masses, springs) = self.lumped_parts(check, p, max_dofs, max_springs)?;
+    fn lumped(&self, check: &mut Check, p: &str, sizes: ModelSizes) -> Option<Model> {
+        let (masses, springs) = self.lumped_parts(check, p, sizes)?;
         Some(assemble(&masses, &springs))
     }
 
@@ -326,9 +322,9 @@ impl ModelInput {
         &self,
         check: &mut Check,
         p: &str,
-        max_dofs: usize,
-        max_springs: usize,
+        sizes: ModelSizes,
     ) -> Option<(Vec<f64>, Vec<Spring>)> {
+        let (max_dofs, max_springs) = (sizes.dofs, sizes.springs);
         let Some(masses) = &self.masses else {
             check.fail(format!("{p}/masses"), "required with springs");
             return None;

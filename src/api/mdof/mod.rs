@@ -73,7 +73,11 @@ pub struct ComplexNumber {
 }
 
 fn checked_model(model: &ModelInput, check: &mut Check, limits: &Limits) -> Option<Model> {
-    model.check(check, "/model", limits.max_dofs, limits.max_springs)
+    let sizes = input::ModelSizes {
+        dofs: limits.max_dofs,
+        springs: limits.max_springs,
+    };
+    model.check(check, "/model", sizes)
 }
 
 // --------------------------------------------------------------------- modal
@@ -189,8 +193,10 @@ fn sparse_modal(
     let parts = req.model.lumped_parts(
         &mut check,
         "/model",
-        limits.max_sparse_dofs,
-        limits.max_springs,
+        input::ModelSizes {
+            dofs: limits.max_sparse_dofs,
+            springs: limits.max_springs,
+        },
     );
     let k = req.modes.map_or(0, |c| c.0);
     if let Some((m, _)) = &parts
