@@ -12,7 +12,6 @@ use super::problem::ApiError;
 use super::validate::Check;
 use crate::solver::design::absorber::{self, Oscillator};
 use crate::solver::design::suspension;
-use crate::solver::mdof::modal::{Normalization, undamped};
 
 /// The primary system m₁, k₁, c₁.
 #[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
@@ -147,39 +146,40 @@ fn absorber_of(req: AbsorberRequest) -> Result<AbsorberResponse, ApiError> {
         damping: c1,
     };
     let tuning = req.tuning.unwrap_or_default();
-    let wp = (k1 / m1).sqrt();
-    let mut warnings = Vec::new();
-    let ab = match tuning {
-        Tuning::Antiresonance => absorber::antiresonance(m2, w),
-        Tuning::DenHartog => {
-            if (w / wp - 1.0).abs() > 0.05 {
-                warnings.push(format!(
-                    "Den Hartog's optimum is tuned to the primary's natural frequency {wp} rad/s, not to the target {w} rad/s"
-                ));
-            }
-            absorber::den_hartog(m1, m2, wp)
-        }
-    };
-    let model = absorber::combined(primary, ab);
-    let modes = undamped(&model, None, Normalization::Mass)?;
-    let natural_frequencies = modes
-        .modes
-        .iter()
-        .filter_map(|m| m.omega)
-        .map(FrequencyOut::from_rad_s)
+    let d = absorber::design(
+        primary,
+        m2,
+        w,
+        match tuning {
+            Tuning::Antiresonance => absorber::Tuning::Antiresonance,
+            Tuning::DenHartog => absorber::Tuning::DenHartog,
+        },
+    )?;
+    let warnings = d
+        .detuned_from_target
+        .map(|wp| {
+            format!(
+                "Den Hartog's optimum is tuned to the primary's natural frequency {wp} rad/s, not to the target {w} rad/s"
+            )
+        })
+        .into_iter()
         .collect();
     Ok(AbsorberResponse {
         tuning,
         absorber: AbsorberOut {
-            mass: ab.mass,
-            stiffness: ab.stiffness,
-            damping: ab.damping,
+            mass: d.absorber.mass,
+            stiffness: d.absorber.stiffness,
+            damping: d.absorber.damping,
         },
         mass_ratio: m2 / m1,
-        absorber_frequency: FrequencyOut::from_rad_s((ab.stiffness / ab.mass).sqrt()),
-        natural_frequencies,
-        amplitude_ratio_before: absorber::primary_ratio(primary, w),
-        amplitude_ratio_after: absorber::combined_ratio(primary, ab, w),
+        absorber_frequency: FrequencyOut::from_rad_s(d.absorber_frequency),
+        natural_frequencies: d
+            .natural_frequencies
+            .into_iter()
+            .map(FrequencyOut::from_rad_s)
+            .collect(),
+        amplitude_ratio_before: d.ratio_before,
+        amplitude_ratio_after: d.ratio_after,
         warnings,
     })
 }

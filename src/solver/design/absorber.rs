@@ -1,7 +1,9 @@
 //! Tuned vibration absorbers (5.6.4).
 
+use crate::solver::SolverResult;
 use crate::solver::linalg::C64;
 use crate::solver::mdof::Model;
+use crate::solver::mdof::modal::{Normalization, undamped};
 use crate::solver::mdof::model::{Spring, assemble};
 
 /// Mass, stiffness and dashpot of a primary system or an absorber.
@@ -83,6 +85,62 @@ pub fn combined_ratio(primary: Oscillator, absorber: Oscillator, omega: f64) -> 
     primary.stiffness * (a / det).norm()
 }
 
+/// How an absorber is tuned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tuning {
+    /// [`antiresonance`] at the target frequency.
+    Antiresonance,
+    /// [`den_hartog`] for the primary's own natural frequency.
+    DenHartog,
+}
+
+/// An absorber designed for a primary, and what it does at the target ω.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    pub absorber: Oscillator,
+    /// √(k₂/m₂) [rad/s].
+    pub absorber_frequency: f64,
+    /// Undamped natural frequencies of primary + absorber [rad/s], ascending.
+    pub natural_frequencies: Vec<f64>,
+    /// [`primary_ratio`] at ω (infinite for an undamped primary at its resonance).
+    pub ratio_before: f64,
+    /// [`combined_ratio`] at ω.
+    pub ratio_after: f64,
+    /// Den Hartog's tuning targets ωp = √(k₁/m₁), not ω: set when the two
+    /// differ by more than 5 %.
+    pub detuned_from_target: Option<f64>,
+}
+
+/// Designs an absorber of mass m₂ for `primary`, to act at ω (notes 5.6.4):
+/// the tuning's absorber, the combined system's natural frequencies (the
+/// roots of det(K − ω²M) = 0 of the 2-DOF model) and the primary's
+/// amplitude ratio before and after.
+pub fn design(
+    primary: Oscillator,
+    absorber_mass: f64,
+    omega: f64,
+    tuning: Tuning,
+) -> SolverResult<Design> {
+    let wp = (primary.stiffness / primary.mass).sqrt();
+    let (absorber, detuned_from_target) = match tuning {
+        Tuning::Antiresonance => (antiresonance(absorber_mass, omega), None),
+        Tuning::DenHartog => (
+            den_hartog(primary.mass, absorber_mass, wp),
+            ((omega / wp - 1.0).abs() > 0.05).then_some(wp),
+        ),
+    };
+    let model = combined(primary, absorber);
+    let modes = undamped(&model, None, Normalization::Mass)?;
+    Ok(Design {
+        absorber,
+        absorber_frequency: (absorber.stiffness / absorber.mass).sqrt(),
+        natural_frequencies: modes.modes.iter().filter_map(|m| m.omega).collect(),
+        ratio_before: primary_ratio(primary, omega),
+        ratio_after: combined_ratio(primary, absorber, omega),
+        detuned_from_target,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,5 +209,30 @@ mod tests {
         )
         .unwrap();
         assert!((x[0].norm() - combined_ratio(primary, opt, w)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn design_gives_the_two_frequencies_of_the_closed_form() {
+        // primary m₁ = 100, k₁ = 40 000 (ωp = 20 rad/s), μ = 0.05 tuned at ωp:
+        // the combined system's ω² are the roots of
+        // ω⁴ − ωp²(2 + μ)ω² + ωp⁴ = 0 (k₂/m₂ = ωp², notes 5.6.4)
+        let primary = Oscillator {
+            mass: 100.0,
+            stiffness: 40_000.0,
+            damping: 0.0,
+        };
+        let d = design(primary, 5.0, 20.0, Tuning::Antiresonance).unwrap();
+        let (wp2, mu) = (400.0f64, 0.05);
+        let b = wp2 * (2.0 + mu);
+        let disc = (b * b - 4.0 * wp2 * wp2).sqrt();
+        let exact = [((b - disc) / 2.0).sqrt(), ((b + disc) / 2.0).sqrt()];
+        for (w, e) in d.natural_frequencies.iter().zip(exact) {
+            assert!((w - e).abs() < 1e-10 * e, "{w} vs {e}");
+        }
+        assert!((d.absorber_frequency - 20.0).abs() < 1e-12);
+        assert!(d.ratio_after < 1e-12 && d.detuned_from_target.is_none());
+        // Den Hartog's tuning at another target says which frequency it used
+        let d = design(primary, 5.0, 25.0, Tuning::DenHartog).unwrap();
+        assert_eq!(d.detuned_from_target, Some(20.0));
     }
 }
