@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::validate::{Check, MAX_FREQUENCY, MAX_TIME, MIN_FREQUENCY};
-use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz};
+use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz, rpm_to_rad_s};
 
 /// For `#[serde(default, deserialize_with = "non_null")]` on an optional
 /// field whose schema does not allow `null`: an absent field is `None`, a
@@ -170,7 +170,7 @@ pub struct PhaseValue(pub f64);
 #[schema(minimum = 0, maximum = 1e3)]
 pub struct RatioValue(pub f64);
 
-/// A scalar frequency in a request: exactly one of `hz` or `rad_s`.
+/// A scalar frequency in a request: exactly one of `hz`, `rad_s` or `rpm`.
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Frequency {
@@ -178,6 +178,26 @@ pub struct Frequency {
     pub hz: Option<f64>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub rad_s: Option<f64>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub rpm: Option<f64>,
+}
+
+/// A rotation speed.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Rpm {
+    /// Revolutions per minute [rpm] (ω = 2πn/60).
+    #[schema(minimum = 0, maximum = 1e9)]
+    pub rpm: f64,
+}
+
+/// A strictly positive rotation speed (at least 1e-9 rpm).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PositiveRpm {
+    /// Revolutions per minute [rpm], ≥ 1e-9 (ω = 2πn/60).
+    #[schema(minimum = 1e-9, maximum = 1e9)]
+    pub rpm: f64,
 }
 
 /// A frequency in hertz.
@@ -216,37 +236,45 @@ pub struct PositiveRadS {
     pub rad_s: f64,
 }
 
-/// A frequency (≥ 0): `{"hz": f}` or `{"rad_s": ω}`, exactly one key.
+/// A frequency (≥ 0): `{"hz": f}`, `{"rad_s": ω}` or `{"rpm": n}`, exactly
+/// one key (answers always give `{"rad_s", "hz"}`).
 #[derive(Deserialize, ToSchema)]
 #[serde(untagged)]
 #[schema(as = Frequency)]
 pub enum FrequencyDoc {
     Hz(Hz),
     RadS(RadS),
+    Rpm(Rpm),
 }
 
-/// A frequency greater than 0: `{"hz": f}` or `{"rad_s": ω}`, exactly one key.
+/// A frequency greater than 0: `{"hz": f}`, `{"rad_s": ω}` or `{"rpm": n}`,
+/// exactly one key.
 #[derive(Deserialize, ToSchema)]
 #[serde(untagged)]
 #[schema(as = PositiveFrequency)]
 pub enum PositiveFrequencyDoc {
     Hz(PositiveHz),
     RadS(PositiveRadS),
+    Rpm(PositiveRpm),
 }
 
 impl Frequency {
     /// The angular frequency [rad/s]; checks exactly one key and the range
     /// [0, 1e9] (or [1e-9, 1e9] when `positive`) in the unit given.
     pub fn rad_s(&self, check: &mut Check, pointer: &str, positive: bool) -> f64 {
-        let (key, value, to_rad) = match (self.hz, self.rad_s) {
-            (Some(f), None) => ("hz", f, hz_to_rad_s(f)),
-            (None, Some(w)) => ("rad_s", w, w),
-            (Some(_), Some(_)) => {
-                check.fail(pointer, "give exactly one of `hz` or `rad_s`, not both");
+        let (key, value, to_rad) = match (self.hz, self.rad_s, self.rpm) {
+            (Some(f), None, None) => ("hz", f, hz_to_rad_s(f)),
+            (None, Some(w), None) => ("rad_s", w, w),
+            (None, None, Some(n)) => ("rpm", n, rpm_to_rad_s(n)),
+            (None, None, None) => {
+                check.fail(pointer, "a frequency needs one key: `hz`, `rad_s` or `rpm`");
                 return f64::NAN;
             }
-            (None, None) => {
-                check.fail(pointer, "a frequency needs one key: `hz` or `rad_s`");
+            _ => {
+                check.fail(
+                    pointer,
+                    "give exactly one of `hz`, `rad_s` or `rpm`, not several",
+                );
                 return f64::NAN;
             }
         };

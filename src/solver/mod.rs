@@ -34,6 +34,12 @@ pub fn hz_to_rad_s(f: f64) -> f64 {
     f * TAU
 }
 
+/// Converts a rotation speed n [rpm] to an angular frequency ω = 2πn/60
+/// [rad/s].
+pub fn rpm_to_rad_s(n: f64) -> f64 {
+    n * TAU / 60.0
+}
+
 /// Returns `Ok(value)` when `value` is finite, else [`SolverError::Overflow`]
 /// naming `quantity`.
 pub fn finite(quantity: &'static str, value: f64) -> SolverResult<f64> {

@@ -57,3 +57,33 @@ async fn amplitudes_follow_from_any_one() {
     .await
     .expect_problem(422, Some("/frequency/hz"));
 }
+
+#[tokio::test]
+async fn a_frequency_may_be_given_in_rpm() {
+    // 3000 rpm = 50 Hz = 100π rad/s, wherever a frequency is asked
+    let app = spawn_app().await;
+    let ask = |f: serde_json::Value| json!({"acceleration_amplitude": 9.81, "frequency": f});
+    let rpm = app
+        .post("/v1/harmonic", &ask(json!({"rpm": 3000})))
+        .await
+        .expect(200);
+    let hz = app
+        .post("/v1/harmonic", &ask(json!({"hz": 50})))
+        .await
+        .expect(200);
+    close(
+        "ω",
+        rpm["frequency"]["rad_s"].as_f64().unwrap(),
+        100.0 * std::f64::consts::PI,
+        1e-15,
+    );
+    close(
+        "X",
+        rpm["displacement_amplitude"].as_f64().unwrap(),
+        hz["displacement_amplitude"].as_f64().unwrap(),
+        1e-15,
+    );
+    app.post("/v1/harmonic", &ask(json!({"rpm": 3000, "hz": 50})))
+        .await
+        .expect_problem(422, Some("/frequency"));
+}
