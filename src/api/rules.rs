@@ -107,7 +107,7 @@ pub fn of(path: &str) -> &'static [Rule] {
     ];
     const SDOF: &[Rule] = &[Order, Cost, Domain, Finite];
     const FORCED: &[Rule] = &[Excitation, Resonance, Order, Cost, Domain, Finite];
-    const MEASURED: &[Rule] = &[Sizes, Order, Cost, Data, Domain, Finite];
+    const MEASURED: &[Rule] = &[Sizes, Order, Cost, Data, Domain, Convergence, Finite];
     match path {
         "/v1/sdof/properties" | "/v1/harmonic" => &[Domain, Finite],
         "/v1/sdof/free-response" => SDOF,
@@ -120,7 +120,7 @@ pub fn of(path: &str) -> &'static [Rule] {
         | "/v1/identify/half-power"
         | "/v1/identify/frf"
         | "/v1/signal/features" => MEASURED,
-        "/v1/design/absorber" | "/v1/design/suspension" => &[Design, Domain, Finite],
+        "/v1/design/absorber" | "/v1/design/suspension" => &[Design, Domain, Convergence, Finite],
         _ => &[],
     }
 }
