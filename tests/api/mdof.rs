@@ -685,3 +685,33 @@ async fn sparse_path_returns_and_warns_of_repeated_eigenvalues() {
         "{warnings}"
     );
 }
+
+#[tokio::test]
+async fn rigid_body_modes_follow_one_rule_on_both_paths() {
+    // a free-free chain of heavy masses on soft springs (m = 10⁶ kg,
+    // k = 10⁻³ N/m): λ_j = 4 (k/m) sin²(jπ / (2n)), λ₀ = 0 the rigid body.
+    // The sparse path once counted every |λ| < 10⁻¹² as rigid, so all of
+    // these modes; the rule is now |λ| ≤ 10⁻¹⁰ λ_max on both paths.
+    let app = spawn_app().await;
+    let (m, k) = (1e6, 1e-3);
+    for (n, method) in [(40, None), (600, Some("sparse shift-invert Lanczos"))] {
+        let springs: Vec<Value> = (0..n - 1)
+            .map(|i| json!({"dofs": [i, i + 1], "stiffness": k}))
+            .collect();
+        let body = json!({"model": {"masses": vec![m; n], "springs": springs}, "modes": 3});
+        let r = app.post("/v1/modal", &body).await.expect(200);
+        if let Some(method) = method {
+            assert_eq!(r["method"], method);
+        }
+        let modes = r["modes"].as_array().unwrap();
+        assert_eq!(modes[0]["rigid_body"], true, "n = {n}: {:#}", modes[0]);
+        for (j, mode) in modes.iter().enumerate().skip(1) {
+            assert_eq!(mode["rigid_body"], false, "n = {n}, mode {j}");
+            let exact = 4.0 * k / m
+                * (j as f64 * std::f64::consts::PI / (2.0 * n as f64))
+                    .sin()
+                    .powi(2);
+            close("λ", mode["eigenvalue"].as_f64().unwrap() / exact, 1.0, 1e-6);
+        }
+    }
+}

@@ -236,12 +236,12 @@ fn sparse_modal(
     let scale = found.iter().map(|m| m.eigenvalue.abs()).fold(0.0, f64::max);
     let values: Vec<(f64, f64)> = found.iter().map(|m| (m.eigenvalue, 0.0)).collect();
     warnings.extend(modal::repeated_eigenvalue_warnings(&values, scale, true));
+    let lam_max = lumped.eigenvalue_bound();
     let modes = found
         .into_iter()
         .enumerate()
         .map(|(i, m)| {
-            let rigid = m.eigenvalue.abs() <= 1e-10 * scale.max(f64::MIN_POSITIVE)
-                || m.eigenvalue.abs() < 1e-12;
+            let rigid = modal::is_rigid(m.eigenvalue, lam_max);
             let lam = if rigid { 0.0 } else { m.eigenvalue };
             let shape = lumped.normalize(m.shape, norm);
             let omega = (lam >= 0.0).then(|| lam.sqrt());

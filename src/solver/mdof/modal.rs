@@ -50,6 +50,13 @@ pub struct Modes {
 
 /// Relative size under which an eigenvalue counts as zero (rigid body).
 const ZERO_TOLERANCE: f64 = 1e-10;
+
+/// Whether a real eigenvalue λ is a rigid-body mode: |λ| ≤ 10⁻¹⁰ λ_max,
+/// with λ_max the model's largest eigenvalue (or a bound of it, for a
+/// path that computes only the lowest ones). The one rule of both paths.
+pub fn is_rigid(lam: f64, lam_max: f64) -> bool {
+    lam.abs() <= ZERO_TOLERANCE * lam_max.abs()
+}
 /// Relative gap under which two eigenvalues count as repeated.
 const REPEAT_TOLERANCE: f64 = 1e-8;
 
@@ -234,7 +241,7 @@ fn make_mode(
     scale: f64,
     norm: Normalization,
 ) -> Mode {
-    let rigid = lam_im == 0.0 && lam.abs() <= ZERO_TOLERANCE * scale;
+    let rigid = lam_im == 0.0 && is_rigid(lam, scale);
     let (omega, growth) = if lam_im != 0.0 {
         let s = C64::new(lam, lam_im).sqrt();
         (Some(s.re.abs()), Some(s.im.abs()))

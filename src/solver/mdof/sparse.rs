@@ -27,6 +27,26 @@ pub struct Lumped<'a> {
 }
 
 impl Lumped<'_> {
+    /// An upper bound of the largest eigenvalue of M⁻¹K (Gershgorin, M
+    /// diagonal): maxᵢ Σⱼ |Kᵢⱼ| / mᵢ. A spring adds k to Kᵢᵢ, and between
+    /// two DOFs also k to Kⱼⱼ and |Kᵢⱼ| = k to both rows.
+    pub fn eigenvalue_bound(&self) -> f64 {
+        let mut rows = vec![0.0; self.masses.len()];
+        for s in self.springs {
+            match s.j {
+                Some(j) => {
+                    rows[s.i] += 2.0 * s.stiffness;
+                    rows[j] += 2.0 * s.stiffness;
+                }
+                None => rows[s.i] += s.stiffness,
+            }
+        }
+        rows.iter()
+            .zip(self.masses)
+            .map(|(r, m)| r / m)
+            .fold(0.0, f64::max)
+    }
+
     /// K − σM as a sparse matrix (lower triangle only, for Cholesky).
     fn shifted_lower(&self, shift: f64) -> SolverResult<SparseColMat<usize, f64>> {
         let n = self.masses.len();
@@ -515,6 +535,22 @@ mod tests {
         assert!(found.count_confirmed);
         let modes = found.modes;
         assert!(modes[0].eigenvalue.abs() < 1e-9, "{}", modes[0].eigenvalue);
+        // the rigid-body rule of the dense path, against a bound of λ_max:
+        // Gershgorin gives 4 for this chain, λ_max = 4 sin²((n − 1)π/2n)
+        let bound = model.eigenvalue_bound();
+        let lam_max = 4.0
+            * ((n - 1) as f64 * std::f64::consts::PI / (2.0 * n as f64))
+                .sin()
+                .powi(2);
+        assert!(bound >= lam_max && bound <= 1.01 * lam_max, "{bound}");
+        assert!(crate::solver::mdof::modal::is_rigid(
+            modes[0].eigenvalue,
+            bound
+        ));
+        assert!(!crate::solver::mdof::modal::is_rigid(
+            modes[1].eigenvalue,
+            bound
+        ));
         for (j, mode) in modes.iter().enumerate().skip(1) {
             let exact = 4.0
                 * (j as f64 * std::f64::consts::PI / (2.0 * n as f64))
