@@ -369,6 +369,26 @@ async fn a_broken_cross_field_rule_has_its_own_problem_type() {
         "{p:#}"
     );
     assert!(p["errors"][0].get("rule").is_none(), "{p:#}");
+    // 2001 masses are schema-valid (the sparse path takes 200 000) but too
+    // many for all modes: `cost`; no masses at all break the schema
+    let springs: Vec<_> = (0..2001)
+        .map(|i| json!({"dofs": [i], "stiffness": 1}))
+        .collect();
+    let body = json!({"model": {"masses": vec![1.0; 2001], "springs": springs}});
+    let p = app
+        .post("/v1/modal", &body)
+        .await
+        .expect_problem(422, Some("/model/masses"));
+    assert_eq!(p["type"], "urn:vibration-service:problem:cost", "{p:#}");
+    let body = json!({"model": {"masses": [], "springs": []}});
+    let p = app
+        .post("/v1/modal", &body)
+        .await
+        .expect_problem(422, Some("/model/masses"));
+    assert_eq!(
+        p["type"], "urn:vibration-service:problem:invalid-request",
+        "{p:#}"
+    );
     // the operation documents the rule it applied
     let doc = app.get("/openapi.json").await.expect(200);
     let op = &doc["paths"]["/v1/modal"]["post"];

@@ -330,7 +330,13 @@ impl ModelInput {
             return None;
         };
         let n = masses.len();
-        if n == 0 || n > max_dofs {
+        if n == 0 {
+            check.fail(format!("{p}/masses"), "needs at least 1 DOF");
+            return None;
+        }
+        // the schema allows the sparse path's size; this path's limit
+        // depends on the operation (`modes`): a cross-field rule
+        if n > max_dofs {
             check.rule(
                 Rule::Cost,
                 format!("{p}/masses"),
