@@ -24,7 +24,7 @@ pub struct FieldError {
     /// operation's description); absent when it breaks the schema.
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<String>, example = "sizes")]
-    pub rule: Option<&'static str>,
+    pub rule: Option<Rule>,
 }
 
 /// An RFC 9457 problem details object.
@@ -93,8 +93,7 @@ impl ApiError {
             .iter()
             .map(|e| e.rule)
             .collect::<Option<Vec<_>>>()
-            .and_then(|names| names.first().copied())
-            .and_then(|name| Rule::ALL.iter().find(|r| r.name() == name));
+            .and_then(|rules| rules.first().copied());
         let (slug, title) = match rule {
             Some(r) => (r.name(), r.title()),
             None => ("invalid-request", "The request is not valid"),
@@ -109,7 +108,7 @@ impl ApiError {
         Self::invalid(vec![FieldError {
             pointer: pointer.into(),
             message: message.into(),
-            rule: Some(rule.name()),
+            rule: Some(rule),
         }])
     }
 

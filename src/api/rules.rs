@@ -68,6 +68,13 @@ rules! {
         "The iterative eigensolvers converge on the model (they do on every physical model the limits allow; a report is welcome when they do not).";
 }
 
+/// A rule is written as its name.
+impl serde::Serialize for Rule {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
 impl Rule {
     /// The problem type URI of this rule.
     pub fn type_uri(self) -> String {

@@ -46,10 +46,10 @@ impl Check {
 
     /// Records that the value at `pointer` breaks the cross-field `rule`.
     pub fn rule(&mut self, rule: Rule, pointer: impl Into<String>, message: impl Into<String>) {
-        self.push(pointer.into(), message.into(), Some(rule.name()));
+        self.push(pointer.into(), message.into(), Some(rule));
     }
 
-    fn push(&mut self, pointer: String, message: String, rule: Option<&'static str>) {
+    fn push(&mut self, pointer: String, message: String, rule: Option<Rule>) {
         self.total += 1;
         if self.errors.len() < MAX_LISTED_ERRORS {
             self.errors.push(FieldError {
