@@ -1,14 +1,11 @@
 //! The JSON body extractor: every rejection is a problem details answer.
 
-use std::sync::OnceLock;
-
 use axum::body::Bytes;
 use axum::extract::{FromRequest, Request};
 use axum::http::{StatusCode, header};
-use serde::de::DeserializeOwned;
-use serde_json::Value;
-use utoipa::ToSchema;
+use serde::de::{DeserializeOwned, IgnoredAny};
 
+use super::objects::Objects;
 use super::problem::ApiError;
 
 /// Like `axum::Json`, but rejections are [`ApiError`]s: 415 for a wrong
@@ -22,9 +19,7 @@ pub struct ApiJson<T>(pub T);
 /// would otherwise hold up the async runtime (and `/health`).
 const PARSE_INLINE_UP_TO: usize = 64 * 1024;
 
-impl<S: Send + Sync, T: DeserializeOwned + ToSchema + Send + 'static> FromRequest<S>
-    for ApiJson<T>
-{
+impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for ApiJson<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
@@ -82,115 +77,17 @@ fn is_json(req: &Request) -> bool {
         || (essence.starts_with("application/") && essence.ends_with("+json"))
 }
 
-/// Deserializes `bytes` as the request type `T`: syntax first (400), then
-/// the object/array shape against T's schema, then the typed fields (422
-/// with serde's path as a JSON pointer).
-pub fn parse<T: DeserializeOwned + ToSchema>(bytes: &[u8]) -> Result<T, ApiError> {
-    let value: Value = serde_json::from_slice(bytes).map_err(|e| classify(&e, String::new()))?;
-    let root = serde_json::json!({ "$ref": format!("#/components/schemas/{}", T::name()) });
-    if let Some(pointer) = shape::misplaced_array(&value, &root, components()) {
-        return Err(ApiError::field(pointer, "must be an object, not an array"));
-    }
-    serde_path_to_error::deserialize(&value).map_err(|err| {
+/// Deserializes `bytes` as the request type `T`: syntax first (400, in a
+/// pass that builds nothing), then the typed fields straight from the bytes
+/// (422 with serde's path as a JSON pointer; a struct given as an array is
+/// refused by [`Objects`]).
+pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    serde_json::from_slice::<IgnoredAny>(bytes).map_err(|e| classify(&e, String::new()))?;
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    serde_path_to_error::deserialize(Objects(&mut de)).map_err(|err| {
         let pointer = pointer_of(err.path());
         classify(&err.into_inner(), pointer)
     })
-}
-
-/// The schemas of the OpenAPI document, built once.
-fn components() -> &'static Value {
-    static DOC: OnceLock<Value> = OnceLock::new();
-    let doc = DOC.get_or_init(|| serde_json::to_value(super::openapi()).unwrap_or_default());
-    &doc["components"]["schemas"]
-}
-
-/// serde accepts a JSON array for a struct (fields in order); the contract
-/// does not. This walks a request alongside its schema to find an array
-/// where every alternative of the schema wants an object.
-mod shape {
-    use serde_json::Value;
-
-    fn resolve<'a>(schema: &'a Value, comps: &'a Value) -> &'a Value {
-        let mut s = schema;
-        for _ in 0..32 {
-            match s.get("$ref").and_then(Value::as_str) {
-                Some(r) => match r.strip_prefix("#/components/schemas/") {
-                    Some(name) => s = &comps[name],
-                    None => break,
-                },
-                None => break,
-            }
-        }
-        s
-    }
-
-    fn alternatives<'a>(schema: &'a Value, comps: &'a Value) -> Vec<&'a Value> {
-        let s = resolve(schema, comps);
-        match s
-            .get("oneOf")
-            .or_else(|| s.get("anyOf"))
-            .and_then(Value::as_array)
-        {
-            Some(alts) => alts.iter().flat_map(|a| alternatives(a, comps)).collect(),
-            None => vec![s],
-        }
-    }
-
-    fn accepts_array(s: &Value) -> bool {
-        match s.get("type") {
-            Some(Value::String(t)) => t == "array",
-            Some(Value::Array(ts)) => ts.iter().any(|t| t == "array"),
-            _ => s.get("properties").is_none(),
-        }
-    }
-
-    /// The pointer of the first array given where the schema wants an object.
-    pub fn misplaced_array(value: &Value, schema: &Value, comps: &Value) -> Option<String> {
-        let mut pointer = String::new();
-        walk(value, schema, comps, &mut pointer).then_some(pointer)
-    }
-
-    fn walk(value: &Value, schema: &Value, comps: &Value, pointer: &mut String) -> bool {
-        let alts = alternatives(schema, comps);
-        match value {
-            Value::Array(items) => {
-                if !alts.iter().any(|a| accepts_array(a)) {
-                    return true;
-                }
-                let Some(item) = alts.iter().find_map(|a| a.get("items")) else {
-                    return false;
-                };
-                items
-                    .iter()
-                    .enumerate()
-                    .any(|(i, v)| descend(v, item, comps, pointer, &i.to_string()))
-            }
-            Value::Object(map) => map.iter().any(|(k, v)| {
-                let prop = alts
-                    .iter()
-                    .find_map(|a| a.get("properties").and_then(|p| p.get(k)));
-                prop.is_some_and(|p| descend(v, p, comps, pointer, k))
-            }),
-            _ => false,
-        }
-    }
-
-    fn descend(
-        value: &Value,
-        schema: &Value,
-        comps: &Value,
-        pointer: &mut String,
-        key: &str,
-    ) -> bool {
-        let len = pointer.len();
-        pointer.push('/');
-        pointer.push_str(&key.replace('~', "~0").replace('/', "~1"));
-        let found = walk(value, schema, comps, pointer);
-        if !found {
-            pointer.truncate(len);
-        }
-        found
-    }
 }
 
 fn classify(err: &serde_json::Error, pointer: String) -> ApiError {
@@ -257,8 +154,7 @@ fn pointer_of(path: &serde_path_to_error::Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::api::sdof::PropertiesRequest;
-    use serde_json::json;
+    use crate::api::sdof::{FreeResponseRequest, PropertiesRequest};
 
     fn err(body: &str) -> ApiError {
         parse::<PropertiesRequest>(body.as_bytes()).unwrap_err()
@@ -268,15 +164,22 @@ mod tests {
     fn arrays_are_not_objects() {
         let e = err(r#"{"system": [1, 2]}"#);
         assert_eq!(e.problem.errors[0].pointer, "/system", "{e:?}");
-        let comps = components();
-        let root = json!({"$ref": "#/components/schemas/FreeResponseRequest"});
-        let v = json!({"system": {"mass": 1, "stiffness": 1}, "initial": [null, null], "time": {"values": [1]}});
         assert_eq!(
-            shape::misplaced_array(&v, &root, comps).as_deref(),
-            Some("/initial")
+            e.problem.errors[0].message,
+            "must be an object, not an array"
         );
-        let ok = json!({"system": {"mass": 1, "stiffness": 1}, "initial": {}, "time": {"values": [1, 2]}});
-        assert_eq!(shape::misplaced_array(&ok, &root, comps), None);
+        let free = |body: &str| parse::<FreeResponseRequest>(body.as_bytes());
+        let nested = r#"{"system": {"mass": 1, "stiffness": 1}, "initial": [null, null], "time": {"values": [1]}}"#;
+        let e = free(nested).unwrap_err();
+        assert_eq!(e.problem.errors[0].pointer, "/initial", "{e:?}");
+        let frequency = r#"{"system": {"natural_frequency": [1]}}"#;
+        assert_eq!(
+            err(frequency).problem.errors[0].pointer,
+            "/system/natural_frequency"
+        );
+        let ok =
+            r#"{"system": {"mass": 1, "stiffness": 1}, "initial": {}, "time": {"values": [1, 2]}}"#;
+        assert!(free(ok).is_ok());
     }
 
     #[test]

@@ -19,6 +19,7 @@ pub mod identify;
 pub mod json;
 pub mod mdof;
 pub mod metrics;
+pub mod objects;
 pub mod playground;
 pub mod problem;
 pub mod render;
