@@ -108,3 +108,24 @@ pub fn trim() {
         libc::malloc_trim(0);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// After the warm-up, an eigenproblem of a modal analysis grows the
+    /// data segment by its own needs only, not by a matrix product's
+    /// packing buffer (960 MiB where the L3 is reported as 480 MiB).
+    #[test]
+    fn the_warm_up_takes_the_product_scratch_ahead() {
+        crate::solver::linalg::scratch::reserve();
+        let before = super::data_bytes();
+        let a = nalgebra::DMatrix::from_fn(40, 40, |i, j| match i.abs_diff(j) {
+            0 => 2.0,
+            1 => -1.0,
+            _ => 0.0,
+        });
+        let (values, _) = crate::solver::linalg::faer_sym_eigen(&a).unwrap();
+        assert_eq!(values.len(), 40);
+        let grown = super::data_bytes().saturating_sub(before);
+        assert!(grown < 64 << 20, "the data segment grew by {grown} bytes");
+    }
+}

@@ -87,6 +87,7 @@ fn serve() -> std::io::Result<()> {
     let choice = settings.lapack.parse().unwrap_or(lapack::Choice::Auto);
     lapack::init(&choice).map_err(std::io::Error::other)?;
     let router = api::worker_router(&settings);
+    crate::solver::linalg::scratch::reserve();
     budget::enter(settings.memory_budget_bytes)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
