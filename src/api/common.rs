@@ -1,14 +1,18 @@
 //! Types shared by many endpoints: frequencies, grids, limits.
 //!
-//! Request types are parsed leniently by serde (all optional fields, unknown
-//! fields rejected) and then checked field by field with [`Check`], so each
-//! 422 names the offending field. Their schemas (the `*Doc` types) state the
-//! same rules as `oneOf` alternatives for the OpenAPI document.
+//! A request's numbers are parsed straight into the bounded types of
+//! [`super::domain`], so a number out of range is a 422 at its own pointer
+//! and its range is written once. Where a request has several shapes
+//! (a range or a list, a physical or a modal system), serde parses the union
+//! of their fields (unknown fields rejected) and the shape is checked with
+//! [`Check`]; the `*Doc` types state those shapes as `oneOf` alternatives
+//! for the OpenAPI document, from the same bounded types.
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::validate::{Check, MAX_FREQUENCY, MAX_TIME, MIN_FREQUENCY};
+use super::domain::{self, FrequencyValue, PositiveFrequencyValue, TimeValue};
+use super::validate::Check;
 use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz, rpm_to_rad_s};
 
 /// For `#[serde(default, deserialize_with = "non_null")]` on an optional
@@ -150,91 +154,61 @@ impl Limits {
     }
 }
 
-/// A signed value with |v| ≤ 1e12 (schema of list items).
-#[derive(Deserialize, ToSchema)]
-#[schema(minimum = -1e12, maximum = 1e12)]
-pub struct SignedValue(pub f64);
-
-/// A non-negative magnitude ≤ 1e12 (schema of list items).
-#[derive(Deserialize, ToSchema)]
-#[schema(minimum = 0, maximum = 1e12)]
-pub struct MagnitudeValue(pub f64);
-
-/// A phase [rad] with |θ| ≤ 1e6 (schema of list items).
-#[derive(Deserialize, ToSchema)]
-#[schema(minimum = -1e6, maximum = 1e6)]
-pub struct PhaseValue(pub f64);
-
-/// A damping ratio in [0, 1000] (schema of list items).
-#[derive(Deserialize, ToSchema)]
-#[schema(minimum = 0, maximum = 1e3)]
-pub struct RatioValue(pub f64);
-
-/// A scalar frequency in a request: exactly one of `hz`, `rad_s` or `rpm`.
+/// A scalar frequency in a request: exactly one of `hz`, `rad_s` or `rpm`,
+/// each a `V` (a [`FrequencyValue`] or a [`PositiveFrequencyValue`]).
 #[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Frequency {
+#[serde(deny_unknown_fields, bound(deserialize = "V: Deserialize<'de>"))]
+pub struct FrequencyIn<V> {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub hz: Option<f64>,
+    pub hz: Option<V>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub rad_s: Option<f64>,
+    pub rad_s: Option<V>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub rpm: Option<f64>,
+    pub rpm: Option<V>,
 }
 
-/// A rotation speed.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Rpm {
-    /// Revolutions per minute [rpm] (ω = 2πn/60).
-    #[schema(minimum = 0, maximum = 1e9)]
-    pub rpm: f64,
+/// A frequency ≥ 0 as sent (schema: [`FrequencyDoc`]).
+pub type Frequency = FrequencyIn<FrequencyValue>;
+/// A frequency > 0 as sent (schema: [`PositiveFrequencyDoc`]).
+pub type PositiveFrequency = FrequencyIn<PositiveFrequencyValue>;
+
+/// Declares the three one-key forms of a frequency whose numbers are `$v`.
+macro_rules! frequency_forms {
+    ($v:ty, $hz:ident, $rad_s:ident, $rpm:ident, $what:literal) => {
+        #[doc = concat!("A ", $what, " in hertz.")]
+        #[derive(Deserialize, ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $hz {
+            /// Cyclic frequency [Hz].
+            pub hz: $v,
+        }
+
+        #[doc = concat!("A ", $what, " as an angular frequency.")]
+        #[derive(Deserialize, ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $rad_s {
+            /// Angular frequency [rad/s].
+            pub rad_s: $v,
+        }
+
+        #[doc = concat!("A ", $what, " as a rotation speed.")]
+        #[derive(Deserialize, ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $rpm {
+            /// Revolutions per minute [rpm] (ω = 2πn/60).
+            pub rpm: $v,
+        }
+    };
 }
 
-/// A strictly positive rotation speed (at least 1e-9 rpm).
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PositiveRpm {
-    /// Revolutions per minute [rpm], ≥ 1e-9 (ω = 2πn/60).
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub rpm: f64,
-}
-
-/// A frequency in hertz.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Hz {
-    /// Cyclic frequency [Hz].
-    #[schema(minimum = 0, maximum = 1e9)]
-    pub hz: f64,
-}
-
-/// An angular frequency.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RadS {
-    /// Angular frequency [rad/s].
-    #[schema(minimum = 0, maximum = 1e9)]
-    pub rad_s: f64,
-}
-
-/// A strictly positive frequency in hertz (at least 1e-9).
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PositiveHz {
-    /// Cyclic frequency [Hz], ≥ 1e-9.
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub hz: f64,
-}
-
-/// A strictly positive angular frequency (at least 1e-9).
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PositiveRadS {
-    /// Angular frequency [rad/s], ≥ 1e-9.
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub rad_s: f64,
-}
+frequency_forms!(FrequencyValue, Hz, RadS, Rpm, "frequency");
+frequency_forms!(
+    PositiveFrequencyValue,
+    PositiveHz,
+    PositiveRadS,
+    PositiveRpm,
+    "strictly positive frequency"
+);
 
 /// A frequency (≥ 0): `{"hz": f}`, `{"rad_s": ω}` or `{"rpm": n}`, exactly
 /// one key (answers always give `{"rad_s", "hz"}`).
@@ -258,29 +232,27 @@ pub enum PositiveFrequencyDoc {
     Rpm(PositiveRpm),
 }
 
-impl Frequency {
-    /// The angular frequency [rad/s]; checks exactly one key and the range
-    /// [0, 1e9] (or [1e-9, 1e9] when `positive`) in the unit given.
-    pub fn rad_s(&self, check: &mut Check, pointer: &str, positive: bool) -> f64 {
-        let (key, value, to_rad) = match (self.hz, self.rad_s, self.rpm) {
-            (Some(f), None, None) => ("hz", f, hz_to_rad_s(f)),
-            (None, Some(w), None) => ("rad_s", w, w),
-            (None, None, Some(n)) => ("rpm", n, rpm_to_rad_s(n)),
+impl<V: Copy + Into<f64>> FrequencyIn<V> {
+    /// The angular frequency [rad/s]; checks that exactly one key is given
+    /// (the range is the type's).
+    pub fn rad_s(&self, check: &mut Check, pointer: &str) -> f64 {
+        let value = |v: Option<V>| v.map(Into::into);
+        match (value(self.hz), value(self.rad_s), value(self.rpm)) {
+            (Some(f), None, None) => hz_to_rad_s(f),
+            (None, Some(w), None) => w,
+            (None, None, Some(n)) => rpm_to_rad_s(n),
             (None, None, None) => {
                 check.fail(pointer, "a frequency needs one key: `hz`, `rad_s` or `rpm`");
-                return f64::NAN;
+                f64::NAN
             }
             _ => {
                 check.fail(
                     pointer,
                     "give exactly one of `hz`, `rad_s` or `rpm`, not several",
                 );
-                return f64::NAN;
+                f64::NAN
             }
-        };
-        let lo = if positive { MIN_FREQUENCY } else { 0.0 };
-        check.range(&format!("{pointer}/{key}"), value, lo, MAX_FREQUENCY);
-        to_rad
+        }
     }
 }
 
@@ -336,14 +308,14 @@ pub enum Spacing {
 pub struct FrequencyGrid {
     pub unit: FrequencyUnit,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub start: Option<f64>,
+    pub start: Option<FrequencyValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub end: Option<f64>,
+    pub end: Option<FrequencyValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub points: Option<Count>,
     pub spacing: Option<Spacing>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub values: Option<Vec<f64>>,
+    pub values: Option<Vec<FrequencyValue>>,
 }
 
 /// `points` frequencies from `start` to `end`, both included.
@@ -352,11 +324,9 @@ pub struct FrequencyGrid {
 pub struct FrequencyRange {
     pub unit: FrequencyUnit,
     /// First frequency, in `unit`.
-    #[schema(minimum = 0, maximum = 1e9)]
-    pub start: f64,
+    pub start: FrequencyValue,
     /// Last frequency, in `unit`.
-    #[schema(minimum = 0, maximum = 1e9)]
-    pub end: f64,
+    pub end: FrequencyValue,
     /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
     #[schema(minimum = 1, maximum = 1_000_000)]
     pub points: usize,
@@ -370,11 +340,9 @@ pub struct FrequencyRange {
 pub struct LogFrequencyRange {
     pub unit: FrequencyUnit,
     /// First frequency, in `unit`.
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub start: f64,
+    pub start: PositiveFrequencyValue,
     /// Last frequency, in `unit`.
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub end: f64,
+    pub end: PositiveFrequencyValue,
     /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
     #[schema(minimum = 1, maximum = 1_000_000)]
     pub points: usize,
@@ -387,15 +355,10 @@ pub struct LogFrequencyRange {
 #[serde(deny_unknown_fields)]
 pub struct FrequencyList {
     pub unit: FrequencyUnit,
-    /// Frequencies in `unit`, each in [0, 1e9].
+    /// Frequencies in `unit`.
     #[schema(min_items = 1, max_items = 1_000_000)]
     pub values: Vec<FrequencyValue>,
 }
-
-/// One frequency of a list, in the grid's unit.
-#[derive(Deserialize, ToSchema)]
-#[schema(as = FrequencyValue, minimum = 0, maximum = 1e9)]
-pub struct FrequencyValue(pub f64);
 
 /// A frequency grid: a linear range `{unit, start, end, points,
 /// spacing?: "linear"}`, a log range `{…, spacing: "log"}` (start, end ≥ 1e-9)
@@ -409,55 +372,32 @@ pub enum FrequencyGridDoc {
     List(FrequencyList),
 }
 
-/// Checks `[start, end]` × `n` of a range and expands it.
-fn range_grid(
+/// The `[start, end]` and count of a range: each required unless `values`
+/// is given, the count in 1..=max_n.
+fn range_grid<V: Copy + Into<f64>>(
     check: &mut Check,
     pointer: &str,
-    (start, end, n): (Option<f64>, Option<f64>, Option<Count>),
-    (count, max_value, max_n): (&str, f64, usize),
+    (start, end, n): (Option<V>, Option<V>, Option<Count>),
+    (count, max_n): (&str, usize),
 ) -> Option<(f64, f64, usize)> {
     let ok = check.is_ok();
-    let mut get = |name: &str, v: Option<f64>| match v {
-        Some(v) => Some(check.range(&format!("{pointer}/{name}"), v, 0.0, max_value)),
-        None => {
+    let mut required = |name: &str, present: bool| {
+        if !present {
             check.fail(
                 format!("{pointer}/{name}"),
                 "required with a range (or give `values`)",
             );
-            None
         }
     };
-    let (a, b) = (get("start", start), get("end", end));
-    let n = match n {
-        Some(Count(n)) => {
-            check.len(&format!("{pointer}/{count}"), n, 1, max_n);
-            Some(n)
-        }
-        None => {
-            check.fail(
-                format!("{pointer}/{count}"),
-                "required with a range (or give `values`)",
-            );
-            None
-        }
-    };
-    match (a, b, n) {
-        (Some(a), Some(b), Some(n)) if ok && check.is_ok() => Some((a, b, n)),
-        _ => None,
+    required("start", start.is_some());
+    required("end", end.is_some());
+    required(count, n.is_some());
+    if let Some(Count(n)) = n {
+        check.len(&format!("{pointer}/{count}"), n, 1, max_n);
     }
-}
-
-/// Checks an explicit list of values in [0, max_value] with 1..=max_n entries.
-fn list_grid(check: &mut Check, pointer: &str, values: &[f64], max_value: f64, max_n: usize) {
-    check.len(pointer, values.len(), 1, max_n);
-    for (i, &v) in values.iter().enumerate() {
-        if !(0.0..=max_value).contains(&v) {
-            check.fail(
-                format!("{pointer}/{i}"),
-                format!("must be at least 0 and at most {max_value:e}"),
-            );
-            break;
-        }
+    match (start, end, n) {
+        (Some(a), Some(b), Some(Count(n))) if ok && check.is_ok() => Some((a.into(), b.into(), n)),
+        _ => None,
     }
 }
 
@@ -478,28 +418,18 @@ impl FrequencyGrid {
                 );
                 return Vec::new();
             }
-            list_grid(
-                check,
-                &format!("{pointer}/values"),
-                values,
-                MAX_FREQUENCY,
-                max_n,
-            );
-            return values.iter().map(|&v| to_rad(v)).collect();
+            check.len(&format!("{pointer}/values"), values.len(), 1, max_n);
+            return values.iter().map(|&v| to_rad(v.get())).collect();
         }
-        let Some((a, b, n)) = range_grid(
-            check,
-            pointer,
-            (self.start, self.end, self.points),
-            ("points", MAX_FREQUENCY, max_n),
-        ) else {
+        let range = (self.start, self.end, self.points);
+        let Some((a, b, n)) = range_grid(check, pointer, range, ("points", max_n)) else {
             return Vec::new();
         };
         let raw = match self.spacing.unwrap_or_default() {
             Spacing::Linear => grid::linspace(a, b, n),
             Spacing::Log => {
                 for (name, v) in [("start", a), ("end", b)] {
-                    if v < MIN_FREQUENCY {
+                    if v < PositiveFrequencyValue::MIN {
                         check.fail(
                             format!("{pointer}/{name}"),
                             "a log grid needs start and end of at least 1e-9",
@@ -521,13 +451,13 @@ impl FrequencyGrid {
 #[serde(deny_unknown_fields)]
 pub struct TimeGrid {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub start: Option<f64>,
+    pub start: Option<TimeValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub end: Option<f64>,
+    pub end: Option<TimeValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub samples: Option<Count>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub values: Option<Vec<f64>>,
+    pub values: Option<Vec<TimeValue>>,
 }
 
 /// `samples` instants from `start` to `end` (both included).
@@ -535,11 +465,9 @@ pub struct TimeGrid {
 #[serde(deny_unknown_fields)]
 pub struct TimeRange {
     /// First instant [s].
-    #[schema(minimum = 0, maximum = 1e9)]
-    pub start: f64,
+    pub start: TimeValue,
     /// Last instant [s] (may be before `start`: the grid then runs backwards).
-    #[schema(minimum = 0, maximum = 1e9)]
-    pub end: f64,
+    pub end: TimeValue,
     /// Number of instants (limit: --max-samples, default 1 000 000).
     #[schema(minimum = 1, maximum = 1_000_000)]
     pub samples: usize,
@@ -549,15 +477,10 @@ pub struct TimeRange {
 #[derive(Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TimeList {
-    /// Instants [s], each in [0, 1e9].
+    /// Instants [s].
     #[schema(min_items = 1, max_items = 1_000_000)]
     pub values: Vec<TimeValue>,
 }
-
-/// One instant [s].
-#[derive(Deserialize, ToSchema)]
-#[schema(as = TimeValue, minimum = 0, maximum = 1e9)]
-pub struct TimeValue(pub f64);
 
 /// A time grid: `{start, end, samples}` or `{values}`; seconds from the
 /// initial conditions (t = 0).
@@ -581,11 +504,11 @@ impl TimeGrid {
                 );
                 return Vec::new();
             }
-            list_grid(check, &format!("{pointer}/values"), values, MAX_TIME, max_n);
-            return values.clone();
+            check.len(&format!("{pointer}/values"), values.len(), 1, max_n);
+            return domain::values(values);
         }
         let range = (self.start, self.end, self.samples);
-        match range_grid(check, pointer, range, ("samples", MAX_TIME, max_n)) {
+        match range_grid(check, pointer, range, ("samples", max_n)) {
             Some((a, b, n)) => grid::linspace(a, b, n),
             None => Vec::new(),
         }

@@ -11,13 +11,13 @@ use utoipa::ToSchema;
 
 use super::AppState;
 use super::common::{Count, FrequencyOut};
+use super::domain::SignedValue;
 use super::json::ApiJson;
 use super::problem::ApiError;
 use super::validate::Check;
 use crate::solver::energy::{self, Expression, Stationary};
 
 /// Largest |q| of the search range.
-const MAX_POSITION: f64 = super::validate::MAX_MAGNITUDE;
 /// Default number of grid intervals scanned for sign changes of V′.
 const DEFAULT_GRID: usize = 20_000;
 
@@ -47,10 +47,10 @@ pub struct LinearizeRequest {
     /// Values of the other symbols.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(schema_with = parameters_schema)]
-    pub parameters: Option<BTreeMap<String, f64>>,
+    pub parameters: Option<BTreeMap<String, SignedValue>>,
     /// [q_min, q_max], searched for every equilibrium.
-    #[schema(min_items = 2, max_items = 2, value_type = Vec<super::common::SignedValue>, example = json!([-1.0, 4.0]))]
-    pub range: Vec<f64>,
+    #[schema(min_items = 2, max_items = 2, example = json!([-1.0, 4.0]))]
+    pub range: Vec<SignedValue>,
     /// Grid intervals scanned for sign changes of V′ (default 20 000). The
     /// scan's cost, (grid_points + 1) × the steps of `potential` (about one
     /// per number, name and operator), may be at most 2·10⁸; a request over
@@ -68,9 +68,9 @@ const MAX_PARAMETERS: usize = 100;
 fn parameters_schema() -> utoipa::openapi::Object {
     utoipa::openapi::ObjectBuilder::new()
         .schema_type(utoipa::openapi::schema::Type::Object)
-        .additional_properties(Some(
-            <super::common::SignedValue as utoipa::PartialSchema>::schema(),
-        ))
+        .additional_properties(Some(utoipa::openapi::Ref::from_schema_name(
+            <SignedValue as utoipa::ToSchema>::name(),
+        )))
         .property_names(Some(
             utoipa::openapi::ObjectBuilder::new()
                 .schema_type(utoipa::openapi::schema::Type::String)
@@ -147,9 +147,10 @@ fn linearize_of(
         .clone()
         .unwrap_or_default()
         .into_iter()
+        .map(|(name, v)| (name, v.get()))
         .collect();
     check.len("/parameters", params.len(), 0, MAX_PARAMETERS);
-    for (name, v) in &params {
+    for (name, _) in &params {
         let pointer = format!("/parameters/{}", name.replace('~', "~0").replace('/', "~1"));
         if !is_name(name) {
             check.rule(
@@ -160,12 +161,10 @@ fn linearize_of(
         } else if *name == req.coordinate {
             check.rule(Rule::Expression, &pointer, "is also the coordinate's name");
         }
-        check.signed(&pointer, *v);
     }
     let (lo, hi) = match req.range[..] {
         [lo, hi] => {
-            check.range("/range/0", lo, -MAX_POSITION, MAX_POSITION);
-            check.range("/range/1", hi, -MAX_POSITION, MAX_POSITION);
+            let (lo, hi) = (lo.get(), hi.get());
             if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
                 check.rule(Rule::Order, "/range", "needs q_min < q_max");
             }

@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::common::{Frequency, FrequencyOut, PositiveFrequencyDoc};
+use super::common::{FrequencyOut, PositiveFrequency, PositiveFrequencyDoc};
+use super::domain::MagnitudeValue;
 use super::json::ApiJson;
 use super::problem::ApiError;
 use super::validate::Check;
@@ -17,12 +18,12 @@ use crate::solver::harmonic::{KnownAmplitude, amplitudes};
 #[serde(deny_unknown_fields)]
 pub struct HarmonicRequest {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub displacement_amplitude: Option<f64>,
+    pub displacement_amplitude: Option<MagnitudeValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub velocity_amplitude: Option<f64>,
+    pub velocity_amplitude: Option<MagnitudeValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub acceleration_amplitude: Option<f64>,
-    pub frequency: Frequency,
+    pub acceleration_amplitude: Option<MagnitudeValue>,
+    pub frequency: PositiveFrequency,
 }
 
 super::common::schema_as!(HarmonicRequest, HarmonicDoc);
@@ -32,10 +33,9 @@ super::common::schema_as!(HarmonicRequest, HarmonicDoc);
 #[serde(deny_unknown_fields)]
 pub struct FromDisplacement {
     /// ΔX [m].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub displacement_amplitude: f64,
+    pub displacement_amplitude: MagnitudeValue,
     #[schema(value_type = PositiveFrequencyDoc)]
-    pub frequency: Frequency,
+    pub frequency: PositiveFrequency,
 }
 
 /// From a velocity amplitude.
@@ -43,10 +43,9 @@ pub struct FromDisplacement {
 #[serde(deny_unknown_fields)]
 pub struct FromVelocity {
     /// ΔV [m/s].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub velocity_amplitude: f64,
+    pub velocity_amplitude: MagnitudeValue,
     #[schema(value_type = PositiveFrequencyDoc)]
-    pub frequency: Frequency,
+    pub frequency: PositiveFrequency,
 }
 
 /// From an acceleration amplitude.
@@ -54,10 +53,9 @@ pub struct FromVelocity {
 #[serde(deny_unknown_fields)]
 pub struct FromAcceleration {
     /// ΔA [m/s²].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub acceleration_amplitude: f64,
+    pub acceleration_amplitude: MagnitudeValue,
     #[schema(value_type = PositiveFrequencyDoc)]
-    pub frequency: Frequency,
+    pub frequency: PositiveFrequency,
 }
 
 /// Exactly one of the three amplitudes, and the frequency.
@@ -104,7 +102,7 @@ fn known(req: &HarmonicRequest, check: &mut Check) -> Option<KnownAmplitude> {
     ];
     let present: Vec<_> = given.iter().filter(|g| g.1.is_some()).collect();
     match present.as_slice() {
-        [(name, Some(v), make)] => Some(make(check.non_negative(&format!("/{name}"), *v))),
+        [(_, Some(v), make)] => Some(make(v.get())),
         [] => {
             check.fail(
                 "",
@@ -130,7 +128,7 @@ pub async fn harmonic(
     app.compute_json(move |_, _| {
         let mut check = Check::new();
         let k = known(&req, &mut check);
-        let w = req.frequency.rad_s(&mut check, "/frequency", true);
+        let w = req.frequency.rad_s(&mut check, "/frequency");
         check.finish()?;
         let a = amplitudes(
             k.ok_or_else(|| ApiError::internal("unchecked amplitude"))?,

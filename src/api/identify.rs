@@ -7,11 +7,15 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::common::{FrequencyOut, FrequencyUnit, Limits, SignedValue};
+use super::common::{FrequencyOut, FrequencyUnit, Limits};
+use super::domain::{
+    self, FrequencyValue, LogDecrementValue, MagnitudeValue, PositiveFrequencyValue,
+    PositiveTimeValue, PositiveValue, SignedTimeValue, SignedValue, TimeValue,
+};
 use super::json::ApiJson;
 use super::problem::ApiError;
 use super::signal::SampledIn;
-use super::validate::{Check, MAX_FREQUENCY, MAX_TIME};
+use super::validate::Check;
 use crate::solver::identify::{self, free_decay, half_power};
 
 /// A static test: deflection d under force F, so k = F/d.
@@ -19,30 +23,34 @@ use crate::solver::identify::{self, free_decay, half_power};
 #[serde(deny_unknown_fields)]
 pub struct StaticTest {
     /// F [N].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub force: f64,
+    pub force: PositiveValue,
     /// d [m].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub deflection: f64,
+    pub deflection: PositiveValue,
 }
 
 impl StaticTest {
-    fn check(&self, check: &mut Check) -> Option<(f64, f64)> {
-        let f = check.positive("/static_test/force", self.force);
-        let d = check.positive("/static_test/deflection", self.deflection);
-        Some((f, d))
+    /// (F, d).
+    fn values(&self) -> (f64, f64) {
+        (self.force.get(), self.deflection.get())
     }
 }
 
 /// A peak measured from the equilibrium.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PeakPoint {
     /// t [s].
-    #[schema(minimum = -1e9, maximum = 1e9)]
-    pub time_s: f64,
+    pub time_s: SignedTimeValue,
     /// x(t) − equilibrium [m] (> 0).
-    #[schema(minimum = -1e12, maximum = 1e12)]
+    pub displacement: SignedValue,
+}
+
+/// A peak found in a record, from the equilibrium.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+pub struct PeakOut {
+    /// t [s].
+    pub time_s: f64,
+    /// x(t) − equilibrium [m].
     pub displacement: f64,
 }
 
@@ -51,11 +59,11 @@ pub struct PeakPoint {
 #[serde(deny_unknown_fields)]
 pub struct DecaySignalIn {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub time_s: Option<Vec<f64>>,
+    pub time_s: Option<Vec<TimeValue>>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub sample_rate_hz: Option<f64>,
+    pub sample_rate_hz: Option<PositiveFrequencyValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub displacement: Option<Vec<f64>>,
+    pub displacement: Option<Vec<SignedValue>>,
 }
 
 /// `POST /v1/identify/free-decay` request as sent (see [`FreeDecayRequestDoc`]).
@@ -63,9 +71,9 @@ pub struct DecaySignalIn {
 #[serde(deny_unknown_fields)]
 pub struct FreeDecayRequest {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub period_s: Option<f64>,
+    pub period_s: Option<PositiveTimeValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub log_decrement: Option<f64>,
+    pub log_decrement: Option<LogDecrementValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub peaks: Option<Vec<PeakPoint>>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
@@ -79,11 +87,9 @@ pub struct FreeDecayRequest {
 #[serde(deny_unknown_fields)]
 pub struct ByLogDecrement {
     /// Damped period T [s].
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub period_s: f64,
+    pub period_s: PositiveTimeValue,
     /// δ = ln(x(tₙ)/x(tₙ₊₁)).
-    #[schema(minimum = 0, maximum = 1e3)]
-    pub log_decrement: f64,
+    pub log_decrement: LogDecrementValue,
     pub static_test: Option<StaticTest>,
 }
 
@@ -101,11 +107,11 @@ pub struct ByPeaks {
 #[serde(deny_unknown_fields)]
 pub struct TimedDecay {
     /// Strictly increasing instants [s], as many as `displacement`.
-    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<super::common::TimeValue>)]
-    pub time_s: Vec<f64>,
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub time_s: Vec<TimeValue>,
     /// x(t) [m].
-    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
-    pub displacement: Vec<f64>,
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub displacement: Vec<SignedValue>,
 }
 
 /// Samples at a fixed rate.
@@ -113,11 +119,10 @@ pub struct TimedDecay {
 #[serde(deny_unknown_fields)]
 pub struct RatedDecay {
     /// fs [Hz].
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub sample_rate_hz: f64,
+    pub sample_rate_hz: PositiveFrequencyValue,
     /// x(t) [m].
-    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
-    pub displacement: Vec<f64>,
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub displacement: Vec<SignedValue>,
 }
 
 /// A measured decay: `{time_s, displacement}` or `{sample_rate_hz, displacement}`.
@@ -178,7 +183,7 @@ pub struct FreeDecayResponse {
     pub peak_log_decrement: Option<f64>,
     /// The peaks detected and refined in the signal (maxima and minima,
     /// as measured).
-    pub peaks: Vec<PeakPoint>,
+    pub peaks: Vec<PeakOut>,
     /// k = F/d (with a static test).
     pub stiffness: Option<f64>,
     /// m = k/ωn² (with a static test).
@@ -205,7 +210,7 @@ fn decay_of(
             "give exactly one of: `period_s` with `log_decrement`, `peaks`, or `signal`",
         );
     }
-    let static_test = req.static_test.and_then(|s| s.check(&mut check));
+    let static_test = req.static_test.map(|s| s.values());
     let map = |e| {
         ApiError::from_solver(e, |p| match p {
             "displacement" => "/signal/displacement".into(),
@@ -228,13 +233,9 @@ fn decay_of(
         )
     } else if let Some(peaks) = &req.peaks {
         check.len("/peaks", peaks.len(), 2, limits.max_samples);
-        for (i, p) in peaks.iter().enumerate() {
-            check.range(&format!("/peaks/{i}/time_s"), p.time_s, -MAX_TIME, MAX_TIME);
-            check.signed(&format!("/peaks/{i}/displacement"), p.displacement);
-        }
         check.finish()?;
-        let t: Vec<f64> = peaks.iter().map(|p| p.time_s).collect();
-        let x: Vec<f64> = peaks.iter().map(|p| p.displacement).collect();
+        let t: Vec<f64> = peaks.iter().map(|p| p.time_s.get()).collect();
+        let x: Vec<f64> = peaks.iter().map(|p| p.displacement.get()).collect();
         (
             free_decay::from_peaks(&t, &x).map_err(map)?,
             DecayMethod::Peaks,
@@ -244,11 +245,9 @@ fn decay_of(
             check.fail("", "`period_s` and `log_decrement` go together");
             return Err(check.finish().unwrap_err());
         };
-        let t = check.range("/period_s", t, 1e-9, 1e9);
-        let d = check.range("/log_decrement", d, 0.0, 1e3);
         check.finish()?;
         (
-            free_decay::from_log_decrement(t, d),
+            free_decay::from_log_decrement(t.get(), d.get()),
             DecayMethod::LogDecrement,
         )
     };
@@ -273,7 +272,7 @@ fn decay_of(
         peaks: decay
             .peaks
             .iter()
-            .map(|&(time_s, displacement)| PeakPoint {
+            .map(|&(time_s, displacement)| PeakOut {
                 time_s,
                 displacement,
             })
@@ -306,11 +305,11 @@ pub async fn free_decay(
 pub struct AmplitudeCurve {
     pub unit: FrequencyUnit,
     /// Strictly increasing frequencies, in `unit`.
-    #[schema(min_items = 5, max_items = 1_000_000, value_type = Vec<super::common::FrequencyValue>)]
-    pub frequency: Vec<f64>,
-    /// Amplitudes (≥ 0), as many as `frequency`.
-    #[schema(min_items = 5, max_items = 1_000_000, value_type = Vec<super::common::MagnitudeValue>)]
-    pub amplitude: Vec<f64>,
+    #[schema(min_items = 5, max_items = 1_000_000)]
+    pub frequency: Vec<FrequencyValue>,
+    /// Amplitudes, as many as `frequency`.
+    #[schema(min_items = 5, max_items = 1_000_000)]
+    pub amplitude: Vec<MagnitudeValue>,
 }
 
 /// `POST /v1/identify/half-power` request.
@@ -381,35 +380,27 @@ fn half_power_of(
 ) -> Result<HalfPowerResponse, ApiError> {
     let mut check = Check::new();
     let c = &req.response;
-    let n = c.frequency.len();
+    let (frequency, amplitude) = (domain::values(&c.frequency), domain::values(&c.amplitude));
+    let n = frequency.len();
     check.len("/response/frequency", n, 5, limits.max_frequencies);
-    if c.amplitude.len() != n {
+    if amplitude.len() != n {
         check.rule(
             Rule::Sizes,
             "/response/amplitude",
-            format!("has {} entries but `frequency` has {n}", c.amplitude.len()),
+            format!("has {} entries but `frequency` has {n}", amplitude.len()),
         );
     }
-    if let Some(i) = c
-        .frequency
-        .iter()
-        .position(|f| !(*f >= 0.0 && *f <= MAX_FREQUENCY))
-    {
-        check.fail(format!("/response/frequency/{i}"), "must be in [0, 1e9]");
-    } else if let Some(i) = crate::solver::first_not_increasing(&c.frequency) {
+    if let Some(i) = crate::solver::first_not_increasing(&frequency) {
         check.rule(
             Rule::Order,
             format!("/response/frequency/{i}"),
             "frequencies must increase strictly",
         );
     }
-    if let Some(i) = c.amplitude.iter().position(|a| !(*a >= 0.0 && *a <= 1e12)) {
-        check.fail(format!("/response/amplitude/{i}"), "must be in [0, 1e12]");
-    }
-    let static_test = req.static_test.and_then(|s| s.check(&mut check));
+    let static_test = req.static_test.map(|s| s.values());
     check.finish()?;
-    let w: Vec<f64> = c.frequency.iter().map(|&f| c.unit.rad_s(f)).collect();
-    let h = half_power::analyse(&w, &c.amplitude, deadline)
+    let w: Vec<f64> = frequency.iter().map(|&f| c.unit.rad_s(f)).collect();
+    let h = half_power::analyse(&w, &amplitude, deadline)
         .map_err(|e| ApiError::from_solver(e, |_| "/response/amplitude".into()))?;
     let (wn, z, xs, rms) = h.fit;
     let mut warnings = Vec::new();
@@ -463,10 +454,10 @@ pub async fn half_power(
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ComplexSeries {
-    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<SignedValue>)]
-    pub re: Vec<f64>,
-    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<SignedValue>)]
-    pub im: Vec<f64>,
+    #[schema(min_items = 1, max_items = 1_000_000)]
+    pub re: Vec<SignedValue>,
+    #[schema(min_items = 1, max_items = 1_000_000)]
+    pub im: Vec<SignedValue>,
 }
 
 /// Measured FRFs: one per measured DOF, same excitation point.
@@ -475,8 +466,8 @@ pub struct ComplexSeries {
 pub struct FrfData {
     pub unit: FrequencyUnit,
     /// Strictly increasing frequencies, in `unit`.
-    #[schema(min_items = 1, max_items = 1_000_000, value_type = Vec<super::common::FrequencyValue>)]
-    pub frequency: Vec<f64>,
+    #[schema(min_items = 1, max_items = 1_000_000)]
+    pub frequency: Vec<FrequencyValue>,
     /// What the FRFs measure per unit force (default displacement:
     /// receptance; velocity: mobility; acceleration: accelerance).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
@@ -503,8 +494,8 @@ pub struct FrfRequest {
     pub max_order: Option<super::common::Count>,
     /// [lo, hi] in `frf.unit`: only these frequencies are fitted.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(nullable = false, min_items = 2, max_items = 2, value_type = Option<Vec<super::common::FrequencyValue>>)]
-    pub range: Option<Vec<f64>>,
+    #[schema(nullable = false, min_items = 2, max_items = 2)]
+    pub range: Option<Vec<FrequencyValue>>,
     /// Also return the fitted FRFs (default false).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false)]
@@ -560,7 +551,8 @@ fn frf_of(
     use crate::solver::linalg::C64;
     let mut check = Check::new();
     let d = &req.frf;
-    let nf = d.frequency.len();
+    let frequency = domain::values(&d.frequency);
+    let nf = frequency.len();
     check.len("/frf/frequency", nf, 1, limits.max_frequencies);
     check.len("/frf/responses", d.responses.len(), 1, limits.max_dofs);
     if nf.saturating_mul(d.responses.len()) > limits.max_samples.max(limits.max_frequencies) {
@@ -570,13 +562,7 @@ fn frf_of(
             "responses × frequencies exceeds the sample limit",
         );
     }
-    if let Some(i) = d
-        .frequency
-        .iter()
-        .position(|f| f.is_nan() || *f < 0.0 || *f > MAX_FREQUENCY)
-    {
-        check.fail(format!("/frf/frequency/{i}"), "must be in [0, 1e9]");
-    } else if let Some(i) = crate::solver::first_not_increasing(&d.frequency) {
+    if let Some(i) = crate::solver::first_not_increasing(&frequency) {
         check.rule(
             Rule::Order,
             format!("/frf/frequency/{i}"),
@@ -591,11 +577,6 @@ fn frf_of(
                     format!("/frf/responses/{o}/{key}"),
                     format!("has {} entries but `frequency` has {nf}", v.len()),
                 );
-            } else if let Some(i) = v.iter().position(|x| x.is_nan() || x.abs() > 1e12) {
-                check.fail(
-                    format!("/frf/responses/{o}/{key}/{i}"),
-                    "must be finite with magnitude at most 1e12",
-                );
             }
         }
     }
@@ -609,7 +590,7 @@ fn frf_of(
     }
     let (lo, hi) = match req.range.as_deref() {
         None => (f64::NEG_INFINITY, f64::INFINITY),
-        Some(&[lo, hi]) if lo < hi => (lo, hi),
+        Some(&[lo, hi]) if lo < hi => (lo.get(), hi.get()),
         Some(&[_, _]) => {
             check.rule(Rule::Order, "/range", "must be [lo, hi] with lo < hi");
             (0.0, 0.0)
@@ -622,10 +603,10 @@ fn frf_of(
     check.finish()?;
     let quantity = d.quantity.unwrap_or_default();
     let keep: Vec<usize> = (0..nf)
-        .filter(|&k| d.frequency[k] >= lo && d.frequency[k] <= hi)
-        .filter(|&k| quantity == Q::Displacement || d.frequency[k] > 0.0)
+        .filter(|&k| frequency[k] >= lo && frequency[k] <= hi)
+        .filter(|&k| quantity == Q::Displacement || frequency[k] > 0.0)
         .collect();
-    let w: Vec<f64> = keep.iter().map(|&k| d.unit.rad_s(d.frequency[k])).collect();
+    let w: Vec<f64> = keep.iter().map(|&k| d.unit.rad_s(frequency[k])).collect();
     // X/F from the measured quantity: divide by (iω)ᵖ
     let factor = |w: f64| match quantity {
         Q::Displacement => C64::new(1.0, 0.0),
@@ -638,7 +619,7 @@ fn frf_of(
         .map(|r| {
             keep.iter()
                 .zip(&w)
-                .map(|(&k, &wk)| C64::new(r.re[k], r.im[k]) / factor(wk))
+                .map(|(&k, &wk)| C64::new(r.re[k].get(), r.im[k].get()) / factor(wk))
                 .collect()
         })
         .collect();
@@ -668,7 +649,7 @@ fn frf_of(
         .collect();
     for (r, fo) in d.responses.iter().zip(&rebuilt) {
         for (&k, v) in keep.iter().zip(fo) {
-            let m = C64::new(r.re[k], r.im[k]);
+            let m = C64::new(r.re[k].get(), r.im[k].get());
             err += (m - v).norm_sqr();
             size += m.norm_sqr();
         }
@@ -718,7 +699,7 @@ fn frf_of(
             residual_rms: (err / count).sqrt(),
             relative_residual: if size > 0.0 { (err / size).sqrt() } else { 0.0 },
             max_order: id.max_order,
-            frequency: reconstruct.then(|| keep.iter().map(|&k| d.frequency[k]).collect()),
+            frequency: reconstruct.then(|| keep.iter().map(|&k| frequency[k]).collect()),
             responses: reconstruct.then(|| {
                 rebuilt
                     .iter()

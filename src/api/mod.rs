@@ -10,6 +10,7 @@ pub mod common;
 pub mod compute;
 pub mod design;
 pub mod dof;
+pub mod domain;
 pub mod encoding;
 pub mod energy;
 pub mod examples;

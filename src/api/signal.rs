@@ -8,19 +8,20 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::common::{FrequencyOut, Limits, SignedValue};
+use super::common::{FrequencyOut, Limits};
+use super::domain::{self, PositiveFrequencyValue, SignedValue, TimeValue};
 use super::json::ApiJson;
 use super::problem::ApiError;
-use super::validate::{Check, MAX_FREQUENCY, MAX_TIME, MIN_FREQUENCY};
+use super::validate::Check;
 use crate::solver::signal::{self, Signal};
 use crate::solver::{SolverError, hz_to_rad_s};
 
 /// A sampled signal as sent: instants or a sample rate, and samples under
 /// the key `key` (`values` or `displacement`).
 pub struct SampledIn<'a> {
-    pub time_s: Option<&'a [f64]>,
-    pub sample_rate_hz: Option<f64>,
-    pub samples: Option<&'a [f64]>,
+    pub time_s: Option<&'a [TimeValue]>,
+    pub sample_rate_hz: Option<PositiveFrequencyValue>,
+    pub samples: Option<&'a [SignedValue]>,
     pub key: &'static str,
 }
 
@@ -44,15 +45,7 @@ impl SampledIn<'_> {
             signal::MIN_SAMPLES,
             limits.max_samples,
         );
-        if let Some(i) = y
-            .iter()
-            .position(|v| v.is_nan() || v.abs() > super::validate::MAX_MAGNITUDE)
-        {
-            check.fail(
-                format!("{pointer}/{key}/{i}"),
-                "must be finite with magnitude at most 1e12",
-            );
-        }
+        let y = domain::values(y);
         let out = match (self.time_s, self.sample_rate_hz) {
             (Some(t), None) => {
                 if t.len() != y.len() {
@@ -62,16 +55,10 @@ impl SampledIn<'_> {
                         format!("has {} entries but `{key}` has {}", t.len(), y.len()),
                     );
                 }
-                if let Some(i) = t.iter().position(|v| v.is_nan() || v.abs() > MAX_TIME) {
-                    check.fail(
-                        format!("{pointer}/time_s/{i}"),
-                        "must be finite with magnitude at most 1e9",
-                    );
-                }
                 if !check.is_ok() {
                     return None;
                 }
-                match Signal::from_times(t, y) {
+                match Signal::from_times(&domain::values(t), &y) {
                     Ok(s) => Some(s),
                     Err(SolverError::InvalidInput {
                         condition, message, ..
@@ -85,24 +72,16 @@ impl SampledIn<'_> {
                     }
                 }
             }
-            (None, Some(fs)) => {
-                check.range(
-                    &format!("{pointer}/sample_rate_hz"),
-                    fs,
-                    MIN_FREQUENCY,
-                    MAX_FREQUENCY,
-                );
-                check.is_ok().then(|| {
-                    (
-                        Signal {
-                            t0: 0.0,
-                            dt: 1.0 / fs,
-                            values: y.to_vec(),
-                        },
-                        false,
-                    )
-                })
-            }
+            (None, Some(fs)) => check.is_ok().then(|| {
+                (
+                    Signal {
+                        t0: 0.0,
+                        dt: 1.0 / fs.get(),
+                        values: y,
+                    },
+                    false,
+                )
+            }),
             (Some(_), Some(_)) => {
                 check.fail(pointer, "give `time_s` or `sample_rate_hz`, not both");
                 None
@@ -121,11 +100,11 @@ impl SampledIn<'_> {
 #[serde(deny_unknown_fields)]
 pub struct SignalIn {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub time_s: Option<Vec<f64>>,
+    pub time_s: Option<Vec<TimeValue>>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub sample_rate_hz: Option<f64>,
+    pub sample_rate_hz: Option<PositiveFrequencyValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub values: Option<Vec<f64>>,
+    pub values: Option<Vec<SignedValue>>,
 }
 
 /// Samples at given instants (resampled uniformly when they are not).
@@ -133,11 +112,11 @@ pub struct SignalIn {
 #[serde(deny_unknown_fields)]
 pub struct TimedValues {
     /// Strictly increasing instants [s], as many as `values`.
-    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<super::common::TimeValue>)]
-    pub time_s: Vec<f64>,
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub time_s: Vec<TimeValue>,
     /// The samples.
-    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
-    pub values: Vec<f64>,
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub values: Vec<SignedValue>,
 }
 
 /// Samples at a fixed rate, from t = 0.
@@ -145,11 +124,10 @@ pub struct TimedValues {
 #[serde(deny_unknown_fields)]
 pub struct RatedValues {
     /// fs [Hz].
-    #[schema(minimum = 1e-9, maximum = 1e9)]
-    pub sample_rate_hz: f64,
+    pub sample_rate_hz: PositiveFrequencyValue,
     /// The samples.
-    #[schema(min_items = 8, max_items = 1_000_000, value_type = Vec<SignedValue>)]
-    pub values: Vec<f64>,
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub values: Vec<SignedValue>,
 }
 
 /// A sampled signal: `{time_s, values}` or `{sample_rate_hz, values}`.

@@ -60,32 +60,6 @@ impl Check {
         }
     }
 
-    /// Checks lo ≤ v ≤ hi (the schema's minimum and maximum), returning v.
-    pub fn range(&mut self, pointer: &str, v: f64, lo: f64, hi: f64) -> f64 {
-        if !(v.is_finite() && v >= lo && v <= hi) {
-            self.fail(
-                pointer,
-                format!("must be at least {lo:e} and at most {hi:e}"),
-            );
-        }
-        v
-    }
-
-    /// A strictly positive physical magnitude in [MIN_MAGNITUDE, MAX_MAGNITUDE].
-    pub fn positive(&mut self, pointer: &str, v: f64) -> f64 {
-        self.range(pointer, v, MIN_MAGNITUDE, MAX_MAGNITUDE)
-    }
-
-    /// A physical magnitude in [0, MAX_MAGNITUDE].
-    pub fn non_negative(&mut self, pointer: &str, v: f64) -> f64 {
-        self.range(pointer, v, 0.0, MAX_MAGNITUDE)
-    }
-
-    /// A signed value with |v| ≤ MAX_MAGNITUDE.
-    pub fn signed(&mut self, pointer: &str, v: f64) -> f64 {
-        self.range(pointer, v, -MAX_MAGNITUDE, MAX_MAGNITUDE)
-    }
-
     /// Checks that a list has between `lo` and `hi` entries.
     pub fn len(&mut self, pointer: &str, n: usize, lo: usize, hi: usize) {
         if n < lo {

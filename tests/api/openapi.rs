@@ -36,25 +36,55 @@ async fn served_document_is_the_generated_one() {
     assert!(docs.text.to_lowercase().contains("swagger"), "{docs}");
 }
 
-/// Every documented number bound equals the one the checks enforce.
+/// Every documented number bound equals the one the checks enforce: a
+/// bounded quantity's component states its type's range, and no request
+/// property writes a range of its own (each comes from a bounded type of
+/// `api::domain`, so it is defined once).
 #[test]
 fn schema_bounds_match_the_enforced_limits() {
-    use vibration_service::api::validate::{
-        MAX_DAMPING_RATIO, MAX_FREQUENCY, MAX_MAGNITUDE, MAX_TIME,
+    use vibration_service::api::domain::{
+        FrequencyValue, Mass, PeakMagnification, RatioValue, SignedValue, TimeValue,
     };
     use vibration_service::config::{DEFAULT_MAX_FREQUENCIES, DEFAULT_MAX_SAMPLES};
     let doc: serde_json::Value = serde_json::from_str(CHECKED_IN).unwrap();
     let s = &doc["components"]["schemas"];
+    let range = |name: &str| (s[name]["minimum"].as_f64(), s[name]["maximum"].as_f64());
+    assert_eq!(range("Mass"), (Some(Mass::MIN), Some(Mass::MAX)));
     assert_eq!(
-        s["PhysicalSdof"]["properties"]["mass"]["maximum"],
-        MAX_MAGNITUDE
+        range("RatioValue"),
+        (Some(RatioValue::MIN), Some(RatioValue::MAX))
     );
     assert_eq!(
-        s["ModalSdof"]["properties"]["damping_ratio"]["maximum"],
-        MAX_DAMPING_RATIO
+        range("FrequencyValue"),
+        (Some(FrequencyValue::MIN), Some(FrequencyValue::MAX))
     );
-    assert_eq!(s["Hz"]["properties"]["hz"]["maximum"], MAX_FREQUENCY);
-    assert_eq!(s["TimeRange"]["properties"]["end"]["maximum"], MAX_TIME);
+    assert_eq!(
+        range("TimeValue"),
+        (Some(TimeValue::MIN), Some(TimeValue::MAX))
+    );
+    assert_eq!(
+        range("SignedValue"),
+        (Some(SignedValue::MIN), Some(SignedValue::MAX))
+    );
+    assert_eq!(
+        s["PeakMagnification"]["exclusiveMinimum"],
+        PeakMagnification::MIN
+    );
+    assert_eq!(
+        s["PhysicalSdof"]["properties"]["mass"]["$ref"],
+        "#/components/schemas/Mass"
+    );
+    let mut inline = Vec::new();
+    for (name, schema) in s.as_object().unwrap() {
+        if name.ends_with("Response") || name.ends_with("Out") {
+            continue;
+        }
+        inline_number_bounds(schema, &format!("/{name}"), &mut inline);
+    }
+    assert!(
+        inline.is_empty(),
+        "number bounds written in place of a bounded type of api::domain: {inline:?}"
+    );
     assert_eq!(
         s["TimeRange"]["properties"]["samples"]["maximum"],
         DEFAULT_MAX_SAMPLES as u64
@@ -226,5 +256,35 @@ fn every_operation_has_a_short_summary_and_a_description() {
                 "{method} {path} has no description"
             );
         }
+    }
+}
+
+/// The pointers below `schema` (a component named by `pointer`) of numbers
+/// with bounds of their own: a property's own copy of a range.
+fn inline_number_bounds(schema: &serde_json::Value, pointer: &str, out: &mut Vec<String>) {
+    use serde_json::Value;
+    match schema {
+        Value::Object(map) => {
+            let is_number = map.get("type").is_some_and(|t| {
+                t == "number"
+                    || t.as_array()
+                        .is_some_and(|a| a.iter().any(|x| x == "number"))
+            });
+            let bounded = ["minimum", "maximum", "exclusiveMinimum"]
+                .iter()
+                .any(|k| map.contains_key(*k));
+            if is_number && bounded && pointer.matches('/').count() > 1 {
+                out.push(pointer.to_owned());
+            }
+            for (k, v) in map {
+                inline_number_bounds(v, &format!("{pointer}/{k}"), out);
+            }
+        }
+        Value::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                inline_number_bounds(v, &format!("{pointer}/{i}"), out);
+            }
+        }
+        _ => {}
     }
 }

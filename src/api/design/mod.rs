@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::common::{Frequency, FrequencyOut, PositiveFrequencyDoc};
+use super::common::{FrequencyOut, PositiveFrequency, PositiveFrequencyDoc};
+use super::domain::{Magnification, MagnitudeValue, Mass, MassRatio, PeakMagnification, Stiffness};
 use super::json::ApiJson;
 use super::problem::ApiError;
 use super::validate::Check;
@@ -18,14 +19,11 @@ use crate::solver::design::suspension;
 #[serde(deny_unknown_fields)]
 pub struct PrimaryInput {
     /// m₁ [kg].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub mass: f64,
+    pub mass: Mass,
     /// k₁ [N/m].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub stiffness: f64,
+    pub stiffness: Stiffness,
     /// c₁ [N·s/m]; default 0.
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub damping: Option<f64>,
+    pub damping: Option<MagnitudeValue>,
 }
 
 /// How to tune the absorber.
@@ -44,10 +42,10 @@ pub enum Tuning {
 #[serde(deny_unknown_fields)]
 pub struct AbsorberRequest {
     pub primary: PrimaryInput,
-    pub target_frequency: Frequency,
+    pub target_frequency: PositiveFrequency,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub absorber_mass: Option<f64>,
-    pub mass_ratio: Option<f64>,
+    pub absorber_mass: Option<Mass>,
+    pub mass_ratio: Option<MassRatio>,
     pub tuning: Option<Tuning>,
 }
 
@@ -58,10 +56,9 @@ pub struct AbsorberByMass {
     pub primary: PrimaryInput,
     /// The excitation frequency to suppress.
     #[schema(value_type = PositiveFrequencyDoc)]
-    pub target_frequency: Frequency,
+    pub target_frequency: PositiveFrequency,
     /// m₂ [kg].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub absorber_mass: f64,
+    pub absorber_mass: Mass,
     /// Default `antiresonance`.
     pub tuning: Option<Tuning>,
 }
@@ -73,10 +70,9 @@ pub struct AbsorberByRatio {
     pub primary: PrimaryInput,
     /// The excitation frequency to suppress.
     #[schema(value_type = PositiveFrequencyDoc)]
-    pub target_frequency: Frequency,
+    pub target_frequency: PositiveFrequency,
     /// μ = m₂/m₁; default 0.05.
-    #[schema(minimum = 1e-6, maximum = 1e3)]
-    pub mass_ratio: Option<f64>,
+    pub mass_ratio: Option<MassRatio>,
     /// Default `antiresonance`.
     pub tuning: Option<Tuning>,
 }
@@ -124,19 +120,17 @@ pub struct AbsorberResponse {
 
 fn absorber_of(req: AbsorberRequest) -> Result<AbsorberResponse, ApiError> {
     let mut check = Check::new();
-    let m1 = check.positive("/primary/mass", req.primary.mass);
-    let k1 = check.positive("/primary/stiffness", req.primary.stiffness);
-    let c1 = check.non_negative("/primary/damping", req.primary.damping.unwrap_or(0.0));
-    let w = req
-        .target_frequency
-        .rad_s(&mut check, "/target_frequency", true);
+    let m1 = req.primary.mass.get();
+    let k1 = req.primary.stiffness.get();
+    let c1 = req.primary.damping.map_or(0.0, MagnitudeValue::get);
+    let w = req.target_frequency.rad_s(&mut check, "/target_frequency");
     let m2 = match (req.absorber_mass, req.mass_ratio) {
         (Some(_), Some(_)) => {
             check.fail("/mass_ratio", "give absorber_mass or mass_ratio, not both");
             f64::NAN
         }
-        (Some(m2), None) => check.positive("/absorber_mass", m2),
-        (None, Some(mu)) => m1 * check.range("/mass_ratio", mu, 1e-6, 1e3),
+        (Some(m2), None) => m2.get(),
+        (None, Some(mu)) => m1 * mu.get(),
         (None, None) => 0.05 * m1,
     };
     check.finish()?;
@@ -201,10 +195,9 @@ pub async fn absorber(
 #[serde(deny_unknown_fields)]
 pub struct SuspensionLimit {
     #[schema(value_type = PositiveFrequencyDoc)]
-    pub frequency: Frequency,
+    pub frequency: PositiveFrequency,
     /// M₁ = X/Y allowed at that frequency and above.
-    #[schema(minimum = 1e-6, maximum = 1e6)]
-    pub max_magnification: f64,
+    pub max_magnification: Magnification,
 }
 
 /// `POST /v1/design/suspension` request (5.4.7 Example 3).
@@ -212,11 +205,9 @@ pub struct SuspensionLimit {
 #[serde(deny_unknown_fields)]
 pub struct SuspensionRequest {
     /// m [kg].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub mass: f64,
-    /// M_max = X/Y not to be exceeded at any frequency (> 1).
-    #[schema(exclusive_minimum = 1, maximum = 1e6)]
-    pub max_magnification: f64,
+    pub mass: Mass,
+    /// M_max = X/Y not to be exceeded at any frequency.
+    pub max_magnification: PeakMagnification,
     pub limit: SuspensionLimit,
 }
 
@@ -241,21 +232,10 @@ pub struct SuspensionResponse {
 
 fn suspension_of(req: SuspensionRequest) -> Result<SuspensionResponse, ApiError> {
     let mut check = Check::new();
-    let m = check.positive("/mass", req.mass);
-    let mmax = req.max_magnification;
-    if !(mmax.is_finite() && mmax > 1.0 && mmax <= 1e6) {
-        check.fail("/max_magnification", "must exceed 1 and be at most 1e6");
-    }
-    let w1 = req
-        .limit
-        .frequency
-        .rad_s(&mut check, "/limit/frequency", true);
-    let m1 = check.range(
-        "/limit/max_magnification",
-        req.limit.max_magnification,
-        1e-6,
-        1e6,
-    );
+    let m = req.mass.get();
+    let mmax = req.max_magnification.get();
+    let w1 = req.limit.frequency.rad_s(&mut check, "/limit/frequency");
+    let m1 = req.limit.max_magnification.get();
     check.finish()?;
     let d = suspension::design(m, mmax, w1, m1).map_err(|e| {
         ApiError::from_solver(e, |p| match p {

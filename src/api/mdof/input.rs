@@ -5,8 +5,9 @@ use nalgebra::{DMatrix, DVector};
 use serde::Deserialize;
 use utoipa::ToSchema;
 
-use crate::api::common::{Count, PhaseValue, RatioValue, SignedValue};
-use crate::api::validate::{Check, MAX_DAMPING_RATIO, MAX_MAGNITUDE, MIN_MAGNITUDE};
+use crate::api::common::Count;
+use crate::api::domain::{self, MagnitudeValue, Mass, PhaseValue, RatioValue, SignedValue};
+use crate::api::validate::Check;
 use crate::solver::linalg::C64;
 use crate::solver::mdof::Model;
 use crate::solver::mdof::forced::complex_force;
@@ -17,12 +18,12 @@ use crate::solver::mdof::model::{Spring, assemble};
 #[serde(deny_unknown_fields)]
 pub struct ModelInput {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub mass: Option<Vec<Vec<f64>>>,
+    pub mass: Option<Vec<Vec<SignedValue>>>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub stiffness: Option<Vec<Vec<f64>>>,
-    pub damping: Option<Vec<Vec<f64>>>,
+    pub stiffness: Option<Vec<Vec<SignedValue>>>,
+    pub damping: Option<Vec<Vec<SignedValue>>>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub masses: Option<Vec<f64>>,
+    pub masses: Option<Vec<Mass>>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub springs: Option<Vec<SpringInput>>,
     pub rayleigh: Option<Rayleigh>,
@@ -35,8 +36,8 @@ pub struct ModelInput {
 #[serde(deny_unknown_fields)]
 pub struct SpringInput {
     pub dofs: Vec<Count>,
-    pub stiffness: f64,
-    pub damping: Option<f64>,
+    pub stiffness: MagnitudeValue,
+    pub damping: Option<MagnitudeValue>,
 }
 
 /// A spring of a lumped model.
@@ -49,11 +50,9 @@ pub struct SpringDoc {
     #[schema(value_type = Vec<DofIndexDoc>, min_items = 1, max_items = 2)]
     pub dofs: Vec<usize>,
     /// Stiffness k [N/m].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub stiffness: f64,
+    pub stiffness: MagnitudeValue,
     /// Parallel dashpot c [N·s/m]; default 0.
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub damping: Option<f64>,
+    pub damping: Option<MagnitudeValue>,
 }
 
 /// Rayleigh damping C += αM + βK.
@@ -61,19 +60,50 @@ pub struct SpringDoc {
 #[serde(deny_unknown_fields)]
 pub struct Rayleigh {
     /// α [1/s].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub alpha: f64,
+    pub alpha: MagnitudeValue,
     /// β [s].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub beta: f64,
+    pub beta: MagnitudeValue,
 }
 
 /// Modal damping ratios: one for every mode, or one per mode (ascending).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum ModalDamping {
-    All(f64),
-    PerMode(Vec<f64>),
+    All(RatioValue),
+    PerMode(Vec<RatioValue>),
+}
+
+impl<'de> Deserialize<'de> for ModalDamping {
+    /// A number or a list of numbers, each a [`RatioValue`] (an element out
+    /// of range is reported at its own index).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = ModalDamping;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a damping ratio or a list of damping ratios")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<ModalDamping, E> {
+                RatioValue::new(v).map(ModalDamping::All).map_err(E::custom)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<ModalDamping, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<ModalDamping, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<ModalDamping, A::Error> {
+                let mut all = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(4096));
+                while let Some(z) = seq.next_element()? {
+                    all.push(z);
+                }
+                Ok(ModalDamping::PerMode(all))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// ζ of every mode, or a list with one ζ per mode (lowest first).
@@ -112,13 +142,13 @@ pub struct MatrixRowDoc(pub Vec<SignedValue>);
 pub struct DenseModel {
     /// Mass matrix M [kg] as rows (n×n, need not be symmetric).
     #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
-    pub mass: Vec<Vec<f64>>,
+    pub mass: Vec<Vec<SignedValue>>,
     /// Stiffness matrix K [N/m] as rows (n×n).
     #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
-    pub stiffness: Vec<Vec<f64>>,
+    pub stiffness: Vec<Vec<SignedValue>>,
     /// Damping matrix C [N·s/m] as rows (n×n); default none.
     #[schema(value_type = Option<Vec<MatrixRowDoc>>, max_items = 2000)]
-    pub damping: Option<Vec<Vec<f64>>>,
+    pub damping: Option<Vec<Vec<SignedValue>>>,
     pub rayleigh: Option<Rayleigh>,
     #[schema(value_type = Option<ModalDampingDoc>)]
     pub modal_damping: Option<ModalDamping>,
@@ -131,7 +161,7 @@ pub struct LumpedModel {
     /// Mass of each DOF [kg]: at most --max-dofs (2000) for dense work, or
     /// --max-sparse-dofs (200 000) for the k lowest modes.
     #[schema(min_items = 1, max_items = 200000)]
-    pub masses: Vec<PositiveMass>,
+    pub masses: Vec<Mass>,
     /// Springs and dashpots: at most --max-springs (1 000 000).
     #[schema(max_items = 1_000_000)]
     pub springs: Vec<SpringDoc>,
@@ -139,11 +169,6 @@ pub struct LumpedModel {
     #[schema(value_type = Option<ModalDampingDoc>)]
     pub modal_damping: Option<ModalDamping>,
 }
-
-/// A mass [kg].
-#[derive(Deserialize, ToSchema)]
-#[schema(as = PositiveMass, minimum = 1e-15, maximum = 1e12)]
-pub struct PositiveMass(pub f64);
 
 /// A linear model: dense matrices, or lumped masses and springs; optional
 /// Rayleigh or modal damping on top.
@@ -155,7 +180,7 @@ pub enum ModelDoc {
     Lumped(LumpedModel),
 }
 
-fn matrix(check: &mut Check, p: &str, rows: &[Vec<f64>], n: usize) -> Option<DMatrix<f64>> {
+fn matrix(check: &mut Check, p: &str, rows: &[Vec<SignedValue>], n: usize) -> Option<DMatrix<f64>> {
     if rows.len() != n {
         check.rule(
             Rule::Sizes,
@@ -176,18 +201,8 @@ fn matrix(check: &mut Check, p: &str, rows: &[Vec<f64>], n: usize) -> Option<DMa
             );
             return None;
         }
-        if let Some(j) = row
-            .iter()
-            .position(|v| !(v.is_finite() && v.abs() <= MAX_MAGNITUDE))
-        {
-            check.fail(
-                format!("{p}/{i}/{j}"),
-                "must be a finite number with |value| ≤ 1e12",
-            );
-            return None;
-        }
     }
-    Some(DMatrix::from_fn(n, n, |i, j| rows[i][j]))
+    Some(DMatrix::from_fn(n, n, |i, j| rows[i][j].get()))
 }
 
 /// The largest model a path takes: DOFs (`--max-dofs` or
@@ -220,13 +235,11 @@ impl ModelInput {
         };
         let n = model.dofs();
         if let Some(r) = self.rayleigh {
-            let a = check.non_negative(&format!("{p}/rayleigh/alpha"), r.alpha);
-            let b = check.non_negative(&format!("{p}/rayleigh/beta"), r.beta);
-            model.add_rayleigh(a, b);
+            model.add_rayleigh(r.alpha.get(), r.beta.get());
         }
         if let Some(md) = &self.modal_damping {
             let zetas = match md {
-                ModalDamping::All(z) => vec![*z],
+                ModalDamping::All(z) => vec![z.get()],
                 ModalDamping::PerMode(z) => {
                     if z.len() != n {
                         check.rule(
@@ -235,16 +248,9 @@ impl ModelInput {
                             format!("needs one ratio per mode ({n}), got {}", z.len()),
                         );
                     }
-                    z.clone()
+                    domain::values(z)
                 }
             };
-            for (i, &z) in zetas.iter().enumerate() {
-                let ptr = match md {
-                    ModalDamping::All(_) => format!("{p}/modal_damping"),
-                    ModalDamping::PerMode(_) => format!("{p}/modal_damping/{i}"),
-                };
-                check.range(&ptr, z, 0.0, MAX_DAMPING_RATIO);
-            }
             if check.is_ok()
                 && let Err(e) = model.add_modal_damping(&zetas)
             {
@@ -314,7 +320,7 @@ impl ModelInput {
                 .springs
                 .iter()
                 .flatten()
-                .any(|s| s.damping.is_some_and(|c| c != 0.0))
+                .any(|s| s.damping.is_some_and(|c| c.get() != 0.0))
     }
 
     /// Checks a lumped model's masses and springs without assembling them.
@@ -344,9 +350,6 @@ impl ModelInput {
             );
             return None;
         }
-        for (i, &m) in masses.iter().enumerate() {
-            check.range(&format!("{p}/masses/{i}"), m, MIN_MAGNITUDE, MAX_MAGNITUDE);
-        }
         let Some(given) = self.springs.as_deref() else {
             check.fail(
                 format!("{p}/springs"),
@@ -367,8 +370,8 @@ impl ModelInput {
         let mut springs = Vec::new();
         for (s, sp) in given.iter().enumerate() {
             let sp_p = format!("{p}/springs/{s}");
-            let k = check.non_negative(&format!("{sp_p}/stiffness"), sp.stiffness);
-            let c = check.non_negative(&format!("{sp_p}/damping"), sp.damping.unwrap_or(0.0));
+            let k = sp.stiffness.get();
+            let c = sp.damping.map_or(0.0, MagnitudeValue::get);
             let idx: Vec<usize> = sp.dofs.iter().map(|d| d.0).collect();
             for (t, &i) in idx.iter().enumerate() {
                 if i >= n {
@@ -403,7 +406,7 @@ impl ModelInput {
                 ),
             }
         }
-        check.is_ok().then(|| (masses.clone(), springs))
+        check.is_ok().then(|| (domain::values(masses), springs))
     }
 }
 
@@ -412,11 +415,11 @@ impl ModelInput {
 #[serde(deny_unknown_fields)]
 pub struct ForceInput {
     /// f_j [N], one per DOF.
-    #[schema(value_type = Vec<SignedValue>, min_items = 1, max_items = 2000)]
-    pub amplitude: Vec<f64>,
+    #[schema(min_items = 1, max_items = 2000)]
+    pub amplitude: Vec<SignedValue>,
     /// θ_j [rad], one per DOF; default 0.
-    #[schema(value_type = Option<Vec<PhaseValue>>, max_items = 2000)]
-    pub phase_rad: Option<Vec<f64>>,
+    #[schema(max_items = 2000)]
+    pub phase_rad: Option<Vec<PhaseValue>>,
 }
 
 impl ForceInput {
@@ -432,13 +435,11 @@ impl ForceInput {
                 ),
             );
         }
-        for (i, &f) in self.amplitude.iter().enumerate() {
-            check.signed(&format!("{p}/amplitude/{i}"), f);
-        }
+        let amplitude = domain::values(&self.amplitude);
         let phase = self
             .phase_rad
-            .clone()
-            .unwrap_or_else(|| vec![0.0; self.amplitude.len()]);
+            .as_deref()
+            .map_or_else(|| vec![0.0; amplitude.len()], domain::values);
         if phase.len() != self.amplitude.len() {
             check.rule(
                 Rule::Sizes,
@@ -446,12 +447,9 @@ impl ForceInput {
                 format!("needs one phase per DOF ({n}), got {}", phase.len()),
             );
         }
-        for (i, &t) in phase.iter().enumerate() {
-            check.range(&format!("{p}/phase_rad/{i}"), t, -1e6, 1e6);
-        }
         if !check.is_ok() {
             return DVector::zeros(0);
         }
-        complex_force(&self.amplitude, &phase)
+        complex_force(&amplitude, &phase)
     }
 }

@@ -17,8 +17,9 @@ use self::input::{ForceInput, ModelDoc, ModelInput};
 use super::AppState;
 use super::common::{
     Count, Frequency, FrequencyDoc, FrequencyGrid, FrequencyGridDoc, FrequencyOut, Limits,
-    SignedValue, TimeGrid, TimeGridDoc,
+    TimeGrid, TimeGridDoc,
 };
+use super::domain::{self, SignedValue};
 use super::json::ApiJson;
 use super::problem::ApiError;
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
@@ -383,14 +384,14 @@ pub async fn modal(
 #[serde(deny_unknown_fields)]
 pub struct InitialVectors {
     /// x(0) [m]; default zeros.
-    #[schema(value_type = Option<Vec<SignedValue>>, max_items = 2000)]
-    pub displacement: Option<Vec<f64>>,
+    #[schema(max_items = 2000)]
+    pub displacement: Option<Vec<SignedValue>>,
     /// ẋ(0) [m/s]; default zeros.
-    #[schema(value_type = Option<Vec<SignedValue>>, max_items = 2000)]
-    pub velocity: Option<Vec<f64>>,
+    #[schema(max_items = 2000)]
+    pub velocity: Option<Vec<SignedValue>>,
 }
 
-fn vector(check: &mut Check, p: &str, v: &Option<Vec<f64>>, n: usize) -> Vec<f64> {
+fn vector(check: &mut Check, p: &str, v: &Option<Vec<SignedValue>>, n: usize) -> Vec<f64> {
     match v {
         None => vec![0.0; n],
         Some(v) => {
@@ -401,10 +402,7 @@ fn vector(check: &mut Check, p: &str, v: &Option<Vec<f64>>, n: usize) -> Vec<f64
                     format!("needs one value per DOF ({n}), got {}", v.len()),
                 );
             }
-            for (i, &x) in v.iter().enumerate() {
-                check.signed(&format!("{p}/{i}"), x);
-            }
-            v.clone()
+            domain::values(v)
         }
     }
 }
@@ -531,7 +529,7 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
         Some(_) => req.force.check(&mut check, "/force", n),
         None => DVector::zeros(0),
     };
-    let w = req.frequency.rad_s(&mut check, "/frequency", false);
+    let w = req.frequency.rad_s(&mut check, "/frequency");
     let times = req
         .time
         .as_ref()

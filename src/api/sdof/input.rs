@@ -4,8 +4,9 @@ use crate::api::rules::Rule;
 use serde::Deserialize;
 use utoipa::ToSchema;
 
-use crate::api::common::{Frequency, PositiveFrequencyDoc};
-use crate::api::validate::{Check, MAX_DAMPING_RATIO};
+use crate::api::common::{Frequency, PositiveFrequency, PositiveFrequencyDoc};
+use crate::api::domain::{MagnitudeValue, Mass, RatioValue, Stiffness};
+use crate::api::validate::Check;
 use crate::solver::sdof::Sdof;
 use crate::solver::sdof::forced::{Drive, ExcitationKind};
 
@@ -14,12 +15,12 @@ use crate::solver::sdof::forced::{Drive, ExcitationKind};
 #[serde(deny_unknown_fields)]
 pub struct SdofInput {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub mass: Option<f64>,
-    pub stiffness: Option<f64>,
-    pub damping: Option<f64>,
+    pub mass: Option<Mass>,
+    pub stiffness: Option<Stiffness>,
+    pub damping: Option<MagnitudeValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub natural_frequency: Option<Frequency>,
-    pub damping_ratio: Option<f64>,
+    pub natural_frequency: Option<PositiveFrequency>,
+    pub damping_ratio: Option<RatioValue>,
 }
 
 /// Physical form: m ẍ + c ẋ + k x = k C + F(t).
@@ -27,14 +28,11 @@ pub struct SdofInput {
 #[serde(deny_unknown_fields)]
 pub struct PhysicalSdof {
     /// Mass m [kg]. With rotor excitation, the mass without the rotor.
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub mass: f64,
+    pub mass: Mass,
     /// Stiffness k [N/m].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub stiffness: f64,
+    pub stiffness: Stiffness,
     /// Dashpot coefficient c [N·s/m]; default 0.
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub damping: Option<f64>,
+    pub damping: Option<MagnitudeValue>,
 }
 
 /// Modal form: (1/ωn²)ẍ + (2ζ/ωn)ẋ + x = C + K·F(t).
@@ -43,14 +41,12 @@ pub struct PhysicalSdof {
 pub struct ModalSdof {
     /// Undamped natural frequency ωn (of the whole machine, rotor included).
     #[schema(value_type = PositiveFrequencyDoc)]
-    pub natural_frequency: Frequency,
+    pub natural_frequency: PositiveFrequency,
     /// Damping ratio ζ (dimensionless); default 0.
-    #[schema(minimum = 0, maximum = 1e3)]
-    pub damping_ratio: Option<f64>,
+    pub damping_ratio: Option<RatioValue>,
     /// Stiffness k [N/m]: needed to turn a force into a displacement
     /// (K = 1/k) and for rotor excitation (K = m₀ωn²/k).
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub stiffness: Option<f64>,
+    pub stiffness: Option<Stiffness>,
 }
 
 /// A single-degree-of-freedom system: `{mass, stiffness, damping?}` or
@@ -85,13 +81,10 @@ impl SdofInput {
             );
             return None;
         }
-        let stiffness = self
-            .stiffness
-            .map(|k| check.positive(&format!("{p}/stiffness"), k));
+        let stiffness = self.stiffness.map(Stiffness::get);
         if let Some(f) = &self.natural_frequency {
-            let wn = f.rad_s(check, &format!("{p}/natural_frequency"), true);
-            let z = self.damping_ratio.unwrap_or(0.0);
-            check.range(&format!("{p}/damping_ratio"), z, 0.0, MAX_DAMPING_RATIO);
+            let wn = f.rad_s(check, &format!("{p}/natural_frequency"));
+            let z = self.damping_ratio.map_or(0.0, RatioValue::get);
             let sdof = Sdof::new(wn, z).ok()?;
             let mass = stiffness.map(|k| k / (wn * wn));
             let damping = stiffness
@@ -119,11 +112,11 @@ impl SdofInput {
             );
             return None;
         };
-        let m = check.positive(&format!("{p}/mass"), m);
+        let m = m.get();
         if stiffness.is_none() {
             check.fail(format!("{p}/stiffness"), "required in the physical form");
         }
-        let c = check.non_negative(&format!("{p}/damping"), self.damping.unwrap_or(0.0));
+        let c = self.damping.map_or(0.0, MagnitudeValue::get);
         let k = stiffness?;
         if !check.is_ok() {
             return None;
@@ -159,13 +152,13 @@ pub enum Kind {
 pub struct ExcitationInput {
     pub kind: Kind,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub amplitude: Option<f64>,
+    pub amplitude: Option<MagnitudeValue>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     pub frequency: Option<Frequency>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub rotor_mass: Option<f64>,
+    pub rotor_mass: Option<Mass>,
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub eccentricity: Option<f64>,
+    pub eccentricity: Option<MagnitudeValue>,
 }
 
 crate::api::common::tag!(ForceTag, "force");
@@ -178,8 +171,7 @@ crate::api::common::tag!(RotorTag, "rotor");
 pub struct ForceExcitation {
     pub kind: ForceTag,
     /// Force amplitude F₀ [N].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub amplitude: f64,
+    pub amplitude: MagnitudeValue,
     #[schema(value_type = crate::api::common::FrequencyDoc)]
     pub frequency: Frequency,
 }
@@ -190,8 +182,7 @@ pub struct ForceExcitation {
 pub struct BaseExcitation {
     pub kind: BaseTag,
     /// Base displacement amplitude Y₀ [m].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub amplitude: f64,
+    pub amplitude: MagnitudeValue,
     #[schema(value_type = crate::api::common::FrequencyDoc)]
     pub frequency: Frequency,
 }
@@ -203,11 +194,9 @@ pub struct BaseExcitation {
 pub struct RotorExcitation {
     pub kind: RotorTag,
     /// Eccentric rotor mass m₀ [kg].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub rotor_mass: f64,
+    pub rotor_mass: Mass,
     /// Crank length Y₀ [m].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub eccentricity: f64,
+    pub eccentricity: MagnitudeValue,
     #[schema(value_type = crate::api::common::FrequencyDoc)]
     pub frequency: Frequency,
 }
@@ -232,8 +221,7 @@ pub enum ExcitationDoc {
 pub struct SweepForce {
     pub kind: ForceTag,
     /// Force amplitude F₀ [N].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub amplitude: f64,
+    pub amplitude: MagnitudeValue,
 }
 
 /// Base motion of amplitude Y₀ in a sweep.
@@ -242,8 +230,7 @@ pub struct SweepForce {
 pub struct SweepBase {
     pub kind: BaseTag,
     /// Base displacement amplitude Y₀ [m].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub amplitude: f64,
+    pub amplitude: MagnitudeValue,
 }
 
 /// A rotating unbalance in a sweep.
@@ -252,11 +239,9 @@ pub struct SweepBase {
 pub struct SweepRotor {
     pub kind: RotorTag,
     /// Eccentric rotor mass m₀ [kg].
-    #[schema(minimum = 1e-15, maximum = 1e12)]
-    pub rotor_mass: f64,
+    pub rotor_mass: Mass,
     /// Crank length Y₀ [m].
-    #[schema(minimum = 0, maximum = 1e12)]
-    pub eccentricity: f64,
+    pub eccentricity: MagnitudeValue,
 }
 
 /// The excitation of a sweep (its frequency comes from the grid).
@@ -301,7 +286,7 @@ impl ExcitationInput {
                 );
                 f64::NAN
             }
-            (Some(f), false) => f.rad_s(check, &format!("{p}/frequency"), false),
+            (Some(f), false) => f.rad_s(check, &format!("{p}/frequency")),
             (None, true) => f64::NAN,
             (None, false) => {
                 check.fail(format!("{p}/frequency"), "required");
@@ -330,7 +315,7 @@ impl ExcitationInput {
                     check.fail(format!("{p}/amplitude"), "required");
                     return None;
                 };
-                let a = check.non_negative(&format!("{p}/amplitude"), a);
+                let a = a.get();
                 if self.kind == Kind::Base {
                     (ExcitationKind::Base, 1.0, a, system.sdof)
                 } else {
@@ -383,11 +368,7 @@ fn rotor(
         }
         return None;
     };
-    let m0 = check.positive(&format!("{p}/rotor_mass"), m0);
-    let y0 = check.non_negative(&format!("{p}/eccentricity"), y0);
-    if !check.is_ok() {
-        return None;
-    }
+    let (m0, y0) = (m0.get(), y0.get());
     if system.physical {
         let (m, k, c) = (system.mass?, system.stiffness?, system.damping?);
         let total = m + m0;

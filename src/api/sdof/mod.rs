@@ -12,6 +12,7 @@ use utoipa::ToSchema;
 use self::input::{ExcitationDoc, ExcitationInput, SdofDoc, SdofInput, SweepExcitationDoc, System};
 use super::AppState;
 use super::common::{FrequencyGrid, FrequencyGridDoc, FrequencyOut, TimeGrid, TimeGridDoc};
+use super::domain::SignedValue;
 use super::json::ApiJson;
 use super::problem::ApiError;
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
@@ -149,22 +150,16 @@ pub async fn properties(
 #[serde(deny_unknown_fields)]
 pub struct Initial {
     /// x(0) [m]; default 0 for a free response, C for a forced one.
-    #[schema(minimum = -1e12, maximum = 1e12)]
-    pub displacement: Option<f64>,
+    pub displacement: Option<SignedValue>,
     /// ẋ(0) [m/s]; default 0.
-    #[schema(minimum = -1e12, maximum = 1e12)]
-    pub velocity: Option<f64>,
+    pub velocity: Option<SignedValue>,
 }
 
 impl Initial {
-    fn check(&self, check: &mut Check, default_x: f64) -> (f64, f64) {
-        let x = self
-            .displacement
-            .map_or(default_x, |x| check.signed("/initial/displacement", x));
-        let v = self
-            .velocity
-            .map_or(0.0, |v| check.signed("/initial/velocity", v));
-        (x, v)
+    /// (x(0), ẋ(0)), x(0) defaulting to `default_x` and ẋ(0) to 0.
+    fn or(&self, default_x: f64) -> (f64, f64) {
+        let x = self.displacement.map_or(default_x, SignedValue::get);
+        (x, self.velocity.map_or(0.0, SignedValue::get))
     }
 }
 
@@ -176,8 +171,7 @@ pub struct FreeResponseRequest {
     pub system: SdofInput,
     pub initial: Initial,
     /// Equilibrium position C [m]; default 0.
-    #[schema(minimum = -1e12, maximum = 1e12)]
-    pub equilibrium: Option<f64>,
+    pub equilibrium: Option<SignedValue>,
     #[schema(value_type = TimeGridDoc)]
     pub time: TimeGrid,
 }
@@ -217,10 +211,8 @@ pub async fn free_response(
     app.compute_json(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
-        let c = req
-            .equilibrium
-            .map_or(0.0, |c| check.signed("/equilibrium", c));
-        let (x0, v0) = req.initial.check(&mut check, 0.0);
+        let c = req.equilibrium.map_or(0.0, SignedValue::get);
+        let (x0, v0) = req.initial.or(0.0);
         let times = req.time.expand(&mut check, "/time", limits);
         check.finish()?;
         let system = system.ok_or_else(|| ApiError::internal("unchecked system"))?;
@@ -266,8 +258,7 @@ pub struct ForcedResponseRequest {
     /// Initial conditions; default at rest at the equilibrium C.
     pub initial: Option<Initial>,
     /// Equilibrium position C [m]; default 0.
-    #[schema(minimum = -1e12, maximum = 1e12)]
-    pub equilibrium: Option<f64>,
+    pub equilibrium: Option<SignedValue>,
     /// With a time grid the full solution is returned too.
     #[schema(value_type = Option<TimeGridDoc>)]
     pub time: Option<TimeGrid>,
@@ -355,10 +346,8 @@ pub async fn forced_response(
         let excited = req
             .excitation
             .check(&mut check, "/excitation", "/system", system, false);
-        let c = req
-            .equilibrium
-            .map_or(0.0, |c| check.signed("/equilibrium", c));
-        let (x0, v0) = req.initial.unwrap_or_default().check(&mut check, c);
+        let c = req.equilibrium.map_or(0.0, SignedValue::get);
+        let (x0, v0) = req.initial.unwrap_or_default().or(c);
         let times = req
             .time
             .as_ref()

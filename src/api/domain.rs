@@ -1,0 +1,263 @@
+//! Bounded quantities of a request: parse, don't validate.
+//!
+//! Each type is declared once by [`bounded!`] with its closed range; that
+//! one declaration gives its serde parsing (a value out of range is a 422 at
+//! the field's own pointer, with [`OutOfRange`]'s message), its schema
+//! (`minimum`, `maximum`) and its constants. A handler that holds a
+//! `Mass` holds a mass in range: nothing checks it again.
+//!
+//! Adding a field: give it one of these types (or declare a new one here),
+//! and its bounds, message and schema follow.
+
+use std::fmt;
+
+use serde::Deserialize;
+
+use super::validate::{
+    MAX_DAMPING_RATIO, MAX_FREQUENCY, MAX_MAGNITUDE, MAX_TIME, MIN_FREQUENCY, MIN_MAGNITUDE,
+};
+
+/// A number outside its type's range (or not finite).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfRange {
+    pub min: f64,
+    pub max: f64,
+    /// Whether `min` itself is excluded.
+    pub open_min: bool,
+}
+
+impl fmt::Display for OutOfRange {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        let lower = if self.open_min {
+            "greater than"
+        } else {
+            "at least"
+        };
+        write!(
+            f,
+            "must be {lower} {:e} and at most {:e}",
+            self.min, self.max
+        )
+    }
+}
+
+impl std::error::Error for OutOfRange {}
+
+/// `v` when it lies in [min, max], or (min, max] when `open_min` (NaN
+/// never does).
+pub fn in_range(v: f64, min: f64, max: f64, open_min: bool) -> Result<f64, OutOfRange> {
+    let above = if open_min { v > min } else { v >= min };
+    if above && v <= max {
+        Ok(v)
+    } else {
+        Err(OutOfRange { min, max, open_min })
+    }
+}
+
+/// Declares `pub struct $name(f64)` holding a number in `[$min, $max]` (or
+/// in `($min, $max]`, written `above [$min, $max]`): its `Deserialize` refuses any other, its schema states
+/// the range, and its doc comment is the schema's description.
+macro_rules! bounded {
+    ($(#[doc = $doc:literal])+ $name:ident in [$min:expr, $max:expr]) => {
+        bounded!(@ $(#[doc = $doc])+ $name, $min, $max, false);
+    };
+    ($(#[doc = $doc:literal])+ $name:ident above [$min:expr, $max:expr]) => {
+        bounded!(@ $(#[doc = $doc])+ $name, $min, $max, true);
+    };
+    (@ $(#[doc = $doc:literal])+ $name:ident, $min:expr, $max:expr, $open:expr) => {
+        $(#[doc = $doc])+
+        #[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+        pub struct $name(f64);
+
+        impl $name {
+            /// Smallest value allowed.
+            pub const MIN: f64 = $min;
+            /// Largest value allowed.
+            pub const MAX: f64 = $max;
+            /// Whether `MIN` itself is excluded.
+            pub const OPEN_MIN: bool = $open;
+
+            /// `v` as this quantity, when it is in range.
+            pub fn new(v: f64) -> Result<Self, OutOfRange> {
+                in_range(v, Self::MIN, Self::MAX, Self::OPEN_MIN).map(Self)
+            }
+
+            /// The number.
+            pub fn get(self) -> f64 {
+                self.0
+            }
+        }
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                Self::new(f64::deserialize(d)?).map_err(serde::de::Error::custom)
+            }
+        }
+
+        impl utoipa::PartialSchema for $name {
+            fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+                use utoipa::openapi::schema::{KnownFormat, SchemaFormat, Type};
+                let doc: Vec<&str> = [$($doc),+].iter().map(|l| l.trim()).collect();
+                let number = utoipa::openapi::ObjectBuilder::new()
+                    .schema_type(Type::Number)
+                    .format(Some(SchemaFormat::KnownFormat(KnownFormat::Double)))
+                    .maximum(Some(Self::MAX))
+                    .description(Some(doc.join(" ")));
+                if Self::OPEN_MIN {
+                    number.exclusive_minimum(Some(Self::MIN)).into()
+                } else {
+                    number.minimum(Some(Self::MIN)).into()
+                }
+            }
+        }
+
+        impl utoipa::ToSchema for $name {}
+    };
+}
+
+bounded! {
+    /// A mass [kg], greater than 0.
+    Mass in [MIN_MAGNITUDE, MAX_MAGNITUDE]
+}
+
+bounded! {
+    /// A stiffness [N/m], greater than 0.
+    Stiffness in [MIN_MAGNITUDE, MAX_MAGNITUDE]
+}
+
+bounded! {
+    /// A non-negative magnitude (an amplitude, a dashpot coefficient, a
+    /// spring's stiffness…) in the unit of its field.
+    MagnitudeValue in [0.0, MAX_MAGNITUDE]
+}
+
+bounded! {
+    /// A signed value (a displacement, a velocity, a matrix entry…) in the
+    /// unit of its field.
+    SignedValue in [-MAX_MAGNITUDE, MAX_MAGNITUDE]
+}
+
+bounded! {
+    /// A phase [rad].
+    PhaseValue in [-1e6, 1e6]
+}
+
+bounded! {
+    /// A damping ratio ζ (dimensionless).
+    RatioValue in [0.0, MAX_DAMPING_RATIO]
+}
+
+bounded! {
+    /// A frequency in the unit of its field or grid (Hz, rad/s or rpm).
+    FrequencyValue in [0.0, MAX_FREQUENCY]
+}
+
+bounded! {
+    /// A frequency greater than 0, in the unit of its field or grid.
+    PositiveFrequencyValue in [MIN_FREQUENCY, MAX_FREQUENCY]
+}
+
+bounded! {
+    /// An instant or a duration [s].
+    TimeValue in [0.0, MAX_TIME]
+}
+
+bounded! {
+    /// A strictly positive magnitude (a force, a deflection…) in the unit of
+    /// its field.
+    PositiveValue in [MIN_MAGNITUDE, MAX_MAGNITUDE]
+}
+
+bounded! {
+    /// An instant [s], possibly before t = 0.
+    SignedTimeValue in [-MAX_TIME, MAX_TIME]
+}
+
+bounded! {
+    /// A duration greater than 0 [s].
+    PositiveTimeValue in [1e-9, MAX_TIME]
+}
+
+bounded! {
+    /// A logarithmic decrement δ (dimensionless).
+    LogDecrementValue in [0.0, 1e3]
+}
+
+bounded! {
+    /// A mass ratio μ = m₂/m₁ (dimensionless).
+    MassRatio in [1e-6, 1e3]
+}
+
+bounded! {
+    /// A magnification X/Y (dimensionless).
+    Magnification in [1e-6, 1e6]
+}
+
+bounded! {
+    /// A peak magnification X/Y, greater than 1 (dimensionless).
+    PeakMagnification above [1.0, 1e6]
+}
+
+/// The numbers of a list of bounded values.
+pub fn values<T: Copy + Into<f64>>(list: &[T]) -> Vec<f64> {
+    list.iter().map(|&v| v.into()).collect()
+}
+
+/// `f64::from(q)` for every bounded quantity.
+macro_rules! into_f64 {
+    ($($name:ident),*) => {
+        $(impl From<$name> for f64 {
+            fn from(q: $name) -> f64 {
+                q.0
+            }
+        })*
+    };
+}
+
+into_f64!(
+    Mass,
+    Stiffness,
+    MagnitudeValue,
+    SignedValue,
+    PhaseValue,
+    RatioValue,
+    FrequencyValue,
+    PositiveFrequencyValue,
+    TimeValue,
+    PositiveValue,
+    SignedTimeValue,
+    PositiveTimeValue,
+    LogDecrementValue,
+    MassRatio,
+    Magnification,
+    PeakMagnification
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_value_out_of_range_is_refused_with_its_range() {
+        assert_eq!(Mass::new(1.0).map(Mass::get), Ok(1.0));
+        for bad in [0.0, -1.0, 2e12, f64::NAN, f64::INFINITY] {
+            let err = Mass::new(bad).unwrap_err();
+            assert_eq!(err.to_string(), "must be at least 1e-15 and at most 1e12");
+        }
+        let parsed: Result<RatioValue, _> = serde_json::from_str("1001");
+        assert!(parsed.unwrap_err().to_string().contains("at most 1e3"));
+        assert_eq!(serde_json::from_str::<RatioValue>("0").unwrap().get(), 0.0);
+        let open = PeakMagnification::new(1.0).unwrap_err();
+        assert_eq!(open.to_string(), "must be greater than 1e0 and at most 1e6");
+        assert!(PeakMagnification::new(1.0 + 1e-12).is_ok());
+    }
+
+    #[test]
+    fn the_schema_states_the_same_range() {
+        use utoipa::PartialSchema;
+        let schema = serde_json::to_value(Stiffness::schema()).unwrap();
+        assert_eq!(schema["minimum"], Stiffness::MIN);
+        assert_eq!(schema["maximum"], Stiffness::MAX);
+        assert_eq!(schema["description"], "A stiffness [N/m], greater than 0.");
+    }
+}
