@@ -260,8 +260,8 @@ pub fn operation_id(path: &str) -> String {
         .replace(['/', '-'], "_")
 }
 
-/// Sets every operationId by [`operation_id`], its request example
-/// ([`examples::request`]), and lists the cross-field
+/// Sets every operationId by [`operation_id`], its request and response
+/// examples ([`examples::request`], [`examples::response`]), and lists the cross-field
 /// rules of each operation ([`rules::of`]) in its description and in its
 /// `x-rules` extension (their names).
 fn name_operations(doc: &mut oa::OpenApi) {
@@ -274,6 +274,11 @@ fn name_operations(doc: &mut oa::OpenApi) {
                 && let Some(oa::RefOr::T(json)) = body.content.get_mut("application/json")
             {
                 json.example = examples::request(&id);
+            }
+            if let Some(oa::RefOr::T(ok)) = op.responses.responses.get_mut("200")
+                && let Some(oa::RefOr::T(json)) = ok.content.get_mut("application/json")
+            {
+                json.example = examples::response(&id);
             }
             if applied.is_empty() {
                 continue;

@@ -1,20 +1,131 @@
-//! The request examples: every POST operation of the OpenAPI document has
-//! one (`examples/requests/<operationId>.json`), and it is answered 200;
-//! every curl command of the README that posts a body is answered 200.
+//! The examples of the OpenAPI document: every POST operation has a request
+//! example (`examples/requests/<operationId>.json`) and a response example
+//! (`examples/responses/<operationId>.json`). Each request example must
+//! validate against its request schema, be answered 200 with a body that
+//! validates against the 200 schema, and that body must be the published
+//! response example (numbers to 1e-8 relative). `UPDATE_EXAMPLES=1`
+//! rewrites the response examples from the answers. Every curl command of
+//! the README that posts a body is answered 200 (or its documented 422) and
+//! its body validates against the schema.
 
 use serde_json::Value;
 
 use crate::helpers::spawn_app;
 
+/// The OpenAPI document, as served.
+fn document() -> Value {
+    serde_json::from_str(&vibration_service::api::openapi_json()).unwrap()
+}
+
+/// A JSON Schema (2020-12, the dialect of OpenAPI 3.1) validator for the
+/// schema at `pointer` of the document, its `$ref`s resolved in the document.
+fn validator(doc: &Value, pointer: &str) -> jsonschema::Validator {
+    let schema = doc
+        .pointer(pointer)
+        .unwrap_or_else(|| panic!("no schema at {pointer}"));
+    let mut root = doc.clone();
+    let object = root.as_object_mut().unwrap();
+    object.insert(
+        "$schema".into(),
+        "https://json-schema.org/draft/2020-12/schema".into(),
+    );
+    for (key, value) in schema.as_object().unwrap() {
+        object.insert(key.clone(), value.clone());
+    }
+    jsonschema::options()
+        .with_draft(jsonschema::Draft::Draft202012)
+        .build(&root)
+        .unwrap_or_else(|e| panic!("the schema at {pointer} does not compile: {e}"))
+}
+
+/// Every error of `instance` against `v`, one per line.
+fn errors(v: &jsonschema::Validator, instance: &Value) -> String {
+    v.iter_errors(instance)
+        .map(|e| format!("  at {}: {e}", e.instance_path()))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Where `a` and `b` differ: structure exactly, numbers to 1e-8 relative
+/// (1e-12 absolute near zero).
+fn differences(a: &Value, b: &Value, pointer: &str, out: &mut Vec<String>) {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            if (x - y).abs() > 1e-8 * x.abs().max(y.abs()) + 1e-12 {
+                out.push(format!("{pointer}: {x} ≠ {y}"));
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                differences(x, y, &format!("{pointer}/{i}"), out);
+            }
+        }
+        (Value::Object(x), Value::Object(y))
+            if x.len() == y.len() && x.keys().all(|k| y.contains_key(k)) =>
+        {
+            for (k, v) in x {
+                differences(v, &y[k], &format!("{pointer}/{k}"), out);
+            }
+        }
+        _ if a == b => {}
+        _ => out.push(format!("{pointer}: {a} ≠ {b}")),
+    }
+}
+
 #[tokio::test]
-async fn every_post_operation_has_an_example_that_is_answered() {
+async fn every_post_operation_has_examples_that_are_true() {
     let app = spawn_app().await;
-    let doc: Value = serde_json::from_str(&vibration_service::api::openapi_json()).unwrap();
+    let doc = document();
+    let update = std::env::var_os("UPDATE_EXAMPLES").is_some();
+    let root = env!("CARGO_MANIFEST_DIR");
     for (path, item) in doc["paths"].as_object().unwrap() {
         let Some(op) = item.get("post") else { continue };
-        let example = &op["requestBody"]["content"]["application/json"]["example"];
+        let id = op["operationId"].as_str().unwrap();
+        let escaped = path.replace('~', "~0").replace('/', "~1");
+        let at = format!("/paths/{escaped}/post");
+        let request = &op["requestBody"]["content"]["application/json"];
+        let example = &request["example"];
         assert!(example.is_object(), "POST {path} has no request example");
-        app.post(path, example).await.expect(200);
+        let schema = validator(
+            &doc,
+            &format!("{at}/requestBody/content/application~1json/schema"),
+        );
+        let wrong = errors(&schema, example);
+        assert!(
+            wrong.is_empty(),
+            "the request example of POST {path} breaks its schema:\n{wrong}"
+        );
+        let answer = app.post(path, example).await;
+        let body = answer.expect(200);
+        let schema = validator(
+            &doc,
+            &format!("{at}/responses/200/content/application~1json/schema"),
+        );
+        let wrong = errors(&schema, &body);
+        assert!(
+            wrong.is_empty(),
+            "the answer to POST {path} breaks its schema:\n{wrong}\n{answer}"
+        );
+        assert!(
+            !schema.is_valid(&Value::Object(Default::default())),
+            "the 200 schema of POST {path} accepts {{}}"
+        );
+        let file = format!("{root}/examples/responses/{id}.json");
+        if update {
+            let text = serde_json::to_string_pretty(&body).unwrap() + "\n";
+            std::fs::write(&file, text).unwrap();
+            continue;
+        }
+        let published = &op["responses"]["200"]["content"]["application/json"]["example"];
+        let mut diff = Vec::new();
+        differences(published, &body, "", &mut diff);
+        assert!(
+            diff.is_empty(),
+            "the response example of POST {path} is not what the server answers \
+             (UPDATE_EXAMPLES=1 rewrites {file}):\n{}",
+            diff.join("\n")
+        );
     }
 }
 
@@ -64,6 +175,7 @@ async fn every_body_the_readme_posts_is_answered() {
     let app = spawn_app().await;
     let posts = readme_posts();
     assert!(posts.len() >= 17, "found only {} README posts", posts.len());
+    let doc = document();
     for (path, body) in posts {
         // the README's error example is meant to fail
         let expected = if body["system"]["mass"] == -1 {
@@ -71,6 +183,14 @@ async fn every_body_the_readme_posts_is_answered() {
         } else {
             200
         };
+        let escaped = path.replace('~', "~0").replace('/', "~1");
+        let schema = format!("/paths/{escaped}/post/requestBody/content/application~1json/schema");
+        let valid = validator(&doc, &schema).is_valid(&body);
+        assert_eq!(
+            valid,
+            expected == 200,
+            "README: POST {path} {body}: schema-valid is {valid}"
+        );
         let a = app.post(&path, &body).await;
         assert_eq!(a.status.as_u16(), expected, "README: POST {path}\n{a}");
     }
