@@ -546,8 +546,7 @@ fn frf_of(
     limits: &Limits,
     deadline: &crate::solver::Deadline,
 ) -> Result<FrfResponse, ApiError> {
-    use super::sdof::QuantityInput as Q;
-    use crate::solver::identify::frf;
+    use crate::solver::identify::{frf, measured};
     use crate::solver::linalg::C64;
     let mut check = Check::new();
     let d = &req.frf;
@@ -601,60 +600,37 @@ fn frf_of(
         }
     };
     check.finish()?;
-    let quantity = d.quantity.unwrap_or_default();
     let keep: Vec<usize> = (0..nf)
         .filter(|&k| frequency[k] >= lo && frequency[k] <= hi)
-        .filter(|&k| quantity == Q::Displacement || frequency[k] > 0.0)
         .collect();
     let w: Vec<f64> = keep.iter().map(|&k| d.unit.rad_s(frequency[k])).collect();
-    // X/F from the measured quantity: divide by (iω)ᵖ
-    let factor = |w: f64| match quantity {
-        Q::Displacement => C64::new(1.0, 0.0),
-        Q::Velocity => C64::new(0.0, w),
-        Q::Acceleration => C64::new(-w * w, 0.0),
-    };
     let h: Vec<Vec<C64>> = d
         .responses
         .iter()
         .map(|r| {
             keep.iter()
-                .zip(&w)
-                .map(|(&k, &wk)| C64::new(r.re[k].get(), r.im[k].get()) / factor(wk))
+                .map(|&k| C64::new(r.re[k].get(), r.im[k].get()))
                 .collect()
         })
         .collect();
-    let pointer = |p: &str| match p {
-        "frequency" => "/frf/frequency".to_string(),
-        _ => "/frf/responses".to_string(),
-    };
-    if w.len() < frf::points_needed(2) {
+    let quantity = d.quantity.unwrap_or_default().into();
+    let usable = measured::usable(&w, quantity).len();
+    if usable < frf::points_needed(2) {
         return Err(ApiError::rule(
             Rule::Data,
             "/frf/frequency",
             format!(
-                "{} frequencies in range are too few: at least {} are needed",
-                w.len(),
+                "{usable} frequencies in range are too few: at least {} are needed",
                 frf::points_needed(2)
             ),
         ));
     }
-    let id = frf::identify(&w, &h, modes, max_order, deadline)
+    let pointer = |p: &str| match p {
+        "frequency" => "/frf/frequency".to_string(),
+        _ => "/frf/responses".to_string(),
+    };
+    let id = measured::identify(&w, &h, quantity, modes, max_order, deadline)
         .map_err(|e| ApiError::from_solver(e, pointer))?;
-    // residuals in the FRFs' own units
-    let (mut err, mut size) = (0.0, 0.0);
-    let rebuilt: Vec<Vec<C64>> = id
-        .reconstructed
-        .iter()
-        .map(|fo| fo.iter().zip(&w).map(|(x, &wk)| x * factor(wk)).collect())
-        .collect();
-    for (r, fo) in d.responses.iter().zip(&rebuilt) {
-        for (&k, v) in keep.iter().zip(fo) {
-            let m = C64::new(r.re[k].get(), r.im[k].get());
-            err += (m - v).norm_sqr();
-            size += m.norm_sqr();
-        }
-    }
-    let count = (rebuilt.len() * w.len()).max(1) as f64;
     let mut warnings = Vec::new();
     if let Some(k) = modes
         && id.modes.len() < k
@@ -669,39 +645,26 @@ fn frf_of(
         modes: id
             .modes
             .iter()
-            .map(|m| {
-                let big = m
-                    .residues
-                    .iter()
-                    .copied()
-                    .max_by(|a, b| a.norm().total_cmp(&b.norm()))
-                    .unwrap_or(C64::new(1.0, 0.0));
-                let big = if big.norm() > 0.0 {
-                    big
-                } else {
-                    C64::new(1.0, 0.0)
-                };
-                FrfMode {
-                    natural_frequency: FrequencyOut::from_rad_s(m.omega_n),
-                    damping_ratio: m.zeta,
-                    damped_natural_frequency: FrequencyOut::from_rad_s(m.pole.im),
-                    pole: super::mdof::ComplexNumber {
-                        re: m.pole.re,
-                        im: m.pole.im,
-                    },
-                    shape: super::mdof::ComplexVector::collect(m.residues.iter().map(|r| r / big)),
-                    residues: super::mdof::ComplexVector::collect(m.residues.iter().copied()),
-                    stable_orders: m.stable_orders,
-                }
+            .map(|m| FrfMode {
+                natural_frequency: FrequencyOut::from_rad_s(m.mode.omega_n),
+                damping_ratio: m.mode.zeta,
+                damped_natural_frequency: FrequencyOut::from_rad_s(m.mode.pole.im),
+                pole: super::mdof::ComplexNumber {
+                    re: m.mode.pole.re,
+                    im: m.mode.pole.im,
+                },
+                shape: super::mdof::ComplexVector::collect(m.shape.iter().copied()),
+                residues: super::mdof::ComplexVector::collect(m.mode.residues.iter().copied()),
+                stable_orders: m.mode.stable_orders,
             })
             .collect(),
         fit: FrfFit {
-            residual_rms: (err / count).sqrt(),
-            relative_residual: if size > 0.0 { (err / size).sqrt() } else { 0.0 },
+            residual_rms: id.residual_rms,
+            relative_residual: id.relative_residual,
             max_order: id.max_order,
-            frequency: reconstruct.then(|| keep.iter().map(|&k| frequency[k]).collect()),
+            frequency: reconstruct.then(|| id.used.iter().map(|&k| frequency[keep[k]]).collect()),
             responses: reconstruct.then(|| {
-                rebuilt
+                id.reconstructed
                     .iter()
                     .map(|fo| super::mdof::ComplexVector::collect(fo.iter().copied()))
                     .collect()

@@ -4,6 +4,7 @@
 pub mod free_decay;
 pub mod frf;
 pub mod half_power;
+pub mod measured;
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
