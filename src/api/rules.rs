@@ -93,6 +93,7 @@ impl From<Condition> for Rule {
             Condition::Design => Rule::Design,
             Condition::Constraints => Rule::Constraints,
             Condition::Domain => Rule::Domain,
+            Condition::Excitation => Rule::Excitation,
         }
     }
 }

@@ -55,6 +55,9 @@ pub enum Condition {
     Constraints,
     /// The inputs together leave the domain of a formula or method.
     Domain,
+    /// An excitation the system cannot take (a rotor heavier than the
+    /// machine, a force without a stiffness).
+    Excitation,
 }
 
 impl SolverError {

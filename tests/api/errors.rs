@@ -156,6 +156,13 @@ async fn contradictory_or_missing_combinations_are_422() {
             json!({"system": physical(), "excitation": {"kind": "twist", "amplitude": 1, "frequency": {"hz": 1}}}),
             "/excitation/kind",
         ),
+        // a rotor heavier than the whole machine, k/ωn² = 1000/(2π)² ≈ 25 kg
+        (
+            "/v1/sdof/forced-response",
+            json!({"system": {"natural_frequency": {"hz": 1}, "stiffness": 1000},
+                   "excitation": {"kind": "rotor", "rotor_mass": 30, "eccentricity": 0.1, "frequency": {"hz": 1}}}),
+            "/excitation/rotor_mass",
+        ),
         (
             "/v1/sdof/sweep",
             json!({"system": physical(), "excitation": {"kind": "base", "amplitude": 1, "frequency": {"hz": 1}},

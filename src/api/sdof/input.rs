@@ -7,8 +7,10 @@ use utoipa::ToSchema;
 use crate::api::common::{Frequency, PositiveFrequency, PositiveFrequencyDoc};
 use crate::api::domain::{MagnitudeValue, Mass, RatioValue, Stiffness};
 use crate::api::validate::Check;
+use crate::solver::SolverError;
 use crate::solver::sdof::Sdof;
 use crate::solver::sdof::forced::{Drive, ExcitationKind};
+use crate::solver::sdof::rotor;
 
 /// An SDOF system as sent: physical or modal form (see [`SdofDoc`]).
 #[derive(Debug, Clone, Deserialize)]
@@ -86,15 +88,12 @@ impl SdofInput {
             let wn = f.rad_s(check, &format!("{p}/natural_frequency"));
             let z = self.damping_ratio.map_or(0.0, RatioValue::get);
             let sdof = Sdof::new(wn, z).ok()?;
-            let mass = stiffness.map(|k| k / (wn * wn));
-            let damping = stiffness
-                .zip(mass)
-                .map(|(k, m)| 2.0 * z * k.sqrt() * m.sqrt());
+            let physical = stiffness.map(|k| sdof.physical(k));
             return check.is_ok().then_some(System {
                 sdof,
-                mass,
+                mass: physical.map(|(m, _)| m),
                 stiffness,
-                damping,
+                damping: physical.map(|(_, c)| c),
                 physical: false,
             });
         }
@@ -349,9 +348,8 @@ impl ExcitationInput {
     }
 }
 
-/// Rotor excitation (5.4.1): ωn = √(k/(m + m₀)), ζ = c/(2√(k(m + m₀))),
-/// K = m₀/(m + m₀). In the modal form ωn, ζ are the machine's and
-/// m + m₀ = k/ωn².
+/// Rotor excitation: the standard form and gain of
+/// [`rotor::on_physical`] or [`rotor::on_modal`].
 fn rotor(
     check: &mut Check,
     p: &str,
@@ -369,33 +367,38 @@ fn rotor(
         return None;
     };
     let (m0, y0) = (m0.get(), y0.get());
-    if system.physical {
-        let (m, k, c) = (system.mass?, system.stiffness?, system.damping?);
-        let total = m + m0;
-        match Sdof::from_physical(total, k, c) {
-            Ok(sdof) => Some((ExcitationKind::Rotor, m0 / total, y0, sdof)),
-            Err(err) => {
-                check.rule(Rule::Domain, sys_p, err.to_string());
-                None
-            }
+    let drive = match (
+        system.physical,
+        system.mass,
+        system.stiffness,
+        system.damping,
+    ) {
+        (true, Some(m), Some(k), Some(c)) => rotor::on_physical(m, k, c, m0),
+        (false, Some(_), Some(k), _) => {
+            rotor::on_modal(&system.sdof, k, m0).map(|gain| (system.sdof, gain))
         }
-    } else {
-        let Some(total) = system.mass else {
+        _ => {
             check.rule(
                 Rule::Excitation,
                 format!("{sys_p}/stiffness"),
                 "rotor excitation in the modal form needs the stiffness (K = m₀ωn²/k)",
             );
             return None;
-        };
-        if m0 > total {
-            check.rule(
-                Rule::Excitation,
-                format!("{p}/rotor_mass"),
-                format!("exceeds the machine's total mass k/ωn² = {total} kg"),
-            );
-            return None;
         }
-        Some((ExcitationKind::Rotor, m0 / total, y0, system.sdof))
+    };
+    match drive {
+        Ok((sdof, gain)) => Some((ExcitationKind::Rotor, gain, y0, sdof)),
+        Err(SolverError::InvalidInput {
+            parameter: "rotor_mass",
+            condition,
+            message,
+        }) => {
+            check.rule(condition.into(), format!("{p}/rotor_mass"), message);
+            None
+        }
+        Err(err) => {
+            check.rule(Rule::Domain, sys_p, err.to_string());
+            None
+        }
     }
 }

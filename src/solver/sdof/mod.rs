@@ -3,6 +3,7 @@
 
 pub mod forced;
 pub mod free;
+pub mod rotor;
 pub mod sweep;
 
 use super::{SolverError, SolverResult, TAU, finite};
@@ -59,6 +60,13 @@ impl Sdof {
             damping / (2.0 * stiffness.sqrt() * mass.sqrt()),
         )?;
         Self::new(omega_n, zeta)
+    }
+
+    /// The mass and dashpot that a stiffness k gives this system (5.3.1
+    /// inverted): m = k/ωn², c = 2ζ√(km).
+    pub fn physical(&self, stiffness: f64) -> (f64, f64) {
+        let mass = stiffness / (self.omega_n * self.omega_n);
+        (mass, 2.0 * self.zeta * stiffness.sqrt() * mass.sqrt())
     }
 
     /// Regime by ζ: 0 undamped, |ζ − 1| ≤ 1e-9 critical, else under/over.
