@@ -196,10 +196,6 @@ fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
         }
     }
     check.finish()?;
-    let (formula, coordinates) = match dim {
-        Dimension::Two => ("n = 3r + 2p − N_c", 3 * r + 2 * p),
-        Dimension::Three => ("n = 6r + 3p − N_c", 6 * r + 3 * p),
-    };
     let n = dof::degrees_of_freedom(dim, r, p, nc).map_err(|e| {
         let pointer = if joints.is_empty() {
             "/constraints"
@@ -211,9 +207,9 @@ fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
     Ok(DofCountResponse {
         degrees_of_freedom: n,
         constraints: nc,
-        coordinates,
+        coordinates: dim.coordinates(r, p),
         joints: out,
-        formula: formula.into(),
+        formula: dim.formula().into(),
     })
 }
 

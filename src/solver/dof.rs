@@ -80,6 +80,32 @@ impl Joint {
     }
 }
 
+impl Dimension {
+    /// Coordinates of a rigid body and of a particle: (3, 2) in 2D, (6, 3)
+    /// in 3D.
+    fn per_body_and_particle(self) -> (u64, u64) {
+        match self {
+            Dimension::Two => (3, 2),
+            Dimension::Three => (6, 3),
+        }
+    }
+
+    /// The coordinates of r rigid bodies and p particles: 3r + 2p (2D) or
+    /// 6r + 3p (3D).
+    pub fn coordinates(self, rigid_bodies: u64, particles: u64) -> u64 {
+        let (per_body, per_particle) = self.per_body_and_particle();
+        per_body * rigid_bodies + per_particle * particles
+    }
+
+    /// The formula of [`degrees_of_freedom`], as text.
+    pub fn formula(self) -> &'static str {
+        match self {
+            Dimension::Two => "n = 3r + 2p − N_c",
+            Dimension::Three => "n = 6r + 3p − N_c",
+        }
+    }
+}
+
 /// n = 3r + 2p − N_c (2D) or 6r + 3p − N_c (3D); a negative n (more
 /// constraints than coordinates) is an error naming `constraints`.
 pub fn degrees_of_freedom(
@@ -88,11 +114,7 @@ pub fn degrees_of_freedom(
     particles: u64,
     constraints: u64,
 ) -> SolverResult<u64> {
-    let (per_body, per_particle) = match dim {
-        Dimension::Two => (3, 2),
-        Dimension::Three => (6, 3),
-    };
-    let coordinates = per_body * rigid_bodies + per_particle * particles;
+    let coordinates = dim.coordinates(rigid_bodies, particles);
     coordinates
         .checked_sub(constraints)
         .ok_or_else(|| {
