@@ -3,6 +3,7 @@
 
 pub mod frequency_sweep;
 pub mod input;
+pub mod warnings;
 
 use crate::api::Serialized;
 use crate::api::rules::Rule;
@@ -236,7 +237,8 @@ fn sparse_modal(
     let norm: Normalization = req.normalization.unwrap_or_default().into();
     let scale = found.iter().map(|m| m.eigenvalue.abs()).fold(0.0, f64::max);
     let values: Vec<(f64, f64)> = found.iter().map(|m| (m.eigenvalue, 0.0)).collect();
-    warnings.extend(modal::repeated_eigenvalue_warnings(&values, scale, true));
+    let repeated = modal::repeated_eigenvalue_warnings(&values, scale, true);
+    warnings.extend(warnings::all_worded(&repeated));
     let lam_max = lumped.eigenvalue_bound();
     let modes = found
         .into_iter()
@@ -311,7 +313,7 @@ fn modal_of(
     let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
     let norm: Normalization = req.normalization.unwrap_or_default().into();
     let r = modal::undamped(&model, req.modes.map(|c| c.0), norm).map_err(solver_err)?;
-    let mut warnings = r.warnings;
+    let mut notes = r.warnings;
     let modes = r
         .modes
         .iter()
@@ -335,7 +337,7 @@ fn modal_of(
     let damped_modes = match model.damping {
         None => None,
         Some(_) => {
-            let d = modal::damped(&model, &mut warnings).map_err(solver_err)?;
+            let d = modal::damped(&model, &mut notes).map_err(solver_err)?;
             Some(
                 d.iter()
                     .enumerate()
@@ -361,7 +363,7 @@ fn modal_of(
         method: if r.symmetric { "symmetric" } else { "general" }.into(),
         modes,
         damped_modes,
-        warnings,
+        warnings: warnings::all_worded(&notes),
     })
 }
 

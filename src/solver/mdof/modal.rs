@@ -39,11 +39,37 @@ pub struct Mode {
     pub rigid: bool,
 }
 
+/// What a modal answer should say about how its modes were found; the API
+/// words each one.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModalWarning {
+    /// M and K are symmetric but M is not positive definite: the general
+    /// eigensolver was used.
+    IndefiniteMass,
+    /// `pairs` complex eigenvalue pairs of M⁻¹K: unstable (flutter) modes,
+    /// whose shapes are the real part of the rotated complex eigenvector.
+    Flutter { pairs: usize },
+    /// Modes `first`..=`last` (1-based) share the eigenvalue `eigenvalue`;
+    /// `orthonormal` when an M-orthonormal basis of it is returned.
+    Repeated {
+        first: usize,
+        last: usize,
+        eigenvalue: f64,
+        orthonormal: bool,
+    },
+    /// A state eigenvalue whose eigenvectors coincide: no modal expansion.
+    Defective { eigenvalue: C64 },
+    /// A repeated state eigenvalue with distinct eigenvectors.
+    RepeatedState { eigenvalue: C64 },
+    /// Some state eigenvalues are real: overdamped, non-oscillatory modes.
+    Overdamped,
+}
+
 /// All undamped modes, ascending in λ, and notes on the decomposition.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Modes {
     pub modes: Vec<Mode>,
-    pub warnings: Vec<String>,
+    pub warnings: Vec<ModalWarning>,
     /// Whether the symmetric (Cholesky-reduced) path was taken.
     pub symmetric: bool,
 }
@@ -81,9 +107,7 @@ pub fn undamped(model: &Model, count: Option<usize>, norm: Normalization) -> Sol
             .collect(),
         None => {
             if model.is_symmetric() {
-                warnings.push(
-                    "the mass matrix is not positive definite: general eigensolver used".into(),
-                );
+                warnings.push(ModalWarning::IndefiniteMass);
             }
             general(model, &mut warnings)?
         }
@@ -115,7 +139,7 @@ pub fn undamped(model: &Model, count: Option<usize>, norm: Normalization) -> Sol
 /// eigen(M⁻¹K) with real shapes; complex pairs keep one member.
 fn general(
     model: &Model,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<ModalWarning>,
 ) -> SolverResult<Vec<(f64, f64, DVector<f64>)>> {
     let a = linalg::solve(&model.mass, &model.stiffness).map_err(|_| SolverError::Singular {
         what: "the mass matrix",
@@ -143,9 +167,7 @@ fn general(
         ));
     }
     if complex > 0 {
-        warnings.push(format!(
-            "{complex} complex eigenvalue pair(s) of M⁻¹K: those modes are unstable (flutter); their shapes are the real part of the rotated complex eigenvector"
-        ));
+        warnings.push(ModalWarning::Flutter { pairs: complex });
     }
     Ok(out)
 }
@@ -170,7 +192,7 @@ fn repeated_warnings(
     raw: &[(f64, f64, DVector<f64>)],
     scale: f64,
     symmetric: bool,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<ModalWarning>,
 ) {
     let values: Vec<(f64, f64)> = raw.iter().map(|r| (r.0, r.1)).collect();
     warnings.extend(repeated_eigenvalue_warnings(&values, scale, symmetric));
@@ -182,7 +204,7 @@ pub fn repeated_eigenvalue_warnings(
     values: &[(f64, f64)],
     scale: f64,
     symmetric: bool,
-) -> Vec<String> {
+) -> Vec<ModalWarning> {
     let mut warnings = Vec::new();
     let mut i = 0;
     while i < values.len() {
@@ -194,17 +216,12 @@ pub fn repeated_eigenvalue_warnings(
             j += 1;
         }
         if j - i > 1 {
-            let basis = if symmetric {
-                "an M-orthonormal basis of the eigenspace is returned"
-            } else {
-                "the shapes span the eigenspace"
-            };
-            warnings.push(format!(
-                "modes {}–{} share the eigenvalue {:.6e} (repeated): {basis}",
-                i + 1,
-                j,
-                values[i].0
-            ));
+            warnings.push(ModalWarning::Repeated {
+                first: i + 1,
+                last: j,
+                eigenvalue: values[i].0,
+                orthonormal: symmetric,
+            });
         }
         i = j;
     }
@@ -327,7 +344,7 @@ pub struct DampedMode {
 /// Damped modes from eigen(A) of the state form: each oscillatory pair once
 /// (Im λ > 0), each real (overdamped) eigenvalue on its own with no
 /// frequency; ascending by |λ|. Warns of repeated and defective eigenvalues.
-pub fn damped(model: &Model, warnings: &mut Vec<String>) -> SolverResult<Vec<DampedMode>> {
+pub fn damped(model: &Model, warnings: &mut Vec<ModalWarning>) -> SolverResult<Vec<DampedMode>> {
     let n = model.dofs();
     let sf = state_form(model)?;
     let (vals, vecs) = linalg::eigen(&sf.a)?;
@@ -371,12 +388,17 @@ pub fn damped(model: &Model, warnings: &mut Vec<String>) -> SolverResult<Vec<Dam
     }
     defective_warnings(&vals, &vecs, scale, warnings);
     if modes.iter().any(|m| !m.oscillatory) {
-        warnings.push("some eigenvalues are real (overdamped, non-oscillatory): they are reported with their decay rate and no frequency".into());
+        warnings.push(ModalWarning::Overdamped);
     }
     Ok(modes)
 }
 
-fn defective_warnings(vals: &[C64], vecs: &DMatrix<C64>, scale: f64, warnings: &mut Vec<String>) {
+fn defective_warnings(
+    vals: &[C64],
+    vecs: &DMatrix<C64>,
+    scale: f64,
+    warnings: &mut Vec<ModalWarning>,
+) {
     for a in 0..vals.len() {
         for b in a + 1..vals.len() {
             if (vals[a] - vals[b]).norm() > 1e-6 * scale {
@@ -385,15 +407,13 @@ fn defective_warnings(vals: &[C64], vecs: &DMatrix<C64>, scale: f64, warnings: &
             let (va, vb) = (vecs.column(a), vecs.column(b));
             let cos = va.dotc(&vb).norm() / (va.norm() * vb.norm()).max(f64::MIN_POSITIVE);
             if cos > 1.0 - 1e-6 {
-                warnings.push(format!(
-                    "the eigenvalue {:.6e}{:+.6e}i is defective (its eigenvectors coincide): a modal expansion fails there; time responses use the matrix exponential",
-                    vals[a].re, vals[a].im
-                ));
+                warnings.push(ModalWarning::Defective {
+                    eigenvalue: vals[a],
+                });
             } else {
-                warnings.push(format!(
-                    "the state eigenvalue {:.6e}{:+.6e}i is repeated",
-                    vals[a].re, vals[a].im
-                ));
+                warnings.push(ModalWarning::RepeatedState {
+                    eigenvalue: vals[a],
+                });
             }
         }
     }
@@ -608,7 +628,9 @@ mod tests {
         let model = assemble(&[1.0, 1.0, 1.0], &springs);
         let r = undamped(&model, None, Normalization::Mass).unwrap();
         assert!(
-            r.warnings.iter().any(|w| w.contains("repeated")),
+            r.warnings
+                .iter()
+                .any(|w| matches!(w, ModalWarning::Repeated { .. })),
             "{:?}",
             r.warnings
         );
