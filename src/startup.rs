@@ -11,9 +11,9 @@ use axum::Router;
 use tokio::net::TcpListener;
 
 use crate::api::common::Limits;
-use crate::api::compute::Front;
-use crate::api::metrics::Metrics;
 use crate::config::{Cli, Command, LogFormat, ServeConfig, seconds};
+use crate::http::compute::Front;
+use crate::http::metrics::Metrics;
 use crate::server::{self, ConnectionLimits};
 use crate::solver::linalg::lapack;
 use crate::worker::WorkerPool;

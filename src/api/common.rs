@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::domain::{self, FrequencyValue, PositiveFrequencyValue, TimeValue};
-use super::validate::Check;
+use crate::http::validate::Check;
 use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz, rpm_to_rad_s};
 
 /// For `#[serde(default, deserialize_with = "non_null")]` on an optional

@@ -7,9 +7,9 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::json::ApiJson;
-use super::problem::ApiError;
-use super::validate::Check;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
 use crate::solver::dof::{self, Dimension, JOINTS, Joint};
 
 /// Largest count of bodies, particles, constraints or joints of one kind.

@@ -13,7 +13,7 @@ use std::fmt;
 
 use serde::Deserialize;
 
-use super::validate::{
+use crate::http::validate::{
     MAX_DAMPING_RATIO, MAX_FREQUENCY, MAX_MAGNITUDE, MAX_TIME, MIN_FREQUENCY, MIN_MAGNITUDE,
 };
 

@@ -12,9 +12,9 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::common::{Count, FrequencyOut};
 use super::domain::SignedValue;
-use super::json::ApiJson;
-use super::problem::ApiError;
-use super::validate::Check;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
 use crate::solver::energy::{self, Expression, Stationary};
 
 /// Largest |q| of the search range.

@@ -12,10 +12,10 @@ use super::domain::{
     self, FrequencyValue, LogDecrementValue, MagnitudeValue, PositiveFrequencyValue,
     PositiveTimeValue, PositiveValue, SignedTimeValue, SignedValue, TimeValue,
 };
-use super::json::ApiJson;
-use super::problem::ApiError;
 use super::signal::SampledIn;
-use super::validate::Check;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
 use crate::solver::identify::{self, free_decay, half_power};
 
 /// A static test: deflection d under force F, so k = F/d.

@@ -1,35 +1,26 @@
-//! The HTTP layer: routes, request/response types, problem details.
+//! The endpoints: routes, request/response types and the OpenAPI document
+//! (the plumbing under them is [`crate::http`]).
 //!
-//! Handlers are stateless: each checks its request (422 naming every bad
+//! Handlers are stateless: each parses its request (422 naming every bad
 //! field), runs the solver and maps the result. On the server every POST
-//! is handed to a worker process (`compute::dispatch`), where the same
+//! is handed to a worker process (`http::compute::dispatch`), where the same
 //! handlers run.
 
-pub mod assets;
 pub mod common;
-pub mod compute;
 pub mod design;
 pub mod dof;
 pub mod domain;
-pub mod encoding;
 pub mod energy;
 pub mod examples;
-pub mod finite;
 pub mod harmonic;
 pub mod identify;
-pub mod json;
 pub mod mdof;
-pub mod metrics;
-pub mod objects;
 pub mod playground;
-pub mod problem;
 pub mod render;
-pub mod request_id;
 pub mod rules;
 pub mod sdof;
 pub mod service;
 pub mod signal;
-pub mod validate;
 
 use std::sync::Arc;
 
@@ -48,10 +39,11 @@ use utoipa_axum::routes;
 use utoipa_swagger_ui::SwaggerUi;
 
 use self::common::Limits;
-use self::compute::Front;
-use self::metrics::Metrics;
-use self::problem::{ApiError, PROBLEM_JSON};
 use crate::config::ServeConfig;
+use crate::http::compute::Front;
+use crate::http::metrics::Metrics;
+use crate::http::problem::{ApiError, PROBLEM_JSON};
+use crate::http::{assets, compute, encoding, finite, metrics, problem, request_id};
 use crate::solver::Deadline;
 
 /// Shared state of the handlers (configuration, no data).

@@ -5,7 +5,7 @@ use axum::extract::Path;
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 
-use super::problem::ApiError;
+use crate::http::problem::ApiError;
 
 /// (path under `/static/`, content type, bytes).
 const ASSETS: &[(&str, &str, &[u8])] = &[

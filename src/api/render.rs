@@ -5,7 +5,7 @@ use axum::response::Response;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::problem::ApiError;
+use crate::http::problem::ApiError;
 
 /// Representation chosen from the `Accept` header.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,7 +22,7 @@ pub fn negotiate(headers: &HeaderMap) -> Result<Format, ApiError> {
         return Ok(Format::Json);
     };
     let mut best: Option<(f64, Format)> = None;
-    for (media, q) in super::encoding::weighted(accept) {
+    for (media, q) in crate::http::encoding::weighted(accept) {
         let format = match media.as_str() {
             "application/json" | "application/*" | "*/*" => Format::Json,
             "image/svg+xml" | "image/*" => Format::Svg,
@@ -254,7 +254,7 @@ pub fn respond<T: Serialize>(
     gzip: bool,
     max_bytes: usize,
 ) -> Result<Response, ApiError> {
-    super::finite::check(&value).map_err(ApiError::not_finite)?;
+    crate::http::finite::check(&value).map_err(ApiError::not_finite)?;
     let (body, content_type) = match format {
         Format::Json => return json(&value, gzip, max_bytes).map(vary_on_accept),
         Format::Csv => (
@@ -272,7 +272,7 @@ pub fn respond<T: Serialize>(
     if body.len() > max_bytes {
         return Err(answer_too_large(max_bytes));
     }
-    Ok(vary_on_accept(super::encoding::respond(
+    Ok(vary_on_accept(crate::http::encoding::respond(
         content_type,
         body,
         gzip,
@@ -287,7 +287,7 @@ fn vary_on_accept(mut res: Response) -> Response {
     res
 }
 
-/// `value` as a JSON response (gzip from [`super::encoding::OFF_RUNTIME_FROM`]
+/// `value` as a JSON response (gzip from [`crate::http::encoding::OFF_RUNTIME_FROM`]
 /// bytes when `gzip`); the caller has checked that its numbers are finite.
 /// Writing stops as soon as the body passes `max_bytes`: a 422.
 pub fn json<T: Serialize>(value: &T, gzip: bool, max_bytes: usize) -> Result<Response, ApiError> {
@@ -296,7 +296,7 @@ pub fn json<T: Serialize>(value: &T, gzip: bool, max_bytes: usize) -> Result<Res
         max: max_bytes,
     };
     match serde_json::to_writer(&mut body, value) {
-        Ok(()) => Ok(super::encoding::respond(
+        Ok(()) => Ok(crate::http::encoding::respond(
             "application/json",
             body.bytes,
             gzip,

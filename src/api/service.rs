@@ -8,7 +8,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::problem::ApiError;
+use crate::http::problem::ApiError;
 use crate::solver::linalg::lapack;
 
 /// Health report.
@@ -84,7 +84,7 @@ pub async fn ready(State(app): State<AppState>) -> (StatusCode, Json<Readiness>)
     responses((status = 200, description = "Metrics in text format",
         content_type = "application/openmetrics-text", body = String)))]
 pub async fn metrics(State(app): State<AppState>) -> Response {
-    super::metrics::render(&app.metrics)
+    crate::http::metrics::render(&app.metrics)
 }
 
 /// 404 for every unknown route.

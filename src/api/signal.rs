@@ -10,9 +10,9 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::common::{FrequencyOut, Limits};
 use super::domain::{self, PositiveFrequencyValue, SignedValue, TimeValue};
-use super::json::ApiJson;
-use super::problem::ApiError;
-use super::validate::Check;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
 use crate::solver::signal::{self, Signal};
 use crate::solver::{SolverError, hz_to_rad_s};
 

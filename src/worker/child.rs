@@ -15,8 +15,9 @@ use tower::ServiceExt;
 
 use super::budget;
 use super::protocol::{self, AnswerHead, RequestHead, WorkerSettings};
-use crate::api::{self, problem::ApiError};
+use crate::api;
 use crate::config::LogFormat;
+use crate::http::problem::ApiError;
 use crate::solver::linalg::lapack;
 
 /// Takes this process's standard output for the frames and points file
@@ -118,7 +119,7 @@ async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHea
     let res = match request(head, body) {
         Ok(req) => {
             let call = router.clone().oneshot(req);
-            match api::compute::with_deadline(deadline, call).await {
+            match crate::http::compute::with_deadline(deadline, call).await {
                 Ok(res) => res,
                 Err(never) => match never {},
             }

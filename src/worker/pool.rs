@@ -18,8 +18,8 @@ use tokio::time::Instant;
 
 use super::budget::OUT_OF_BUDGET;
 use super::protocol::{self, AnswerHead, RequestHead, WorkerSettings};
-use crate::api::metrics::{Metrics, Replaced};
-use crate::api::problem::ApiError;
+use crate::http::metrics::{Metrics, Replaced};
+use crate::http::problem::ApiError;
 
 /// Time a worker gets past the deadline to answer its own 503 (its loops
 /// check the deadline) before it is killed.

@@ -8,9 +8,9 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::common::{FrequencyOut, PositiveFrequency, PositiveFrequencyDoc};
 use super::domain::{Magnification, MagnitudeValue, Mass, MassRatio, PeakMagnification, Stiffness};
-use super::json::ApiJson;
-use super::problem::ApiError;
-use super::validate::Check;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
 use crate::solver::design::absorber::{self, Oscillator};
 use crate::solver::design::suspension;
 

@@ -7,7 +7,7 @@ use utoipa::ToSchema;
 
 use crate::api::common::Count;
 use crate::api::domain::{self, MagnitudeValue, Mass, PhaseValue, RatioValue, SignedValue};
-use crate::api::validate::Check;
+use crate::http::validate::Check;
 use crate::solver::linalg::C64;
 use crate::solver::mdof::Model;
 use crate::solver::mdof::forced::complex_force;

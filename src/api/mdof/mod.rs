@@ -21,11 +21,11 @@ use super::common::{
     TimeGrid, TimeGridDoc,
 };
 use super::domain::{self, SignedValue};
-use super::json::ApiJson;
-use super::problem::ApiError;
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
 use super::sdof::QuantityInput;
-use super::validate::Check;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
 use crate::solver::linalg::C64;
 use crate::solver::mdof::modal::{self, Normalization};
 use crate::solver::mdof::{Model, forced, free, sparse, sweep};

@@ -6,7 +6,7 @@ use utoipa::ToSchema;
 
 use crate::api::common::{Frequency, PositiveFrequency, PositiveFrequencyDoc};
 use crate::api::domain::{MagnitudeValue, Mass, RatioValue, Stiffness};
-use crate::api::validate::Check;
+use crate::http::validate::Check;
 use crate::solver::SolverError;
 use crate::solver::sdof::Sdof;
 use crate::solver::sdof::forced::{Drive, ExcitationKind};

@@ -13,10 +13,10 @@ use self::input::{ExcitationDoc, ExcitationInput, SdofDoc, SdofInput, SweepExcit
 use super::AppState;
 use super::common::{FrequencyGrid, FrequencyGridDoc, FrequencyOut, TimeGrid, TimeGridDoc};
 use super::domain::SignedValue;
-use super::json::ApiJson;
-use super::problem::ApiError;
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
-use super::validate::Check;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
 use crate::solver::sdof::forced::{self, SteadyState};
 use crate::solver::sdof::free::{self, Motion};
 use crate::solver::sdof::sweep::{self, Quantity};

@@ -2,7 +2,7 @@
 //! every problem with its JSON pointer.
 
 use super::problem::{ApiError, FieldError};
-use super::rules::Rule;
+use crate::api::rules::Rule;
 
 /// Largest magnitude of a physical input (mass, stiffness, force,
 /// displacement…): 1e12 in SI units. Kept equal to the `maximum` of the

@@ -5,7 +5,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::rules::Rule;
+use crate::api::rules::Rule;
 use crate::solver::SolverError;
 
 /// Media type of every error body.

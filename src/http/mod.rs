@@ -1,0 +1,15 @@
+//! The HTTP plumbing under the endpoints of [`crate::api`]: the JSON
+//! extractor and its strict deserializer, problem details and the field
+//! checks that build them, content encoding, the compute pool's front,
+//! metrics, request ids, the finite-number guard and the static files.
+
+pub mod assets;
+pub mod compute;
+pub mod encoding;
+pub mod finite;
+pub mod json;
+pub mod metrics;
+pub mod objects;
+pub mod problem;
+pub mod request_id;
+pub mod validate;
