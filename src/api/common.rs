@@ -8,11 +8,14 @@
 //! [`Check`]; the `*Doc` types state those shapes as `oneOf` alternatives
 //! for the OpenAPI document, from the same bounded types.
 
+use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::domain::{self, FrequencyValue, PositiveFrequencyValue, TimeValue};
 use crate::http::validate::Check;
+use crate::solver::linalg::C64;
+use crate::solver::sdof::sweep::Quantity;
 use crate::solver::{grid, hz_to_rad_s, rad_s_to_hz, rpm_to_rad_s};
 
 /// For `#[serde(default, deserialize_with = "non_null")]` on an optional
@@ -511,6 +514,58 @@ impl TimeGrid {
         match range_grid(check, pointer, range, ("samples", max_n)) {
             Some((a, b, n)) => grid::linspace(a, b, n),
             None => Vec::new(),
+        }
+    }
+}
+
+/// A complex vector `{re, im}`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ComplexVector {
+    pub re: Vec<f64>,
+    pub im: Vec<f64>,
+}
+
+impl ComplexVector {
+    /// From a complex vector.
+    pub fn of(v: &DVector<C64>) -> Self {
+        Self::collect(v.iter().copied())
+    }
+
+    /// From complex values.
+    pub fn collect(v: impl Iterator<Item = C64> + Clone) -> Self {
+        Self {
+            re: v.clone().map(|c| c.re).collect(),
+            im: v.map(|c| c.im).collect(),
+        }
+    }
+}
+
+/// A complex number `{re, im}`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ComplexNumber {
+    pub re: f64,
+    pub im: f64,
+}
+
+/// Which response a sweep reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum QuantityInput {
+    /// Receptance: displacement amplitude [m].
+    #[default]
+    Displacement,
+    /// Mobility: velocity amplitude [m/s].
+    Velocity,
+    /// Accelerance: acceleration amplitude [m/s²].
+    Acceleration,
+}
+
+impl From<QuantityInput> for Quantity {
+    fn from(q: QuantityInput) -> Self {
+        match q {
+            QuantityInput::Displacement => Quantity::Displacement,
+            QuantityInput::Velocity => Quantity::Velocity,
+            QuantityInput::Acceleration => Quantity::Acceleration,
         }
     }
 }

@@ -12,7 +12,7 @@ use super::domain::{
     self, FrequencyValue, LogDecrementValue, MagnitudeValue, PositiveFrequencyValue,
     PositiveTimeValue, PositiveValue, SignedTimeValue, SignedValue, TimeValue,
 };
-use super::signal::SampledIn;
+use super::sampled::SampledIn;
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -472,7 +472,7 @@ pub struct FrfData {
     /// receptance; velocity: mobility; acceleration: accelerance).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false)]
-    pub quantity: Option<super::sdof::QuantityInput>,
+    pub quantity: Option<super::common::QuantityInput>,
     /// One FRF per measured DOF, each as long as `frequency`.
     #[schema(min_items = 1, max_items = 2000)]
     pub responses: Vec<ComplexSeries>,
@@ -510,11 +510,11 @@ pub struct FrfMode {
     /// Damped natural frequency ωd = Im λ.
     pub damped_natural_frequency: FrequencyOut,
     /// λ = −ζωn + iωd.
-    pub pole: super::mdof::ComplexNumber,
+    pub pole: super::common::ComplexNumber,
     /// The residues, one per response, scaled so the largest is 1.
-    pub shape: super::mdof::ComplexVector,
+    pub shape: super::common::ComplexVector,
     /// The residues Rₒ of Rₒ/(iω − λ) + conj, in receptance units.
-    pub residues: super::mdof::ComplexVector,
+    pub residues: super::common::ComplexVector,
     /// Model orders at which the pole was stable.
     pub stable_orders: usize,
 }
@@ -530,7 +530,7 @@ pub struct FrfFit {
     pub max_order: usize,
     /// Fitted FRFs at the fitted frequencies (with `reconstruct`).
     pub frequency: Option<Vec<f64>>,
-    pub responses: Option<Vec<super::mdof::ComplexVector>>,
+    pub responses: Option<Vec<super::common::ComplexVector>>,
 }
 
 /// Modes identified from FRFs.
@@ -649,12 +649,12 @@ fn frf_of(
                 natural_frequency: FrequencyOut::from_rad_s(m.mode.omega_n),
                 damping_ratio: m.mode.zeta,
                 damped_natural_frequency: FrequencyOut::from_rad_s(m.mode.pole.im),
-                pole: super::mdof::ComplexNumber {
+                pole: super::common::ComplexNumber {
                     re: m.mode.pole.re,
                     im: m.mode.pole.im,
                 },
-                shape: super::mdof::ComplexVector::collect(m.shape.iter().copied()),
-                residues: super::mdof::ComplexVector::collect(m.mode.residues.iter().copied()),
+                shape: super::common::ComplexVector::collect(m.shape.iter().copied()),
+                residues: super::common::ComplexVector::collect(m.mode.residues.iter().copied()),
                 stable_orders: m.mode.stable_orders,
             })
             .collect(),
@@ -666,7 +666,7 @@ fn frf_of(
             responses: reconstruct.then(|| {
                 id.reconstructed
                     .iter()
-                    .map(|fo| super::mdof::ComplexVector::collect(fo.iter().copied()))
+                    .map(|fo| super::common::ComplexVector::collect(fo.iter().copied()))
                     .collect()
             }),
         },

@@ -18,6 +18,7 @@ pub mod mdof;
 pub mod playground;
 pub mod render;
 pub mod rules;
+pub mod sampled;
 pub mod sdof;
 pub mod service;
 pub mod signal;

@@ -1,99 +1,19 @@
-//! `/v1/signal/features` (5.1.3), and the sampled-signal input shared with
-//! `/v1/identify/free-decay`.
+//! `/v1/signal/features` (5.1.3).
 
 use crate::api::Serialized;
-use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
 use super::common::{FrequencyOut, Limits};
-use super::domain::{self, PositiveFrequencyValue, SignedValue, TimeValue};
+use super::domain::{PositiveFrequencyValue, SignedValue, TimeValue};
+use super::sampled::SampledIn;
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
-use crate::solver::signal::{self, Signal};
-use crate::solver::{SolverError, hz_to_rad_s};
-
-/// A sampled signal as sent: instants or a sample rate, and samples under
-/// the key `key` (`values` or `displacement`).
-pub struct SampledIn<'a> {
-    pub time_s: Option<&'a [TimeValue]>,
-    pub sample_rate_hz: Option<PositiveFrequencyValue>,
-    pub samples: Option<&'a [SignedValue]>,
-    pub key: &'static str,
-}
-
-impl SampledIn<'_> {
-    /// The uniform signal, and whether it had to be resampled; failures go
-    /// to `check` under `pointer`.
-    pub fn signal(
-        &self,
-        check: &mut Check,
-        pointer: &str,
-        limits: &Limits,
-    ) -> Option<(Signal, bool)> {
-        let key = self.key;
-        let Some(y) = self.samples else {
-            check.fail(pointer, format!("needs `{key}`"));
-            return None;
-        };
-        check.len(
-            &format!("{pointer}/{key}"),
-            y.len(),
-            signal::MIN_SAMPLES,
-            limits.max_samples,
-        );
-        let y = domain::values(y);
-        let out = match (self.time_s, self.sample_rate_hz) {
-            (Some(t), None) => {
-                if t.len() != y.len() {
-                    check.rule(
-                        Rule::Sizes,
-                        format!("{pointer}/time_s"),
-                        format!("has {} entries but `{key}` has {}", t.len(), y.len()),
-                    );
-                }
-                if !check.is_ok() {
-                    return None;
-                }
-                match Signal::from_times(&domain::values(t), &y) {
-                    Ok(s) => Some(s),
-                    Err(SolverError::InvalidInput {
-                        condition, message, ..
-                    }) => {
-                        check.rule(condition.into(), format!("{pointer}/time_s"), message);
-                        None
-                    }
-                    Err(e) => {
-                        check.fail(format!("{pointer}/time_s"), e.to_string());
-                        None
-                    }
-                }
-            }
-            (None, Some(fs)) => check.is_ok().then(|| {
-                (
-                    Signal {
-                        t0: 0.0,
-                        dt: 1.0 / fs.get(),
-                        values: y,
-                    },
-                    false,
-                )
-            }),
-            (Some(_), Some(_)) => {
-                check.fail(pointer, "give `time_s` or `sample_rate_hz`, not both");
-                None
-            }
-            (None, None) => {
-                check.fail(pointer, "needs `time_s` or `sample_rate_hz`");
-                None
-            }
-        };
-        out.filter(|_| check.is_ok())
-    }
-}
+use crate::solver::hz_to_rad_s;
+use crate::solver::signal;
 
 /// A signal as sent to `/v1/signal/features`.
 #[derive(Debug, Clone, Deserialize)]

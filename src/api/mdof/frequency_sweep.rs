@@ -2,6 +2,7 @@
 //! resonances and anti-resonances (notes 5.6).
 
 use super::*;
+use crate::api::common::QuantityInput;
 use crate::api::rules::Rule;
 
 /// `POST /v1/mdof/sweep` request.

@@ -17,16 +17,15 @@ use utoipa::ToSchema;
 use self::input::{ForceInput, ModelDoc, ModelInput};
 use super::AppState;
 use super::common::{
-    Count, Frequency, FrequencyDoc, FrequencyGrid, FrequencyGridDoc, FrequencyOut, Limits,
-    TimeGrid, TimeGridDoc,
+    ComplexNumber, ComplexVector, Count, Frequency, FrequencyDoc, FrequencyGrid, FrequencyGridDoc,
+    FrequencyOut, Limits, TimeGrid, TimeGridDoc,
 };
 use super::domain::{self, SignedValue};
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
-use super::sdof::QuantityInput;
+
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
-use crate::solver::linalg::C64;
 use crate::solver::mdof::modal::{self, Normalization};
 use crate::solver::mdof::{Model, forced, free, sparse, sweep};
 use crate::solver::sweep_quantity_power;
@@ -44,34 +43,6 @@ fn mdof_pointer(param: &str) -> String {
 
 fn solver_err(e: crate::solver::SolverError) -> ApiError {
     ApiError::from_solver(e, mdof_pointer)
-}
-
-/// A complex vector `{re, im}`.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct ComplexVector {
-    pub re: Vec<f64>,
-    pub im: Vec<f64>,
-}
-
-impl ComplexVector {
-    fn of(v: &DVector<C64>) -> Self {
-        Self::collect(v.iter().copied())
-    }
-
-    /// From complex values.
-    pub fn collect(v: impl Iterator<Item = C64> + Clone) -> Self {
-        Self {
-            re: v.clone().map(|c| c.re).collect(),
-            im: v.map(|c| c.im).collect(),
-        }
-    }
-}
-
-/// A complex number `{re, im}`.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct ComplexNumber {
-    pub re: f64,
-    pub im: f64,
 }
 
 fn checked_model(model: &ModelInput, check: &mut Check, limits: &Limits) -> Option<Model> {

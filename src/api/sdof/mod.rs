@@ -11,7 +11,9 @@ use utoipa::ToSchema;
 
 use self::input::{ExcitationDoc, ExcitationInput, SdofDoc, SdofInput, SweepExcitationDoc, System};
 use super::AppState;
-use super::common::{FrequencyGrid, FrequencyGridDoc, FrequencyOut, TimeGrid, TimeGridDoc};
+use super::common::{
+    FrequencyGrid, FrequencyGridDoc, FrequencyOut, QuantityInput, TimeGrid, TimeGridDoc,
+};
 use super::domain::SignedValue;
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
 use crate::http::json::ApiJson;
@@ -384,29 +386,6 @@ pub async fn forced_response(
 }
 
 // --------------------------------------------------------------------- sweep
-
-/// Which response a sweep reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum QuantityInput {
-    /// Receptance: displacement amplitude [m].
-    #[default]
-    Displacement,
-    /// Mobility: velocity amplitude [m/s].
-    Velocity,
-    /// Accelerance: acceleration amplitude [m/s²].
-    Acceleration,
-}
-
-impl From<QuantityInput> for Quantity {
-    fn from(q: QuantityInput) -> Self {
-        match q {
-            QuantityInput::Displacement => Quantity::Displacement,
-            QuantityInput::Velocity => Quantity::Velocity,
-            QuantityInput::Acceleration => Quantity::Acceleration,
-        }
-    }
-}
 
 /// `POST /v1/sdof/sweep` request.
 #[derive(Debug, Deserialize, ToSchema)]
