@@ -154,7 +154,8 @@ fn pointer_of(path: &serde_path_to_error::Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::api::sdof::{FreeResponseRequest, PropertiesRequest};
+    use crate::api::sdof::free_response::FreeResponseRequest;
+    use crate::api::sdof::properties::PropertiesRequest;
 
     fn err(body: &str) -> ApiError {
         parse::<PropertiesRequest>(body.as_bytes()).unwrap_err()

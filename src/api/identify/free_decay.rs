@@ -1,0 +1,281 @@
+//! `POST /v1/identify/free-decay`: ωn and ζ from a decay (5.3.2).
+
+use crate::api::Serialized;
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::StaticTest;
+use crate::api::AppState;
+use crate::api::common::{FrequencyOut, Limits};
+use crate::api::domain::{
+    LogDecrementValue, PositiveFrequencyValue, PositiveTimeValue, SignedTimeValue, SignedValue,
+    TimeValue,
+};
+use crate::api::sampled::SampledIn;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+use crate::solver::identify;
+use crate::solver::identify::free_decay as decay;
+
+/// A peak measured from the equilibrium.
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PeakPoint {
+    /// t [s].
+    pub time_s: SignedTimeValue,
+    /// x(t) − equilibrium [m] (> 0).
+    pub displacement: SignedValue,
+}
+
+/// A peak found in a record, from the equilibrium.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+pub struct PeakOut {
+    /// t [s].
+    pub time_s: f64,
+    /// x(t) − equilibrium [m].
+    pub displacement: f64,
+}
+
+/// A decay as sent.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DecaySignalIn {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub time_s: Option<Vec<TimeValue>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub sample_rate_hz: Option<PositiveFrequencyValue>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub displacement: Option<Vec<SignedValue>>,
+}
+
+/// `POST /v1/identify/free-decay` request as sent (see [`FreeDecayRequestDoc`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeDecayRequest {
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub period_s: Option<PositiveTimeValue>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub log_decrement: Option<LogDecrementValue>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub peaks: Option<Vec<PeakPoint>>,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub signal: Option<DecaySignalIn>,
+    /// Absent or null: no static test (as its schema says).
+    pub static_test: Option<StaticTest>,
+}
+
+/// T and δ read off a record.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ByLogDecrement {
+    /// Damped period T [s].
+    pub period_s: PositiveTimeValue,
+    /// δ = ln(x(tₙ)/x(tₙ₊₁)).
+    pub log_decrement: LogDecrementValue,
+    pub static_test: Option<StaticTest>,
+}
+
+/// Successive peaks measured from the equilibrium (at least 2).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ByPeaks {
+    #[schema(min_items = 2, max_items = 1_000_000)]
+    pub peaks: Vec<PeakPoint>,
+    pub static_test: Option<StaticTest>,
+}
+
+/// Samples at given instants.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimedDecay {
+    /// Strictly increasing instants [s], as many as `displacement`.
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub time_s: Vec<TimeValue>,
+    /// x(t) [m].
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub displacement: Vec<SignedValue>,
+}
+
+/// Samples at a fixed rate.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RatedDecay {
+    /// fs [Hz].
+    pub sample_rate_hz: PositiveFrequencyValue,
+    /// x(t) [m].
+    #[schema(min_items = 8, max_items = 1_000_000)]
+    pub displacement: Vec<SignedValue>,
+}
+
+/// A measured decay: `{time_s, displacement}` or `{sample_rate_hz, displacement}`.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum DecaySignal {
+    Timed(TimedDecay),
+    Rated(RatedDecay),
+}
+
+/// A measured decay, possibly noisy and about a non-zero equilibrium.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BySignal {
+    pub signal: DecaySignal,
+    pub static_test: Option<StaticTest>,
+}
+
+/// `POST /v1/identify/free-decay` request: one of the three forms.
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = FreeDecayRequest)]
+pub enum FreeDecayRequestDoc {
+    LogDecrement(ByLogDecrement),
+    Peaks(ByPeaks),
+    Signal(BySignal),
+}
+
+crate::api::common::schema_as!(FreeDecayRequest, FreeDecayRequestDoc);
+
+/// How the estimate was made.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DecayMethod {
+    /// The formulas of 5.3.2 from T and δ.
+    LogDecrement,
+    /// Regression over the given peaks.
+    Peaks,
+    /// Least-squares fit of C + A e^{−σt} cos(ωd t + φ) to the record,
+    /// seeded by the peak regression.
+    LeastSquares,
+}
+
+/// An identified free decay.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FreeDecayResponse {
+    pub natural_frequency: FrequencyOut,
+    pub damping_ratio: f64,
+    pub damped_period_s: f64,
+    pub log_decrement: f64,
+    pub peaks_used: usize,
+    pub method: DecayMethod,
+    /// The fitted equilibrium C (signal only).
+    pub offset: Option<f64>,
+    /// RMS of the fit's residuals (signal only).
+    pub residual_rms: Option<f64>,
+    /// δ by regression over the detected peaks alone (signal only).
+    pub peak_log_decrement: Option<f64>,
+    /// The peaks detected and refined in the signal (maxima and minima,
+    /// as measured).
+    pub peaks: Vec<PeakOut>,
+    /// k = F/d (with a static test).
+    pub stiffness: Option<f64>,
+    /// m = k/ωn² (with a static test).
+    pub mass: Option<f64>,
+    /// c = 2ζ√(km) (with a static test).
+    pub damping: Option<f64>,
+    pub warnings: Vec<String>,
+}
+
+fn decay_of(
+    req: FreeDecayRequest,
+    limits: &Limits,
+    deadline: &crate::solver::Deadline,
+) -> Result<FreeDecayResponse, ApiError> {
+    let mut check = Check::new();
+    let forms = [
+        req.period_s.is_some() || req.log_decrement.is_some(),
+        req.peaks.is_some(),
+        req.signal.is_some(),
+    ];
+    if forms.iter().filter(|&&f| f).count() != 1 {
+        check.fail(
+            "",
+            "give exactly one of: `period_s` with `log_decrement`, `peaks`, or `signal`",
+        );
+    }
+    let static_test = req.static_test.map(|s| s.values());
+    let map = |e| {
+        ApiError::from_solver(e, |p| match p {
+            "displacement" => "/signal/displacement".into(),
+            other => format!("/{other}"),
+        })
+    };
+    let (decay, method) = if let Some(signal) = &req.signal {
+        let input = SampledIn {
+            time_s: signal.time_s.as_deref(),
+            sample_rate_hz: signal.sample_rate_hz,
+            samples: signal.displacement.as_deref(),
+            key: "displacement",
+        };
+        let parsed = input.signal(&mut check, "/signal", limits);
+        check.finish()?;
+        let (s, _) = parsed.ok_or_else(|| ApiError::field("/signal", "is not a valid signal"))?;
+        (
+            decay::from_signal(&s, deadline).map_err(map)?,
+            DecayMethod::LeastSquares,
+        )
+    } else if let Some(peaks) = &req.peaks {
+        check.len("/peaks", peaks.len(), 2, limits.max_samples);
+        check.finish()?;
+        let t: Vec<f64> = peaks.iter().map(|p| p.time_s.get()).collect();
+        let x: Vec<f64> = peaks.iter().map(|p| p.displacement.get()).collect();
+        (decay::from_peaks(&t, &x).map_err(map)?, DecayMethod::Peaks)
+    } else {
+        let (Some(t), Some(d)) = (req.period_s, req.log_decrement) else {
+            check.fail("", "`period_s` and `log_decrement` go together");
+            return Err(check.finish().unwrap_err());
+        };
+        check.finish()?;
+        (
+            decay::from_log_decrement(t.get(), d.get()),
+            DecayMethod::LogDecrement,
+        )
+    };
+    let physical = static_test.map(|(f, d)| identify::physical(decay.omega_n, decay.zeta, f, d));
+    let mut warnings = Vec::new();
+    if decay.zeta >= 1.0 {
+        warnings.push(
+            "ζ ≥ 1: a decay that oscillates cannot be critically or over-damped; check the data"
+                .into(),
+        );
+    }
+    Ok(FreeDecayResponse {
+        natural_frequency: FrequencyOut::from_rad_s(decay.omega_n),
+        damping_ratio: decay.zeta,
+        damped_period_s: decay.damped_period,
+        log_decrement: decay.log_decrement,
+        peaks_used: decay.peaks_used,
+        method,
+        offset: decay.offset,
+        residual_rms: decay.residual_rms,
+        peak_log_decrement: decay.peak_log_decrement,
+        peaks: decay
+            .peaks
+            .iter()
+            .map(|&(time_s, displacement)| PeakOut {
+                time_s,
+                displacement,
+            })
+            .collect(),
+        stiffness: physical.map(|p| p.0),
+        mass: physical.map(|p| p.1),
+        damping: physical.map(|p| p.2),
+        warnings,
+    })
+}
+
+/// Natural frequency and damping ratio from a free decay.
+///
+/// From T and δ, measured peaks, or a whole (noisy, offset) record (notes
+/// 5.3.2).
+#[utoipa::path(post, path = "/v1/identify/free-decay", tag = "identify",
+    request_body = FreeDecayRequest,
+    responses((status = 200, description = "The identified decay", body = FreeDecayResponse)))]
+pub async fn free_decay(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<FreeDecayRequest>,
+) -> Result<Serialized<FreeDecayResponse>, ApiError> {
+    app.compute_json(move |limits, deadline| decay_of(req, limits, deadline))
+        .await
+}

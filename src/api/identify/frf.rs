@@ -1,0 +1,255 @@
+//! `POST /v1/identify/frf`: several modes from measured FRFs.
+
+use crate::api::Serialized;
+use crate::api::rules::Rule;
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::api::AppState;
+use crate::api::common::{FrequencyOut, FrequencyUnit, Limits};
+use crate::api::domain::{self, FrequencyValue, SignedValue};
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+
+/// One measured FRF `{re, im}`.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ComplexSeries {
+    #[schema(min_items = 1, max_items = 1_000_000)]
+    pub re: Vec<SignedValue>,
+    #[schema(min_items = 1, max_items = 1_000_000)]
+    pub im: Vec<SignedValue>,
+}
+
+/// Measured FRFs: one per measured DOF, same excitation point.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrfData {
+    pub unit: FrequencyUnit,
+    /// Strictly increasing frequencies, in `unit`.
+    #[schema(min_items = 1, max_items = 1_000_000)]
+    pub frequency: Vec<FrequencyValue>,
+    /// What the FRFs measure per unit force (default displacement:
+    /// receptance; velocity: mobility; acceleration: accelerance).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false)]
+    pub quantity: Option<crate::api::common::QuantityInput>,
+    /// One FRF per measured DOF, each as long as `frequency`.
+    #[schema(min_items = 1, max_items = 2000)]
+    pub responses: Vec<ComplexSeries>,
+}
+
+/// `POST /v1/identify/frf` request.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrfRequest {
+    pub frf: FrfData,
+    /// How many modes to report (the most stable ones).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 1, maximum = 50)]
+    pub modes: Option<crate::api::common::Count>,
+    /// Largest model order of the stabilisation diagram (default 40, or
+    /// 4 × modes).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false, value_type = Option<u64>, minimum = 2, maximum = 200)]
+    pub max_order: Option<crate::api::common::Count>,
+    /// [lo, hi] in `frf.unit`: only these frequencies are fitted.
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false, min_items = 2, max_items = 2)]
+    pub range: Option<Vec<FrequencyValue>>,
+    /// Also return the fitted FRFs (default false).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false)]
+    pub reconstruct: Option<bool>,
+}
+
+/// One identified mode.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FrfMode {
+    pub natural_frequency: FrequencyOut,
+    pub damping_ratio: f64,
+    /// Damped natural frequency ωd = Im λ.
+    pub damped_natural_frequency: FrequencyOut,
+    /// λ = −ζωn + iωd.
+    pub pole: crate::api::common::ComplexNumber,
+    /// The residues, one per response, scaled so the largest is 1.
+    pub shape: crate::api::common::ComplexVector,
+    /// The residues Rₒ of Rₒ/(iω − λ) + conj, in receptance units.
+    pub residues: crate::api::common::ComplexVector,
+    /// Model orders at which the pole was stable.
+    pub stable_orders: usize,
+}
+
+/// Quality of the fit.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FrfFit {
+    /// √(mean |H − Ĥ|²) over responses and frequencies, in the FRFs' own units.
+    pub residual_rms: f64,
+    /// The same over √(mean |H|²).
+    pub relative_residual: f64,
+    /// Largest model order of the stabilisation diagram.
+    pub max_order: usize,
+    /// Fitted FRFs at the fitted frequencies (with `reconstruct`).
+    pub frequency: Option<Vec<f64>>,
+    pub responses: Option<Vec<crate::api::common::ComplexVector>>,
+}
+
+/// Modes identified from FRFs.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FrfResponse {
+    pub modes: Vec<FrfMode>,
+    pub fit: FrfFit,
+    pub warnings: Vec<String>,
+}
+
+fn frf_of(
+    req: FrfRequest,
+    limits: &Limits,
+    deadline: &crate::solver::Deadline,
+) -> Result<FrfResponse, ApiError> {
+    use crate::solver::identify::{frf, measured};
+    use crate::solver::linalg::C64;
+    let mut check = Check::new();
+    let d = &req.frf;
+    let frequency = domain::values(&d.frequency);
+    let nf = frequency.len();
+    check.len("/frf/frequency", nf, 1, limits.max_frequencies);
+    check.len("/frf/responses", d.responses.len(), 1, limits.max_dofs);
+    if nf.saturating_mul(d.responses.len()) > limits.max_samples.max(limits.max_frequencies) {
+        check.rule(
+            Rule::Cost,
+            "/frf/responses",
+            "responses × frequencies exceeds the sample limit",
+        );
+    }
+    if let Some(i) = crate::solver::first_not_increasing(&frequency) {
+        check.rule(
+            Rule::Order,
+            format!("/frf/frequency/{i}"),
+            "frequencies must increase strictly",
+        );
+    }
+    for (o, r) in d.responses.iter().enumerate() {
+        for (key, v) in [("re", &r.re), ("im", &r.im)] {
+            if v.len() != nf {
+                check.rule(
+                    Rule::Sizes,
+                    format!("/frf/responses/{o}/{key}"),
+                    format!("has {} entries but `frequency` has {nf}", v.len()),
+                );
+            }
+        }
+    }
+    let modes = req.modes.map(|c| c.0);
+    if let Some(k) = modes {
+        check.len("/modes", k, 1, 50);
+    }
+    let max_order = req.max_order.map(|c| c.0);
+    if let Some(p) = max_order {
+        check.len("/max_order", p, 2, 200);
+    }
+    let (lo, hi) = match req.range.as_deref() {
+        None => (f64::NEG_INFINITY, f64::INFINITY),
+        Some(&[lo, hi]) if lo < hi => (lo.get(), hi.get()),
+        Some(&[_, _]) => {
+            check.rule(Rule::Order, "/range", "must be [lo, hi] with lo < hi");
+            (0.0, 0.0)
+        }
+        Some(_) => {
+            check.fail("/range", "must be [lo, hi]");
+            (0.0, 0.0)
+        }
+    };
+    check.finish()?;
+    let keep: Vec<usize> = (0..nf)
+        .filter(|&k| frequency[k] >= lo && frequency[k] <= hi)
+        .collect();
+    let w: Vec<f64> = keep.iter().map(|&k| d.unit.rad_s(frequency[k])).collect();
+    let h: Vec<Vec<C64>> = d
+        .responses
+        .iter()
+        .map(|r| {
+            keep.iter()
+                .map(|&k| C64::new(r.re[k].get(), r.im[k].get()))
+                .collect()
+        })
+        .collect();
+    let quantity = d.quantity.unwrap_or_default().into();
+    let usable = measured::usable(&w, quantity).len();
+    if usable < frf::points_needed(2) {
+        return Err(ApiError::rule(
+            Rule::Data,
+            "/frf/frequency",
+            format!(
+                "{usable} frequencies in range are too few: at least {} are needed",
+                frf::points_needed(2)
+            ),
+        ));
+    }
+    let pointer = |p: &str| match p {
+        "frequency" => "/frf/frequency".to_string(),
+        _ => "/frf/responses".to_string(),
+    };
+    let id = measured::identify(&w, &h, quantity, modes, max_order, deadline)
+        .map_err(|e| ApiError::from_solver(e, pointer))?;
+    let mut warnings = Vec::new();
+    if let Some(k) = modes
+        && id.modes.len() < k
+    {
+        warnings.push(format!(
+            "only {} stable modes were found of the {k} asked for",
+            id.modes.len()
+        ));
+    }
+    let reconstruct = req.reconstruct.unwrap_or(false);
+    Ok(FrfResponse {
+        modes: id
+            .modes
+            .iter()
+            .map(|m| FrfMode {
+                natural_frequency: FrequencyOut::from_rad_s(m.mode.omega_n),
+                damping_ratio: m.mode.zeta,
+                damped_natural_frequency: FrequencyOut::from_rad_s(m.mode.pole.im),
+                pole: crate::api::common::ComplexNumber {
+                    re: m.mode.pole.re,
+                    im: m.mode.pole.im,
+                },
+                shape: crate::api::common::ComplexVector::collect(m.shape.iter().copied()),
+                residues: crate::api::common::ComplexVector::collect(
+                    m.mode.residues.iter().copied(),
+                ),
+                stable_orders: m.mode.stable_orders,
+            })
+            .collect(),
+        fit: FrfFit {
+            residual_rms: id.residual_rms,
+            relative_residual: id.relative_residual,
+            max_order: id.max_order,
+            frequency: reconstruct.then(|| id.used.iter().map(|&k| frequency[keep[k]]).collect()),
+            responses: reconstruct.then(|| {
+                id.reconstructed
+                    .iter()
+                    .map(|fo| crate::api::common::ComplexVector::collect(fo.iter().copied()))
+                    .collect()
+            }),
+        },
+        warnings,
+    })
+}
+
+/// Experimental modal analysis of measured FRFs.
+///
+/// Natural frequencies, damping ratios and shapes of several modes at once
+/// (LSCF poles with a stabilisation diagram, LSFD residues).
+#[utoipa::path(post, path = "/v1/identify/frf", tag = "identify",
+    request_body = FrfRequest,
+    responses((status = 200, description = "The identified modes", body = FrfResponse)))]
+pub async fn frf(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<FrfRequest>,
+) -> Result<Serialized<FrfResponse>, ApiError> {
+    app.compute_json(move |limits, deadline| frf_of(req, limits, deadline))
+        .await
+}

@@ -1,0 +1,152 @@
+//! `POST /v1/sdof/forced-response`: the harmonic steady state and the full solution (5.4).
+
+use crate::api::Serialized;
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::input::{ExcitationDoc, ExcitationInput, SdofDoc, SdofInput};
+use super::*;
+use crate::api::AppState;
+use crate::api::common::{FrequencyOut, TimeGrid, TimeGridDoc};
+use crate::api::domain::SignedValue;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+use crate::solver::sdof::forced::{self, SteadyState};
+
+/// `POST /v1/sdof/forced-response` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ForcedResponseRequest {
+    #[schema(value_type = SdofDoc)]
+    pub system: SdofInput,
+    #[schema(value_type = ExcitationDoc)]
+    pub excitation: ExcitationInput,
+    /// Initial conditions; default at rest at the equilibrium C.
+    pub initial: Option<Initial>,
+    /// Equilibrium position C [m]; default 0.
+    pub equilibrium: Option<SignedValue>,
+    /// With a time grid the full solution is returned too.
+    #[schema(value_type = Option<TimeGridDoc>)]
+    pub time: Option<TimeGrid>,
+}
+
+/// Schema of a phase in [−π, 0] [rad].
+fn lagging_phase() -> utoipa::openapi::Object {
+    utoipa::openapi::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::Type::Number)
+        .minimum(Some(-std::f64::consts::PI))
+        .maximum(Some(0.0))
+        .description(Some(
+            "φ ∈ [−π, 0] [rad] (−π exactly only undamped above resonance)",
+        ))
+        .build()
+}
+
+/// Steady state x = C + X₀ sin(ωt + φ) (5.4.3).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SteadyStateOut {
+    /// X₀ = K·A·M [m].
+    pub amplitude: f64,
+    /// M(ω/ωn, ζ) (dimensionless).
+    pub magnification: f64,
+    #[schema(schema_with = lagging_phase)]
+    pub phase_rad: f64,
+    /// r = ω/ωn.
+    pub frequency_ratio: f64,
+    /// K: 1/k [m/N] (force), 1 (base), m₀/(m + m₀) (rotor).
+    pub static_gain: f64,
+}
+
+impl From<SteadyState> for SteadyStateOut {
+    fn from(s: SteadyState) -> Self {
+        Self {
+            amplitude: s.amplitude,
+            magnification: s.magnification,
+            phase_rad: s.phase,
+            frequency_ratio: s.frequency_ratio,
+            static_gain: s.static_gain,
+        }
+    }
+}
+
+/// Forced response: steady state, and with `time` the full solution.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ForcedResponseResponse {
+    pub steady_state: SteadyStateOut,
+    /// ωn seen by the excitation (for a rotor: of mass plus rotor).
+    pub natural_frequency: FrequencyOut,
+    /// ζ seen by the excitation (dimensionless).
+    pub damping_ratio: f64,
+    pub regime: RegimeOut,
+    /// Instants [s] (with `time`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_s: Option<Vec<f64>>,
+    /// Full solution x(t) = C + x_p + x_h from the initial conditions [m].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<Vec<f64>>,
+    /// ẋ(t) of the full solution [m/s].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+    /// ẍ(t) of the full solution [m/s²].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acceleration: Option<Vec<f64>>,
+    /// C + X₀ sin(ωt + φ) [m].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steady_displacement: Option<Vec<f64>>,
+    /// x_h(t) = x − (C + x_p) [m].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transient_displacement: Option<Vec<f64>>,
+}
+
+/// Response to a harmonic force, base motion or rotating unbalance.
+#[utoipa::path(post, path = "/v1/sdof/forced-response", tag = "sdof",
+    request_body = ForcedResponseRequest,
+    responses((status = 200, description = "Steady state (and full solution)", body = ForcedResponseResponse)))]
+pub async fn forced_response(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<ForcedResponseRequest>,
+) -> Result<Serialized<ForcedResponseResponse>, ApiError> {
+    app.compute_json(move |limits, deadline| {
+        let mut check = Check::new();
+        let system = req.system.check(&mut check, "/system");
+        let excited = req
+            .excitation
+            .check(&mut check, "/excitation", "/system", system, false);
+        let c = req.equilibrium.map_or(0.0, SignedValue::get);
+        let (x0, v0) = req.initial.unwrap_or_default().or(c);
+        let times = req
+            .time
+            .as_ref()
+            .map(|t| t.expand(&mut check, "/time", limits));
+        check.finish()?;
+        let e = excited.ok_or_else(|| ApiError::internal("unchecked excitation"))?;
+        let sys = e.system.sdof;
+        let err = |e| ApiError::from_solver(e, sdof_pointer);
+        let mut out = ForcedResponseResponse {
+            steady_state: forced::steady_state(&sys, &e.drive).map_err(err)?.into(),
+            natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
+            damping_ratio: sys.zeta,
+            regime: sys.regime().into(),
+            time_s: None,
+            displacement: None,
+            velocity: None,
+            acceleration: None,
+            steady_displacement: None,
+            transient_displacement: None,
+        };
+        if let Some(times) = times {
+            let fm = forced::forced_response(&sys, &e.drive, x0, v0, c, &times, deadline)
+                .map_err(err)?;
+            out.time_s = Some(times);
+            out.displacement = Some(fm.total.displacement);
+            out.velocity = Some(fm.total.velocity);
+            out.acceleration = Some(fm.total.acceleration);
+            out.steady_displacement = Some(fm.steady_displacement);
+            out.transient_displacement = Some(fm.transient_displacement);
+        }
+        Ok(out)
+    })
+    .await
+}

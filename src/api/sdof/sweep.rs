@@ -1,0 +1,221 @@
+//! `POST /v1/sdof/sweep`: response curves, peaks and half-power points (5.4.3, 5.4.6).
+
+use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::Response;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::input::{ExcitationInput, SdofDoc, SdofInput, SweepExcitationDoc};
+use super::*;
+use crate::api::AppState;
+use crate::api::common::{FrequencyGrid, FrequencyGridDoc, FrequencyOut, QuantityInput};
+use crate::api::render::{self, Curve, Figure, Marker, Panel, Table};
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+use crate::solver::sdof::sweep::{self, Quantity};
+
+/// `POST /v1/sdof/sweep` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepRequest {
+    #[schema(value_type = SdofDoc)]
+    pub system: SdofInput,
+    #[schema(value_type = SweepExcitationDoc)]
+    pub excitation: ExcitationInput,
+    #[schema(value_type = FrequencyGridDoc)]
+    pub frequencies: FrequencyGrid,
+    /// Default `displacement`.
+    pub quantity: Option<QuantityInput>,
+}
+
+/// The exact maximum of the swept curve.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepPeak {
+    pub frequency: FrequencyOut,
+    /// Amplitude of the swept quantity there [m, m/s or m/s²].
+    pub amplitude: f64,
+    /// Dimensionless rᵖ·M there.
+    pub magnification: f64,
+}
+
+/// Half-power points (5.4.6): where the curve is its peak / √2.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct HalfPower {
+    pub lower: FrequencyOut,
+    pub upper: FrequencyOut,
+    /// upper − lower.
+    pub bandwidth: FrequencyOut,
+}
+
+/// A frequency sweep of the steady state.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepResponse {
+    pub quantity: QuantityInput,
+    /// ωn seen by the excitation (for a rotor: of mass plus rotor).
+    pub natural_frequency: FrequencyOut,
+    /// ζ seen by the excitation (dimensionless).
+    pub damping_ratio: f64,
+    /// The grid's angular frequencies [rad/s].
+    pub frequency_rad_s: Vec<f64>,
+    /// The grid's frequencies [Hz].
+    pub frequency_hz: Vec<f64>,
+    /// r = ω/ωn.
+    pub frequency_ratio: Vec<f64>,
+    /// Dimensionless rᵖ·M(r, ζ) (p = 0, 1, 2 for displacement, velocity,
+    /// acceleration): amplitude / (K·A·ωnᵖ); null where an undamped system
+    /// is driven exactly at ωn.
+    pub magnification: Vec<Option<f64>>,
+    /// Amplitude of the quantity [m, m/s or m/s²] (null as above).
+    pub amplitude: Vec<Option<f64>>,
+    /// Phase of the quantity relative to the excitation, in (−π, π] [rad]
+    /// (null as above).
+    pub phase_rad: Vec<Option<f64>>,
+    /// Exact interior maximum, null when undamped or when there is none.
+    pub peak: Option<SweepPeak>,
+    /// Exact half-power points, null unless both exist.
+    pub half_power: Option<HalfPower>,
+}
+
+fn sweep_of(
+    req: SweepRequest,
+    limits: &crate::api::common::Limits,
+    deadline: &crate::solver::Deadline,
+) -> Result<SweepResponse, ApiError> {
+    let mut check = Check::new();
+    let system = req.system.check(&mut check, "/system");
+    let excited = req
+        .excitation
+        .check(&mut check, "/excitation", "/system", system, true);
+    let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
+    check.finish()?;
+    let e = excited.ok_or_else(|| ApiError::internal("unchecked excitation"))?;
+    let (sys, drive) = (e.system.sdof, e.drive);
+    let quantity = req.quantity.unwrap_or_default();
+    let q: Quantity = quantity.into();
+    let scale = drive.gain * drive.amplitude;
+    let c = sweep::curves(&sys, drive.kind, scale, q, &omegas, deadline)
+        .map_err(|e| ApiError::from_solver(e, sdof_pointer))?;
+    let unit = scale * sys.omega_n.powi(q.power());
+    let peak = sweep::peak(&sys, drive.kind, q).map(|p| SweepPeak {
+        frequency: FrequencyOut::from_rad_s(p.omega),
+        amplitude: unit * p.magnification,
+        magnification: p.magnification,
+    });
+    let half_power = sweep::half_power(&sys, drive.kind, q).map(|(lo, hi)| HalfPower {
+        lower: FrequencyOut::from_rad_s(lo),
+        upper: FrequencyOut::from_rad_s(hi),
+        bandwidth: FrequencyOut::from_rad_s(hi - lo),
+    });
+    Ok(SweepResponse {
+        quantity,
+        natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
+        damping_ratio: sys.zeta,
+        frequency_hz: omegas
+            .iter()
+            .map(|&w| crate::solver::rad_s_to_hz(w))
+            .collect(),
+        frequency_rad_s: omegas,
+        frequency_ratio: c.frequency_ratio,
+        magnification: c.magnification,
+        amplitude: c.amplitude,
+        phase_rad: c.phase,
+        peak,
+        half_power,
+    })
+}
+
+fn sweep_table(s: &SweepResponse) -> Table {
+    let col = |name: &str, v: &[f64]| (name.to_owned(), v.iter().map(|&x| Some(x)).collect());
+    let opt = |name: &str, v: &[Option<f64>]| (name.to_owned(), v.to_vec());
+    Table::new(vec![
+        col("frequency_hz", &s.frequency_hz),
+        col("frequency_rad_s", &s.frequency_rad_s),
+        col("frequency_ratio", &s.frequency_ratio),
+        opt("magnification", &s.magnification),
+        opt("amplitude", &s.amplitude),
+        opt("phase_rad", &s.phase_rad),
+    ])
+}
+
+fn sweep_figure(s: &SweepResponse) -> Figure {
+    let pts = |y: &[Option<f64>]| {
+        s.frequency_hz
+            .iter()
+            .zip(y)
+            .filter_map(|(&x, y)| y.map(|y| (x, y)))
+            .collect()
+    };
+    let markers = s
+        .peak
+        .iter()
+        .filter(|p| {
+            let (lo, hi) = (s.frequency_hz.first(), s.frequency_hz.last());
+            matches!((lo, hi), (Some(&a), Some(&b)) if p.frequency.hz >= a.min(b) && p.frequency.hz <= a.max(b))
+        })
+        .map(|p| Marker {
+            label: format!("peak {:.4} Hz, M = {:.4}", p.frequency.hz, p.magnification),
+            x: p.frequency.hz,
+            y: p.magnification,
+        })
+        .collect();
+    let name = match s.quantity {
+        QuantityInput::Displacement => "Magnification M",
+        QuantityInput::Velocity => "r·M",
+        QuantityInput::Acceleration => "r²·M",
+    };
+    Figure {
+        title: format!(
+            "SDOF sweep: ωn = {:.4} Hz, ζ = {:.4}",
+            s.natural_frequency.hz, s.damping_ratio
+        ),
+        x_label: "Frequency [Hz]".into(),
+        log_x: render::wants_log(s.frequency_hz.iter().copied()),
+        panels: vec![
+            Panel {
+                y_label: format!("{name} [-]"),
+                curves: vec![Curve {
+                    name: name.into(),
+                    points: pts(&s.magnification),
+                }],
+                markers,
+                log_y: render::wants_log(s.magnification.iter().flatten().copied()),
+            },
+            Panel {
+                y_label: "Phase [rad]".into(),
+                curves: vec![Curve {
+                    name: "phase".into(),
+                    points: pts(&s.phase_rad),
+                }],
+                markers: Vec::new(),
+                log_y: false,
+            },
+        ],
+    }
+}
+
+/// SDOF steady-state response over a frequency grid.
+///
+/// With exact peak and half-power points; JSON, or `Accept: image/svg+xml` /
+/// `text/csv`.
+#[utoipa::path(post, path = "/v1/sdof/sweep", tag = "sdof",
+    request_body = SweepRequest,
+    responses((status = 200, description = "The swept curves",
+        content(
+            (SweepResponse = "application/json"),
+            (String = "image/svg+xml"),
+            (String = "text/csv")))))]
+pub async fn sweep(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    ApiJson(req): ApiJson<SweepRequest>,
+) -> Result<Response, ApiError> {
+    app.compute_negotiated(
+        &headers,
+        move |limits, deadline| sweep_of(req, limits, deadline),
+        sweep_table,
+        sweep_figure,
+    )
+    .await
+}
