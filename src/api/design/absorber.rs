@@ -1,0 +1,189 @@
+//! `POST /v1/design/absorber`: a tuned vibration absorber (5.6.4).
+
+use crate::api::Serialized;
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::api::AppState;
+use crate::api::common::{FrequencyOut, PositiveFrequency, PositiveFrequencyDoc};
+use crate::api::domain::{MagnitudeValue, Mass, MassRatio, Stiffness};
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+use crate::solver::design::absorber::{self as tuned, Oscillator};
+
+/// The primary system m₁, k₁, c₁.
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PrimaryInput {
+    /// m₁ [kg].
+    pub mass: Mass,
+    /// k₁ [N/m].
+    pub stiffness: Stiffness,
+    /// c₁ [N·s/m]; default 0.
+    pub damping: Option<MagnitudeValue>,
+}
+
+/// How to tune the absorber.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Tuning {
+    /// Undamped absorber with k₂/m₂ = ω² at the target (the default).
+    #[default]
+    Antiresonance,
+    /// Den Hartog's optimum damped absorber for the primary's resonance.
+    DenHartog,
+}
+
+/// `POST /v1/design/absorber` request as sent (see [`AbsorberRequestDoc`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AbsorberRequest {
+    pub primary: PrimaryInput,
+    pub target_frequency: PositiveFrequency,
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    pub absorber_mass: Option<Mass>,
+    pub mass_ratio: Option<MassRatio>,
+    pub tuning: Option<Tuning>,
+}
+
+/// An absorber of given mass.
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AbsorberByMass {
+    pub primary: PrimaryInput,
+    /// The excitation frequency to suppress.
+    #[schema(value_type = PositiveFrequencyDoc)]
+    pub target_frequency: PositiveFrequency,
+    /// m₂ [kg].
+    pub absorber_mass: Mass,
+    /// Default `antiresonance`.
+    pub tuning: Option<Tuning>,
+}
+
+/// An absorber of given mass ratio (default μ = 0.05).
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AbsorberByRatio {
+    pub primary: PrimaryInput,
+    /// The excitation frequency to suppress.
+    #[schema(value_type = PositiveFrequencyDoc)]
+    pub target_frequency: PositiveFrequency,
+    /// μ = m₂/m₁; default 0.05.
+    pub mass_ratio: Option<MassRatio>,
+    /// Default `antiresonance`.
+    pub tuning: Option<Tuning>,
+}
+
+/// `POST /v1/design/absorber` request: the absorber's mass as
+/// `absorber_mass` or as `mass_ratio` (not both).
+#[derive(Deserialize, ToSchema)]
+#[serde(untagged)]
+#[schema(as = AbsorberRequest)]
+pub enum AbsorberRequestDoc {
+    ByMass(AbsorberByMass),
+    ByRatio(AbsorberByRatio),
+}
+
+crate::api::common::schema_as!(AbsorberRequest, AbsorberRequestDoc);
+
+/// The absorber m₂, k₂, c₂.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct AbsorberOut {
+    /// m₂ [kg].
+    pub mass: f64,
+    /// k₂ [N/m].
+    pub stiffness: f64,
+    /// c₂ [N·s/m].
+    pub damping: f64,
+}
+
+/// A designed absorber and its effect.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct AbsorberResponse {
+    pub tuning: Tuning,
+    pub absorber: AbsorberOut,
+    /// μ = m₂/m₁.
+    pub mass_ratio: f64,
+    /// √(k₂/m₂).
+    pub absorber_frequency: FrequencyOut,
+    /// Undamped natural frequencies of primary plus absorber, ascending.
+    pub natural_frequencies: Vec<FrequencyOut>,
+    /// |X₁|k₁/F at the target frequency without the absorber.
+    pub amplitude_ratio_before: f64,
+    /// |X₁|k₁/F at the target frequency with the absorber.
+    pub amplitude_ratio_after: f64,
+    pub warnings: Vec<String>,
+}
+
+fn absorber_of(req: AbsorberRequest) -> Result<AbsorberResponse, ApiError> {
+    let mut check = Check::new();
+    let m1 = req.primary.mass.get();
+    let k1 = req.primary.stiffness.get();
+    let c1 = req.primary.damping.map_or(0.0, MagnitudeValue::get);
+    let w = req.target_frequency.rad_s(&mut check, "/target_frequency");
+    let m2 = match (req.absorber_mass, req.mass_ratio) {
+        (Some(_), Some(_)) => {
+            check.fail("/mass_ratio", "give absorber_mass or mass_ratio, not both");
+            f64::NAN
+        }
+        (Some(m2), None) => m2.get(),
+        (None, Some(mu)) => m1 * mu.get(),
+        (None, None) => 0.05 * m1,
+    };
+    check.finish()?;
+    let primary = Oscillator {
+        mass: m1,
+        stiffness: k1,
+        damping: c1,
+    };
+    let tuning = req.tuning.unwrap_or_default();
+    let d = tuned::design(
+        primary,
+        m2,
+        w,
+        match tuning {
+            Tuning::Antiresonance => tuned::Tuning::Antiresonance,
+            Tuning::DenHartog => tuned::Tuning::DenHartog,
+        },
+    )?;
+    let warnings = d
+        .detuned_from_target
+        .map(|wp| {
+            format!(
+                "Den Hartog's optimum is tuned to the primary's natural frequency {wp} rad/s, not to the target {w} rad/s"
+            )
+        })
+        .into_iter()
+        .collect();
+    Ok(AbsorberResponse {
+        tuning,
+        absorber: AbsorberOut {
+            mass: d.absorber.mass,
+            stiffness: d.absorber.stiffness,
+            damping: d.absorber.damping,
+        },
+        mass_ratio: m2 / m1,
+        absorber_frequency: FrequencyOut::from_rad_s(d.absorber_frequency),
+        natural_frequencies: d
+            .natural_frequencies
+            .into_iter()
+            .map(FrequencyOut::from_rad_s)
+            .collect(),
+        amplitude_ratio_before: d.ratio_before,
+        amplitude_ratio_after: d.ratio_after,
+        warnings,
+    })
+}
+
+/// Designs a tuned vibration absorber for a primary mass on a spring.
+#[utoipa::path(post, path = "/v1/design/absorber", tag = "design",
+    request_body = AbsorberRequest,
+    responses((status = 200, description = "The absorber", body = AbsorberResponse)))]
+pub async fn absorber(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<AbsorberRequest>,
+) -> Result<Serialized<AbsorberResponse>, ApiError> {
+    app.compute_json(move |_, _| absorber_of(req)).await
+}

@@ -1,0 +1,114 @@
+//! `POST /v1/mdof/forced-response`: the harmonic steady state of a many-DOF model (5.6.3).
+
+use crate::api::Serialized;
+use crate::api::rules::Rule;
+use axum::extract::State;
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::input::{ForceInput, ModelDoc, ModelInput};
+use super::*;
+use crate::api::AppState;
+use crate::api::common::{
+    ComplexVector, Frequency, FrequencyDoc, FrequencyOut, Limits, TimeGrid, TimeGridDoc,
+};
+
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+use crate::solver::mdof::{Model, forced};
+
+/// `POST /v1/mdof/forced-response` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MdofForcedRequest {
+    #[schema(value_type = ModelDoc)]
+    pub model: ModelInput,
+    pub force: ForceInput,
+    #[schema(value_type = FrequencyDoc)]
+    pub frequency: Frequency,
+    /// With a time grid, the steady motion as series too.
+    #[schema(value_type = Option<TimeGridDoc>)]
+    pub time: Option<TimeGrid>,
+}
+
+/// Amplitude and phase of one DOF: x_j = X_j cos(ωt + φ_j).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DofResponse {
+    /// X_j [m].
+    pub amplitude: f64,
+    /// φ_j = atan2(Im, Re) ∈ (−π, π] [rad].
+    pub phase_rad: f64,
+}
+
+/// Steady state of M ẍ + C ẋ + K x = f cos(ωt + θ).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct MdofForcedResponse {
+    pub frequency: FrequencyOut,
+    pub dofs: Vec<DofResponse>,
+    /// Complex amplitudes X (x = Re(X e^{iωt})) [m].
+    pub displacement: ComplexVector,
+    /// Instants [s] (with `time`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_s: Option<Vec<f64>>,
+    /// `[dof][sample]` steady motion [m] (with `time`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub displacement_series: Option<Vec<Vec<f64>>>,
+}
+
+fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedResponse, ApiError> {
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    let n = model.as_ref().map_or(0, Model::dofs);
+    let f = match model {
+        Some(_) => req.force.check(&mut check, "/force", n),
+        None => DVector::zeros(0),
+    };
+    let w = req.frequency.rad_s(&mut check, "/frequency");
+    let times = req
+        .time
+        .as_ref()
+        .map(|t| t.expand(&mut check, "/time", limits));
+    if let Some(t) = &times
+        && n.saturating_mul(t.len()) > limits.max_samples
+    {
+        check.rule(
+            Rule::Cost,
+            "/time",
+            format!(
+                "DOFs × samples exceeds the limit of {} values (--max-samples)",
+                limits.max_samples
+            ),
+        );
+    }
+    check.finish()?;
+    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let x = forced::steady_state(&model, &f, w).map_err(solver_err)?;
+    let series = times.as_ref().map(|t| forced::series(&x, w, t));
+    Ok(MdofForcedResponse {
+        frequency: FrequencyOut::from_rad_s(w),
+        dofs: x
+            .iter()
+            .map(|c| DofResponse {
+                amplitude: c.norm(),
+                phase_rad: c.arg(),
+            })
+            .collect(),
+        displacement: ComplexVector::of(&x),
+        time_s: times,
+        displacement_series: series,
+    })
+}
+
+/// Steady-state response to harmonic forces at one frequency.
+#[utoipa::path(post, path = "/v1/mdof/forced-response", tag = "mdof",
+    request_body = MdofForcedRequest,
+    responses((status = 200, description = "Amplitudes and phases per DOF", body = MdofForcedResponse)))]
+pub async fn forced_response(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<MdofForcedRequest>,
+) -> Result<Serialized<MdofForcedResponse>, ApiError> {
+    app.compute_json(move |limits, _| forced_of(req, limits))
+        .await
+}

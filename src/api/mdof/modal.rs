@@ -1,0 +1,314 @@
+//! `POST /v1/modal`: undamped and damped modes, dense or sparse (5.6.2).
+
+use crate::api::Serialized;
+use crate::api::rules::Rule;
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::input::{ModelDoc, ModelInput};
+use super::*;
+use crate::api::AppState;
+use crate::api::common::{ComplexNumber, ComplexVector, Count, FrequencyOut, Limits};
+
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+use crate::solver::Deadline;
+use crate::solver::mdof::modal::{self, Normalization};
+use crate::solver::mdof::sparse;
+
+/// Scaling of the mode shapes.
+#[derive(Debug, Clone, Copy, Default, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalizationInput {
+    /// φᵀMφ = 1 (the default).
+    #[default]
+    Mass,
+    /// Largest |component| = 1.
+    Max,
+    /// Euclidean norm 1.
+    Unit,
+}
+
+impl From<NormalizationInput> for Normalization {
+    fn from(n: NormalizationInput) -> Self {
+        match n {
+            NormalizationInput::Mass => Normalization::Mass,
+            NormalizationInput::Max => Normalization::Max,
+            NormalizationInput::Unit => Normalization::Unit,
+        }
+    }
+}
+
+/// `POST /v1/modal` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModalRequest {
+    #[schema(value_type = ModelDoc)]
+    pub model: ModelInput,
+    /// Only the k lowest modes; default all. A lumped model of more than 500
+    /// DOFs with `modes` takes the sparse path (up to --max-sparse-dofs).
+    #[schema(value_type = Option<usize>, minimum = 1, maximum = 200000)]
+    pub modes: Option<Count>,
+    /// Default `mass`.
+    pub normalization: Option<NormalizationInput>,
+}
+
+/// An undamped mode.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModeOut {
+    /// 1-based, ascending in ω².
+    pub index: usize,
+    /// ω (0 for a rigid-body mode); null when unstable.
+    pub natural_frequency: Option<FrequencyOut>,
+    /// 2π/ω [s]; null for rigid-body and unstable modes.
+    pub period_s: Option<f64>,
+    /// Eigenvalue λ = ω² [rad²/s²] of K φ = λ M φ (real part if complex).
+    pub eigenvalue: f64,
+    /// Mode shape, sign fixed so its first largest component is positive.
+    pub shape: Vec<f64>,
+    /// φᵀMφ [kg·(shape unit)²].
+    pub modal_mass: f64,
+    /// φᵀKφ [N/m·(shape unit)²].
+    pub modal_stiffness: f64,
+    /// λ < 0 or complex: the motion grows.
+    pub unstable: bool,
+    /// α of e^{αt} for an unstable mode [1/s].
+    pub growth_rate: Option<f64>,
+    /// A rigid-body mode (ω = 0).
+    pub rigid_body: bool,
+}
+
+/// A damped (complex) mode of the state form.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DampedModeOut {
+    /// 1-based, ascending in |λ|.
+    pub index: usize,
+    /// λ [1/s]: x ~ e^{λt}.
+    pub eigenvalue: ComplexNumber,
+    /// |λ|; null for a real (overdamped) eigenvalue.
+    pub natural_frequency: Option<FrequencyOut>,
+    /// Im λ; null for a real eigenvalue.
+    pub damped_natural_frequency: Option<FrequencyOut>,
+    /// −Re λ/|λ|; null for a real eigenvalue.
+    pub damping_ratio: Option<f64>,
+    /// −Re λ [1/s].
+    pub decay_rate: f64,
+    /// Whether λ is complex (the mode oscillates).
+    pub oscillatory: bool,
+    /// Displacement part of the eigenvector, largest component 1.
+    pub shape: ComplexVector,
+}
+
+/// Modal analysis.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModalResponse {
+    pub dof_count: usize,
+    /// `symmetric` (Cholesky-reduced, M-orthonormal) or `general`.
+    pub method: String,
+    pub modes: Vec<ModeOut>,
+    /// Present when the model has damping.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damped_modes: Option<Vec<DampedModeOut>>,
+    /// Repeated or defective eigenvalues, complex pairs, overdamped modes.
+    pub warnings: Vec<String>,
+}
+
+/// Lumped models above this size with `modes` take the sparse path.
+const SPARSE_ABOVE: usize = 500;
+
+/// The k lowest modes of a large lumped model by shift-invert thick-restart
+/// Lanczos.
+fn sparse_modal(
+    req: &ModalRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<ModalResponse, ApiError> {
+    let mut check = Check::new();
+    let parts = req.model.lumped_parts(
+        &mut check,
+        "/model",
+        input::ModelSizes {
+            dofs: limits.max_sparse_dofs,
+            springs: limits.max_springs,
+        },
+    );
+    let k = req.modes.map_or(0, |c| c.0);
+    if let Some((m, _)) = &parts
+        && (k == 0 || k > m.len())
+    {
+        check.rule(
+            Rule::Indices,
+            "/modes",
+            format!("must be between 1 and the number of DOFs ({})", m.len()),
+        );
+    }
+    if let Some((m, _)) = &parts {
+        check.answer_size("/modes", k.saturating_mul(m.len()), limits.max_answer_bytes);
+    }
+    check.finish()?;
+    let (masses, springs) = parts.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let lumped = sparse::Lumped {
+        masses: &masses,
+        springs: &springs,
+    };
+    let lowest = sparse::lowest_modes(&lumped, k, limits.max_factor_nonzeros(), deadline)
+        .map_err(solver_err)?;
+    let mut warnings = vec![format!(
+        "the {k} lowest modes of {} DOFs by shift-invert thick-restart Lanczos on a sparse Cholesky factorization, {}",
+        masses.len(),
+        if lowest.count_confirmed {
+            "their count confirmed by the inertia of K − σM (Sturm check)"
+        } else {
+            "their count NOT confirmed: the LDLᵀ of K − σM met a zero pivot, so an eigenvalue below the highest one returned may be missing"
+        }
+    )];
+    let found = lowest.modes;
+    if req.model.has_damping() {
+        warnings.push("damped modes are not computed on the sparse path: ask for all modes of a model with at most 500 DOFs".into());
+    }
+    let norm: Normalization = req.normalization.unwrap_or_default().into();
+    let scale = found.iter().map(|m| m.eigenvalue.abs()).fold(0.0, f64::max);
+    let values: Vec<(f64, f64)> = found.iter().map(|m| (m.eigenvalue, 0.0)).collect();
+    let repeated = modal::repeated_eigenvalue_warnings(&values, scale, true);
+    warnings.extend(warnings::all_worded(&repeated));
+    let lam_max = lumped.eigenvalue_bound();
+    let modes = found
+        .into_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let rigid = modal::is_rigid(m.eigenvalue, lam_max);
+            let lam = if rigid { 0.0 } else { m.eigenvalue };
+            let shape = lumped.normalize(m.shape, norm);
+            let omega = (lam >= 0.0).then(|| lam.sqrt());
+            ModeOut {
+                index: i + 1,
+                natural_frequency: omega.map(FrequencyOut::from_rad_s),
+                period_s: omega
+                    .filter(|&w| w > 0.0)
+                    .map(|w| std::f64::consts::TAU / w),
+                eigenvalue: lam,
+                modal_mass: lumped.modal_mass(&shape),
+                modal_stiffness: lumped.modal_stiffness(&shape),
+                shape: shape.iter().copied().collect(),
+                unstable: lam < 0.0,
+                growth_rate: (lam < 0.0).then(|| (-lam).sqrt()),
+                rigid_body: rigid,
+            }
+        })
+        .collect();
+    Ok(ModalResponse {
+        dof_count: masses.len(),
+        method: "sparse shift-invert Lanczos".into(),
+        modes,
+        damped_modes: None,
+        warnings,
+    })
+}
+
+/// Normalizes a sparse-path shape (M-orthonormal as computed) and fixes its sign.
+fn modal_of(
+    req: ModalRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<ModalResponse, ApiError> {
+    if req.modes.is_some() && req.model.lumped_above(SPARSE_ABOVE) {
+        return sparse_modal(&req, limits, deadline);
+    }
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    if let (Some(k), Some(m)) = (req.modes, &model)
+        && (k.0 == 0 || k.0 > m.dofs())
+    {
+        check.rule(
+            Rule::Indices,
+            "/modes",
+            format!("must be between 1 and the number of DOFs ({})", m.dofs()),
+        );
+    }
+    if let Some(m) = &model {
+        let n = m.dofs();
+        let k = req.modes.map_or(n, |c| c.0);
+        // shapes of the modes, and of the 2n damped modes (re and im)
+        let damped = if m.damping.is_some() { 4 * n * n } else { 0 };
+        let pointer = if req.modes.is_some() {
+            "/modes"
+        } else {
+            "/model"
+        };
+        check.answer_size(
+            pointer,
+            k.saturating_mul(n).saturating_add(damped),
+            limits.max_answer_bytes,
+        );
+    }
+    check.finish()?;
+    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let norm: Normalization = req.normalization.unwrap_or_default().into();
+    let r = modal::undamped(&model, req.modes.map(|c| c.0), norm).map_err(solver_err)?;
+    let mut notes = r.warnings;
+    let modes = r
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| ModeOut {
+            index: i + 1,
+            natural_frequency: m.omega.map(FrequencyOut::from_rad_s),
+            period_s: m
+                .omega
+                .filter(|&w| w > 0.0 && m.growth_rate.is_none())
+                .map(|w| std::f64::consts::TAU / w),
+            eigenvalue: m.eigenvalue,
+            shape: m.shape.iter().copied().collect(),
+            modal_mass: m.modal_mass,
+            modal_stiffness: m.modal_stiffness,
+            unstable: m.growth_rate.is_some(),
+            growth_rate: m.growth_rate,
+            rigid_body: m.rigid,
+        })
+        .collect();
+    let damped_modes = match model.damping {
+        None => None,
+        Some(_) => {
+            let d = modal::damped(&model, &mut notes).map_err(solver_err)?;
+            Some(
+                d.iter()
+                    .enumerate()
+                    .map(|(i, m)| DampedModeOut {
+                        index: i + 1,
+                        eigenvalue: ComplexNumber {
+                            re: m.eigenvalue.re,
+                            im: m.eigenvalue.im,
+                        },
+                        natural_frequency: m.omega_n.map(FrequencyOut::from_rad_s),
+                        damped_natural_frequency: m.omega_d.map(FrequencyOut::from_rad_s),
+                        damping_ratio: m.zeta,
+                        decay_rate: m.decay_rate,
+                        oscillatory: m.oscillatory,
+                        shape: ComplexVector::of(&m.shape),
+                    })
+                    .collect(),
+            )
+        }
+    };
+    Ok(ModalResponse {
+        dof_count: model.dofs(),
+        method: if r.symmetric { "symmetric" } else { "general" }.into(),
+        modes,
+        damped_modes,
+        warnings: warnings::all_worded(&notes),
+    })
+}
+
+/// Natural frequencies, mode shapes, and damped complex modes.
+#[utoipa::path(post, path = "/v1/modal", tag = "mdof",
+    request_body = ModalRequest,
+    responses((status = 200, description = "The modes", body = ModalResponse)))]
+pub async fn modal(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<ModalRequest>,
+) -> Result<Serialized<ModalResponse>, ApiError> {
+    app.compute_json(move |limits, deadline| modal_of(req, limits, deadline))
+        .await
+}
