@@ -288,3 +288,81 @@ fn inline_number_bounds(schema: &serde_json::Value, pointer: &str, out: &mut Vec
         _ => {}
     }
 }
+
+/// The fields a request type as sent accepts, read off serde's error for
+/// an unknown field ("expected one of `a`, `b`").
+fn accepted_fields<T: serde::de::DeserializeOwned>() -> std::collections::BTreeSet<String> {
+    let err = serde_json::from_str::<T>(r#"{"__unknown__": 0}"#)
+        .err()
+        .expect("an unknown field is refused")
+        .to_string();
+    let list = err
+        .split_once("expected one of ")
+        .or_else(|| err.split_once("expected "))
+        .map(|(_, rest)| rest)
+        .unwrap_or_else(|| panic!("no field list in: {err}"));
+    list.split('`')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_owned)
+        .collect()
+}
+
+/// The properties of a schema's alternatives (`oneOf`), or of the schema.
+fn documented_fields(
+    schemas: &serde_json::Value,
+    name: &str,
+) -> std::collections::BTreeSet<String> {
+    let schema = &schemas[name];
+    let alternatives: Vec<&serde_json::Value> = match schema["oneOf"].as_array() {
+        Some(alts) => alts.iter().collect(),
+        None => vec![schema],
+    };
+    alternatives
+        .iter()
+        .map(|alt| match alt["$ref"].as_str() {
+            Some(r) => &schemas[r.trim_start_matches("#/components/schemas/")],
+            None => alt,
+        })
+        .flat_map(|s| s["properties"].as_object().into_iter().flatten())
+        .map(|(k, _)| k.clone())
+        .collect()
+}
+
+/// A request with several shapes is parsed as the union of their fields
+/// and documented as `oneOf` the shapes: the two lists must be the same
+/// fields, so that neither can drift from the other.
+#[test]
+fn every_shape_union_accepts_exactly_the_documented_fields() {
+    use vibration_service::api::common::{FrequencyGrid, PositiveFrequency, TimeGrid};
+    use vibration_service::api::design::absorber::AbsorberRequest;
+    use vibration_service::api::harmonic::HarmonicRequest;
+    use vibration_service::api::identify::free_decay::{DecaySignalIn, FreeDecayRequest};
+    use vibration_service::api::mdof::input::ModelInput;
+    use vibration_service::api::sdof::input::{ExcitationInput, SdofInput};
+    use vibration_service::api::signal::SignalIn;
+    let doc: serde_json::Value = serde_json::from_str(CHECKED_IN).unwrap();
+    let s = &doc["components"]["schemas"];
+    let pairs = [
+        ("Sdof", accepted_fields::<SdofInput>()),
+        ("Excitation", accepted_fields::<ExcitationInput>()),
+        ("PositiveFrequency", accepted_fields::<PositiveFrequency>()),
+        ("FrequencyGrid", accepted_fields::<FrequencyGrid>()),
+        ("TimeGrid", accepted_fields::<TimeGrid>()),
+        ("Model", accepted_fields::<ModelInput>()),
+        ("HarmonicRequest", accepted_fields::<HarmonicRequest>()),
+        ("AbsorberRequest", accepted_fields::<AbsorberRequest>()),
+        ("FreeDecayRequest", accepted_fields::<FreeDecayRequest>()),
+        ("DecaySignal", accepted_fields::<DecaySignalIn>()),
+        ("SampledSignal", accepted_fields::<SignalIn>()),
+    ];
+    for (name, accepted) in pairs {
+        assert!(accepted.len() >= 2, "{name}: {accepted:?}");
+        assert_eq!(accepted, documented_fields(s, name), "the fields of {name}");
+    }
+    // a sweep's excitation takes its frequency from the grid: the parser
+    // knows `frequency` only to refuse it with a message
+    let mut sweep = documented_fields(s, "SweepExcitation");
+    sweep.insert("frequency".into());
+    assert_eq!(accepted_fields::<ExcitationInput>(), sweep);
+}
