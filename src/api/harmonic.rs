@@ -129,11 +129,7 @@ pub async fn harmonic(
         let mut check = Check::new();
         let k = known(&req, &mut check);
         let w = req.frequency.rad_s(&mut check, "/frequency");
-        check.finish()?;
-        let a = amplitudes(
-            k.ok_or_else(|| ApiError::internal("unchecked amplitude"))?,
-            w,
-        );
+        let a = amplitudes(check.finish_with(k)?, w);
         for v in [a.displacement, a.velocity, a.acceleration] {
             crate::solver::finite("amplitude", v)?;
         }

@@ -93,6 +93,14 @@ impl Check {
         self.total == 0
     }
 
+    /// The checked `value` when nothing failed, else a 422 listing the
+    /// failures. A check that records no failure always yields its value;
+    /// a `None` without a failure is a fault of the check (500).
+    pub fn finish_with<T>(self, value: Option<T>) -> Result<T, ApiError> {
+        self.finish()?;
+        value.ok_or_else(|| ApiError::internal("a request check gave neither a value nor an error"))
+    }
+
     /// `Ok(())` when nothing failed, else a 422 listing the failures.
     pub fn finish(self) -> Result<(), ApiError> {
         if self.total == 0 {

@@ -82,8 +82,7 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
             ),
         );
     }
-    check.finish()?;
-    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let model = check.finish_with(model)?;
     let x = forced::steady_state(&model, &f, w).map_err(solver_err)?;
     let series = times.as_ref().map(|t| forced::series(&x, w, t));
     Ok(MdofForcedResponse {

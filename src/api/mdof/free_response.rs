@@ -97,8 +97,7 @@ fn free_of(
             ),
         );
     }
-    check.finish()?;
-    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let model = check.finish_with(model)?;
     let m = free::free_response(&model, &x0, &v0, &times, deadline).map_err(solver_err)?;
     Ok(MdofFreeResponse {
         time_s: times,

@@ -109,8 +109,7 @@ fn sweep_of(
             "outputs × frequencies exceeds the limit (--max-frequencies)",
         );
     }
-    check.finish()?;
-    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let model = check.finish_with(model)?;
     let quantity = req.quantity.unwrap_or_default();
     let p = sweep_quantity_power(quantity.into());
     let eval = sweep::reduce(&model, &f, &outputs).map_err(solver_err)?;

@@ -147,8 +147,7 @@ fn sparse_modal(
     if let Some((m, _)) = &parts {
         check.answer_size("/modes", k.saturating_mul(m.len()), limits.max_answer_bytes);
     }
-    check.finish()?;
-    let (masses, springs) = parts.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let (masses, springs) = check.finish_with(parts)?;
     let lumped = sparse::Lumped {
         masses: &masses,
         springs: &springs,
@@ -243,8 +242,7 @@ fn modal_of(
             limits.max_answer_bytes,
         );
     }
-    check.finish()?;
-    let model = model.ok_or_else(|| ApiError::internal("unchecked model"))?;
+    let model = check.finish_with(model)?;
     let norm: Normalization = req.normalization.unwrap_or_default().into();
     let r = modal::undamped(&model, req.modes.map(|c| c.0), norm).map_err(solver_err)?;
     let mut notes = r.warnings;

@@ -120,8 +120,7 @@ pub async fn forced_response(
             .time
             .as_ref()
             .map(|t| t.expand(&mut check, "/time", limits));
-        check.finish()?;
-        let e = excited.ok_or_else(|| ApiError::internal("unchecked excitation"))?;
+        let e = check.finish_with(excited)?;
         let sys = e.system.sdof;
         let err = |e| ApiError::from_solver(e, sdof_pointer);
         let mut out = ForcedResponseResponse {

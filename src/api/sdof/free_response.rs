@@ -66,8 +66,7 @@ pub async fn free_response(
         let c = req.equilibrium.map_or(0.0, SignedValue::get);
         let (x0, v0) = req.initial.or(0.0);
         let times = req.time.expand(&mut check, "/time", limits);
-        check.finish()?;
-        let system = system.ok_or_else(|| ApiError::internal("unchecked system"))?;
+        let system = check.finish_with(system)?;
         let sys = system.sdof;
         let Motion {
             displacement,

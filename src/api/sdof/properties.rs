@@ -98,8 +98,7 @@ pub async fn properties(
     app.compute_json(move |_, _| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
-        check.finish()?;
-        properties_of(&system.ok_or_else(|| ApiError::internal("unchecked system"))?)
+        properties_of(&check.finish_with(system)?)
     })
     .await
 }

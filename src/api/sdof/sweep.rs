@@ -89,8 +89,7 @@ fn sweep_of(
         .excitation
         .check(&mut check, "/excitation", "/system", system, true);
     let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
-    check.finish()?;
-    let e = excited.ok_or_else(|| ApiError::internal("unchecked excitation"))?;
+    let e = check.finish_with(excited)?;
     let (sys, drive) = (e.system.sdof, e.drive);
     let quantity = req.quantity.unwrap_or_default();
     let q: Quantity = quantity.into();
