@@ -21,7 +21,7 @@ macro_rules! forward {
     ($($method:ident),* $(,)?) => {
         $(
             fn $method<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, D::Error> {
-                self.0.$method(Wrap { inner: visitor, object: false })
+                self.0.$method(Wrap::of(visitor))
             }
         )*
     };
@@ -63,11 +63,7 @@ impl<'de, D: Deserializer<'de>> Deserializer<'de> for Objects<D> {
         name: &'static str,
         visitor: V,
     ) -> Result<V::Value, D::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: false,
-        };
-        self.0.deserialize_unit_struct(name, visitor)
+        self.0.deserialize_unit_struct(name, Wrap::of(visitor))
     }
 
     fn deserialize_newtype_struct<V: Visitor<'de>>(
@@ -75,11 +71,7 @@ impl<'de, D: Deserializer<'de>> Deserializer<'de> for Objects<D> {
         name: &'static str,
         visitor: V,
     ) -> Result<V::Value, D::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: false,
-        };
-        self.0.deserialize_newtype_struct(name, visitor)
+        self.0.deserialize_newtype_struct(name, Wrap::of(visitor))
     }
 
     fn deserialize_tuple<V: Visitor<'de>>(
@@ -87,11 +79,7 @@ impl<'de, D: Deserializer<'de>> Deserializer<'de> for Objects<D> {
         len: usize,
         visitor: V,
     ) -> Result<V::Value, D::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: false,
-        };
-        self.0.deserialize_tuple(len, visitor)
+        self.0.deserialize_tuple(len, Wrap::of(visitor))
     }
 
     fn deserialize_tuple_struct<V: Visitor<'de>>(
@@ -100,11 +88,8 @@ impl<'de, D: Deserializer<'de>> Deserializer<'de> for Objects<D> {
         len: usize,
         visitor: V,
     ) -> Result<V::Value, D::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: false,
-        };
-        self.0.deserialize_tuple_struct(name, len, visitor)
+        self.0
+            .deserialize_tuple_struct(name, len, Wrap::of(visitor))
     }
 
     fn deserialize_struct<V: Visitor<'de>>(
@@ -113,11 +98,8 @@ impl<'de, D: Deserializer<'de>> Deserializer<'de> for Objects<D> {
         fields: &'static [&'static str],
         visitor: V,
     ) -> Result<V::Value, D::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: true,
-        };
-        self.0.deserialize_struct(name, fields, visitor)
+        self.0
+            .deserialize_struct(name, fields, Wrap::struct_of(visitor))
     }
 
     fn deserialize_enum<V: Visitor<'de>>(
@@ -126,11 +108,7 @@ impl<'de, D: Deserializer<'de>> Deserializer<'de> for Objects<D> {
         variants: &'static [&'static str],
         visitor: V,
     ) -> Result<V::Value, D::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: false,
-        };
-        self.0.deserialize_enum(name, variants, visitor)
+        self.0.deserialize_enum(name, variants, Wrap::of(visitor))
     }
 
     fn is_human_readable(&self) -> bool {
@@ -143,6 +121,24 @@ impl<'de, D: Deserializer<'de>> Deserializer<'de> for Objects<D> {
 struct Wrap<V> {
     inner: V,
     object: bool,
+}
+
+impl<V> Wrap<V> {
+    /// The visitor of any value but a struct.
+    fn of(inner: V) -> Self {
+        Self {
+            inner,
+            object: false,
+        }
+    }
+
+    /// The visitor of a struct: a sequence is refused.
+    fn struct_of(inner: V) -> Self {
+        Self {
+            inner,
+            object: true,
+        }
+    }
 }
 
 /// Forwards `visit_*` methods of scalar values unchanged.
@@ -296,11 +292,7 @@ impl<'de, A: de::VariantAccess<'de>> de::VariantAccess<'de> for Variant<A> {
     }
 
     fn tuple_variant<V: Visitor<'de>>(self, len: usize, visitor: V) -> Result<V::Value, A::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: false,
-        };
-        self.0.tuple_variant(len, visitor)
+        self.0.tuple_variant(len, Wrap::of(visitor))
     }
 
     fn struct_variant<V: Visitor<'de>>(
@@ -308,10 +300,6 @@ impl<'de, A: de::VariantAccess<'de>> de::VariantAccess<'de> for Variant<A> {
         fields: &'static [&'static str],
         visitor: V,
     ) -> Result<V::Value, A::Error> {
-        let visitor = Wrap {
-            inner: visitor,
-            object: true,
-        };
-        self.0.struct_variant(fields, visitor)
+        self.0.struct_variant(fields, Wrap::struct_of(visitor))
     }
 }
