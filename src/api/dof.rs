@@ -7,13 +7,11 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
+use super::domain::{SpaceDimension, Tally};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::dof::{self, Dimension, JOINTS, Joint};
-
-/// Largest count of bodies, particles, constraints or joints of one kind.
-const MAX_COUNT: u64 = 1_000_000_000;
 
 /// A kind of connection of the constraint table (5.2.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
@@ -90,8 +88,8 @@ pub struct JointCount {
     pub kind: JointKind,
     /// How many; default 1.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
-    pub count: Option<super::common::Count>,
+    #[schema(nullable = false)]
+    pub count: Option<Tally>,
 }
 
 /// `POST /v1/dof-count` request. `constraints` and `joints` may both be
@@ -100,20 +98,19 @@ pub struct JointCount {
 #[serde(deny_unknown_fields)]
 pub struct DofCountRequest {
     /// 2 or 3.
-    #[schema(value_type = u8, minimum = 2, maximum = 3)]
-    pub dimension: super::common::Count,
+    pub dimension: SpaceDimension,
     /// r, rigid bodies; default 0.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
-    pub rigid_bodies: Option<super::common::Count>,
+    #[schema(nullable = false)]
+    pub rigid_bodies: Option<Tally>,
     /// p, particles; default 0.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
-    pub particles: Option<super::common::Count>,
+    #[schema(nullable = false)]
+    pub particles: Option<Tally>,
     /// N_c counted by hand; default 0.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(nullable = false, value_type = Option<u64>, minimum = 0, maximum = 1_000_000_000)]
-    pub constraints: Option<super::common::Count>,
+    #[schema(nullable = false)]
+    pub constraints: Option<Tally>,
     /// Connections, each counted by the constraint table.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false, max_items = 1000)]
@@ -146,35 +143,22 @@ pub struct DofCountResponse {
     pub formula: String,
 }
 
-fn count(check: &mut Check, pointer: &str, c: Option<super::common::Count>) -> u64 {
-    let v = c.map_or(0, |c| c.0 as u64);
-    if v > MAX_COUNT {
-        check.fail(pointer, format!("must be at most {MAX_COUNT}"));
-    }
-    v.min(MAX_COUNT)
-}
-
 fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
     let mut check = Check::new();
-    let dim = match req.dimension.0 {
-        2 => Dimension::Two,
-        3 => Dimension::Three,
-        _ => {
-            check.fail("/dimension", "must be 2 or 3");
-            Dimension::Two
-        }
+    let dim = if req.dimension.get() == 2 {
+        Dimension::Two
+    } else {
+        Dimension::Three
     };
-    let r = count(&mut check, "/rigid_bodies", req.rigid_bodies);
-    let p = count(&mut check, "/particles", req.particles);
-    let mut nc = count(&mut check, "/constraints", req.constraints);
+    let count = |c: Option<Tally>| c.map_or(0, Tally::get);
+    let r = count(req.rigid_bodies);
+    let p = count(req.particles);
+    let mut nc = count(req.constraints);
     let joints = req.joints.unwrap_or_default();
     check.len("/joints", joints.len(), 0, 1000);
     let mut out = Vec::with_capacity(joints.len().min(1000));
     for (i, j) in joints.iter().enumerate().take(1000) {
-        let n = match j.count {
-            Some(_) => count(&mut check, &format!("/joints/{i}/count"), j.count),
-            None => 1,
-        };
+        let n = j.count.map_or(1, Tally::get);
         match j.kind.joint().constraints(dim) {
             Some(each) => {
                 nc += n * each;
@@ -190,7 +174,8 @@ fn dof_count_of(req: DofCountRequest) -> Result<DofCountResponse, ApiError> {
                 format!("/joints/{i}/kind"),
                 format!(
                     "a {:?} joint does not exist in {} dimensions",
-                    j.kind, req.dimension.0
+                    j.kind,
+                    req.dimension.get()
                 ),
             ),
         }

@@ -13,6 +13,7 @@ use std::fmt;
 
 use serde::Deserialize;
 
+use super::common::Count;
 use crate::http::validate::{
     MAX_DAMPING_RATIO, MAX_FREQUENCY, MAX_MAGNITUDE, MAX_TIME, MIN_FREQUENCY, MIN_MAGNITUDE,
 };
@@ -198,6 +199,95 @@ bounded! {
     PeakMagnification above [1.0, 1e6]
 }
 
+/// A count outside its type's closed range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CountOutOfRange {
+    pub min: u64,
+    pub max: u64,
+}
+
+impl fmt::Display for CountOutOfRange {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "must be at least {} and at most {}", self.min, self.max)
+    }
+}
+
+impl std::error::Error for CountOutOfRange {}
+
+/// Declares `pub struct $name(u64)` holding a whole number in
+/// `[$min, $max]`, parsed as a [`Count`] (so `5.0` is 5): its `Deserialize`
+/// refuses any other, its schema states the range.
+macro_rules! bounded_count {
+    ($(#[doc = $doc:literal])+ $name:ident in [$min:expr, $max:expr]) => {
+        $(#[doc = $doc])+
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+        pub struct $name(u64);
+
+        impl $name {
+            /// Smallest value allowed.
+            pub const MIN: u64 = $min;
+            /// Largest value allowed.
+            pub const MAX: u64 = $max;
+
+            /// `n` as this count, when it is in range.
+            pub fn new(n: u64) -> Result<Self, CountOutOfRange> {
+                if (Self::MIN..=Self::MAX).contains(&n) {
+                    Ok(Self(n))
+                } else {
+                    Err(CountOutOfRange { min: Self::MIN, max: Self::MAX })
+                }
+            }
+
+            /// The number.
+            pub fn get(self) -> u64 {
+                self.0
+            }
+        }
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let Count(n) = Count::deserialize(d)?;
+                Self::new(n as u64).map_err(serde::de::Error::custom)
+            }
+        }
+
+        impl utoipa::PartialSchema for $name {
+            fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+                use utoipa::openapi::schema::Type;
+                let doc: Vec<&str> = [$($doc),+].iter().map(|l| l.trim()).collect();
+                utoipa::openapi::ObjectBuilder::new()
+                    .schema_type(Type::Integer)
+                    .minimum(Some(Self::MIN as f64))
+                    .maximum(Some(Self::MAX as f64))
+                    .description(Some(doc.join(" ")))
+                    .into()
+            }
+        }
+
+        impl utoipa::ToSchema for $name {}
+    };
+}
+
+bounded_count! {
+    /// How many modes an identification reports.
+    ModeCount in [1, 50]
+}
+
+bounded_count! {
+    /// The largest model order of a stabilisation diagram.
+    ModelOrder in [2, 200]
+}
+
+bounded_count! {
+    /// A count of bodies, particles, constraints or joints.
+    Tally in [0, 1_000_000_000]
+}
+
+bounded_count! {
+    /// The dimension of a mechanism: 2 (planar) or 3 (spatial).
+    SpaceDimension in [2, 3]
+}
+
 /// The numbers of a list of bounded values.
 pub fn values<T: Copy + Into<f64>>(list: &[T]) -> Vec<f64> {
     list.iter().map(|&v| v.into()).collect()
@@ -250,6 +340,20 @@ mod tests {
         let open = PeakMagnification::new(1.0).unwrap_err();
         assert_eq!(open.to_string(), "must be greater than 1e0 and at most 1e6");
         assert!(PeakMagnification::new(1.0 + 1e-12).is_ok());
+    }
+
+    #[test]
+    fn a_count_out_of_range_is_refused_with_its_range() {
+        assert_eq!(serde_json::from_str::<ModeCount>("5.0").unwrap().get(), 5);
+        let err = serde_json::from_str::<ModeCount>("51")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("must be at least 1 and at most 50"),
+            "{err}"
+        );
+        assert!(serde_json::from_str::<SpaceDimension>("4").is_err());
+        assert!(serde_json::from_str::<Tally>("-1").is_err());
     }
 
     #[test]

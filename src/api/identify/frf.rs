@@ -8,7 +8,7 @@ use utoipa::ToSchema;
 
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, FrequencyUnit, Limits};
-use crate::api::domain::{self, FrequencyValue, SignedValue};
+use crate::api::domain::{self, FrequencyValue, ModeCount, ModelOrder, SignedValue};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -48,13 +48,13 @@ pub struct FrfRequest {
     pub frf: FrfData,
     /// How many modes to report (the most stable ones).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(nullable = false, value_type = Option<u64>, minimum = 1, maximum = 50)]
-    pub modes: Option<crate::api::common::Count>,
+    #[schema(nullable = false)]
+    pub modes: Option<ModeCount>,
     /// Largest model order of the stabilisation diagram (default 40, or
     /// 4 × modes).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    #[schema(nullable = false, value_type = Option<u64>, minimum = 2, maximum = 200)]
-    pub max_order: Option<crate::api::common::Count>,
+    #[schema(nullable = false)]
+    pub max_order: Option<ModelOrder>,
     /// [lo, hi] in `frf.unit`: only these frequencies are fitted.
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false, min_items = 2, max_items = 2)]
@@ -142,14 +142,8 @@ fn frf_of(
             }
         }
     }
-    let modes = req.modes.map(|c| c.0);
-    if let Some(k) = modes {
-        check.len("/modes", k, 1, 50);
-    }
-    let max_order = req.max_order.map(|c| c.0);
-    if let Some(p) = max_order {
-        check.len("/max_order", p, 2, 200);
-    }
+    let modes = req.modes.map(|k| k.get() as usize);
+    let max_order = req.max_order.map(|p| p.get() as usize);
     let (lo, hi) = match req.range.as_deref() {
         None => (f64::NEG_INFINITY, f64::INFINITY),
         Some(&[lo, hi]) if lo < hi => (lo.get(), hi.get()),
