@@ -3,10 +3,9 @@
 //! A request's numbers are parsed straight into the bounded types of
 //! [`super::domain`], so a number out of range is a 422 at its own pointer
 //! and its range is written once. Where a request has several shapes
-//! (a range or a list, a physical or a modal system), serde parses the union
-//! of their fields (unknown fields rejected) and the shape is checked with
-//! [`Check`]; the `*Doc` types state those shapes as `oneOf` alternatives
-//! for the OpenAPI document, from the same bounded types.
+//! (a range or a list, a physical or a modal system), [`super::shapes`]
+//! declares them once: their schema (`oneOf`) and their parsing into one
+//! typed shape come from that declaration.
 
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -34,10 +33,15 @@ pub fn non_null<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(
 macro_rules! tag {
     ($name:ident, $value:literal) => {
         #[doc = concat!("The string `\"", $value, "\"`.")]
-        #[derive(serde::Deserialize)]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
         pub enum $name {
             #[serde(rename = $value)]
             Tag,
+        }
+
+        impl $name {
+            /// The one string this type parses.
+            pub const VALUE: &str = $value;
         }
 
         impl utoipa::PartialSchema for $name {
@@ -54,33 +58,6 @@ macro_rules! tag {
     };
 }
 pub(crate) use tag;
-
-/// Gives a raw request type `$raw` the schema of its documented form
-/// `$doc` (a `oneOf` of the accepted shapes): `schema_as!(Req, ReqDoc)`.
-macro_rules! schema_as {
-    ($raw:ty, $doc:ty) => {
-        impl utoipa::PartialSchema for $raw {
-            fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-                <$doc as utoipa::PartialSchema>::schema()
-            }
-        }
-
-        impl utoipa::ToSchema for $raw {
-            fn name() -> std::borrow::Cow<'static, str> {
-                <$doc as utoipa::ToSchema>::name()
-            }
-            fn schemas(
-                out: &mut Vec<(
-                    String,
-                    utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
-                )>,
-            ) {
-                <$doc as utoipa::ToSchema>::schemas(out);
-            }
-        }
-    };
-}
-pub(crate) use schema_as;
 
 tag!(LinearTag, "linear");
 tag!(LogTag, "log");
@@ -157,107 +134,61 @@ impl Limits {
     }
 }
 
-/// A scalar frequency in a request: exactly one of `hz`, `rad_s` or `rpm`,
-/// each a `V` (a [`FrequencyValue`] or a [`PositiveFrequencyValue`]).
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields, bound(deserialize = "V: Deserialize<'de>"))]
-pub struct FrequencyIn<V> {
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub hz: Option<V>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub rad_s: Option<V>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub rpm: Option<V>,
-}
-
-/// A frequency ≥ 0 as sent (schema: [`FrequencyDoc`]).
-pub type Frequency = FrequencyIn<FrequencyValue>;
-/// A frequency > 0 as sent (schema: [`PositiveFrequencyDoc`]).
-pub type PositiveFrequency = FrequencyIn<PositiveFrequencyValue>;
-
-/// Declares the three one-key forms of a frequency whose numbers are `$v`.
-macro_rules! frequency_forms {
-    ($v:ty, $hz:ident, $rad_s:ident, $rpm:ident, $what:literal) => {
-        #[doc = concat!("A ", $what, " in hertz.")]
-        #[derive(Deserialize, ToSchema)]
-        #[serde(deny_unknown_fields)]
-        pub struct $hz {
-            /// Cyclic frequency [Hz].
-            pub hz: $v,
+/// Declares a scalar frequency of a request, `$name`: exactly one of `hz`,
+/// `rad_s` or `rpm`, each a `$v`, and its value in rad/s.
+macro_rules! frequency {
+    ($name:ident, $fields:ident, $v:ty, [$hz:ident, $rad_s:ident, $rpm:ident], $what:literal, $doc:literal) => {
+        crate::api::shapes::one_of! {
+            #[doc = $doc]
+            pub enum $name from $fields {
+                fields { hz: $v, rad_s: $v, rpm: $v }
+                #[doc = concat!("A ", $what, " in hertz.")]
+                Hz($hz) given(hz) {
+                    /// Cyclic frequency [Hz].
+                    hz: $v,
+                }
+                #[doc = concat!("A ", $what, " as an angular frequency.")]
+                RadS($rad_s) given(rad_s) {
+                    /// Angular frequency [rad/s].
+                    rad_s: $v,
+                }
+                #[doc = concat!("A ", $what, " as a rotation speed.")]
+                Rpm($rpm) given(rpm) {
+                    /// Revolutions per minute [rpm] (ω = 2πn/60).
+                    rpm: $v,
+                }
+            }
         }
 
-        #[doc = concat!("A ", $what, " as an angular frequency.")]
-        #[derive(Deserialize, ToSchema)]
-        #[serde(deny_unknown_fields)]
-        pub struct $rad_s {
-            /// Angular frequency [rad/s].
-            pub rad_s: $v,
-        }
-
-        #[doc = concat!("A ", $what, " as a rotation speed.")]
-        #[derive(Deserialize, ToSchema)]
-        #[serde(deny_unknown_fields)]
-        pub struct $rpm {
-            /// Revolutions per minute [rpm] (ω = 2πn/60).
-            pub rpm: $v,
+        impl $name {
+            /// The angular frequency [rad/s].
+            pub fn rad_s(&self) -> f64 {
+                match self {
+                    $name::Hz(f) => hz_to_rad_s(f.hz.get()),
+                    $name::RadS(w) => w.rad_s.get(),
+                    $name::Rpm(n) => rpm_to_rad_s(n.rpm.get()),
+                }
+            }
         }
     };
 }
 
-frequency_forms!(FrequencyValue, Hz, RadS, Rpm, "frequency");
-frequency_forms!(
-    PositiveFrequencyValue,
-    PositiveHz,
-    PositiveRadS,
-    PositiveRpm,
-    "strictly positive frequency"
+frequency!(
+    Frequency,
+    FrequencyFields,
+    FrequencyValue,
+    [Hz, RadS, Rpm],
+    "frequency",
+    "A frequency (≥ 0): `{\"hz\": f}`, `{\"rad_s\": ω}` or `{\"rpm\": n}`, exactly one key (answers always give `{\"rad_s\", \"hz\"}`)."
 );
-
-/// A frequency (≥ 0): `{"hz": f}`, `{"rad_s": ω}` or `{"rpm": n}`, exactly
-/// one key (answers always give `{"rad_s", "hz"}`).
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = Frequency)]
-pub enum FrequencyDoc {
-    Hz(Hz),
-    RadS(RadS),
-    Rpm(Rpm),
-}
-
-/// A frequency greater than 0: `{"hz": f}`, `{"rad_s": ω}` or `{"rpm": n}`,
-/// exactly one key.
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = PositiveFrequency)]
-pub enum PositiveFrequencyDoc {
-    Hz(PositiveHz),
-    RadS(PositiveRadS),
-    Rpm(PositiveRpm),
-}
-
-impl<V: Copy + Into<f64>> FrequencyIn<V> {
-    /// The angular frequency [rad/s]; checks that exactly one key is given
-    /// (the range is the type's).
-    pub fn rad_s(&self, check: &mut Check, pointer: &str) -> f64 {
-        let value = |v: Option<V>| v.map(Into::into);
-        match (value(self.hz), value(self.rad_s), value(self.rpm)) {
-            (Some(f), None, None) => hz_to_rad_s(f),
-            (None, Some(w), None) => w,
-            (None, None, Some(n)) => rpm_to_rad_s(n),
-            (None, None, None) => {
-                check.fail(pointer, "a frequency needs one key: `hz`, `rad_s` or `rpm`");
-                f64::NAN
-            }
-            _ => {
-                check.fail(
-                    pointer,
-                    "give exactly one of `hz`, `rad_s` or `rpm`, not several",
-                );
-                f64::NAN
-            }
-        }
-    }
-}
+frequency!(
+    PositiveFrequency,
+    PositiveFrequencyFields,
+    PositiveFrequencyValue,
+    [PositiveHz, PositiveRadS, PositiveRpm],
+    "strictly positive frequency",
+    "A frequency greater than 0: `{\"hz\": f}`, `{\"rad_s\": ω}` or `{\"rpm\": n}`, exactly one key."
+);
 
 /// A frequency in a response, in both units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
@@ -305,215 +236,144 @@ pub enum Spacing {
     Log,
 }
 
-/// A frequency grid: a range or an explicit list (see `FrequencyGridDoc`).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FrequencyGrid {
-    pub unit: FrequencyUnit,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub start: Option<FrequencyValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub end: Option<FrequencyValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub points: Option<Count>,
-    pub spacing: Option<Spacing>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub values: Option<Vec<FrequencyValue>>,
-}
-
-/// `points` frequencies from `start` to `end`, both included.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct FrequencyRange {
-    pub unit: FrequencyUnit,
-    /// First frequency, in `unit`.
-    pub start: FrequencyValue,
-    /// Last frequency, in `unit`.
-    pub end: FrequencyValue,
-    /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
-    #[schema(minimum = 1, maximum = 1_000_000)]
-    pub points: usize,
-    /// `linear` (the default).
-    pub spacing: Option<LinearTag>,
-}
-
-/// `points` frequencies from `start` to `end` at a constant ratio.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LogFrequencyRange {
-    pub unit: FrequencyUnit,
-    /// First frequency, in `unit`.
-    pub start: PositiveFrequencyValue,
-    /// Last frequency, in `unit`.
-    pub end: PositiveFrequencyValue,
-    /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
-    #[schema(minimum = 1, maximum = 1_000_000)]
-    pub points: usize,
-    /// `log`: x_i = start·(end/start)^{i/(points−1)}.
-    pub spacing: LogTag,
-}
-
-/// An explicit list of frequencies.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct FrequencyList {
-    pub unit: FrequencyUnit,
-    /// Frequencies in `unit`.
-    #[schema(min_items = 1, max_items = 1_000_000)]
-    pub values: Vec<FrequencyValue>,
-}
-
-/// A frequency grid: a linear range `{unit, start, end, points,
-/// spacing?: "linear"}`, a log range `{…, spacing: "log"}` (start, end ≥ 1e-9)
-/// or a list `{unit, values}`.
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = FrequencyGrid)]
-pub enum FrequencyGridDoc {
-    Range(FrequencyRange),
-    LogRange(LogFrequencyRange),
-    List(FrequencyList),
-}
-
-/// The `[start, end]` and count of a range: each required unless `values`
-/// is given, the count in 1..=max_n.
-fn range_grid<V: Copy + Into<f64>>(
-    check: &mut Check,
-    pointer: &str,
-    (start, end, n): (Option<V>, Option<V>, Option<Count>),
-    (count, max_n): (&str, usize),
-) -> Option<(f64, f64, usize)> {
-    let ok = check.is_ok();
-    let mut required = |name: &str, present: bool| {
-        if !present {
-            check.fail(
-                format!("{pointer}/{name}"),
-                "required with a range (or give `values`)",
-            );
+crate::api::shapes::one_of! {
+    /// A frequency grid: a linear range `{unit, start, end, points,
+    /// spacing?: "linear"}`, a log range `{…, spacing: "log"}` (start, end ≥ 1e-9)
+    /// or a list `{unit, values}`.
+    pub enum FrequencyGrid from FrequencyGridFields {
+        fields {
+            unit: FrequencyUnit,
+            start: FrequencyValue,
+            end: FrequencyValue,
+            points: Count,
+            spacing: Spacing,
+            values: Vec<FrequencyValue>,
         }
-    };
-    required("start", start.is_some());
-    required("end", end.is_some());
-    required(count, n.is_some());
-    if let Some(Count(n)) = n {
-        check.len(&format!("{pointer}/{count}"), n, 1, max_n);
-    }
-    match (start, end, n) {
-        (Some(a), Some(b), Some(Count(n))) if ok && check.is_ok() => Some((a.into(), b.into(), n)),
-        _ => None,
+        /// `points` frequencies from `start` to `end`, both included.
+        Range(FrequencyRange) {
+            unit: FrequencyUnit,
+            /// First frequency, in `unit`.
+            start: FrequencyValue,
+            /// Last frequency, in `unit`.
+            end: FrequencyValue,
+            /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
+            #[schema(value_type = usize, minimum = 1, maximum = 1_000_000)]
+            points: Count,
+            /// `linear` (the default).
+            #[schema(value_type = Option<LinearTag>)]
+            spacing: Option<Spacing>,
+        }
+        /// `points` frequencies from `start` to `end` at a constant ratio.
+        LogRange(LogFrequencyRange) when (|g| g.spacing == Some(Some(Spacing::Log))) {
+            unit: FrequencyUnit,
+            /// First frequency, in `unit`.
+            #[schema(value_type = PositiveFrequencyValue)]
+            start: FrequencyValue,
+            /// Last frequency, in `unit`.
+            #[schema(value_type = PositiveFrequencyValue)]
+            end: FrequencyValue,
+            /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
+            #[schema(value_type = usize, minimum = 1, maximum = 1_000_000)]
+            points: Count,
+            /// `log`: x_i = start·(end/start)^{i/(points−1)}.
+            #[schema(value_type = LogTag)]
+            spacing: Spacing,
+        }
+        /// An explicit list of frequencies.
+        List(FrequencyList) given(values) {
+            unit: FrequencyUnit,
+            /// Frequencies in `unit`.
+            #[schema(min_items = 1, max_items = 1_000_000)]
+            values: Vec<FrequencyValue>,
+        }
     }
 }
 
 impl FrequencyGrid {
-    /// The grid's angular frequencies [rad/s], ascending or as listed.
+    /// The grid's angular frequencies [rad/s], ascending or as listed; a
+    /// count within 1..=--max-frequencies, a log range's ends ≥ 1e-9.
     pub fn expand(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Vec<f64> {
         let max_n = limits.max_frequencies;
-        let to_rad = |v: f64| self.unit.rad_s(v);
-        if let Some(values) = &self.values {
-            if self.start.is_some()
-                || self.end.is_some()
-                || self.points.is_some()
-                || self.spacing.is_some()
-            {
-                check.fail(
-                    pointer,
-                    "give either `values` or `start`, `end`, `points` (and `spacing`), not both",
-                );
-                return Vec::new();
+        let (unit, raw) = match self {
+            FrequencyGrid::List(list) => {
+                check.len(&format!("{pointer}/values"), list.values.len(), 1, max_n);
+                (list.unit, domain::values(&list.values))
             }
-            check.len(&format!("{pointer}/values"), values.len(), 1, max_n);
-            return values.iter().map(|&v| to_rad(v.get())).collect();
-        }
-        let range = (self.start, self.end, self.points);
-        let Some((a, b, n)) = range_grid(check, pointer, range, ("points", max_n)) else {
-            return Vec::new();
-        };
-        let raw = match self.spacing.unwrap_or_default() {
-            Spacing::Linear => grid::linspace(a, b, n),
-            Spacing::Log => {
-                for (name, v) in [("start", a), ("end", b)] {
-                    if v < PositiveFrequencyValue::MIN {
-                        check.fail(
-                            format!("{pointer}/{name}"),
-                            "a log grid needs start and end of at least 1e-9",
-                        );
+            FrequencyGrid::Range(r) => {
+                check.len(&format!("{pointer}/points"), r.points.0, 1, max_n);
+                if !check.is_ok() {
+                    return Vec::new();
+                }
+                (
+                    r.unit,
+                    grid::linspace(r.start.get(), r.end.get(), r.points.0),
+                )
+            }
+            FrequencyGrid::LogRange(r) => {
+                check.len(&format!("{pointer}/points"), r.points.0, 1, max_n);
+                for (name, v) in [("start", r.start), ("end", r.end)] {
+                    if let Err(e) = PositiveFrequencyValue::new(v.get()) {
+                        check.fail(format!("{pointer}/{name}"), format!("in a log grid {e}"));
                     }
                 }
-                match grid::logspace(a, b, n) {
-                    Ok(v) if check.is_ok() => v,
-                    _ => return Vec::new(),
+                if !check.is_ok() {
+                    return Vec::new();
+                }
+                match grid::logspace(r.start.get(), r.end.get(), r.points.0) {
+                    Ok(v) => (r.unit, v),
+                    Err(_) => return Vec::new(),
                 }
             }
         };
-        raw.into_iter().map(to_rad).collect()
+        raw.into_iter().map(|v| unit.rad_s(v)).collect()
     }
 }
 
-/// A time grid: `{start, end, samples}` or `{values}` (seconds, ≥ 0).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TimeGrid {
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub start: Option<TimeValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub end: Option<TimeValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub samples: Option<Count>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub values: Option<Vec<TimeValue>>,
-}
-
-/// `samples` instants from `start` to `end` (both included).
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct TimeRange {
-    /// First instant [s].
-    pub start: TimeValue,
-    /// Last instant [s] (may be before `start`: the grid then runs backwards).
-    pub end: TimeValue,
-    /// Number of instants (limit: --max-samples, default 1 000 000).
-    #[schema(minimum = 1, maximum = 1_000_000)]
-    pub samples: usize,
-}
-
-/// An explicit list of instants.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct TimeList {
-    /// Instants [s].
-    #[schema(min_items = 1, max_items = 1_000_000)]
-    pub values: Vec<TimeValue>,
-}
-
-/// A time grid: `{start, end, samples}` or `{values}`; seconds from the
-/// initial conditions (t = 0).
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = TimeGrid)]
-pub enum TimeGridDoc {
-    Range(TimeRange),
-    List(TimeList),
+crate::api::shapes::one_of! {
+    /// A time grid: `{start, end, samples}` or `{values}`; seconds from the
+    /// initial conditions (t = 0).
+    pub enum TimeGrid from TimeGridFields {
+        fields {
+            start: TimeValue,
+            end: TimeValue,
+            samples: Count,
+            values: Vec<TimeValue>,
+        }
+        /// `samples` instants from `start` to `end` (both included).
+        Range(TimeRange) {
+            /// First instant [s].
+            start: TimeValue,
+            /// Last instant [s] (may be before `start`: the grid then runs backwards).
+            end: TimeValue,
+            /// Number of instants (limit: --max-samples, default 1 000 000).
+            #[schema(value_type = usize, minimum = 1, maximum = 1_000_000)]
+            samples: Count,
+        }
+        /// An explicit list of instants.
+        List(TimeList) given(values) {
+            /// Instants [s].
+            #[schema(min_items = 1, max_items = 1_000_000)]
+            values: Vec<TimeValue>,
+        }
+    }
 }
 
 impl TimeGrid {
-    /// The grid's instants [s].
+    /// The grid's instants [s]; a count within 1..=--max-samples.
     pub fn expand(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Vec<f64> {
         let max_n = limits.max_samples;
-        if let Some(values) = &self.values {
-            if self.start.is_some() || self.end.is_some() || self.samples.is_some() {
-                check.fail(
-                    pointer,
-                    "give either `values` or `start`, `end`, `samples`, not both",
-                );
-                return Vec::new();
+        match self {
+            TimeGrid::List(list) => {
+                check.len(&format!("{pointer}/values"), list.values.len(), 1, max_n);
+                domain::values(&list.values)
             }
-            check.len(&format!("{pointer}/values"), values.len(), 1, max_n);
-            return domain::values(values);
-        }
-        let range = (self.start, self.end, self.samples);
-        match range_grid(check, pointer, range, ("samples", max_n)) {
-            Some((a, b, n)) => grid::linspace(a, b, n),
-            None => Vec::new(),
+            TimeGrid::Range(r) => {
+                check.len(&format!("{pointer}/samples"), r.samples.0, 1, max_n);
+                if !check.is_ok() {
+                    return Vec::new();
+                }
+                grid::linspace(r.start.get(), r.end.get(), r.samples.0)
+            }
         }
     }
 }

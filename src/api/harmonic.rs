@@ -2,70 +2,44 @@
 
 use crate::api::Serialized;
 use axum::extract::State;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::common::{FrequencyOut, PositiveFrequency, PositiveFrequencyDoc};
+use super::common::{FrequencyOut, PositiveFrequency};
 use super::domain::MagnitudeValue;
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
-use crate::http::validate::Check;
 use crate::solver::harmonic::{KnownAmplitude, amplitudes};
 
-/// Request as sent: one amplitude and a frequency (see [`HarmonicDoc`]).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HarmonicRequest {
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub displacement_amplitude: Option<MagnitudeValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub velocity_amplitude: Option<MagnitudeValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub acceleration_amplitude: Option<MagnitudeValue>,
-    pub frequency: PositiveFrequency,
-}
-
-super::common::schema_as!(HarmonicRequest, HarmonicDoc);
-
-/// From a displacement amplitude.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct FromDisplacement {
-    /// ΔX [m].
-    pub displacement_amplitude: MagnitudeValue,
-    #[schema(value_type = PositiveFrequencyDoc)]
-    pub frequency: PositiveFrequency,
-}
-
-/// From a velocity amplitude.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct FromVelocity {
-    /// ΔV [m/s].
-    pub velocity_amplitude: MagnitudeValue,
-    #[schema(value_type = PositiveFrequencyDoc)]
-    pub frequency: PositiveFrequency,
-}
-
-/// From an acceleration amplitude.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct FromAcceleration {
-    /// ΔA [m/s²].
-    pub acceleration_amplitude: MagnitudeValue,
-    #[schema(value_type = PositiveFrequencyDoc)]
-    pub frequency: PositiveFrequency,
-}
-
-/// Exactly one of the three amplitudes, and the frequency.
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = HarmonicRequest)]
-pub enum HarmonicDoc {
-    Displacement(FromDisplacement),
-    Velocity(FromVelocity),
-    Acceleration(FromAcceleration),
+crate::api::shapes::one_of! {
+    /// Exactly one of the three amplitudes, and the frequency.
+    pub enum HarmonicRequest from HarmonicFields {
+        fields {
+            displacement_amplitude: MagnitudeValue,
+            velocity_amplitude: MagnitudeValue,
+            acceleration_amplitude: MagnitudeValue,
+            frequency: PositiveFrequency,
+        }
+        /// From a displacement amplitude.
+        Displacement(FromDisplacement) given(displacement_amplitude) {
+            /// ΔX [m].
+            displacement_amplitude: MagnitudeValue,
+            frequency: PositiveFrequency,
+        }
+        /// From a velocity amplitude.
+        Velocity(FromVelocity) given(velocity_amplitude) {
+            /// ΔV [m/s].
+            velocity_amplitude: MagnitudeValue,
+            frequency: PositiveFrequency,
+        }
+        /// From an acceleration amplitude.
+        Acceleration(FromAcceleration) given(acceleration_amplitude) {
+            /// ΔA [m/s²].
+            acceleration_amplitude: MagnitudeValue,
+            frequency: PositiveFrequency,
+        }
+    }
 }
 
 /// All three amplitudes of x = ΔX sin(ωt + φ).
@@ -82,37 +56,22 @@ pub struct HarmonicResponse {
     pub period_s: f64,
 }
 
-fn known(req: &HarmonicRequest, check: &mut Check) -> Option<KnownAmplitude> {
-    let given = [
-        (
-            "displacement_amplitude",
-            req.displacement_amplitude,
-            KnownAmplitude::Displacement as fn(f64) -> KnownAmplitude,
-        ),
-        (
-            "velocity_amplitude",
-            req.velocity_amplitude,
-            KnownAmplitude::Velocity,
-        ),
-        (
-            "acceleration_amplitude",
-            req.acceleration_amplitude,
-            KnownAmplitude::Acceleration,
-        ),
-    ];
-    let present: Vec<_> = given.iter().filter(|g| g.1.is_some()).collect();
-    match present.as_slice() {
-        [(_, Some(v), make)] => Some(make(v.get())),
-        [] => {
-            check.fail(
-                "",
-                "give one of displacement_amplitude, velocity_amplitude or acceleration_amplitude",
-            );
-            None
-        }
-        _ => {
-            check.fail(format!("/{}", present[1].0), "give only one amplitude");
-            None
+impl HarmonicRequest {
+    /// The amplitude given and ω [rad/s].
+    fn known(&self) -> (KnownAmplitude, f64) {
+        match self {
+            HarmonicRequest::Displacement(d) => (
+                KnownAmplitude::Displacement(d.displacement_amplitude.get()),
+                d.frequency.rad_s(),
+            ),
+            HarmonicRequest::Velocity(v) => (
+                KnownAmplitude::Velocity(v.velocity_amplitude.get()),
+                v.frequency.rad_s(),
+            ),
+            HarmonicRequest::Acceleration(a) => (
+                KnownAmplitude::Acceleration(a.acceleration_amplitude.get()),
+                a.frequency.rad_s(),
+            ),
         }
     }
 }
@@ -126,10 +85,8 @@ pub async fn harmonic(
     ApiJson(req): ApiJson<HarmonicRequest>,
 ) -> Result<Serialized<HarmonicResponse>, ApiError> {
     app.compute_json(move |_, _| {
-        let mut check = Check::new();
-        let k = known(&req, &mut check);
-        let w = req.frequency.rad_s(&mut check, "/frequency");
-        let a = amplitudes(check.finish_with(k)?, w);
+        let (known, w) = req.known();
+        let a = amplitudes(known, w);
         for v in [a.displacement, a.velocity, a.acceleration] {
             crate::solver::finite("amplitude", v)?;
         }

@@ -21,6 +21,7 @@ pub mod rules;
 pub mod sampled;
 pub mod sdof;
 pub mod service;
+pub mod shapes;
 pub mod signal;
 
 use std::sync::Arc;

@@ -8,12 +8,20 @@ use crate::http::validate::Check;
 use crate::solver::SolverError;
 use crate::solver::signal::{self, Signal};
 
-/// A sampled signal as sent: instants or a sample rate, and samples under
-/// the key `key` (`values` or `displacement`).
+/// When a signal's samples were taken.
+#[derive(Debug, Clone, Copy)]
+pub enum Timing<'a> {
+    /// At these instants [s].
+    Times(&'a [TimeValue]),
+    /// At this rate [Hz], from t = 0.
+    Rate(PositiveFrequencyValue),
+}
+
+/// A sampled signal as sent: its timing, and samples under the key `key`
+/// (`values` or `displacement`).
 pub struct SampledIn<'a> {
-    pub time_s: Option<&'a [TimeValue]>,
-    pub sample_rate_hz: Option<PositiveFrequencyValue>,
-    pub samples: Option<&'a [SignedValue]>,
+    pub timing: Timing<'a>,
+    pub samples: &'a [SignedValue],
     pub key: &'static str,
 }
 
@@ -27,10 +35,7 @@ impl SampledIn<'_> {
         limits: &Limits,
     ) -> Option<(Signal, bool)> {
         let key = self.key;
-        let Some(y) = self.samples else {
-            check.fail(pointer, format!("needs `{key}`"));
-            return None;
-        };
+        let y = self.samples;
         check.len(
             &format!("{pointer}/{key}"),
             y.len(),
@@ -38,8 +43,8 @@ impl SampledIn<'_> {
             limits.max_samples,
         );
         let y = domain::values(y);
-        let out = match (self.time_s, self.sample_rate_hz) {
-            (Some(t), None) => {
+        let out = match self.timing {
+            Timing::Times(t) => {
                 if t.len() != y.len() {
                     check.rule(
                         Rule::Sizes,
@@ -64,7 +69,7 @@ impl SampledIn<'_> {
                     }
                 }
             }
-            (None, Some(fs)) => check.is_ok().then(|| {
+            Timing::Rate(fs) => check.is_ok().then(|| {
                 (
                     Signal {
                         t0: 0.0,
@@ -74,14 +79,6 @@ impl SampledIn<'_> {
                     false,
                 )
             }),
-            (Some(_), Some(_)) => {
-                check.fail(pointer, "give `time_s` or `sample_rate_hz`, not both");
-                None
-            }
-            (None, None) => {
-                check.fail(pointer, "needs `time_s` or `sample_rate_hz`");
-                None
-            }
         };
         out.filter(|_| check.is_ok())
     }

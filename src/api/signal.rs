@@ -8,62 +8,60 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::common::{FrequencyOut, Limits};
 use super::domain::{PositiveFrequencyValue, SignedValue, TimeValue};
-use super::sampled::SampledIn;
+use super::sampled::{SampledIn, Timing};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::hz_to_rad_s;
 use crate::solver::signal;
 
-/// A signal as sent to `/v1/signal/features`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SignalIn {
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub time_s: Option<Vec<TimeValue>>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub sample_rate_hz: Option<PositiveFrequencyValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub values: Option<Vec<SignedValue>>,
+crate::api::shapes::one_of! {
+    /// A sampled signal: `{time_s, values}` or `{sample_rate_hz, values}`.
+    pub enum SignalIn as "SampledSignal" from SignalFields {
+        fields {
+            time_s: Vec<TimeValue>,
+            sample_rate_hz: PositiveFrequencyValue,
+            values: Vec<SignedValue>,
+        }
+        /// Samples at given instants (resampled uniformly when they are not).
+        Timed(TimedValues) {
+            /// Strictly increasing instants [s], as many as `values`.
+            #[schema(min_items = 8, max_items = 1_000_000)]
+            time_s: Vec<TimeValue>,
+            /// The samples.
+            #[schema(min_items = 8, max_items = 1_000_000)]
+            values: Vec<SignedValue>,
+        }
+        /// Samples at a fixed rate, from t = 0.
+        Rated(RatedValues) given(sample_rate_hz) {
+            /// fs [Hz].
+            sample_rate_hz: PositiveFrequencyValue,
+            /// The samples.
+            #[schema(min_items = 8, max_items = 1_000_000)]
+            values: Vec<SignedValue>,
+        }
+    }
 }
 
-/// Samples at given instants (resampled uniformly when they are not).
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct TimedValues {
-    /// Strictly increasing instants [s], as many as `values`.
-    #[schema(min_items = 8, max_items = 1_000_000)]
-    pub time_s: Vec<TimeValue>,
-    /// The samples.
-    #[schema(min_items = 8, max_items = 1_000_000)]
-    pub values: Vec<SignedValue>,
-}
-
-/// Samples at a fixed rate, from t = 0.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RatedValues {
-    /// fs [Hz].
-    pub sample_rate_hz: PositiveFrequencyValue,
-    /// The samples.
-    #[schema(min_items = 8, max_items = 1_000_000)]
-    pub values: Vec<SignedValue>,
-}
-
-/// A sampled signal: `{time_s, values}` or `{sample_rate_hz, values}`.
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = SampledSignal)]
-pub enum SampledSignalDoc {
-    Timed(TimedValues),
-    Rated(RatedValues),
+impl SignalIn {
+    /// The signal with its samples under `values`.
+    pub fn sampled(&self) -> SampledIn<'_> {
+        let (timing, samples) = match self {
+            SignalIn::Timed(s) => (Timing::Times(&s.time_s), &s.values),
+            SignalIn::Rated(s) => (Timing::Rate(s.sample_rate_hz), &s.values),
+        };
+        SampledIn {
+            timing,
+            samples,
+            key: "values",
+        }
+    }
 }
 
 /// `POST /v1/signal/features` request.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FeaturesRequest {
-    #[schema(value_type = SampledSignalDoc)]
     pub signal: SignalIn,
 }
 
@@ -97,13 +95,7 @@ pub struct FeaturesResponse {
 
 fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse, ApiError> {
     let mut check = Check::new();
-    let input = SampledIn {
-        time_s: req.signal.time_s.as_deref(),
-        sample_rate_hz: req.signal.sample_rate_hz,
-        samples: req.signal.values.as_deref(),
-        key: "values",
-    };
-    let parsed = input.signal(&mut check, "/signal", limits);
+    let parsed = req.signal.sampled().signal(&mut check, "/signal", limits);
     check.finish()?;
     let Some((s, resampled)) = parsed else {
         return Err(ApiError::field("/signal", "is not a valid signal"));

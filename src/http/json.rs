@@ -95,8 +95,9 @@ fn classify(err: &serde_json::Error, pointer: String) -> ApiError {
     let msg = message_of(err);
     match err.classify() {
         Category::Data => {
-            // point at a missing field itself (an unknown one is already in the path)
-            let pointer = match field_named(&msg, "missing field `") {
+            // point at a field a message names (an unknown one is already in the path)
+            let field = field_named(&msg, "missing field `").or(field_named(&msg, "field `"));
+            let pointer = match field {
                 Some(f) => format!("{pointer}/{}", escape(f)),
                 None => pointer,
             };

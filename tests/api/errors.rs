@@ -91,12 +91,13 @@ async fn field_errors_point_at_the_field() {
         (json!({"system": {"mass": 1}}), "/system/stiffness"),
         (json!({"system": {"stiffness": 1}}), "/system/mass"),
         (
+            // the modal form, with a field of the physical one
             json!({"system": {"mass": 1, "stiffness": 1, "natural_frequency": {"hz": 1}}}),
-            "/system",
+            "/system/mass",
         ),
         (
             json!({"system": {"natural_frequency": {"hz": 1, "rad_s": 2}}}),
-            "/system/natural_frequency",
+            "/system/natural_frequency/rad_s",
         ),
         (
             json!({"system": {"natural_frequency": {"hz": 0}}}),
@@ -185,7 +186,8 @@ async fn contradictory_or_missing_combinations_are_422() {
             "/v1/sdof/free-response",
             json!({"system": physical(), "initial": {"displacement": 1},
                    "time": {"start": 0, "end": 1, "samples": 10, "values": [1]}}),
-            "/time",
+            // a list with a range's field: the field that does not belong
+            "/time/start",
         ),
         (
             "/v1/sdof/free-response",
@@ -401,4 +403,64 @@ async fn a_broken_cross_field_rule_has_its_own_problem_type() {
     let op = &doc["paths"]["/v1/modal"]["post"];
     assert!(op["x-rules"].as_array().unwrap().contains(&json!("sizes")));
     assert!(op["description"].as_str().unwrap().contains("- `sizes`: "));
+}
+
+/// A request that mixes or misses the fields of a union's shapes is told
+/// which field and which shapes, whichever union it is.
+#[tokio::test]
+async fn shape_errors_name_the_field_and_the_accepted_shapes() {
+    let app = spawn_app().await;
+    let cases = [
+        (
+            json!({"system": {"mass": 1, "stiffness": 1, "natural_frequency": {"hz": 1}}}),
+            "/system/mass",
+            "field `mass` is not part of {natural_frequency, damping_ratio?, stiffness?} (accepted: {mass, stiffness, damping?} or {natural_frequency, damping_ratio?, stiffness?})",
+        ),
+        (
+            json!({"system": {"stiffness": 1}}),
+            "/system/mass",
+            "missing field `mass` (accepted: {mass, stiffness, damping?} or {natural_frequency, damping_ratio?, stiffness?})",
+        ),
+        (
+            json!({"system": {"mass": 1, "stiffness": null}}),
+            "/system/stiffness",
+            "field `stiffness` must not be null",
+        ),
+        (
+            json!({"system": {"natural_frequency": {}}}),
+            "/system/natural_frequency",
+            "matches none of the accepted shapes: {hz} or {rad_s} or {rpm}",
+        ),
+    ];
+    for (body, pointer, message) in cases {
+        let problem = app
+            .post("/v1/sdof/properties", &body)
+            .await
+            .expect_problem(422, Some(pointer));
+        let errors = problem["errors"].as_array().unwrap();
+        assert!(
+            errors.iter().any(|e| e["message"] == message),
+            "{body}: expected {message:?} in {errors:?}"
+        );
+    }
+    // a tagged union names its tags
+    let sweep = |excitation: serde_json::Value| {
+        json!({"system": {"mass": 1, "stiffness": 1}, "excitation": excitation,
+               "frequencies": {"unit": "hz", "values": [1]}})
+    };
+    let problem = app
+        .post(
+            "/v1/sdof/sweep",
+            &sweep(json!({"kind": "twist", "amplitude": 1})),
+        )
+        .await
+        .expect_problem(422, Some("/excitation/kind"));
+    assert_eq!(
+        problem["errors"][0]["message"],
+        "field `kind` must be one of \"force\", \"base\", \"rotor\"",
+        "{problem}"
+    );
+    app.post("/v1/sdof/sweep", &sweep(json!({"amplitude": 1})))
+        .await
+        .expect_problem(422, Some("/excitation/kind"));
 }

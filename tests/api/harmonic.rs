@@ -85,5 +85,5 @@ async fn a_frequency_may_be_given_in_rpm() {
     );
     app.post("/v1/harmonic", &ask(json!({"rpm": 3000, "hz": 50})))
         .await
-        .expect_problem(422, Some("/frequency"));
+        .expect_problem(422, Some("/frequency/rpm"));
 }

@@ -135,7 +135,7 @@ async fn free_decay_422s() {
         .expect_problem(422, Some("/peaks"));
     post(json!({"period_s": 1, "log_decrement": 0.1, "peaks": []}))
         .await
-        .expect_problem(422, Some(""));
+        .expect_problem(422, Some("/peaks"));
 }
 
 #[tokio::test]

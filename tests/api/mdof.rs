@@ -546,7 +546,7 @@ async fn model_errors_point_at_the_entry() {
         ),
         (
             json!({"masses": [1, 2], "springs": [], "mass": [[1]]}),
-            "/model",
+            "/model/mass",
         ),
         (
             json!({"masses": [1, 2], "springs": [], "modal_damping": [0.1]}),

@@ -330,22 +330,25 @@ fn documented_fields(
 }
 
 /// A request with several shapes is parsed as the union of their fields
-/// and documented as `oneOf` the shapes: the two lists must be the same
-/// fields, so that neither can drift from the other.
+/// (`one_of!`'s `fields`) and documented as `oneOf` the shapes: the
+/// compiler holds each shape's fields to the union's, and this test holds
+/// the union to its shapes (no field that no shape documents).
 #[test]
 fn every_shape_union_accepts_exactly_the_documented_fields() {
-    use vibration_service::api::common::{FrequencyGrid, PositiveFrequency, TimeGrid};
+    use vibration_service::api::common::{Frequency, FrequencyGrid, PositiveFrequency, TimeGrid};
     use vibration_service::api::design::absorber::AbsorberRequest;
     use vibration_service::api::harmonic::HarmonicRequest;
     use vibration_service::api::identify::free_decay::{DecaySignalIn, FreeDecayRequest};
     use vibration_service::api::mdof::input::ModelInput;
-    use vibration_service::api::sdof::input::{ExcitationInput, SdofInput};
+    use vibration_service::api::sdof::input::{ExcitationInput, SdofInput, SweepExcitation};
     use vibration_service::api::signal::SignalIn;
     let doc: serde_json::Value = serde_json::from_str(CHECKED_IN).unwrap();
     let s = &doc["components"]["schemas"];
     let pairs = [
         ("Sdof", accepted_fields::<SdofInput>()),
         ("Excitation", accepted_fields::<ExcitationInput>()),
+        ("SweepExcitation", accepted_fields::<SweepExcitation>()),
+        ("Frequency", accepted_fields::<Frequency>()),
         ("PositiveFrequency", accepted_fields::<PositiveFrequency>()),
         ("FrequencyGrid", accepted_fields::<FrequencyGrid>()),
         ("TimeGrid", accepted_fields::<TimeGrid>()),
@@ -360,9 +363,4 @@ fn every_shape_union_accepts_exactly_the_documented_fields() {
         assert!(accepted.len() >= 2, "{name}: {accepted:?}");
         assert_eq!(accepted, documented_fields(s, name), "the fields of {name}");
     }
-    // a sweep's excitation takes its frequency from the grid: the parser
-    // knows `frequency` only to refuse it with a message
-    let mut sweep = documented_fields(s, "SweepExcitation");
-    sweep.insert("frequency".into());
-    assert_eq!(accepted_fields::<ExcitationInput>(), sweep);
 }

@@ -6,11 +6,10 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::api::AppState;
-use crate::api::common::{FrequencyOut, PositiveFrequency, PositiveFrequencyDoc};
+use crate::api::common::{FrequencyOut, PositiveFrequency};
 use crate::api::domain::{MagnitudeValue, Mass, MassRatio, Stiffness};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
-use crate::http::validate::Check;
 use crate::solver::design::absorber::{self as tuned, Oscillator};
 
 /// The primary system m₁, k₁, c₁.
@@ -36,57 +35,66 @@ pub enum Tuning {
     DenHartog,
 }
 
-/// `POST /v1/design/absorber` request as sent (see [`AbsorberRequestDoc`]).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AbsorberRequest {
-    pub primary: PrimaryInput,
-    pub target_frequency: PositiveFrequency,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub absorber_mass: Option<Mass>,
-    pub mass_ratio: Option<MassRatio>,
-    pub tuning: Option<Tuning>,
+crate::api::shapes::one_of! {
+    /// `POST /v1/design/absorber` request: the absorber's mass as
+    /// `absorber_mass` or as `mass_ratio` (not both).
+    pub enum AbsorberRequest from AbsorberFields {
+        fields {
+            primary: PrimaryInput,
+            target_frequency: PositiveFrequency,
+            absorber_mass: Mass,
+            mass_ratio: MassRatio,
+            tuning: Tuning,
+        }
+        /// An absorber of given mass.
+        ByMass(AbsorberByMass) given(absorber_mass) {
+            primary: PrimaryInput,
+            /// The excitation frequency to suppress.
+            target_frequency: PositiveFrequency,
+            /// m₂ [kg].
+            absorber_mass: Mass,
+            /// Default `antiresonance`.
+            tuning: Option<Tuning>,
+        }
+        /// An absorber of given mass ratio (default μ = 0.05).
+        ByRatio(AbsorberByRatio) {
+            primary: PrimaryInput,
+            /// The excitation frequency to suppress.
+            target_frequency: PositiveFrequency,
+            /// μ = m₂/m₁; default 0.05.
+            mass_ratio: Option<MassRatio>,
+            /// Default `antiresonance`.
+            tuning: Option<Tuning>,
+        }
+    }
 }
 
-/// An absorber of given mass.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AbsorberByMass {
-    pub primary: PrimaryInput,
-    /// The excitation frequency to suppress.
-    #[schema(value_type = PositiveFrequencyDoc)]
-    pub target_frequency: PositiveFrequency,
-    /// m₂ [kg].
-    pub absorber_mass: Mass,
-    /// Default `antiresonance`.
-    pub tuning: Option<Tuning>,
+impl AbsorberRequest {
+    /// The primary, the target ω [rad/s], the absorber mass m₂ [kg] and
+    /// the tuning.
+    fn parts(&self) -> (PrimaryInput, f64, f64, Tuning) {
+        match self {
+            AbsorberRequest::ByMass(r) => (
+                r.primary,
+                r.target_frequency.rad_s(),
+                r.absorber_mass.get(),
+                r.tuning.unwrap_or_default(),
+            ),
+            AbsorberRequest::ByRatio(r) => {
+                let mu = r.mass_ratio.map_or(DEFAULT_MASS_RATIO, MassRatio::get);
+                (
+                    r.primary,
+                    r.target_frequency.rad_s(),
+                    mu * r.primary.mass.get(),
+                    r.tuning.unwrap_or_default(),
+                )
+            }
+        }
+    }
 }
 
-/// An absorber of given mass ratio (default μ = 0.05).
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AbsorberByRatio {
-    pub primary: PrimaryInput,
-    /// The excitation frequency to suppress.
-    #[schema(value_type = PositiveFrequencyDoc)]
-    pub target_frequency: PositiveFrequency,
-    /// μ = m₂/m₁; default 0.05.
-    pub mass_ratio: Option<MassRatio>,
-    /// Default `antiresonance`.
-    pub tuning: Option<Tuning>,
-}
-
-/// `POST /v1/design/absorber` request: the absorber's mass as
-/// `absorber_mass` or as `mass_ratio` (not both).
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = AbsorberRequest)]
-pub enum AbsorberRequestDoc {
-    ByMass(AbsorberByMass),
-    ByRatio(AbsorberByRatio),
-}
-
-crate::api::common::schema_as!(AbsorberRequest, AbsorberRequestDoc);
+/// μ of an absorber given neither its mass nor its mass ratio.
+const DEFAULT_MASS_RATIO: f64 = 0.05;
 
 /// The absorber m₂, k₂, c₂.
 #[derive(Debug, Serialize, ToSchema)]
@@ -118,27 +126,15 @@ pub struct AbsorberResponse {
 }
 
 fn absorber_of(req: AbsorberRequest) -> Result<AbsorberResponse, ApiError> {
-    let mut check = Check::new();
-    let m1 = req.primary.mass.get();
-    let k1 = req.primary.stiffness.get();
-    let c1 = req.primary.damping.map_or(0.0, MagnitudeValue::get);
-    let w = req.target_frequency.rad_s(&mut check, "/target_frequency");
-    let m2 = match (req.absorber_mass, req.mass_ratio) {
-        (Some(_), Some(_)) => {
-            check.fail("/mass_ratio", "give absorber_mass or mass_ratio, not both");
-            f64::NAN
-        }
-        (Some(m2), None) => m2.get(),
-        (None, Some(mu)) => m1 * mu.get(),
-        (None, None) => 0.05 * m1,
-    };
-    check.finish()?;
+    let (primary, w, m2, tuning) = req.parts();
+    let m1 = primary.mass.get();
+    let k1 = primary.stiffness.get();
+    let c1 = primary.damping.map_or(0.0, MagnitudeValue::get);
     let primary = Oscillator {
         mass: m1,
         stiffness: k1,
         damping: c1,
     };
-    let tuning = req.tuning.unwrap_or_default();
     let d = tuned::design(
         primary,
         m2,

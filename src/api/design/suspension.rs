@@ -6,26 +6,24 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::api::AppState;
-use crate::api::common::{FrequencyOut, PositiveFrequency, PositiveFrequencyDoc};
+use crate::api::common::{FrequencyOut, PositiveFrequency};
 use crate::api::domain::{Magnification, Mass, PeakMagnification};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
-use crate::http::validate::Check;
 use crate::solver::design::suspension as isolation;
 
 /// The second condition of a suspension design: at `frequency` and above,
 /// M ≤ `max_magnification`.
-#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SuspensionLimit {
-    #[schema(value_type = PositiveFrequencyDoc)]
     pub frequency: PositiveFrequency,
     /// M₁ = X/Y allowed at that frequency and above.
     pub max_magnification: Magnification,
 }
 
 /// `POST /v1/design/suspension` request (5.4.7 Example 3).
-#[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SuspensionRequest {
     /// m [kg].
@@ -55,12 +53,10 @@ pub struct SuspensionResponse {
 }
 
 fn suspension_of(req: SuspensionRequest) -> Result<SuspensionResponse, ApiError> {
-    let mut check = Check::new();
     let m = req.mass.get();
     let mmax = req.max_magnification.get();
-    let w1 = req.limit.frequency.rad_s(&mut check, "/limit/frequency");
+    let w1 = req.limit.frequency.rad_s();
     let m1 = req.limit.max_magnification.get();
-    check.finish()?;
     let d = isolation::design(m, mmax, w1, m1).map_err(|e| {
         ApiError::from_solver(e, |p| match p {
             "limit" => "/limit/max_magnification".into(),

@@ -12,7 +12,7 @@ use crate::api::domain::{
     LogDecrementValue, PositiveFrequencyValue, PositiveTimeValue, SignedTimeValue, SignedValue,
     TimeValue,
 };
-use crate::api::sampled::SampledIn;
+use crate::api::sampled::{SampledIn, Timing};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -38,104 +38,91 @@ pub struct PeakOut {
     pub displacement: f64,
 }
 
-/// A decay as sent.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DecaySignalIn {
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub time_s: Option<Vec<TimeValue>>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub sample_rate_hz: Option<PositiveFrequencyValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub displacement: Option<Vec<SignedValue>>,
+crate::api::shapes::one_of! {
+    /// A measured decay: `{time_s, displacement}` or `{sample_rate_hz, displacement}`.
+    pub enum DecaySignalIn as "DecaySignal" from DecaySignalFields {
+        fields {
+            time_s: Vec<TimeValue>,
+            sample_rate_hz: PositiveFrequencyValue,
+            displacement: Vec<SignedValue>,
+        }
+        /// Samples at given instants.
+        Timed(TimedDecay) {
+            /// Strictly increasing instants [s], as many as `displacement`.
+            #[schema(min_items = 8, max_items = 1_000_000)]
+            time_s: Vec<TimeValue>,
+            /// x(t) [m].
+            #[schema(min_items = 8, max_items = 1_000_000)]
+            displacement: Vec<SignedValue>,
+        }
+        /// Samples at a fixed rate.
+        Rated(RatedDecay) given(sample_rate_hz) {
+            /// fs [Hz].
+            sample_rate_hz: PositiveFrequencyValue,
+            /// x(t) [m].
+            #[schema(min_items = 8, max_items = 1_000_000)]
+            displacement: Vec<SignedValue>,
+        }
+    }
 }
 
-/// `POST /v1/identify/free-decay` request as sent (see [`FreeDecayRequestDoc`]).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FreeDecayRequest {
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub period_s: Option<PositiveTimeValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub log_decrement: Option<LogDecrementValue>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub peaks: Option<Vec<PeakPoint>>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub signal: Option<DecaySignalIn>,
-    /// Absent or null: no static test (as its schema says).
-    pub static_test: Option<StaticTest>,
+impl DecaySignalIn {
+    /// The record with its samples under `displacement`.
+    fn sampled(&self) -> SampledIn<'_> {
+        let (timing, samples) = match self {
+            DecaySignalIn::Timed(s) => (Timing::Times(&s.time_s), &s.displacement),
+            DecaySignalIn::Rated(s) => (Timing::Rate(s.sample_rate_hz), &s.displacement),
+        };
+        SampledIn {
+            timing,
+            samples,
+            key: "displacement",
+        }
+    }
 }
 
-/// T and δ read off a record.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ByLogDecrement {
-    /// Damped period T [s].
-    pub period_s: PositiveTimeValue,
-    /// δ = ln(x(tₙ)/x(tₙ₊₁)).
-    pub log_decrement: LogDecrementValue,
-    pub static_test: Option<StaticTest>,
+crate::api::shapes::one_of! {
+    /// `POST /v1/identify/free-decay` request: one of the three forms.
+    pub enum FreeDecayRequest from FreeDecayFields {
+        fields {
+            period_s: PositiveTimeValue,
+            log_decrement: LogDecrementValue,
+            peaks: Vec<PeakPoint>,
+            signal: DecaySignalIn,
+            static_test: StaticTest,
+        }
+        /// T and δ read off a record.
+        LogDecrement(ByLogDecrement) given(period_s, log_decrement) {
+            /// Damped period T [s].
+            period_s: PositiveTimeValue,
+            /// δ = ln(x(tₙ)/x(tₙ₊₁)).
+            log_decrement: LogDecrementValue,
+            static_test: Option<StaticTest>,
+        }
+        /// Successive peaks measured from the equilibrium (at least 2).
+        Peaks(ByPeaks) given(peaks) {
+            #[schema(min_items = 2, max_items = 1_000_000)]
+            peaks: Vec<PeakPoint>,
+            static_test: Option<StaticTest>,
+        }
+        /// A measured decay, possibly noisy and about a non-zero equilibrium.
+        Signal(BySignal) given(signal) {
+            signal: DecaySignalIn,
+            static_test: Option<StaticTest>,
+        }
+    }
 }
 
-/// Successive peaks measured from the equilibrium (at least 2).
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ByPeaks {
-    #[schema(min_items = 2, max_items = 1_000_000)]
-    pub peaks: Vec<PeakPoint>,
-    pub static_test: Option<StaticTest>,
+impl FreeDecayRequest {
+    /// The static test, if any.
+    fn static_test(&self) -> Option<StaticTest> {
+        match self {
+            FreeDecayRequest::LogDecrement(r) => r.static_test,
+            FreeDecayRequest::Peaks(r) => r.static_test,
+            FreeDecayRequest::Signal(r) => r.static_test,
+        }
+    }
 }
-
-/// Samples at given instants.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct TimedDecay {
-    /// Strictly increasing instants [s], as many as `displacement`.
-    #[schema(min_items = 8, max_items = 1_000_000)]
-    pub time_s: Vec<TimeValue>,
-    /// x(t) [m].
-    #[schema(min_items = 8, max_items = 1_000_000)]
-    pub displacement: Vec<SignedValue>,
-}
-
-/// Samples at a fixed rate.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RatedDecay {
-    /// fs [Hz].
-    pub sample_rate_hz: PositiveFrequencyValue,
-    /// x(t) [m].
-    #[schema(min_items = 8, max_items = 1_000_000)]
-    pub displacement: Vec<SignedValue>,
-}
-
-/// A measured decay: `{time_s, displacement}` or `{sample_rate_hz, displacement}`.
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-pub enum DecaySignal {
-    Timed(TimedDecay),
-    Rated(RatedDecay),
-}
-
-/// A measured decay, possibly noisy and about a non-zero equilibrium.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct BySignal {
-    pub signal: DecaySignal,
-    pub static_test: Option<StaticTest>,
-}
-
-/// `POST /v1/identify/free-decay` request: one of the three forms.
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = FreeDecayRequest)]
-pub enum FreeDecayRequestDoc {
-    LogDecrement(ByLogDecrement),
-    Peaks(ByPeaks),
-    Signal(BySignal),
-}
-
-crate::api::common::schema_as!(FreeDecayRequest, FreeDecayRequestDoc);
 
 /// How the estimate was made.
 #[derive(Debug, Clone, Copy, Serialize, ToSchema)]
@@ -183,54 +170,35 @@ fn decay_of(
     deadline: &crate::solver::Deadline,
 ) -> Result<FreeDecayResponse, ApiError> {
     let mut check = Check::new();
-    let forms = [
-        req.period_s.is_some() || req.log_decrement.is_some(),
-        req.peaks.is_some(),
-        req.signal.is_some(),
-    ];
-    if forms.iter().filter(|&&f| f).count() != 1 {
-        check.fail(
-            "",
-            "give exactly one of: `period_s` with `log_decrement`, `peaks`, or `signal`",
-        );
-    }
-    let static_test = req.static_test.map(|s| s.values());
+    let static_test = req.static_test().map(|s| s.values());
     let map = |e| {
         ApiError::from_solver(e, |p| match p {
             "displacement" => "/signal/displacement".into(),
             other => format!("/{other}"),
         })
     };
-    let (decay, method) = if let Some(signal) = &req.signal {
-        let input = SampledIn {
-            time_s: signal.time_s.as_deref(),
-            sample_rate_hz: signal.sample_rate_hz,
-            samples: signal.displacement.as_deref(),
-            key: "displacement",
-        };
-        let parsed = input.signal(&mut check, "/signal", limits);
-        check.finish()?;
-        let (s, _) = parsed.ok_or_else(|| ApiError::field("/signal", "is not a valid signal"))?;
-        (
-            decay::from_signal(&s, deadline).map_err(map)?,
-            DecayMethod::LeastSquares,
-        )
-    } else if let Some(peaks) = &req.peaks {
-        check.len("/peaks", peaks.len(), 2, limits.max_samples);
-        check.finish()?;
-        let t: Vec<f64> = peaks.iter().map(|p| p.time_s.get()).collect();
-        let x: Vec<f64> = peaks.iter().map(|p| p.displacement.get()).collect();
-        (decay::from_peaks(&t, &x).map_err(map)?, DecayMethod::Peaks)
-    } else {
-        let (Some(t), Some(d)) = (req.period_s, req.log_decrement) else {
-            check.fail("", "`period_s` and `log_decrement` go together");
-            return Err(check.finish().unwrap_err());
-        };
-        check.finish()?;
-        (
-            decay::from_log_decrement(t.get(), d.get()),
+    let (decay, method) = match &req {
+        FreeDecayRequest::Signal(r) => {
+            let parsed = r.signal.sampled().signal(&mut check, "/signal", limits);
+            check.finish()?;
+            let (s, _) =
+                parsed.ok_or_else(|| ApiError::field("/signal", "is not a valid signal"))?;
+            (
+                decay::from_signal(&s, deadline).map_err(map)?,
+                DecayMethod::LeastSquares,
+            )
+        }
+        FreeDecayRequest::Peaks(r) => {
+            check.len("/peaks", r.peaks.len(), 2, limits.max_samples);
+            check.finish()?;
+            let t: Vec<f64> = r.peaks.iter().map(|p| p.time_s.get()).collect();
+            let x: Vec<f64> = r.peaks.iter().map(|p| p.displacement.get()).collect();
+            (decay::from_peaks(&t, &x).map_err(map)?, DecayMethod::Peaks)
+        }
+        FreeDecayRequest::LogDecrement(r) => (
+            decay::from_log_decrement(r.period_s.get(), r.log_decrement.get()),
             DecayMethod::LogDecrement,
-        )
+        ),
     };
     let physical = static_test.map(|(f, d)| identify::physical(decay.omega_n, decay.zeta, f, d));
     let mut warnings = Vec::new();

@@ -7,12 +7,10 @@ use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::{ForceInput, ModelDoc, ModelInput};
+use super::input::{ForceInput, ModelInput};
 use super::*;
 use crate::api::AppState;
-use crate::api::common::{
-    ComplexVector, Frequency, FrequencyDoc, FrequencyOut, Limits, TimeGrid, TimeGridDoc,
-};
+use crate::api::common::{ComplexVector, Frequency, FrequencyOut, Limits, TimeGrid};
 
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
@@ -23,13 +21,10 @@ use crate::solver::mdof::{Model, forced};
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MdofForcedRequest {
-    #[schema(value_type = ModelDoc)]
     pub model: ModelInput,
     pub force: ForceInput,
-    #[schema(value_type = FrequencyDoc)]
     pub frequency: Frequency,
     /// With a time grid, the steady motion as series too.
-    #[schema(value_type = Option<TimeGridDoc>)]
     pub time: Option<TimeGrid>,
 }
 
@@ -65,7 +60,7 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
         Some(_) => req.force.check(&mut check, "/force", n),
         None => DVector::zeros(0),
     };
-    let w = req.frequency.rad_s(&mut check, "/frequency");
+    let w = req.frequency.rad_s();
     let times = req
         .time
         .as_ref()

@@ -6,10 +6,10 @@ use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::{ModelDoc, ModelInput};
+use super::input::ModelInput;
 use super::*;
 use crate::api::AppState;
-use crate::api::common::{Limits, TimeGrid, TimeGridDoc};
+use crate::api::common::{Limits, TimeGrid};
 use crate::api::domain::{self, SignedValue};
 
 use crate::http::json::ApiJson;
@@ -50,10 +50,8 @@ fn vector(check: &mut Check, p: &str, v: &Option<Vec<SignedValue>>, n: usize) ->
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MdofFreeRequest {
-    #[schema(value_type = ModelDoc)]
     pub model: ModelInput,
     pub initial: InitialVectors,
-    #[schema(value_type = TimeGridDoc)]
     pub time: TimeGrid,
 }
 

@@ -9,10 +9,8 @@ use crate::api::rules::Rule;
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MdofSweepRequest {
-    #[schema(value_type = ModelDoc)]
     pub model: ModelInput,
     pub force: ForceInput,
-    #[schema(value_type = FrequencyGridDoc)]
     pub frequencies: FrequencyGrid,
     /// DOFs to report (0-based); default all.
     #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, min_items = 1, max_items = 2000)]

@@ -13,42 +13,16 @@ use crate::solver::mdof::Model;
 use crate::solver::mdof::forced::complex_force;
 use crate::solver::mdof::model::{Spring, assemble};
 
-/// A model as sent (see [`ModelDoc`]).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModelInput {
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub mass: Option<Vec<Vec<SignedValue>>>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub stiffness: Option<Vec<Vec<SignedValue>>>,
-    pub damping: Option<Vec<Vec<SignedValue>>>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub masses: Option<Vec<Mass>>,
-    #[serde(default, deserialize_with = "crate::api::common::non_null")]
-    pub springs: Option<Vec<SpringInput>>,
-    pub rayleigh: Option<Rayleigh>,
-    pub modal_damping: Option<ModalDamping>,
-}
-
 /// A spring (with an optional parallel dashpot) between two DOFs, or from one
 /// DOF to the ground.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SpringInput {
-    pub dofs: Vec<Count>,
-    pub stiffness: MagnitudeValue,
-    pub damping: Option<MagnitudeValue>,
-}
-
-/// A spring of a lumped model.
-#[derive(Deserialize, ToSchema)]
+#[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(as = Spring)]
-pub struct SpringDoc {
+pub struct SpringInput {
     /// `[i, j]` between DOFs i and j (0-based, different), or `[i]` from DOF i
     /// to the ground.
     #[schema(value_type = Vec<DofIndexDoc>, min_items = 1, max_items = 2)]
-    pub dofs: Vec<usize>,
+    pub dofs: Vec<Count>,
     /// Stiffness k [N/m].
     pub stiffness: MagnitudeValue,
     /// Parallel dashpot c [N·s/m]; default 0.
@@ -136,48 +110,48 @@ pub struct DenseDofIndexDoc(pub u64);
 #[schema(as = MatrixRow, min_items = 1, max_items = 2000)]
 pub struct MatrixRowDoc(pub Vec<SignedValue>);
 
-/// n×n matrices as lists of rows.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct DenseModel {
-    /// Mass matrix M [kg] as rows (n×n, need not be symmetric).
-    #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
-    pub mass: Vec<Vec<SignedValue>>,
-    /// Stiffness matrix K [N/m] as rows (n×n).
-    #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
-    pub stiffness: Vec<Vec<SignedValue>>,
-    /// Damping matrix C [N·s/m] as rows (n×n); default none.
-    #[schema(value_type = Option<Vec<MatrixRowDoc>>, max_items = 2000)]
-    pub damping: Option<Vec<Vec<SignedValue>>>,
-    pub rayleigh: Option<Rayleigh>,
-    #[schema(value_type = Option<ModalDampingDoc>)]
-    pub modal_damping: Option<ModalDamping>,
-}
-
-/// Masses on springs.
-#[derive(Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LumpedModel {
-    /// Mass of each DOF [kg]: at most --max-dofs (2000) for dense work, or
-    /// --max-sparse-dofs (200 000) for the k lowest modes.
-    #[schema(min_items = 1, max_items = 200000)]
-    pub masses: Vec<Mass>,
-    /// Springs and dashpots: at most --max-springs (1 000 000).
-    #[schema(max_items = 1_000_000)]
-    pub springs: Vec<SpringDoc>,
-    pub rayleigh: Option<Rayleigh>,
-    #[schema(value_type = Option<ModalDampingDoc>)]
-    pub modal_damping: Option<ModalDamping>,
-}
-
-/// A linear model: dense matrices, or lumped masses and springs; optional
-/// Rayleigh or modal damping on top.
-#[derive(Deserialize, ToSchema)]
-#[serde(untagged)]
-#[schema(as = Model)]
-pub enum ModelDoc {
-    Dense(DenseModel),
-    Lumped(LumpedModel),
+crate::api::shapes::one_of! {
+    /// A linear model: dense matrices, or lumped masses and springs; optional
+    /// Rayleigh or modal damping on top.
+    pub enum ModelInput as "Model" from ModelFields {
+        fields {
+            mass: Vec<Vec<SignedValue>>,
+            stiffness: Vec<Vec<SignedValue>>,
+            damping: Vec<Vec<SignedValue>>,
+            masses: Vec<Mass>,
+            springs: Vec<SpringInput>,
+            rayleigh: Rayleigh,
+            modal_damping: ModalDamping,
+        }
+        /// n×n matrices as lists of rows.
+        Dense(DenseModel) {
+            /// Mass matrix M [kg] as rows (n×n, need not be symmetric).
+            #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
+            mass: Vec<Vec<SignedValue>>,
+            /// Stiffness matrix K [N/m] as rows (n×n).
+            #[schema(value_type = Vec<MatrixRowDoc>, min_items = 1, max_items = 2000)]
+            stiffness: Vec<Vec<SignedValue>>,
+            /// Damping matrix C [N·s/m] as rows (n×n); default none.
+            #[schema(value_type = Option<Vec<MatrixRowDoc>>, max_items = 2000)]
+            damping: Option<Vec<Vec<SignedValue>>>,
+            rayleigh: Option<Rayleigh>,
+            #[schema(value_type = Option<ModalDampingDoc>)]
+            modal_damping: Option<ModalDamping>,
+        }
+        /// Masses on springs.
+        Lumped(LumpedModel) given(masses, springs) {
+            /// Mass of each DOF [kg]: at most --max-dofs (2000) for dense work, or
+            /// --max-sparse-dofs (200 000) for the k lowest modes.
+            #[schema(min_items = 1, max_items = 200000)]
+            masses: Vec<Mass>,
+            /// Springs and dashpots: at most --max-springs (1 000 000).
+            #[schema(max_items = 1_000_000)]
+            springs: Vec<SpringInput>,
+            rayleigh: Option<Rayleigh>,
+            #[schema(value_type = Option<ModalDampingDoc>)]
+            modal_damping: Option<ModalDamping>,
+        }
+    }
 }
 
 fn matrix(check: &mut Check, p: &str, rows: &[Vec<SignedValue>], n: usize) -> Option<DMatrix<f64>> {
@@ -216,28 +190,22 @@ pub struct ModelSizes {
 impl ModelInput {
     /// Checks and builds the model (pointer `p`, e.g. "/model").
     pub fn check(&self, check: &mut Check, p: &str, sizes: ModelSizes) -> Option<Model> {
-        let dense = self.mass.is_some() || self.stiffness.is_some() || self.damping.is_some();
-        let lumped = self.masses.is_some() || self.springs.is_some();
-        let mut model = match (dense, lumped) {
-            (true, true) => {
-                check.fail(p, "give either dense matrices (mass, stiffness, damping) or a lumped model (masses, springs), not both");
-                return None;
+        let (mut model, rayleigh, modal_damping) = match self {
+            ModelInput::Dense(d) => (
+                dense(d, check, p, sizes.dofs)?,
+                d.rayleigh,
+                &d.modal_damping,
+            ),
+            ModelInput::Lumped(l) => {
+                let (masses, springs) = lumped_parts(l, check, p, sizes)?;
+                (assemble(&masses, &springs), l.rayleigh, &l.modal_damping)
             }
-            (false, false) => {
-                check.fail(
-                    format!("{p}/mass"),
-                    "required: give mass and stiffness matrices, or masses and springs",
-                );
-                return None;
-            }
-            (true, false) => self.dense(check, p, sizes.dofs)?,
-            (false, true) => self.lumped(check, p, sizes)?,
         };
         let n = model.dofs();
-        if let Some(r) = self.rayleigh {
+        if let Some(r) = rayleigh {
             model.add_rayleigh(r.alpha.get(), r.beta.get());
         }
-        if let Some(md) = &self.modal_damping {
+        if let Some(md) = modal_damping {
             let zetas = match md {
                 ModalDamping::All(z) => vec![z.get()],
                 ModalDamping::PerMode(z) => {
@@ -260,154 +228,155 @@ impl ModelInput {
         check.is_ok().then_some(model)
     }
 
-    fn dense(&self, check: &mut Check, p: &str, max_dofs: usize) -> Option<Model> {
-        let (Some(m), Some(k)) = (&self.mass, &self.stiffness) else {
-            let missing = if self.mass.is_none() {
-                "mass"
-            } else {
-                "stiffness"
-            };
-            check.fail(format!("{p}/{missing}"), "required with dense matrices");
-            return None;
-        };
-        let n = m.len();
-        if n == 0 || n > max_dofs {
-            check.fail(
-                format!("{p}/mass"),
-                format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"),
-            );
-            return None;
-        }
-        let mass = matrix(check, &format!("{p}/mass"), m, n);
-        let stiffness = matrix(check, &format!("{p}/stiffness"), k, n);
-        let damping = self
-            .damping
-            .as_ref()
-            .map(|c| matrix(check, &format!("{p}/damping"), c, n));
-        let (mass, stiffness) = (mass?, stiffness?);
-        let damping = match damping {
-            Some(None) => return None,
-            Some(Some(c)) => Some(c),
-            None => None,
-        };
-        if let Some(i) = (0..n).find(|&i| mass.row(i).iter().all(|&v| v == 0.0)) {
-            check.rule(
-                Rule::Singular,
-                format!("{p}/mass/{i}"),
-                "a row of zeros makes the mass matrix singular",
-            );
-            return None;
-        }
-        Some(Model::dense(mass, stiffness, damping))
-    }
-
-    fn lumped(&self, check: &mut Check, p: &str, sizes: ModelSizes) -> Option<Model> {
-        let (masses, springs) = self.lumped_parts(check, p, sizes)?;
-        Some(assemble(&masses, &springs))
-    }
-
     /// Whether this is a lumped model with more than `dofs` masses.
     pub fn lumped_above(&self, dofs: usize) -> bool {
-        self.masses.as_ref().is_some_and(|m| m.len() > dofs) && self.mass.is_none()
+        matches!(self, ModelInput::Lumped(l) if l.masses.len() > dofs)
     }
 
     /// Whether any damping is given.
     pub fn has_damping(&self) -> bool {
-        self.damping.is_some()
-            || self.rayleigh.is_some()
-            || self.modal_damping.is_some()
-            || self
-                .springs
-                .iter()
-                .flatten()
-                .any(|s| s.damping.is_some_and(|c| c.get() != 0.0))
+        match self {
+            ModelInput::Dense(d) => {
+                d.damping.is_some() || d.rayleigh.is_some() || d.modal_damping.is_some()
+            }
+            ModelInput::Lumped(l) => {
+                l.rayleigh.is_some()
+                    || l.modal_damping.is_some()
+                    || l.springs
+                        .iter()
+                        .any(|s| s.damping.is_some_and(|c| c.get() != 0.0))
+            }
+        }
     }
 
-    /// Checks a lumped model's masses and springs without assembling them.
+    /// Checks a lumped model's masses and springs without assembling them
+    /// (a dense model has none).
     pub fn lumped_parts(
         &self,
         check: &mut Check,
         p: &str,
         sizes: ModelSizes,
     ) -> Option<(Vec<f64>, Vec<Spring>)> {
-        let (max_dofs, max_springs) = (sizes.dofs, sizes.springs);
-        let Some(masses) = &self.masses else {
-            check.fail(format!("{p}/masses"), "required with springs");
-            return None;
-        };
-        let n = masses.len();
-        if n == 0 {
-            check.fail(format!("{p}/masses"), "needs at least 1 DOF");
-            return None;
-        }
-        // the schema allows the sparse path's size; this path's limit
-        // depends on the operation (`modes`): a cross-field rule
-        if n > max_dofs {
-            check.rule(
-                Rule::Cost,
-                format!("{p}/masses"),
-                format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"),
-            );
-            return None;
-        }
-        let Some(given) = self.springs.as_deref() else {
-            check.fail(
-                format!("{p}/springs"),
-                "required with masses (may be empty)",
-            );
-            return None;
-        };
-        if given.len() > max_springs {
-            check.fail(
-                format!("{p}/springs"),
-                format!(
-                    "has {} springs, more than {max_springs} (--max-springs)",
-                    given.len()
-                ),
-            );
-            return None;
-        }
-        let mut springs = Vec::new();
-        for (s, sp) in given.iter().enumerate() {
-            let sp_p = format!("{p}/springs/{s}");
-            let k = sp.stiffness.get();
-            let c = sp.damping.map_or(0.0, MagnitudeValue::get);
-            let idx: Vec<usize> = sp.dofs.iter().map(|d| d.0).collect();
-            for (t, &i) in idx.iter().enumerate() {
-                if i >= n {
-                    check.rule(
-                        Rule::Indices,
-                        format!("{sp_p}/dofs/{t}"),
-                        format!("DOF {i} is out of range: the model has {n} DOFs (0-based)"),
-                    );
-                }
-            }
-            match idx.as_slice() {
-                [i] => springs.push(Spring {
-                    i: *i,
-                    j: None,
-                    stiffness: k,
-                    damping: c,
-                }),
-                [i, j] if i != j => springs.push(Spring {
-                    i: *i,
-                    j: Some(*j),
-                    stiffness: k,
-                    damping: c,
-                }),
-                [_, _] => check.rule(
-                    Rule::Indices,
-                    format!("{sp_p}/dofs"),
-                    "a spring joins two different DOFs (use one index for the ground)",
-                ),
-                _ => check.fail(
-                    format!("{sp_p}/dofs"),
-                    "one index (to the ground) or two (between DOFs)",
-                ),
+        match self {
+            ModelInput::Lumped(l) => lumped_parts(l, check, p, sizes),
+            ModelInput::Dense(_) => {
+                check.fail(format!("{p}/masses"), "this path needs a lumped model");
+                None
             }
         }
-        check.is_ok().then(|| (domain::values(masses), springs))
     }
+}
+
+/// A dense model's matrices: n×n each, n within --max-dofs, no zero mass row.
+fn dense(d: &DenseModel, check: &mut Check, p: &str, max_dofs: usize) -> Option<Model> {
+    let (m, k) = (&d.mass, &d.stiffness);
+    let n = m.len();
+    if n == 0 || n > max_dofs {
+        check.fail(
+            format!("{p}/mass"),
+            format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"),
+        );
+        return None;
+    }
+    let mass = matrix(check, &format!("{p}/mass"), m, n);
+    let stiffness = matrix(check, &format!("{p}/stiffness"), k, n);
+    let damping = d
+        .damping
+        .as_ref()
+        .map(|c| matrix(check, &format!("{p}/damping"), c, n));
+    let (mass, stiffness) = (mass?, stiffness?);
+    let damping = match damping {
+        Some(None) => return None,
+        Some(Some(c)) => Some(c),
+        None => None,
+    };
+    if let Some(i) = (0..n).find(|&i| mass.row(i).iter().all(|&v| v == 0.0)) {
+        check.rule(
+            Rule::Singular,
+            format!("{p}/mass/{i}"),
+            "a row of zeros makes the mass matrix singular",
+        );
+        return None;
+    }
+    Some(Model::dense(mass, stiffness, damping))
+}
+
+/// A lumped model's masses (within the path's DOFs) and springs (indices
+/// in range, two different DOFs or one).
+fn lumped_parts(
+    l: &LumpedModel,
+    check: &mut Check,
+    p: &str,
+    sizes: ModelSizes,
+) -> Option<(Vec<f64>, Vec<Spring>)> {
+    let (max_dofs, max_springs) = (sizes.dofs, sizes.springs);
+    let masses = &l.masses;
+    let n = masses.len();
+    if n == 0 {
+        check.fail(format!("{p}/masses"), "needs at least 1 DOF");
+        return None;
+    }
+    // the schema allows the sparse path's size; this path's limit
+    // depends on the operation (`modes`): a cross-field rule
+    if n > max_dofs {
+        check.rule(
+            Rule::Cost,
+            format!("{p}/masses"),
+            format!("needs between 1 and {max_dofs} DOFs (--max-dofs), got {n}"),
+        );
+        return None;
+    }
+    let given = &l.springs;
+    if given.len() > max_springs {
+        check.fail(
+            format!("{p}/springs"),
+            format!(
+                "has {} springs, more than {max_springs} (--max-springs)",
+                given.len()
+            ),
+        );
+        return None;
+    }
+    let mut springs = Vec::new();
+    for (s, sp) in given.iter().enumerate() {
+        let sp_p = format!("{p}/springs/{s}");
+        let k = sp.stiffness.get();
+        let c = sp.damping.map_or(0.0, MagnitudeValue::get);
+        let idx: Vec<usize> = sp.dofs.iter().map(|d| d.0).collect();
+        for (t, &i) in idx.iter().enumerate() {
+            if i >= n {
+                check.rule(
+                    Rule::Indices,
+                    format!("{sp_p}/dofs/{t}"),
+                    format!("DOF {i} is out of range: the model has {n} DOFs (0-based)"),
+                );
+            }
+        }
+        match idx.as_slice() {
+            [i] => springs.push(Spring {
+                i: *i,
+                j: None,
+                stiffness: k,
+                damping: c,
+            }),
+            [i, j] if i != j => springs.push(Spring {
+                i: *i,
+                j: Some(*j),
+                stiffness: k,
+                damping: c,
+            }),
+            [_, _] => check.rule(
+                Rule::Indices,
+                format!("{sp_p}/dofs"),
+                "a spring joins two different DOFs (use one index for the ground)",
+            ),
+            _ => check.fail(
+                format!("{sp_p}/dofs"),
+                "one index (to the ground) or two (between DOFs)",
+            ),
+        }
+    }
+    check.is_ok().then(|| (domain::values(masses), springs))
 }
 
 /// Harmonic forces f_j cos(ωt + θ_j), as sent.

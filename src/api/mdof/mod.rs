@@ -15,9 +15,9 @@ use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use self::input::{ForceInput, ModelDoc, ModelInput};
+use self::input::{ForceInput, ModelInput};
 use super::AppState;
-use super::common::{Count, FrequencyGrid, FrequencyGridDoc, FrequencyOut, Limits};
+use super::common::{Count, FrequencyGrid, FrequencyOut, Limits};
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
 
 use crate::http::json::ApiJson;

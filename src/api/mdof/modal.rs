@@ -6,7 +6,7 @@ use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::{ModelDoc, ModelInput};
+use super::input::ModelInput;
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{ComplexNumber, ComplexVector, Count, FrequencyOut, Limits};
@@ -45,7 +45,6 @@ impl From<NormalizationInput> for Normalization {
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModalRequest {
-    #[schema(value_type = ModelDoc)]
     pub model: ModelInput,
     /// Only the k lowest modes; default all. A lumped model of more than 500
     /// DOFs with `modes` takes the sparse path (up to --max-sparse-dofs).

@@ -5,10 +5,10 @@ use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::{ExcitationDoc, ExcitationInput, SdofDoc, SdofInput};
+use super::input::{ExcitationInput, SdofInput};
 use super::*;
 use crate::api::AppState;
-use crate::api::common::{FrequencyOut, TimeGrid, TimeGridDoc};
+use crate::api::common::{FrequencyOut, TimeGrid};
 use crate::api::domain::SignedValue;
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
@@ -19,16 +19,13 @@ use crate::solver::sdof::forced::{self, SteadyState};
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ForcedResponseRequest {
-    #[schema(value_type = SdofDoc)]
     pub system: SdofInput,
-    #[schema(value_type = ExcitationDoc)]
     pub excitation: ExcitationInput,
     /// Initial conditions; default at rest at the equilibrium C.
     pub initial: Option<Initial>,
     /// Equilibrium position C [m]; default 0.
     pub equilibrium: Option<SignedValue>,
     /// With a time grid the full solution is returned too.
-    #[schema(value_type = Option<TimeGridDoc>)]
     pub time: Option<TimeGrid>,
 }
 
@@ -111,9 +108,8 @@ pub async fn forced_response(
     app.compute_json(move |limits, deadline| {
         let mut check = Check::new();
         let system = req.system.check(&mut check, "/system");
-        let excited = req
-            .excitation
-            .check(&mut check, "/excitation", "/system", system, false);
+        let (load, omega) = req.excitation.load();
+        let excited = load.check(&mut check, ("/excitation", "/system"), system, omega);
         let c = req.equilibrium.map_or(0.0, SignedValue::get);
         let (x0, v0) = req.initial.unwrap_or_default().or(c);
         let times = req

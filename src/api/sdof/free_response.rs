@@ -5,10 +5,10 @@ use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::{SdofDoc, SdofInput};
+use super::input::SdofInput;
 use super::*;
 use crate::api::AppState;
-use crate::api::common::{FrequencyOut, TimeGrid, TimeGridDoc};
+use crate::api::common::{FrequencyOut, TimeGrid};
 use crate::api::domain::SignedValue;
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
@@ -19,12 +19,10 @@ use crate::solver::sdof::free::{self, Motion};
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FreeResponseRequest {
-    #[schema(value_type = SdofDoc)]
     pub system: SdofInput,
     pub initial: Initial,
     /// Equilibrium position C [m]; default 0.
     pub equilibrium: Option<SignedValue>,
-    #[schema(value_type = TimeGridDoc)]
     pub time: TimeGrid,
 }
 

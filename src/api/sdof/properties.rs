@@ -5,7 +5,7 @@ use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::{SdofDoc, SdofInput, System};
+use super::input::{SdofInput, System};
 use super::*;
 use crate::api::AppState;
 use crate::api::common::FrequencyOut;
@@ -18,7 +18,6 @@ use crate::solver::sdof::{self as solver};
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PropertiesRequest {
-    #[schema(value_type = SdofDoc)]
     pub system: SdofInput,
 }
 

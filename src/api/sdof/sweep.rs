@@ -6,10 +6,10 @@ use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::{ExcitationInput, SdofDoc, SdofInput, SweepExcitationDoc};
+use super::input::{SdofInput, SweepExcitation};
 use super::*;
 use crate::api::AppState;
-use crate::api::common::{FrequencyGrid, FrequencyGridDoc, FrequencyOut, QuantityInput};
+use crate::api::common::{FrequencyGrid, FrequencyOut, QuantityInput};
 use crate::api::render::{self, Curve, Figure, Marker, Panel, Table};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
@@ -20,11 +20,8 @@ use crate::solver::sdof::sweep::{self, Quantity};
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SweepRequest {
-    #[schema(value_type = SdofDoc)]
     pub system: SdofInput,
-    #[schema(value_type = SweepExcitationDoc)]
-    pub excitation: ExcitationInput,
-    #[schema(value_type = FrequencyGridDoc)]
+    pub excitation: SweepExcitation,
     pub frequencies: FrequencyGrid,
     /// Default `displacement`.
     pub quantity: Option<QuantityInput>,
@@ -85,9 +82,10 @@ fn sweep_of(
 ) -> Result<SweepResponse, ApiError> {
     let mut check = Check::new();
     let system = req.system.check(&mut check, "/system");
-    let excited = req
-        .excitation
-        .check(&mut check, "/excitation", "/system", system, true);
+    let excited =
+        req.excitation
+            .load()
+            .check(&mut check, ("/excitation", "/system"), system, f64::NAN);
     let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
     let e = check.finish_with(excited)?;
     let (sys, drive) = (e.system.sdof, e.drive);
