@@ -3,7 +3,6 @@
 use crate::api::Serialized;
 use crate::api::rules::Rule;
 use axum::extract::State;
-use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -54,12 +53,8 @@ pub struct MdofForcedResponse {
 
 fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedResponse, ApiError> {
     let mut check = Check::new();
-    let model = checked_model(&req.model, &mut check, limits);
+    let (model, f) = checked_model_and_force(&req.model, &req.force, &mut check, limits);
     let n = model.as_ref().map_or(0, Model::dofs);
-    let f = match model {
-        Some(_) => req.force.check(&mut check, "/force", n),
-        None => DVector::zeros(0),
-    };
     let w = req.frequency.rad_s();
     let times = req
         .time

@@ -73,12 +73,8 @@ fn sweep_of(
     deadline: &Deadline,
 ) -> Result<MdofSweepResponse, ApiError> {
     let mut check = Check::new();
-    let model = checked_model(&req.model, &mut check, limits);
+    let (model, f) = checked_model_and_force(&req.model, &req.force, &mut check, limits);
     let n = model.as_ref().map_or(0, Model::dofs);
-    let f = match model {
-        Some(_) => req.force.check(&mut check, "/force", n),
-        None => DVector::zeros(0),
-    };
     let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
     let outputs: Vec<usize> = match &req.outputs {
         None => (0..n).collect(),

@@ -23,6 +23,7 @@ use super::render::{self, Curve, Figure, Marker, Panel, Table};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
+use crate::solver::linalg::C64;
 use crate::solver::mdof::{Model, sweep};
 use crate::solver::sweep_quantity_power;
 use crate::solver::{Deadline, rad_s_to_hz};
@@ -39,6 +40,21 @@ fn mdof_pointer(param: &str) -> String {
 
 fn solver_err(e: crate::solver::SolverError) -> ApiError {
     ApiError::from_solver(e, mdof_pointer)
+}
+
+/// The model, and the force on it (checked only against a valid model).
+fn checked_model_and_force(
+    model: &ModelInput,
+    force: &ForceInput,
+    check: &mut Check,
+    limits: &Limits,
+) -> (Option<Model>, DVector<C64>) {
+    let model = checked_model(model, check, limits);
+    let f = match &model {
+        Some(m) => force.check(check, "/force", m.dofs()),
+        None => DVector::zeros(0),
+    };
+    (model, f)
 }
 
 fn checked_model(model: &ModelInput, check: &mut Check, limits: &Limits) -> Option<Model> {
