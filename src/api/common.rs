@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::domain::{self, FrequencyValue, PositiveFrequencyValue, TimeValue};
+use super::rules::Rule;
 use crate::http::validate::Check;
 use crate::solver::linalg::C64;
 use crate::solver::sdof::sweep::Quantity;
@@ -254,7 +255,8 @@ crate::api::shapes::one_of! {
             unit: FrequencyUnit,
             /// First frequency, in `unit`.
             start: FrequencyValue,
-            /// Last frequency, in `unit`.
+            /// Last frequency, in `unit`: above `start`, or equal to it with
+            /// one point (rule `order`).
             end: FrequencyValue,
             /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
             #[schema(value_type = usize, minimum = 1, maximum = 1_000_000)]
@@ -269,7 +271,8 @@ crate::api::shapes::one_of! {
             /// First frequency, in `unit`.
             #[schema(value_type = PositiveFrequencyValue)]
             start: FrequencyValue,
-            /// Last frequency, in `unit`.
+            /// Last frequency, in `unit`: above `start`, or equal to it with
+            /// one point (rule `order`).
             #[schema(value_type = PositiveFrequencyValue)]
             end: FrequencyValue,
             /// Number of frequencies (limit: --max-frequencies, default 1 000 000).
@@ -282,25 +285,62 @@ crate::api::shapes::one_of! {
         /// An explicit list of frequencies.
         List(FrequencyList) given(values) {
             unit: FrequencyUnit,
-            /// Frequencies in `unit`.
+            /// Frequencies in `unit`, strictly increasing (rule `order`).
             #[schema(min_items = 1, max_items = 1_000_000)]
             values: Vec<FrequencyValue>,
         }
     }
 }
 
+/// The order of a grid ([`Rule::Order`]): a range of two points or more
+/// runs forward (start < end), a range of one point is that point
+/// (start = end).
+fn range_order(check: &mut Check, pointer: &str, (start, end): (f64, f64), n: usize) {
+    if n >= 2 && start >= end {
+        check.rule(
+            Rule::Order,
+            format!("{pointer}/end"),
+            format!("must be greater than start ({start}) in a range of {n} points"),
+        );
+    } else if n == 1 && start != end {
+        check.rule(
+            Rule::Order,
+            format!("{pointer}/end"),
+            format!("must equal start ({start}) in a range of one point (both ends are included)"),
+        );
+    }
+}
+
+/// The order of a listed grid ([`Rule::Order`]): its values increase
+/// strictly.
+fn list_order(check: &mut Check, pointer: &str, values: &[f64]) {
+    if let Some(i) = crate::solver::first_not_increasing(values) {
+        check.rule(
+            Rule::Order,
+            format!("{pointer}/values/{i}"),
+            format!(
+                "must be greater than the value before it ({})",
+                values[i - 1]
+            ),
+        );
+    }
+}
+
 impl FrequencyGrid {
-    /// The grid's angular frequencies [rad/s], ascending or as listed; a
-    /// count within 1..=--max-frequencies, a log range's ends ≥ 1e-9.
+    /// The grid's angular frequencies [rad/s], increasing; a count within
+    /// 1..=--max-frequencies, a log range's ends ≥ 1e-9.
     pub fn expand(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Vec<f64> {
         let max_n = limits.max_frequencies;
         let (unit, raw) = match self {
             FrequencyGrid::List(list) => {
                 check.len(&format!("{pointer}/values"), list.values.len(), 1, max_n);
-                (list.unit, domain::values(&list.values))
+                let values = domain::values(&list.values);
+                list_order(check, pointer, &values);
+                (list.unit, values)
             }
             FrequencyGrid::Range(r) => {
                 check.len(&format!("{pointer}/points"), r.points.0, 1, max_n);
+                range_order(check, pointer, (r.start.get(), r.end.get()), r.points.0);
                 if !check.is_ok() {
                     return Vec::new();
                 }
@@ -316,6 +356,7 @@ impl FrequencyGrid {
                         check.fail(format!("{pointer}/{name}"), format!("in a log grid {e}"));
                     }
                 }
+                range_order(check, pointer, (r.start.get(), r.end.get()), r.points.0);
                 if !check.is_ok() {
                     return Vec::new();
                 }
@@ -343,7 +384,8 @@ crate::api::shapes::one_of! {
         Range(TimeRange) {
             /// First instant [s].
             start: TimeValue,
-            /// Last instant [s] (may be before `start`: the grid then runs backwards).
+            /// Last instant [s]: after `start`, or equal to it with one sample
+            /// (rule `order`).
             end: TimeValue,
             /// Number of instants (limit: --max-samples, default 1 000 000).
             #[schema(value_type = usize, minimum = 1, maximum = 1_000_000)]
@@ -351,7 +393,7 @@ crate::api::shapes::one_of! {
         }
         /// An explicit list of instants.
         List(TimeList) given(values) {
-            /// Instants [s].
+            /// Instants [s], strictly increasing (rule `order`).
             #[schema(min_items = 1, max_items = 1_000_000)]
             values: Vec<TimeValue>,
         }
@@ -359,16 +401,19 @@ crate::api::shapes::one_of! {
 }
 
 impl TimeGrid {
-    /// The grid's instants [s]; a count within 1..=--max-samples.
+    /// The grid's instants [s], increasing; a count within 1..=--max-samples.
     pub fn expand(&self, check: &mut Check, pointer: &str, limits: &Limits) -> Vec<f64> {
         let max_n = limits.max_samples;
         match self {
             TimeGrid::List(list) => {
                 check.len(&format!("{pointer}/values"), list.values.len(), 1, max_n);
-                domain::values(&list.values)
+                let values = domain::values(&list.values);
+                list_order(check, pointer, &values);
+                values
             }
             TimeGrid::Range(r) => {
                 check.len(&format!("{pointer}/samples"), r.samples.0, 1, max_n);
+                range_order(check, pointer, (r.start.get(), r.end.get()), r.samples.0);
                 if !check.is_ok() {
                     return Vec::new();
                 }

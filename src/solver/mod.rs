@@ -59,6 +59,20 @@ pub fn all_finite(quantity: &'static str, values: &[f64]) -> SolverResult<()> {
     }
 }
 
+/// The phase φ = arg c of a complex amplitude (x = Re(c e^{iωt})), in
+/// [−π, π): a lag is negative, and a negative real amplitude (an undamped
+/// system above resonance) lags by half a period, −π, the limit of light
+/// damping (ERRATA 7: one lagging convention for every endpoint).
+pub fn lag_phase(c: linalg::C64) -> f64 {
+    let a = c.im.atan2(c.re);
+    if a >= std::f64::consts::PI {
+        -std::f64::consts::PI
+    } else {
+        // + 0.0 turns a −0.0 phase into 0.0
+        a + 0.0
+    }
+}
+
 /// The first index i ≥ 1 where v[i] does not exceed v[i − 1] (NaN
 /// included), or `None` when `v` increases strictly.
 pub fn first_not_increasing(v: &[f64]) -> Option<usize> {

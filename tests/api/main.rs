@@ -3,6 +3,7 @@
 
 mod helpers;
 
+mod conventions;
 mod design;
 mod energy;
 mod errors;

@@ -32,7 +32,8 @@ pub struct MdofForcedRequest {
 pub struct DofResponse {
     /// X_j [m].
     pub amplitude: f64,
-    /// φ_j = atan2(Im, Re) ∈ (−π, π] [rad].
+    /// φ_j = arg X_j ∈ [−π, π) [rad], lagging: a negative real amplitude
+    /// (undamped, above resonance) is −π.
     pub phase_rad: f64,
 }
 
@@ -81,7 +82,7 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
             .iter()
             .map(|c| DofResponse {
                 amplitude: c.norm(),
-                phase_rad: c.arg(),
+                phase_rad: crate::solver::lag_phase(*c),
             })
             .collect(),
         displacement: ComplexVector::of(&x),

@@ -25,7 +25,8 @@ pub struct DofSweep {
     pub dof: usize,
     /// Amplitude [m, m/s or m/s²]; null where the undamped system is singular.
     pub amplitude: Vec<Option<f64>>,
-    /// Phase ∈ (−π, π] [rad]; null as above.
+    /// Phase arg X ∈ [−π, π) [rad], lagging (a negative real amplitude is
+    /// −π); null as above.
     pub phase_rad: Vec<Option<f64>>,
 }
 
@@ -131,7 +132,10 @@ fn sweep_of(
             .map(|(&dof, series)| DofSweep {
                 dof,
                 amplitude: series.iter().map(|x| x.map(|c| c.norm())).collect(),
-                phase_rad: series.iter().map(|x| x.map(|c| c.arg())).collect(),
+                phase_rad: series
+                    .iter()
+                    .map(|x| x.map(crate::solver::lag_phase))
+                    .collect(),
             })
             .collect(),
         resonances: ext(res),

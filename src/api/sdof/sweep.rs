@@ -66,8 +66,10 @@ pub struct SweepResponse {
     pub magnification: Vec<Option<f64>>,
     /// Amplitude of the quantity [m, m/s or m/s²] (null as above).
     pub amplitude: Vec<Option<f64>>,
-    /// Phase of the quantity relative to the excitation, in (−π, π] [rad]
-    /// (null as above).
+    /// Phase of the quantity relative to the excitation [rad], lagging:
+    /// φ + pπ/2 with φ ∈ [−π, 0] the displacement's, so in [−π, 0]
+    /// (displacement), [−π/2, π/2] (velocity) or [0, π] (acceleration);
+    /// −π above resonance when undamped, the limit as ζ → 0 (null as above).
     pub phase_rad: Vec<Option<f64>>,
     /// Exact interior maximum, null when undamped or when there is none.
     pub peak: Option<SweepPeak>,

@@ -4,6 +4,7 @@
 use super::Sdof;
 use super::free::{Motion, propagate};
 use crate::solver::deadline::CHECK_EVERY;
+use crate::solver::linalg::C64;
 use crate::solver::{Deadline, SolverError, SolverResult, all_finite, finite};
 
 /// The three kinds of harmonic excitation of 5.4.1.
@@ -55,8 +56,8 @@ pub fn transfer(kind: ExcitationKind, zeta: f64, r: f64) -> (f64, f64) {
         ),
         ExcitationKind::Rotor => (r * r / den, r * r * re_d, -r * r * im_d),
     };
-    // + 0.0 turns a −0.0 phase into 0.0
-    (mag, im.atan2(re) + 0.0)
+    // im ≤ 0, so the phase lies in [−π, 0]
+    (mag, crate::solver::lag_phase(C64::new(re, im)))
 }
 
 /// Steady state of 5.4.3: X₀ = K·A·M(ω/ωn, ζ), φ from [`transfer`].

@@ -36,7 +36,9 @@ pub struct Curves {
     pub magnification: Vec<Option<f64>>,
     /// K·A·ωᵖ·M(r, ζ) in m, m/s or m/s².
     pub amplitude: Vec<Option<f64>>,
-    /// φ + pπ/2, wrapped into (−π, π].
+    /// φ + pπ/2, φ ∈ [−π, 0] the displacement's lag: in [−π, 0], [−π/2, π/2]
+    /// or [0, π] for displacement, velocity or acceleration, continuous as
+    /// ζ → 0.
     pub phase: Vec<Option<f64>>,
 }
 
@@ -77,21 +79,9 @@ pub fn curves(
         c.magnification.push(Some(mag));
         c.amplitude
             .push(Some(finite("amplitude", scale * unit * mag)?));
-        c.phase.push(Some(wrap(phi + shift)));
+        c.phase.push(Some(phi + shift));
     }
     Ok(c)
-}
-
-/// Wraps an angle into (−π, π].
-fn wrap(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    if a > PI {
-        a - TAU
-    } else if a <= -PI {
-        a + TAU
-    } else {
-        a
-    }
 }
 
 /// Squared dimensionless amplitude g(s) = P(s)/Q(s) in s = r², with
