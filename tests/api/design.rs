@@ -88,6 +88,72 @@ async fn absorber_results_match_the_assembled_model() {
     .expect_problem(422, Some("/mass_ratio"));
 }
 
+/// The textbook case (notes 5.6.4): an absorber for an undamped primary
+/// at its own resonance. The primary alone has no steady state there, so
+/// its ratio before is null and flagged; the design is the closed form.
+#[tokio::test]
+async fn an_absorber_at_the_undamped_primary_resonance_is_designed() {
+    let app = spawn_app().await;
+    // m₁ = 100, k₁ = 40 000: ωp = 20 rad/s exactly, so k₁ − ω²m₁ = 0
+    let (m1, k1, w): (f64, f64, f64) = (100.0, 40_000.0, 20.0);
+    for tuning in ["antiresonance", "den_hartog"] {
+        let r = app
+            .post(
+                "/v1/design/absorber",
+                &json!({"primary": {"mass": m1, "stiffness": k1},
+                "target_frequency": {"rad_s": w}, "mass_ratio": 0.05, "tuning": tuning}),
+            )
+            .await
+            .expect(200);
+        assert!(r["amplitude_ratio_before"].is_null(), "{r}");
+        assert_eq!(r["before_unbounded"], true, "{r}");
+        let after = r["amplitude_ratio_after"].as_f64().unwrap();
+        let (m2, k2) = (
+            r["absorber"]["mass"].as_f64().unwrap(),
+            r["absorber"]["stiffness"].as_f64().unwrap(),
+        );
+        close("m2 = μ m1", m2, 5.0, 1e-15);
+        if tuning == "antiresonance" {
+            // k₂/m₂ = ω² and the combined ω² are the roots of
+            // ω⁴ − ωp²(2 + μ)ω² + ωp⁴ = 0
+            close("k2", k2, m2 * w * w, 1e-15);
+            assert!(after < 1e-12, "{r}");
+            let (mu, wp2) = (0.05_f64, w * w);
+            let b = wp2 * (2.0 + mu);
+            let disc = (b * b - 4.0 * wp2 * wp2).sqrt();
+            for (i, w2) in [(b - disc) / 2.0, (b + disc) / 2.0].into_iter().enumerate() {
+                close(
+                    "ω",
+                    r["natural_frequencies"][i]["rad_s"].as_f64().unwrap(),
+                    w2.sqrt(),
+                    1e-12,
+                );
+            }
+        } else {
+            assert!(after.is_finite() && after > 0.0, "{r}");
+        }
+    }
+    // a damped primary at the same frequency has a finite ratio before:
+    // 1/(2ζ) at r = 1
+    let c1 = 40.0;
+    let r = app
+        .post(
+            "/v1/design/absorber",
+            &json!({"primary": {"mass": m1, "stiffness": k1, "damping": c1},
+            "target_frequency": {"rad_s": w}}),
+        )
+        .await
+        .expect(200);
+    assert_eq!(r["before_unbounded"], false, "{r}");
+    let z = c1 / (2.0 * (k1 * m1).sqrt());
+    close(
+        "before = 1/(2ζ)",
+        r["amplitude_ratio_before"].as_f64().unwrap(),
+        1.0 / (2.0 * z),
+        1e-12,
+    );
+}
+
 #[tokio::test]
 async fn suspension_meets_both_conditions_exactly() {
     // 5.4.7 Example 3: 35 cm over 20 cm roughness everywhere, 10 cm at 55 mph

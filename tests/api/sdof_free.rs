@@ -201,4 +201,19 @@ async fn properties_follow_the_notes() {
         2.0,
         1e-15,
     );
+    // δ = 2πζ/√(1 − ζ²) is 0 at ζ = 0, and tends to it as ζ → 0
+    assert_eq!(undamped["log_decrement"], 0.0, "{undamped}");
+    let light = app
+        .post(
+            "/v1/sdof/properties",
+            &json!({"system": {"natural_frequency": {"rad_s": 2}, "damping_ratio": 1e-9}}),
+        )
+        .await
+        .expect(200);
+    close(
+        "δ(ζ = 1e-9)",
+        light["log_decrement"].as_f64().unwrap(),
+        std::f64::consts::TAU * 1e-9,
+        1e-12,
+    );
 }

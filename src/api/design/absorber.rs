@@ -118,8 +118,14 @@ pub struct AbsorberResponse {
     pub absorber_frequency: FrequencyOut,
     /// Undamped natural frequencies of primary plus absorber, ascending.
     pub natural_frequencies: Vec<FrequencyOut>,
-    /// |X₁|k₁/F at the target frequency without the absorber.
-    pub amplitude_ratio_before: f64,
+    /// |X₁|k₁/F at the target frequency without the absorber; null when
+    /// it is unbounded (`before_unbounded`).
+    pub amplitude_ratio_before: Option<f64>,
+    /// True when the primary alone is undamped and driven exactly at its
+    /// natural frequency: its amplitude grows without bound (no steady
+    /// state), so `amplitude_ratio_before` is null; the design is still
+    /// valid (the textbook case of an absorber tuned to the resonance).
+    pub before_unbounded: bool,
     /// |X₁|k₁/F at the target frequency with the absorber.
     pub amplitude_ratio_after: f64,
     pub warnings: Vec<String>,
@@ -168,6 +174,7 @@ fn absorber_of(req: AbsorberRequest) -> Result<AbsorberResponse, ApiError> {
             .map(FrequencyOut::from_rad_s)
             .collect(),
         amplitude_ratio_before: d.ratio_before,
+        before_unbounded: d.ratio_before.is_none(),
         amplitude_ratio_after: d.ratio_after,
         warnings,
     })

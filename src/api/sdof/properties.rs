@@ -44,11 +44,13 @@ pub struct PropertiesResponse {
     pub damped_natural_frequency: Option<FrequencyOut>,
     /// Damped period 2π/ωd [s] when ζ < 1, else null.
     pub damped_period_s: Option<f64>,
-    /// δ = 2πζ/√(1 − ζ²), underdamped only.
+    /// δ = 2πζ/√(1 − ζ²) while ζ < 1 (0 when undamped); null when ζ ≥ 1,
+    /// where the motion does not oscillate (no decrement exists).
     pub log_decrement: Option<f64>,
-    /// Q = 1/(2ζ), null when undamped.
+    /// Q = 1/(2ζ); null when undamped, where it is unbounded.
     pub quality_factor: Option<f64>,
-    /// Peak of the force magnification, null when ζ ≥ 1/√2 or ζ = 0.
+    /// Peak of the force magnification; null when ζ ≥ 1/√2 (the curve falls
+    /// from r = 0, no interior maximum) or ζ = 0 (unbounded at r = 1).
     pub peak: Option<ForcePeak>,
     /// c_c = 2√(km) [N·s/m], when the stiffness is known.
     pub critical_damping: Option<f64>,

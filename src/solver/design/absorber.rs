@@ -102,8 +102,9 @@ pub struct Design {
     pub absorber_frequency: f64,
     /// Undamped natural frequencies of primary + absorber [rad/s], ascending.
     pub natural_frequencies: Vec<f64>,
-    /// [`primary_ratio`] at ω (infinite for an undamped primary at its resonance).
-    pub ratio_before: f64,
+    /// [`primary_ratio`] at ω; none when it is unbounded (an undamped
+    /// primary driven at its natural frequency).
+    pub ratio_before: Option<f64>,
     /// [`combined_ratio`] at ω.
     pub ratio_after: f64,
     /// Den Hartog's tuning targets ωp = √(k₁/m₁), not ω: set when the two
@@ -135,7 +136,7 @@ pub fn design(
         absorber,
         absorber_frequency: (absorber.stiffness / absorber.mass).sqrt(),
         natural_frequencies: modes.modes.iter().filter_map(|m| m.omega).collect(),
-        ratio_before: primary_ratio(primary, omega),
+        ratio_before: Some(primary_ratio(primary, omega)).filter(|r| r.is_finite()),
         ratio_after: combined_ratio(primary, absorber, omega),
         detuned_from_target,
     })

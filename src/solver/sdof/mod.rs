@@ -107,9 +107,10 @@ pub struct Properties {
     pub zeta: f64,
     pub regime: Regime,
     pub omega_d: Option<f64>,
-    /// δ = 2πζ/√(1 − ζ²) (5.3.2), underdamped only.
+    /// δ = 2πζ/√(1 − ζ²) (5.3.2) while ζ < 1 (0 undamped); none at ζ ≥ 1,
+    /// where the motion does not oscillate.
     pub log_decrement: Option<f64>,
-    /// Q = 1/(2ζ), damped systems only.
+    /// Q = 1/(2ζ), damped systems only (unbounded when undamped).
     pub quality_factor: Option<f64>,
     /// Peak of the force-excited magnification (5.4.6): ωmax = ωn√(1 − 2ζ²),
     /// Mmax = 1/(2ζ√(1 − ζ²)), for 0 < ζ < 1/√2.
@@ -120,8 +121,8 @@ pub struct Properties {
 pub fn properties(sys: &Sdof) -> Properties {
     let Sdof { omega_n, zeta } = *sys;
     let regime = sys.regime();
-    let log_decrement =
-        (regime == Regime::Underdamped).then(|| TAU * zeta / ((1.0 - zeta) * (1.0 + zeta)).sqrt());
+    let oscillates = matches!(regime, Regime::Undamped | Regime::Underdamped);
+    let log_decrement = oscillates.then(|| TAU * zeta / ((1.0 - zeta) * (1.0 + zeta)).sqrt());
     let quality_factor = (zeta > 0.0).then(|| 1.0 / (2.0 * zeta));
     let peak = (zeta > 0.0 && zeta < std::f64::consts::FRAC_1_SQRT_2).then(|| {
         (
