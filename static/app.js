@@ -3,7 +3,32 @@
 
 const $ = (id) => document.getElementById(id);
 const num = (id) => Number($(id).value);
-const playground = (window.playground = { plots: {}, last: {} });
+const playground = (window.playground = { plots: {}, last: {}, requests: {}, sweeps: {}, animations: {}, aborted: 0 });
+const reducedMotion = window.matchMedia("(prefers-reduced-motion: reduce)");
+const TAU = 2 * Math.PI;
+
+// ------------------------------------------------------------ units
+
+/** The frequency unit chosen for the whole page: "rad_s" or "hz". */
+const unit = () => $("unit").value;
+const unitLabel = () => (unit() === "hz" ? "Hz" : "rad/s");
+/** A frequency in rad/s, in the chosen unit. */
+const inUnit = (radS) => (unit() === "hz" ? radS / TAU : radS);
+/** The grid of a sweep's answer in the chosen unit. */
+const gridOf = (s) => (unit() === "hz" ? s.frequency_hz : s.frequency_rad_s);
+
+/** Converts the frequency sliders and labels when the unit changes. */
+function changeUnit(from) {
+  const k = unit() === from ? 1 : unit() === "hz" ? 1 / TAU : TAU;
+  for (const el of document.querySelectorAll("input[data-frequency]")) {
+    const v = Number(el.value) * k;
+    for (const a of ["min", "max", "step"]) el.setAttribute(a, String(Number(el.getAttribute(a)) * k));
+    el.value = String(v);
+  }
+  for (const el of document.querySelectorAll(".unit")) el.textContent = unitLabel();
+}
+
+// ------------------------------------------------------------ requests
 
 /** A curl command reproducing a request. */
 function curl(path, body) {
@@ -11,10 +36,23 @@ function curl(path, body) {
   return `curl -s ${location.origin}${path} -H 'content-type: application/json' -d '${json}'`;
 }
 
-/** POSTs `body` to `path` for a panel: shows the request, and the API's
- * problem detail in the panel's error line when it fails. */
-async function call(panel, path, body) {
-  $(`${panel}-request`).textContent = curl(path, body);
+const runs = {};
+/** Starts a new run of a panel: aborts the requests of the run before
+ * (a slow older answer never overwrites a newer one). */
+function begin(panel) {
+  if (runs[panel]) runs[panel].abort();
+  runs[panel] = new AbortController();
+  playground.requests[panel] = new Map();
+  return runs[panel].signal;
+}
+
+/** POSTs `body` to `path` for a panel's run: shows every request of the
+ * run, and the API's problem detail in the panel's error line when one
+ * fails. */
+async function call(panel, path, body, signal) {
+  const requests = playground.requests[panel];
+  requests.set(path, curl(path, body));
+  $(`${panel}-request`).textContent = [...requests.values()].join("\n\n");
   const error = $(`${panel}-error`);
   let answer;
   try {
@@ -22,8 +60,10 @@ async function call(panel, path, body) {
       method: "POST",
       headers: { "content-type": "application/json" },
       body: JSON.stringify(body),
+      signal,
     });
     answer = await r.json();
+    if (signal.aborted) throw new DOMException("superseded", "AbortError");
     if (!r.ok) {
       const where = (answer.errors || []).map((e) => e.pointer).filter(Boolean);
       error.textContent = answer.detail || answer.title || `HTTP ${r.status}`;
@@ -31,16 +71,20 @@ async function call(panel, path, body) {
       throw new Error(error.textContent);
     }
   } catch (e) {
+    if (e.name === "AbortError") {
+      playground.aborted += 1;
+      throw e;
+    }
     if (!error.textContent) error.textContent = String(e);
     throw e;
   }
   error.textContent = "";
   delete error.dataset.pointers;
-  playground.last[panel] = answer;
+  playground.last[path] = answer;
   return answer;
 }
 
-/** Runs `f` at most once per animation frame after the last call. */
+/** Runs `f` once, `ms` after the last of a burst of calls. */
 function debounce(f, ms = 120) {
   let timer;
   return (...args) => {
@@ -48,6 +92,8 @@ function debounce(f, ms = 120) {
     timer = setTimeout(() => f(...args).catch(() => {}), ms);
   };
 }
+
+// ------------------------------------------------------------ charts
 
 function width(el) {
   return Math.max(200, Math.min(el.clientWidth || 500, 700));
@@ -58,25 +104,67 @@ window.addEventListener("resize", () => {
   for (const [id, plot] of Object.entries(playground.plots)) plot.setSize({ width: width($(id)), height: 240 });
 });
 
-/** Replaces the uPlot chart in element `id`. */
-function chart(id, opts, data) {
+/** Replaces the uPlot chart in element `id`; `summary` is its text
+ * alternative for screen readers. */
+function chart(id, opts, data, summary) {
   const el = $(id);
   if (playground.plots[id]) playground.plots[id].destroy();
   const plot = new uPlot({ width: width(el), height: 240, ...opts }, data, el);
   playground.plots[id] = plot;
+  el.setAttribute("role", "img");
+  el.setAttribute("aria-label", `${opts.title}. ${summary}`);
   return plot;
 }
 
 const marker = (label, stroke) => ({ label, stroke, width: 0, points: { show: true, size: 10, fill: stroke }, paths: () => null });
+const p4 = (v) => Number(v).toPrecision(4);
+
+// ------------------------------------------------------------ animations
+
+/** A looping drawing `draw(t)` that a button pauses and that stands still
+ * (at `still` seconds) when the user prefers reduced motion (WCAG 2.2.2). */
+function animation(name, buttonId) {
+  const button = $(buttonId);
+  const a = { paused: reducedMotion.matches, t: 0, still: 0, draw: null, frame: 0 };
+  const loop = (now) => {
+    a.t = (now - a.start) / 1000;
+    a.draw(a.t);
+    a.frame = requestAnimationFrame(loop);
+  };
+  a.play = (draw, still) => {
+    if (draw) [a.draw, a.still, a.t] = [draw, still, still];
+    cancelAnimationFrame(a.frame);
+    button.setAttribute("aria-pressed", String(a.paused));
+    button.textContent = a.paused ? "Play animation" : "Pause animation";
+    if (!a.draw) return;
+    if (a.paused) {
+      a.draw(a.t);
+      return;
+    }
+    a.start = performance.now() - a.t * 1000;
+    a.frame = requestAnimationFrame(loop);
+  };
+  button.addEventListener("click", () => {
+    a.paused = !a.paused;
+    a.play();
+  });
+  reducedMotion.addEventListener("change", () => {
+    a.paused = reducedMotion.matches;
+    a.play();
+  });
+  playground.animations[name] = a;
+  return a;
+}
 
 // ------------------------------------------------------------ harmonic (5.1.4)
 
-let harmonicAnim = null;
+const harmonicAnim = animation("harmonic", "h-pause");
 async function harmonic() {
+  const signal = begin("harmonic");
   const f = num("h-frequency");
-  $("h-frequency-out").textContent = f;
-  const body = { displacement_amplitude: num("h-amplitude"), frequency: { hz: f } };
-  const r = await call("harmonic", "/v1/harmonic", body);
+  $("h-frequency-out").textContent = p4(f);
+  const body = { displacement_amplitude: num("h-amplitude"), frequency: { [unit()]: f } };
+  const r = await call("harmonic", "/v1/harmonic", body, signal);
   $("h-results").innerHTML = "";
   for (const [k, v] of [
     ["Displacement amplitude [m]", r.displacement_amplitude],
@@ -92,19 +180,16 @@ async function harmonic() {
   }
   const w = r.frequency.rad_s;
   const scale = 60 / Math.max(r.displacement_amplitude, 1e-12);
-  cancelAnimationFrame(harmonicAnim);
-  const start = performance.now();
-  const step = (now) => {
-    const t = (now - start) / 1000;
+  const draw = (t) => {
     const x = r.displacement_amplitude * Math.sin(w * t) * Math.min(scale, 1e6);
     const y = 150 + Math.max(-60, Math.min(60, x * 0.8));
     $("h-mass").setAttribute("y", y);
     const pts = [];
     for (let i = 0; i <= 12; i++) pts.push(`${60 + (i % 2 ? 15 : -15) * (i > 0 && i < 12)},${10 + (i * (y - 10)) / 12}`);
     $("h-spring").setAttribute("points", pts.join(" "));
-    harmonicAnim = requestAnimationFrame(step);
   };
-  harmonicAnim = requestAnimationFrame(step);
+  // standing still, the mass is drawn at its lowest point (a quarter period)
+  harmonicAnim.play(draw, Math.PI / (2 * w));
 }
 
 // ------------------------------------------------------------ free (5.3.1)
@@ -119,12 +204,13 @@ function freeSystem() {
 }
 
 async function free() {
+  const signal = begin("free");
   const body = {
     system: freeSystem(),
     initial: { displacement: num("f-x0"), velocity: num("f-v0") },
     time: { start: 0, end: 5, samples: 500 },
   };
-  const r = await call("free", "/v1/sdof/free-response", body);
+  const r = await call("free", "/v1/sdof/free-response", body, signal);
   $("f-regime").textContent = r.regime;
   freeRuns.push(r);
   if (freeRuns.length > 5) freeRuns.shift();
@@ -135,7 +221,9 @@ async function free() {
     series.push({ label: `x, run ${i + 1} [m]`, stroke: colours[i % 5], width: i === freeRuns.length - 1 ? 2 : 1 });
     data.push(run.displacement);
   });
-  chart("f-plot", { title: "x(t)", series, scales: { x: { time: false } } }, data);
+  const peak = Math.max(...r.displacement.map(Math.abs));
+  chart("f-plot", { title: "x(t)", series, scales: { x: { time: false } } }, data,
+    `${freeRuns.length} run(s) over 5 s; the latest is ${r.regime}, starting at ${p4(r.displacement[0])} m, largest |x| ${p4(peak)} m, ending at ${p4(r.displacement.at(-1))} m.`);
   // the phase plane: v against x (uPlot's x–y mode)
   const xs = freeRuns.flatMap((run) => run.displacement);
   const vs = freeRuns.flatMap((run) => run.velocity);
@@ -154,7 +242,8 @@ async function free() {
       series: [{}, ...freeRuns.map((_, i) => ({ label: `run ${i + 1}`, stroke: colours[i % 5] }))],
       legend: { show: false },
     },
-    [null, ...freeRuns.map((run) => [run.displacement, run.velocity])]
+    [null, ...freeRuns.map((run) => [run.displacement, run.velocity])],
+    `velocity against displacement of the same runs; x from ${p4(Math.min(...xs))} to ${p4(Math.max(...xs))} m, v from ${p4(Math.min(...vs))} to ${p4(Math.max(...vs))} m/s.`
   );
 }
 
@@ -162,34 +251,47 @@ async function free() {
 
 function excitation(kind, frequency) {
   const e = kind === "rotor" ? { kind, rotor_mass: 0.1 * num("g-mass"), eccentricity: 0.01 } : { kind, amplitude: kind === "base" ? 0.01 : 1 };
-  if (frequency !== undefined) e.frequency = { rad_s: frequency };
+  if (frequency !== undefined) e.frequency = { [unit()]: frequency };
   return e;
 }
 
 async function forced() {
+  const signal = begin("forced");
   const w = num("g-frequency");
-  $("g-frequency-out").textContent = w;
+  $("g-frequency-out").textContent = p4(w);
   const kind = $("g-kind").value;
   const system = { mass: num("g-mass"), stiffness: num("g-stiffness"), damping: num("g-damping") };
   const periods = 10;
-  const body = { system, excitation: excitation(kind, w), time: { start: 0, end: (periods * 2 * Math.PI) / w, samples: 600 } };
-  const r = await call("forced", "/v1/sdof/forced-response", body);
+  const omega = unit() === "hz" ? w * TAU : w;
+  const body = { system, excitation: excitation(kind, w), time: { start: 0, end: (periods * TAU) / omega, samples: 600 } };
+  const sweepBody = {
+    system,
+    excitation: excitation(kind),
+    frequencies: { unit: unit(), start: inUnit(0.5), end: inUnit(30), points: 300 },
+  };
+  // both requests of the run go out together
+  const [r, s] = await Promise.all([
+    call("forced", "/v1/sdof/forced-response", body, signal),
+    call("forced", "/v1/sdof/sweep", sweepBody, signal),
+  ]);
+  playground.sweeps.forced = { path: "/v1/sdof/sweep", body: sweepBody };
   const transient = $("g-transient").checked;
+  const x = transient ? r.displacement : r.steady_displacement;
   chart(
     "g-time",
     { title: transient ? "x(t), from rest" : "x(t), steady state", series: [{ label: "t [s]" }, { label: "x [m]", stroke: "#1565c0" }], scales: { x: { time: false } } },
-    [r.time_s, transient ? r.displacement : r.steady_displacement]
+    [r.time_s, x],
+    `${periods} periods at ${p4(w)} ${unitLabel()}; steady amplitude ${p4(r.steady_state.amplitude)} m, phase ${p4(r.steady_state.phase_rad)} rad.`
   );
-  const sweepBody = { system, excitation: excitation(kind), frequencies: { unit: "rad_s", start: 0.5, end: 30, points: 300 } };
-  const s = await call("forced", "/v1/sdof/sweep", sweepBody);
   // the grid plus the exact peak and the current frequency, so the markers sit
   // where the API puts them
-  const peak = s.peak ? s.peak.frequency.rad_s : null;
-  const xs = [...s.frequency_rad_s];
+  const grid = gridOf(s);
+  const peak = s.peak ? s.peak.frequency[unit()] : null;
+  const xs = [...grid];
   const extra = [w, peak].filter((v) => v !== null);
   for (const v of extra) if (!xs.includes(v)) xs.push(v);
   xs.sort((a, b) => a - b);
-  const at = new Map(s.frequency_rad_s.map((f, i) => [f, i]));
+  const at = new Map(grid.map((f, i) => [f, i]));
   const pick = (arr) => xs.map((f) => (at.has(f) ? arr[at.get(f)] : null));
   const amp = pick(s.amplitude);
   const phase = pick(s.phase_rad);
@@ -197,31 +299,36 @@ async function forced() {
   const nowPhase = xs.map((f) => (f === w ? r.steady_state.phase_rad : null));
   const peakSeries = xs.map((f) => (f === peak ? s.peak.amplitude : null));
   playground.forced = { xs, amplitude: amp, peak, peakAmplitude: s.peak && s.peak.amplitude, current: w };
-  $("g-peak").textContent = s.peak ? `${peak.toPrecision(6)} rad/s, amplitude ${s.peak.amplitude.toPrecision(6)} m` : "none (undamped)";
-  $("g-peak").dataset.radS = peak === null ? "" : String(peak);
+  const peakText = s.peak ? `${peak.toPrecision(6)} ${unitLabel()}, amplitude ${s.peak.amplitude.toPrecision(6)} m` : "none (undamped)";
+  $("g-peak").textContent = peakText;
+  $("g-peak").dataset.radS = s.peak ? String(s.peak.frequency.rad_s) : "";
+  const axis = `ω [${unitLabel()}]`;
+  const span = `from ${p4(grid[0])} to ${p4(grid.at(-1))} ${unitLabel()}`;
   chart(
     "g-amplitude",
     {
       title: "Amplitude against frequency",
-      series: [{ label: "ω [rad/s]" }, { label: "X [m]", stroke: "#1565c0", spanGaps: true }, marker("current ω", "#ef6c00"), marker("peak", "#c62828")],
+      series: [{ label: axis }, { label: "X [m]", stroke: "#1565c0", spanGaps: true }, marker("current ω", "#ef6c00"), marker("peak", "#c62828")],
       scales: { x: { time: false } },
     },
-    [xs, amp, now, peakSeries]
+    [xs, amp, now, peakSeries],
+    `${span}; peak: ${peakText}; at the current ${p4(w)} ${unitLabel()} the amplitude is ${p4(r.steady_state.amplitude)} m. The data are offered as CSV below.`
   );
   chart(
     "g-phase",
     {
       title: "Phase against frequency",
-      series: [{ label: "ω [rad/s]" }, { label: "φ [rad]", stroke: "#2e7d32", spanGaps: true }, marker("current ω", "#ef6c00")],
+      series: [{ label: axis }, { label: "φ [rad]", stroke: "#2e7d32", spanGaps: true }, marker("current ω", "#ef6c00")],
       scales: { x: { time: false } },
     },
-    [xs, phase, nowPhase]
+    [xs, phase, nowPhase],
+    `${span}; the phase lags from ${p4(s.phase_rad[0])} to ${p4(s.phase_rad.at(-1))} rad.`
   );
 }
 
 // ------------------------------------------------------------ chain (5.6)
 
-let chainAnim = null;
+const chainAnim = animation("chain", "c-pause");
 function chainModel() {
   const n = Math.max(1, Math.min(20, Math.round(num("c-count"))));
   const springs = [{ dofs: [0], stiffness: num("c-stiffness"), damping: num("c-damping") }];
@@ -230,39 +337,46 @@ function chainModel() {
 }
 
 async function chain() {
+  const signal = begin("chain");
   const { n, model } = chainModel();
-  const modal = await call("chain", "/v1/modal", { model, normalization: "max" });
+  const modal = await call("chain", "/v1/modal", { model, normalization: "max" }, signal);
   const modes = modal.modes;
-  $("c-modes").textContent = "Natural frequencies [rad/s]: " + modes.map((m) => m.natural_frequency.rad_s.toPrecision(5)).join(", ");
+  const freqs = modes.map((m) => m.natural_frequency[unit()]);
+  $("c-modes").textContent = `Natural frequencies [${unitLabel()}]: ` + freqs.map((f) => f.toPrecision(5)).join(", ");
   const k = Math.max(1, Math.min(modes.length, Math.round(num("c-mode")))) - 1;
   animateChain(modes[k], n);
-  const wmax = modes[modes.length - 1].natural_frequency.rad_s;
+  const wmax = freqs[freqs.length - 1];
   const body = {
     model,
     force: { amplitude: [1, ...Array(n - 1).fill(0)] },
-    frequencies: { unit: "rad_s", start: 0.02 * wmax, end: 1.3 * wmax, points: 400 },
+    frequencies: { unit: unit(), start: 0.02 * wmax, end: 1.3 * wmax, points: 400 },
     outputs: [0],
   };
-  const s = await call("chain", "/v1/mdof/sweep", body);
+  const s = await call("chain", "/v1/mdof/sweep", body, signal);
+  playground.sweeps.chain = { path: "/v1/mdof/sweep", body };
+  const fOf = (m) => m.frequency[unit()];
   const marks = [...s.resonances.map((r) => ["res", r]), ...s.antiresonances.map((r) => ["anti", r])];
-  const xs = [...s.frequency_rad_s];
-  for (const [, m] of marks) if (!xs.includes(m.frequency.rad_s)) xs.push(m.frequency.rad_s);
+  const grid = gridOf(s);
+  const xs = [...grid];
+  for (const [, m] of marks) if (!xs.includes(fOf(m))) xs.push(fOf(m));
   xs.sort((a, b) => a - b);
-  const at = new Map(s.frequency_rad_s.map((f, i) => [f, i]));
+  const at = new Map(grid.map((f, i) => [f, i]));
   const amp = xs.map((f) => (at.has(f) ? s.responses[0].amplitude[at.get(f)] : null));
   const series = (kind) => xs.map((f) => {
-    const m = marks.find(([k2, m2]) => k2 === kind && m2.frequency.rad_s === f);
+    const m = marks.find(([k2, m2]) => k2 === kind && fOf(m2) === f);
     return m ? m[1].amplitude : null;
   });
   playground.chain = { xs, amplitude: amp, resonances: s.resonances, antiresonances: s.antiresonances };
+  const list = (ms) => ms.map((m) => p4(fOf(m))).join(", ") || "none";
   chart(
     "c-sweep",
     {
       title: "Amplitude of mass 1 (force on mass 1)",
-      series: [{ label: "ω [rad/s]" }, { label: "X₁ [m]", stroke: "#1565c0", spanGaps: true }, marker("resonance", "#c62828"), marker("anti-resonance", "#2e7d32")],
+      series: [{ label: `ω [${unitLabel()}]` }, { label: "X₁ [m]", stroke: "#1565c0", spanGaps: true }, marker("resonance", "#c62828"), marker("anti-resonance", "#2e7d32")],
       scales: { x: { time: false }, y: { distr: 3 } },
     },
-    [xs, amp, series("res"), series("anti")]
+    [xs, amp, series("res"), series("anti")],
+    `from ${p4(grid[0])} to ${p4(grid.at(-1))} ${unitLabel()}; resonances at ${list(s.resonances)} ${unitLabel()}; anti-resonances at ${list(s.antiresonances)} ${unitLabel()}. The data are offered as CSV below.`
   );
 }
 
@@ -281,15 +395,66 @@ function animateChain(mode, n) {
     svg.append(r);
     boxes.push(r);
   }
-  cancelAnimationFrame(chainAnim);
-  const start = performance.now();
-  const step = (now) => {
-    const phase = Math.sin(((now - start) / 1000) * 2 * Math.PI * 0.5);
+  const draw = (t) => {
+    const phase = Math.sin(t * TAU * 0.5);
     boxes.forEach((b, i) => b.setAttribute("x", 10 + gap * (i + 1) - 8 + 0.4 * gap * mode.shape[i] * phase));
-    chainAnim = requestAnimationFrame(step);
   };
-  chainAnim = requestAnimationFrame(step);
+  // standing still, the chain is drawn at its largest deflection
+  chainAnim.play(draw, 0.5);
 }
+
+// ------------------------------------------------------------ copy and data
+
+/** Copies `text`: the Clipboard API where the page is a secure context,
+ * else a selected textarea and `execCommand("copy")`. */
+async function copyText(text) {
+  if (window.isSecureContext && navigator.clipboard) {
+    try {
+      await navigator.clipboard.writeText(text);
+      return true;
+    } catch {}
+  }
+  const area = document.createElement("textarea");
+  area.value = text;
+  area.setAttribute("readonly", "");
+  Object.assign(area.style, { position: "fixed", top: "0", opacity: "0" });
+  document.body.append(area);
+  area.select();
+  let ok = false;
+  try {
+    ok = document.execCommand("copy");
+  } catch {}
+  area.remove();
+  return ok;
+}
+
+for (const b of document.querySelectorAll("button.copy")) {
+  b.addEventListener("click", async () => {
+    const pre = $(b.dataset.for);
+    const status = $(`${b.dataset.for}-status`);
+    if (await copyText(pre.textContent)) {
+      status.textContent = "Copied to the clipboard.";
+    } else {
+      // leave the command selected for a manual copy
+      getSelection().selectAllChildren(pre);
+      status.textContent = "This browser refused to copy: the command is selected, copy it with Ctrl+C.";
+    }
+  });
+}
+
+/** Downloads the CSV of a panel's last sweep (the API's `text/csv`). */
+async function sweepCsv(panel) {
+  const { path, body } = playground.sweeps[panel];
+  const r = await fetch(path, { method: "POST", headers: { "content-type": "application/json", accept: "text/csv" }, body: JSON.stringify(body) });
+  const link = document.createElement("a");
+  link.href = URL.createObjectURL(await r.blob());
+  link.download = `${panel}-sweep.csv`;
+  document.body.append(link);
+  link.click();
+  link.remove();
+}
+
+for (const b of document.querySelectorAll("button.csv")) b.addEventListener("click", () => sweepCsv(b.dataset.panel));
 
 // ------------------------------------------------------------ wiring
 
@@ -314,8 +479,11 @@ $("f-reset").addEventListener("click", () => {
 });
 wire(["g-kind", "g-mass", "g-stiffness", "g-damping", "g-frequency", "g-transient"], forced, ["input", "change"]);
 wire(["c-count", "c-mass", "c-stiffness", "c-damping", "c-mode"], chain);
-for (const b of document.querySelectorAll("button.copy")) {
-  b.addEventListener("click", () => navigator.clipboard && navigator.clipboard.writeText($(b.dataset.for).textContent));
-}
+let shownUnit = unit();
+$("unit").addEventListener("change", () => {
+  changeUnit(shownUnit);
+  shownUnit = unit();
+  playground.ready = Promise.allSettled([harmonic(), forced(), chain()]);
+});
 
 playground.ready = Promise.allSettled([harmonic(), free(), forced(), chain()]);

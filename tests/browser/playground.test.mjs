@@ -157,3 +157,113 @@ test("each panel links to /docs and the page fits a phone's width", async () => 
   await page.screenshot({ path: join(root, "target/browser/playground-phone.png"), fullPage: true });
   await page.close();
 });
+
+test("a panel that makes two calls shows both requests", async () => {
+  const { page } = await openPage();
+  const forced = await page.textContent("#forced-request");
+  assert.match(forced, /\/v1\/sdof\/forced-response/);
+  assert.match(forced, /\/v1\/sdof\/sweep/);
+  const chain = await page.textContent("#chain-request");
+  assert.match(chain, /\/v1\/modal/);
+  assert.match(chain, /\/v1\/mdof\/sweep/);
+  await page.close();
+});
+
+test("a superseded run is cancelled and never shown", async () => {
+  const { page, errors } = await openPage();
+  const shown = await page.evaluate(async () => {
+    const before = window.playground.aborted;
+    document.getElementById("g-frequency").value = "7";
+    const first = forced();
+    document.getElementById("g-frequency").value = "9";
+    const second = forced();
+    const outcome = await Promise.allSettled([first, second]);
+    return { aborted: window.playground.aborted - before, first: outcome[0].status, error: document.getElementById("forced-error").textContent, current: window.playground.forced.current };
+  });
+  assert.ok(shown.aborted >= 1, `nothing was aborted: ${JSON.stringify(shown)}`);
+  assert.equal(shown.first, "rejected");
+  assert.equal(shown.error, "", "an aborted request is not an error");
+  assert.equal(shown.current, 9, "the newer run is the one shown");
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("copy as curl confirms, with a fallback outside a secure context", async () => {
+  const { page } = await openPage();
+  // no Clipboard API, as on a page reached over plain http
+  await page.evaluate(() => Object.defineProperty(Navigator.prototype, "clipboard", { get: () => undefined }));
+  await page.click("#forced summary");
+  await page.click("button.copy[data-for='forced-request']");
+  await page.waitForFunction(() => document.getElementById("forced-request-status").textContent.length > 0);
+  const status = await page.textContent("#forced-request-status");
+  assert.match(status, /Copied|select/);
+  assert.equal(await page.getAttribute("#forced-request-status", "role"), "status");
+  await page.close();
+});
+
+test("animations pause on demand and stand still for reduced motion", async () => {
+  const { page } = await openPage();
+  const y = () => page.getAttribute("#h-mass", "y");
+  await page.click("#h-pause");
+  assert.equal(await page.getAttribute("#h-pause", "aria-pressed"), "true");
+  const paused = await y();
+  await page.waitForTimeout(300);
+  assert.equal(await y(), paused, "a paused animation moved");
+  await page.click("#h-pause");
+  assert.equal(await page.getAttribute("#h-pause", "aria-pressed"), "false");
+  await page.close();
+
+  const still = await browser.newPage();
+  await still.emulateMedia({ reducedMotion: "reduce" });
+  await still.goto(`${base}/`);
+  await still.evaluate(() => window.playground.ready);
+  for (const name of ["harmonic", "chain"]) {
+    assert.equal(await still.evaluate((n) => window.playground.animations[n].paused, name), true, name);
+  }
+  const first = await still.getAttribute("#h-mass", "y");
+  await still.waitForTimeout(300);
+  assert.equal(await still.getAttribute("#h-mass", "y"), first, "the mass moved under reduced motion");
+  assert.equal(await still.getAttribute("#c-pause", "aria-pressed"), "true");
+  await still.close();
+});
+
+test("charts have a text summary and the sweep's data as CSV", async () => {
+  const { page } = await openPage();
+  const s = await page.evaluate(() => window.playground.last["/v1/sdof/sweep"]);
+  const label = await page.getAttribute("#g-amplitude", "aria-label");
+  assert.equal(await page.getAttribute("#g-amplitude", "role"), "img");
+  assert.match(label, /peak/);
+  assert.ok(label.includes(s.peak.frequency.rad_s.toPrecision(6)), label);
+  for (const id of ["f-plot", "f-phase", "g-time", "g-phase", "c-sweep"]) {
+    assert.ok((await page.getAttribute(`#${id}`, "aria-label")).length > 20, id);
+  }
+  await page.click("#forced summary");
+  const download = page.waitForEvent("download");
+  await page.click("button.csv[data-panel='forced']");
+  const file = await (await download).path();
+  const csv = (await import("node:fs")).readFileSync(file, "utf8");
+  const lines = csv.trim().split("\n");
+  assert.match(lines[0], /frequency/);
+  assert.equal(lines.length, 301, "a header and the sweep's 300 frequencies");
+  await page.close();
+});
+
+test("one frequency unit for the whole page", async () => {
+  const { page, errors } = await openPage();
+  await page.selectOption("#unit", "hz");
+  await page.evaluate(() => window.playground.ready);
+  const units = await page.$$eval(".unit", (els) => [...new Set(els.map((e) => e.textContent))]);
+  assert.deepEqual(units, ["Hz"]);
+  // the forced slider now reads in Hz: 8 rad/s became 8/2π Hz
+  const f = Number(await page.inputValue("#g-frequency"));
+  assert.ok(Math.abs(f - 8 / (2 * Math.PI)) < 1e-12, String(f));
+  const sweep = await page.evaluate(() => window.playground.last["/v1/sdof/sweep"]);
+  assert.deepEqual(await plotData(page, "g-amplitude", 0).then((xs) => xs.includes(sweep.frequency_hz[0])), true);
+  const c = await page.evaluate(() => window.playground.chain);
+  const xs = await plotData(page, "c-sweep", 0);
+  const marks = await plotData(page, "c-sweep", 2);
+  assert.deepEqual(xs.filter((_, i) => marks[i] !== null), c.resonances.map((r) => r.frequency.hz));
+  assert.match(await page.textContent("#c-modes"), /\[Hz\]/);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
