@@ -86,7 +86,8 @@ pub struct FeaturesResponse {
     pub frequency: Option<FrequencyOut>,
     /// Largest spectral peak, interpolated between bins (null for a constant).
     pub dominant_frequency: Option<FrequencyOut>,
-    /// Normalised autocorrelation at the period found (1: a perfect repeat).
+    /// Normalised autocorrelation at the period found, in [−1, 1] (1: a
+    /// perfect repeat).
     pub correlation: f64,
     /// Whole periods averaged for mean and RMS (0: the whole record).
     pub periods_averaged: usize,

@@ -179,9 +179,10 @@ pub fn period_samples(x: &[f64]) -> Option<(f64, f64)> {
         .collect();
     let best = peaks.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
     let &(t1, _) = peaks.iter().find(|p| p.1 >= 0.9 * best)?;
+    // the vertex of three correlations ≤ 1 may overshoot 1; r itself cannot
     let refine = |t: usize| {
         let (d, v) = parabola(r(t - 1), r(t), r(t + 1));
-        (t as f64 + d, v)
+        (t as f64 + d, v.min(1.0))
     };
     let (tau1, r1) = refine(t1);
     // the largest multiple whose peak lies in the first half of the record
@@ -304,6 +305,19 @@ mod tests {
             t0: 0.0,
             dt,
             values: (0..n).map(|i| f(i as f64 * dt)).collect(),
+        }
+    }
+
+    #[test]
+    fn correlation_is_never_above_one() {
+        // the parabola through three correlations ≤ 1 can peak above 1:
+        // r(T) of pure sines over a range of periods stays in [−1, 1]
+        for k in 0..200 {
+            let f0 = 0.5 + 0.0173 * k as f64;
+            let s = sampled(|t| (std::f64::consts::TAU * f0 * t).sin(), 0.01, 2000);
+            let f = features(&s).unwrap();
+            assert!(f.correlation <= 1.0, "f = {f0}: {f:?}");
+            assert!(f.correlation > 0.99, "f = {f0}: {f:?}");
         }
     }
 
