@@ -249,6 +249,13 @@ async function free() {
 
 // ------------------------------------------------------------ forced (5.4.2)
 
+/** The steady state of a forced-response answer in words. */
+function steadyText(r, where) {
+  return r.steady_state
+    ? `${where}: steady amplitude ${p4(r.steady_state.amplitude)} m, phase ${p4(r.steady_state.phase_rad)} rad.`
+    : `${where}: undamped resonance, no steady state; the amplitude grows by ${p4(r.resonant_growth_m_s)} m/s.`;
+}
+
 function excitation(kind, frequency) {
   const e = kind === "rotor" ? { kind, rotor_mass: 0.1 * num("g-mass"), eccentricity: 0.01 } : { kind, amplitude: kind === "base" ? 0.01 : 1 };
   if (frequency !== undefined) e.frequency = { [unit()]: frequency };
@@ -281,7 +288,7 @@ async function forced() {
     "g-time",
     { title: transient ? "x(t), from rest" : "x(t), steady state", series: [{ label: "t [s]" }, { label: "x [m]", stroke: "#1565c0" }], scales: { x: { time: false } } },
     [r.time_s, x],
-    `${periods} periods at ${p4(w)} ${unitLabel()}; steady amplitude ${p4(r.steady_state.amplitude)} m, phase ${p4(r.steady_state.phase_rad)} rad.`
+    steadyText(r, `${periods} periods at ${p4(w)} ${unitLabel()}`)
   );
   // the grid plus the exact peak and the current frequency, so the markers sit
   // where the API puts them
@@ -295,8 +302,10 @@ async function forced() {
   const pick = (arr) => xs.map((f) => (at.has(f) ? arr[at.get(f)] : null));
   const amp = pick(s.amplitude);
   const phase = pick(s.phase_rad);
-  const now = xs.map((f) => (f === w ? r.steady_state.amplitude : null));
-  const nowPhase = xs.map((f) => (f === w ? r.steady_state.phase_rad : null));
+  // an undamped system at resonance has no steady state: no current dot
+  const ss = r.steady_state || { amplitude: null, phase_rad: null };
+  const now = xs.map((f) => (f === w ? ss.amplitude : null));
+  const nowPhase = xs.map((f) => (f === w ? ss.phase_rad : null));
   const peakSeries = xs.map((f) => (f === peak ? s.peak.amplitude : null));
   playground.forced = { xs, amplitude: amp, peak, peakAmplitude: s.peak && s.peak.amplitude, current: w };
   const peakText = s.peak ? `${peak.toPrecision(6)} ${unitLabel()}, amplitude ${s.peak.amplitude.toPrecision(6)} m` : "none (undamped)";
@@ -312,7 +321,7 @@ async function forced() {
       scales: { x: { time: false } },
     },
     [xs, amp, now, peakSeries],
-    `${span}; peak: ${peakText}; at the current ${p4(w)} ${unitLabel()} the amplitude is ${p4(r.steady_state.amplitude)} m. The data are offered as CSV below.`
+    `${span}; peak: ${peakText}; ${steadyText(r, `at the current ${p4(w)} ${unitLabel()}`)} The data are offered as CSV below.`
   );
   chart(
     "g-phase",

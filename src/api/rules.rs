@@ -47,7 +47,7 @@ rules! {
     Cost = "cost", "The request asks for too much":
         "The work and the answer a request asks for stay within the service's limits: products of sizes (outputs × frequencies, DOFs × samples, modes × DOFs), the fill of a sparse factor (--memory-budget-bytes), an expression scan's steps, and the answer's size (--max-answer-bytes).";
     Resonance = "undamped-resonance", "No steady state":
-        "An undamped system is not driven exactly at its natural frequency (it has no steady state there).";
+        "An undamped many-DOF system is not driven exactly at one of its natural frequencies (it has no steady state there; a single DOF answers its resonant growth instead).";
     Singular = "singular-matrix", "A matrix is singular":
         "A matrix that must be inverted (the mass matrix, the dynamic stiffness at a frequency) is not singular.";
     Finite = "finite-result", "The result overflows":
@@ -114,7 +114,7 @@ pub fn of(path: &str) -> &'static [Rule] {
         Finite,
     ];
     const SDOF: &[Rule] = &[Order, Cost, Domain, Finite];
-    const FORCED: &[Rule] = &[Excitation, Resonance, Order, Cost, Domain, Finite];
+    const FORCED: &[Rule] = &[Excitation, Order, Cost, Domain, Finite];
     const MEASURED: &[Rule] = &[Sizes, Order, Cost, Data, Domain, Convergence, Finite];
     match path {
         "/v1/sdof/properties" | "/v1/harmonic" => &[Domain, Finite],

@@ -220,12 +220,18 @@ async fn contradictory_or_missing_combinations_are_422() {
 #[tokio::test]
 async fn undamped_resonance_names_the_frequency() {
     let app = spawn_app().await;
-    let body = json!({"system": {"mass": 1, "stiffness": 4},
-        "excitation": {"kind": "force", "amplitude": 1, "frequency": {"rad_s": 2}}});
+    // many DOFs: no steady state at a natural frequency (one DOF answers
+    // its resonant growth, tests/api/sdof_forced.rs)
+    let body = json!({"model": {"masses": [1], "springs": [{"dofs": [0], "stiffness": 4}]},
+        "force": {"amplitude": [1]}, "frequency": {"rad_s": 2}});
     let p = app
-        .post("/v1/sdof/forced-response", &body)
+        .post("/v1/mdof/forced-response", &body)
         .await
-        .expect_problem(422, Some("/excitation/frequency"));
+        .expect_problem(422, Some("/frequency"));
+    assert_eq!(
+        p["type"], "urn:vibration-service:problem:undamped-resonance",
+        "{p}"
+    );
     assert!(
         p["detail"]
             .as_str()

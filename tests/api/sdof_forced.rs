@@ -135,3 +135,61 @@ async fn defaults_to_rest_at_the_equilibrium_and_modal_rotor() {
         1e-14,
     );
 }
+
+/// An undamped system driven at ωn has no steady state but a finite
+/// motion: from rest, x = (F₀/2k)(sin ωt − ωt cos ωt), growing at
+/// c = F₀ωn/(2k) (the textbook's resonance of 5.4).
+#[tokio::test]
+async fn undamped_resonance_answers_its_growing_motion() {
+    let app = spawn_app().await;
+    let (k, f0, w) = (4.0_f64, 3.0_f64, 2.0_f64);
+    let body = json!({"system": {"mass": 1, "stiffness": k},
+        "excitation": {"kind": "force", "amplitude": f0, "frequency": {"rad_s": w}},
+        "time": {"start": 0, "end": 20, "samples": 41}});
+    let r = app
+        .post("/v1/sdof/forced-response", &body)
+        .await
+        .expect(200);
+    assert!(r["steady_state"].is_null(), "{r}");
+    let c = f0 * w / (2.0 * k);
+    close(
+        "growth",
+        r["resonant_growth_m_s"].as_f64().unwrap(),
+        c,
+        1e-15,
+    );
+    let (t, x) = (floats(&r["time_s"]), floats(&r["displacement"]));
+    for (t, x) in t.iter().zip(&x) {
+        let want = f0 / (2.0 * k) * ((w * t).sin() - w * t * (w * t).cos());
+        assert!(
+            (x - want).abs() < 1e-12 * (1.0 + want.abs()),
+            "t = {t}: {x} vs {want}"
+        );
+    }
+    // without a time grid: the same null and rate, no error
+    let r = app
+        .post(
+            "/v1/sdof/forced-response",
+            &json!({"system": {"mass": 1, "stiffness": k},
+                "excitation": {"kind": "force", "amplitude": f0, "frequency": {"rad_s": w}}}),
+        )
+        .await
+        .expect(200);
+    assert!(
+        r["steady_state"].is_null() && r["resonant_growth_m_s"].as_f64() == Some(c),
+        "{r}"
+    );
+    // a damped system at the same frequency has a steady state and no growth
+    let r = app
+        .post(
+            "/v1/sdof/forced-response",
+            &json!({"system": {"mass": 1, "stiffness": k, "damping": 0.1},
+                "excitation": {"kind": "force", "amplitude": f0, "frequency": {"rad_s": w}}}),
+        )
+        .await
+        .expect(200);
+    assert!(
+        r["resonant_growth_m_s"].is_null() && r["steady_state"].is_object(),
+        "{r}"
+    );
+}

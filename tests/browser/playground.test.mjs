@@ -267,3 +267,20 @@ test("one frequency unit for the whole page", async () => {
   assert.deepEqual(errors, []);
   await page.close();
 });
+
+test("an undamped resonance is shown as growth, not an error", async () => {
+  const { page, errors } = await openPage();
+  // m = 1, k = 100, c = 0 driven at ωn = 10 rad/s
+  const r = await page.evaluate(async () => {
+    document.getElementById("g-damping").value = "0";
+    document.getElementById("g-frequency").value = "10";
+    await window.forced();
+    return window.playground.last["/v1/sdof/forced-response"];
+  });
+  assert.equal(r.steady_state, null);
+  assert.equal(r.resonant_growth_m_s, 0.05, "F₀ωn/(2k) = 1·10/200");
+  assert.match(await page.getAttribute("#g-time", "aria-label"), /no steady state; the amplitude grows by 0\.05000 m\/s/);
+  assert.equal(await page.textContent("#forced-error"), "");
+  assert.deepEqual(errors, []);
+  await page.close();
+});

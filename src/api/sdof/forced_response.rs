@@ -13,7 +13,7 @@ use crate::api::domain::SignedValue;
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
-use crate::solver::sdof::forced::{self, SteadyState};
+use crate::solver::sdof::forced::{self, Particular, SteadyState};
 
 /// `POST /v1/sdof/forced-response` request.
 #[derive(Debug, Deserialize, ToSchema)]
@@ -71,7 +71,13 @@ impl From<SteadyState> for SteadyStateOut {
 /// Forced response: steady state, and with `time` the full solution.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ForcedResponseResponse {
-    pub steady_state: SteadyStateOut,
+    /// Null when an undamped system is driven exactly at its natural
+    /// frequency: there is no steady state (see `resonant_growth_m_s`).
+    pub steady_state: Option<SteadyStateOut>,
+    /// At an undamped resonance, the rate c = K·A·ωn/2 [m/s] at which the
+    /// amplitude grows: x_p = −c t cos ωn t (the full solution with `time`
+    /// follows it). Null otherwise.
+    pub resonant_growth_m_s: Option<f64>,
     /// ωn seen by the excitation (for a rotor: of mass plus rotor).
     pub natural_frequency: FrequencyOut,
     /// ζ seen by the excitation (dimensionless).
@@ -89,7 +95,8 @@ pub struct ForcedResponseResponse {
     /// ẍ(t) of the full solution [m/s²].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub acceleration: Option<Vec<f64>>,
-    /// C + X₀ sin(ωt + φ) [m].
+    /// C + x_p [m]: C + X₀ sin(ωt + φ), or at an undamped resonance the
+    /// growing C − c t cos ωn t.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub steady_displacement: Option<Vec<f64>>,
     /// x_h(t) = x − (C + x_p) [m].
@@ -119,8 +126,14 @@ pub async fn forced_response(
         let e = check.finish_with(excited)?;
         let sys = e.system.sdof;
         let err = |e| ApiError::from_solver(e, sdof_pointer);
+        let particular = forced::particular(&sys, &e.drive).map_err(err)?;
+        let (steady_state, resonant_growth_m_s) = match particular {
+            Particular::Steady(ss) => (Some(ss.into()), None),
+            Particular::Resonant { growth } => (None, Some(growth)),
+        };
         let mut out = ForcedResponseResponse {
-            steady_state: forced::steady_state(&sys, &e.drive).map_err(err)?.into(),
+            steady_state,
+            resonant_growth_m_s,
             natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
             damping_ratio: sys.zeta,
             regime: sys.regime().into(),

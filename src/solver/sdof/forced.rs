@@ -79,22 +79,66 @@ pub fn steady_state(sys: &Sdof, drive: &Drive) -> SolverResult<SteadyState> {
     })
 }
 
+/// The particular solution x_p of a harmonic drive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Particular {
+    /// The steady state X₀ sin(ωt + φ).
+    Steady(SteadyState),
+    /// An undamped system driven at ωn has no steady state: its particular
+    /// solution grows, x_p = −c t cos ωn t with c = K·A·ωn/2 [m/s] (5.4.1 at
+    /// ζ = 0, r = 1: ẍ_p + ωn² x_p = 2cωn sin ωn t = ωn² K A sin ωn t).
+    Resonant { growth: f64 },
+}
+
+impl Particular {
+    /// (x_p, ẋ_p, ẍ_p) at t.
+    fn at(&self, omega: f64, t: f64) -> (f64, f64, f64) {
+        match *self {
+            Particular::Steady(ss) => {
+                let (s, c) = (omega * t + ss.phase).sin_cos();
+                let a = ss.amplitude;
+                (a * s, a * omega * c, -a * omega * omega * s)
+            }
+            Particular::Resonant { growth: c } => {
+                let (s, co) = (omega * t).sin_cos();
+                (
+                    -c * t * co,
+                    -c * co + c * omega * t * s,
+                    2.0 * c * omega * s + c * omega * omega * t * co,
+                )
+            }
+        }
+    }
+}
+
+/// The particular solution: the steady state, or at an undamped resonance
+/// the growing solution of [`Particular::Resonant`].
+pub fn particular(sys: &Sdof, drive: &Drive) -> SolverResult<Particular> {
+    match steady_state(sys, drive) {
+        Ok(ss) => Ok(Particular::Steady(ss)),
+        Err(SolverError::Resonance { .. }) => Ok(Particular::Resonant {
+            growth: finite("growth", 0.5 * drive.gain * drive.amplitude * sys.omega_n)?,
+        }),
+        Err(e) => Err(e),
+    }
+}
+
 /// Full forced motion split into its parts (5.4.2): x = C + x_p + x_h.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForcedMotion {
-    pub steady: SteadyState,
+    pub particular: Particular,
     /// Total motion (displacement, velocity, acceleration).
     pub total: Motion,
-    /// C + X₀ sin(ωt + φ).
+    /// C + x_p: C + X₀ sin(ωt + φ), or the resonant growth.
     pub steady_displacement: Vec<f64>,
-    /// x_h(t): the free motion from x̃₀ = x₀ − C − X₀ sin φ,
-    /// ṽ₀ = v₀ − X₀ω cos φ (5.5).
+    /// x_h(t): the free motion from x̃₀ = x₀ − C − x_p(0),
+    /// ṽ₀ = v₀ − ẋ_p(0) (5.5).
     pub transient_displacement: Vec<f64>,
 }
 
-/// Full solution from x(0) = x₀, ẋ(0) = v₀ (5.5): steady state plus the
-/// free response that matches the initial conditions; acceleration from the
-/// equation of motion ẍ = ẍ_p + ẍ_h with ẍ_p = −ω² x_p.
+/// Full solution from x(0) = x₀, ẋ(0) = v₀ (5.5): the particular solution
+/// (steady, or growing at an undamped resonance) plus the free response
+/// that matches the initial conditions; ẍ = ẍ_p + ẍ_h.
 pub fn forced_response(
     sys: &Sdof,
     drive: &Drive,
@@ -104,10 +148,10 @@ pub fn forced_response(
     times: &[f64],
     deadline: &Deadline,
 ) -> SolverResult<ForcedMotion> {
-    let ss = steady_state(sys, drive)?;
-    let (w, amp, phi) = (drive.omega, ss.amplitude, ss.phase);
-    let xh0 = x0 - equilibrium - amp * phi.sin();
-    let vh0 = v0 - amp * w * phi.cos();
+    let p = particular(sys, drive)?;
+    let w = drive.omega;
+    let (xp0, vp0, _) = p.at(w, 0.0);
+    let (xh0, vh0) = (x0 - equilibrium - xp0, v0 - vp0);
     let n = times.len();
     let mut total = Motion::with_capacity(n);
     let mut steady_displacement = Vec::with_capacity(n);
@@ -117,8 +161,7 @@ pub fn forced_response(
         if i % CHECK_EVERY == 0 {
             deadline.check()?;
         }
-        let (s, c) = (w * t + phi).sin_cos();
-        let (xp, vp, ap) = (amp * s, amp * w * c, -amp * w * w * s);
+        let (xp, vp, ap) = p.at(w, t);
         let (xh, vh) = propagate(sys, xh0, vh0, t);
         let ah = -2.0 * z * wn * vh - wn * wn * xh;
         total.displacement.push(equilibrium + xp + xh);
@@ -130,7 +173,7 @@ pub fn forced_response(
     total.check_finite()?;
     all_finite("transient_displacement", &transient_displacement)?;
     Ok(ForcedMotion {
-        steady: ss,
+        particular: p,
         total,
         steady_displacement,
         transient_displacement,
@@ -249,6 +292,37 @@ mod tests {
         let p = transfer(ExcitationKind::Base, z, r).1;
         let q = (2.0 * z * r).atan() - (2.0 * z * r).atan2(1.0 - r * r);
         assert!((p - q).abs() < 1e-14);
+    }
+
+    #[test]
+    fn undamped_resonance_grows_as_integration_says() {
+        let sys = Sdof::new(2.0, 0.0).unwrap();
+        for kind in [
+            ExcitationKind::Force,
+            ExcitationKind::Base,
+            ExcitationKind::Rotor,
+        ] {
+            let d = Drive {
+                kind,
+                gain: 0.7,
+                amplitude: 1.3,
+                omega: 2.0,
+            };
+            let times = [0.0, 0.7, 2.9, 9.5];
+            let fm = forced_response(&sys, &d, 0.2, -0.4, 0.05, &times, &Deadline::none()).unwrap();
+            assert_eq!(
+                fm.particular,
+                Particular::Resonant {
+                    growth: 0.5 * 0.7 * 1.3 * 2.0
+                }
+            );
+            for (k, &t) in times.iter().enumerate() {
+                let want = 0.05 + rk4(&sys, &d, 0.2 - 0.05, -0.4, t, 200_000);
+                let got = fm.total.displacement[k];
+                assert!((got - want).abs() < 1e-8, "{kind:?} t={t}: {got} vs {want}");
+            }
+            assert!((fm.total.velocity[0] + 0.4).abs() < 1e-12);
+        }
     }
 
     #[test]
