@@ -715,3 +715,66 @@ async fn rigid_body_modes_follow_one_rule_on_both_paths() {
         }
     }
 }
+
+/// Asking for less: a modal answer without shapes, a free response of
+/// chosen DOFs and series, equal to the same entries of the full answer.
+#[tokio::test]
+async fn answers_carry_only_what_is_asked() {
+    let app = spawn_app().await;
+    let model = chain(&[1.0, 2.0, 1.5], &[100.0, 80.0, 60.0, 50.0], 0.3);
+    let full = app
+        .post("/v1/modal", &json!({"model": model}))
+        .await
+        .expect(200);
+    let lean = app
+        .post("/v1/modal", &json!({"model": model, "shapes": false}))
+        .await
+        .expect(200);
+    assert_eq!(freqs(&lean), freqs(&full));
+    for key in ["modes", "damped_modes"] {
+        for (l, f) in lean[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(full[key].as_array().unwrap())
+        {
+            assert!(
+                l.get("shape").is_none() && f.get("shape").is_some(),
+                "{key}: {l}"
+            );
+            let mut f = f.clone();
+            f.as_object_mut().unwrap().remove("shape");
+            assert_eq!(l, &f, "{key}: the rest is unchanged");
+        }
+    }
+    // free response: DOFs 2 and 0, displacement only
+    let body = |extra: Value| {
+        let mut b = json!({"model": model, "initial": {"displacement": [0.1, 0.0, -0.1]},
+            "time": {"start": 0, "end": 2, "samples": 21}});
+        b.as_object_mut()
+            .unwrap()
+            .extend(extra.as_object().unwrap().clone());
+        b
+    };
+    let all = app
+        .post("/v1/mdof/free-response", &body(json!({})))
+        .await
+        .expect(200);
+    assert_eq!(all["dofs"], json!([0, 1, 2]));
+    let some = app
+        .post(
+            "/v1/mdof/free-response",
+            &body(json!({"outputs": [2, 0], "quantities": ["displacement"]})),
+        )
+        .await
+        .expect(200);
+    assert_eq!(some["dofs"], json!([2, 0]));
+    assert!(some.get("velocity").is_none(), "{some}");
+    assert_eq!(some["displacement"][0], all["displacement"][2]);
+    assert_eq!(some["displacement"][1], all["displacement"][0]);
+    let p = app
+        .post("/v1/mdof/free-response", &body(json!({"outputs": [3]})))
+        .await
+        .expect_problem(422, Some("/outputs/0"));
+    assert_eq!(p["type"], "urn:vibration-service:problem:indices", "{p}");
+}

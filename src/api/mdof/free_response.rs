@@ -9,7 +9,7 @@ use utoipa::ToSchema;
 use super::input::ModelInput;
 use super::*;
 use crate::api::AppState;
-use crate::api::common::{Limits, TimeGrid};
+use crate::api::common::{Count, Limits, TimeGrid};
 use crate::api::domain::{self, SignedValue};
 
 use crate::http::json::ApiJson;
@@ -53,6 +53,22 @@ pub struct MdofFreeRequest {
     pub model: ModelInput,
     pub initial: InitialVectors,
     pub time: TimeGrid,
+    /// DOFs to report (0-based); default all.
+    #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, min_items = 1, max_items = 2000)]
+    pub outputs: Option<Vec<Count>>,
+    /// The series to report; default both.
+    #[schema(min_items = 1, max_items = 2)]
+    pub quantities: Option<Vec<TimeQuantity>>,
+}
+
+/// A series of a time response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeQuantity {
+    /// x(t) [m].
+    Displacement,
+    /// ẋ(t) [m/s].
+    Velocity,
 }
 
 /// Free response per DOF.
@@ -60,10 +76,16 @@ pub struct MdofFreeRequest {
 pub struct MdofFreeResponse {
     /// Instants [s].
     pub time_s: Vec<f64>,
-    /// `displacement[dof][sample]` [m].
-    pub displacement: Vec<Vec<f64>>,
-    /// `velocity[dof][sample]` [m/s].
-    pub velocity: Vec<Vec<f64>>,
+    /// The DOFs reported, in the order of the series (`outputs`).
+    pub dofs: Vec<usize>,
+    /// `displacement[k][sample]` [m] of DOF `dofs[k]` (absent when
+    /// `quantities` leaves it out).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<Vec<Vec<f64>>>,
+    /// `velocity[k][sample]` [m/s] of DOF `dofs[k]` (absent when
+    /// `quantities` leaves it out).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<Vec<f64>>>,
     /// How it was computed.
     pub method: String,
 }
@@ -84,6 +106,8 @@ fn free_of(
         n,
     );
     let v0 = vector(&mut check, "/initial/velocity", &req.initial.velocity, n);
+    let dofs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
+    let wants = |q| req.quantities.as_ref().is_none_or(|qs| qs.contains(&q));
     if n.saturating_mul(times.len()) > limits.max_samples {
         check.rule(
             Rule::Cost,
@@ -97,10 +121,20 @@ fn free_of(
     }
     let model = check.finish_with(model)?;
     let m = free::free_response(&model, &x0, &v0, &times, deadline).map_err(solver_err)?;
+    // all DOFs in order (the default) keep the series as computed
+    let all = dofs.iter().copied().eq(0..n);
+    let pick = |series: Vec<Vec<f64>>| {
+        if all {
+            series
+        } else {
+            dofs.iter().map(|&j| series[j].clone()).collect()
+        }
+    };
     Ok(MdofFreeResponse {
         time_s: times,
-        displacement: m.displacement,
-        velocity: m.velocity,
+        displacement: wants(TimeQuantity::Displacement).then(|| pick(m.displacement)),
+        velocity: wants(TimeQuantity::Velocity).then(|| pick(m.velocity)),
+        dofs,
         method: free::METHOD.into(),
     })
 }

@@ -75,28 +75,8 @@ fn sweep_of(
 ) -> Result<MdofSweepResponse, ApiError> {
     let mut check = Check::new();
     let (model, f) = checked_model_and_force(&req.model, &req.force, &mut check, limits);
-    let n = model.as_ref().map_or(0, Model::dofs);
     let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
-    let outputs: Vec<usize> = match &req.outputs {
-        None => (0..n).collect(),
-        Some(_) if model.is_none() => Vec::new(),
-        Some(o) => {
-            for (i, d) in o.iter().enumerate() {
-                if d.0 >= n {
-                    check.rule(
-                        Rule::Indices,
-                        format!("/outputs/{i}"),
-                        format!(
-                            "DOF {} is out of range: the model has {n} DOFs (0-based)",
-                            d.0
-                        ),
-                    );
-                }
-            }
-            check.len("/outputs", o.len(), 1, limits.max_dofs);
-            o.iter().map(|d| d.0).collect()
-        }
-    };
+    let outputs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
     if outputs.len().saturating_mul(omegas.len()) > limits.max_frequencies.max(limits.max_samples) {
         check.rule(
             Rule::Cost,

@@ -19,6 +19,7 @@ use self::input::{ForceInput, ModelInput};
 use super::AppState;
 use super::common::{Count, FrequencyGrid, FrequencyOut, Limits};
 use super::render::{self, Curve, Figure, Marker, Panel, Table};
+use super::rules::Rule;
 
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
@@ -55,6 +56,38 @@ fn checked_model_and_force(
         None => DVector::zeros(0),
     };
     (model, f)
+}
+
+/// The DOFs an answer reports (`/outputs`): all by default, else each
+/// index below the model's DOF count ([`Rule::Indices`]), 1..=--max-dofs
+/// of them.
+fn checked_outputs(
+    outputs: Option<&[Count]>,
+    model: Option<&Model>,
+    check: &mut Check,
+    limits: &Limits,
+) -> Vec<usize> {
+    let Some(model) = model else {
+        return Vec::new();
+    };
+    let n = model.dofs();
+    let Some(o) = outputs else {
+        return (0..n).collect();
+    };
+    for (i, d) in o.iter().enumerate() {
+        if d.0 >= n {
+            check.rule(
+                Rule::Indices,
+                format!("/outputs/{i}"),
+                format!(
+                    "DOF {} is out of range: the model has {n} DOFs (0-based)",
+                    d.0
+                ),
+            );
+        }
+    }
+    check.len("/outputs", o.len(), 1, limits.max_dofs);
+    o.iter().map(|d| d.0).collect()
 }
 
 fn checked_model(model: &ModelInput, check: &mut Check, limits: &Limits) -> Option<Model> {

@@ -52,6 +52,17 @@ pub struct ModalRequest {
     pub modes: Option<Count>,
     /// Default `mass`.
     pub normalization: Option<NormalizationInput>,
+    /// Default true; false leaves `shape` out of every mode and damped mode
+    /// (the frequencies, modal masses and flags stay), so the answer's size
+    /// limit (--max-answer-bytes) counts no shapes.
+    pub shapes: Option<bool>,
+}
+
+impl ModalRequest {
+    /// Whether the answer carries the mode shapes.
+    fn with_shapes(&self) -> bool {
+        self.shapes.unwrap_or(true)
+    }
 }
 
 /// An undamped mode.
@@ -65,8 +76,10 @@ pub struct ModeOut {
     pub period_s: Option<f64>,
     /// Eigenvalue λ = ω² [rad²/s²] of K φ = λ M φ (real part if complex).
     pub eigenvalue: f64,
-    /// Mode shape, sign fixed so its first largest component is positive.
-    pub shape: Vec<f64>,
+    /// Mode shape, sign fixed so its first largest component is positive
+    /// (absent with `shapes: false`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<Vec<f64>>,
     /// φᵀMφ [kg·(shape unit)²].
     pub modal_mass: f64,
     /// φᵀKφ [N/m·(shape unit)²].
@@ -96,8 +109,10 @@ pub struct DampedModeOut {
     pub decay_rate: f64,
     /// Whether λ is complex (the mode oscillates).
     pub oscillatory: bool,
-    /// Displacement part of the eigenvector, largest component 1.
-    pub shape: ComplexVector,
+    /// Displacement part of the eigenvector, largest component 1 (absent
+    /// with `shapes: false`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<ComplexVector>,
 }
 
 /// Modal analysis.
@@ -144,7 +159,8 @@ fn sparse_modal(
         );
     }
     if let Some((m, _)) = &parts {
-        check.answer_size("/modes", k.saturating_mul(m.len()), limits.max_answer_bytes);
+        let shape = if req.with_shapes() { m.len() } else { 0 };
+        check.answer_size("/modes", k.saturating_mul(shape), limits.max_answer_bytes);
     }
     let (masses, springs) = check.finish_with(parts)?;
     let lumped = sparse::Lumped {
@@ -189,7 +205,7 @@ fn sparse_modal(
                 eigenvalue: lam,
                 modal_mass: lumped.modal_mass(&shape),
                 modal_stiffness: lumped.modal_stiffness(&shape),
-                shape: shape.iter().copied().collect(),
+                shape: req.with_shapes().then(|| shape.iter().copied().collect()),
                 unstable: lam < 0.0,
                 growth_rate: (lam < 0.0).then(|| (-lam).sqrt()),
                 rigid_body: rigid,
@@ -229,7 +245,12 @@ fn modal_of(
         let n = m.dofs();
         let k = req.modes.map_or(n, |c| c.0);
         // shapes of the modes, and of the 2n damped modes (re and im)
-        let damped = if m.damping.is_some() { 4 * n * n } else { 0 };
+        let shape = if req.with_shapes() { n } else { 0 };
+        let damped = if m.damping.is_some() {
+            4 * n * shape
+        } else {
+            0
+        };
         let pointer = if req.modes.is_some() {
             "/modes"
         } else {
@@ -237,7 +258,7 @@ fn modal_of(
         };
         check.answer_size(
             pointer,
-            k.saturating_mul(n).saturating_add(damped),
+            k.saturating_mul(shape).saturating_add(damped),
             limits.max_answer_bytes,
         );
     }
@@ -257,7 +278,7 @@ fn modal_of(
                 .filter(|&w| w > 0.0 && m.growth_rate.is_none())
                 .map(|w| std::f64::consts::TAU / w),
             eigenvalue: m.eigenvalue,
-            shape: m.shape.iter().copied().collect(),
+            shape: req.with_shapes().then(|| m.shape.iter().copied().collect()),
             modal_mass: m.modal_mass,
             modal_stiffness: m.modal_stiffness,
             unstable: m.growth_rate.is_some(),
@@ -283,7 +304,7 @@ fn modal_of(
                         damping_ratio: m.zeta,
                         decay_rate: m.decay_rate,
                         oscillatory: m.oscillatory,
-                        shape: ComplexVector::of(&m.shape),
+                        shape: req.with_shapes().then(|| ComplexVector::of(&m.shape)),
                     })
                     .collect(),
             )
