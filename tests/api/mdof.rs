@@ -777,4 +777,26 @@ async fn answers_carry_only_what_is_asked() {
         .await
         .expect_problem(422, Some("/outputs/0"));
     assert_eq!(p["type"], "urn:vibration-service:problem:indices", "{p}");
+    // forced response: DOF 1 alone, amplitude, phase, complex value, series
+    let forced = |extra: Value| {
+        let mut b = json!({"model": model, "force": {"amplitude": [1, 0, 0]},
+            "frequency": {"rad_s": 5}, "time": {"start": 0, "end": 1, "samples": 11}});
+        b.as_object_mut()
+            .unwrap()
+            .extend(extra.as_object().unwrap().clone());
+        b
+    };
+    let all = app
+        .post("/v1/mdof/forced-response", &forced(json!({})))
+        .await
+        .expect(200);
+    let one = app
+        .post("/v1/mdof/forced-response", &forced(json!({"outputs": [1]})))
+        .await
+        .expect(200);
+    assert_eq!(one["dofs"].as_array().unwrap().len(), 1, "{one}");
+    assert_eq!(one["dofs"][0], all["dofs"][1]);
+    assert_eq!(one["dofs"][0]["dof"], 1);
+    assert_eq!(one["displacement"]["re"][0], all["displacement"]["re"][1]);
+    assert_eq!(one["displacement_series"][0], all["displacement_series"][1]);
 }

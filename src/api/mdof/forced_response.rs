@@ -9,12 +9,13 @@ use utoipa::ToSchema;
 use super::input::{ForceInput, ModelInput};
 use super::*;
 use crate::api::AppState;
-use crate::api::common::{ComplexVector, Frequency, FrequencyOut, Limits, TimeGrid};
+use crate::api::common::{ComplexVector, Count, Frequency, FrequencyOut, Limits, TimeGrid};
+use nalgebra::DVector;
 
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
-use crate::solver::mdof::{Model, forced};
+use crate::solver::mdof::forced;
 
 /// `POST /v1/mdof/forced-response` request.
 #[derive(Debug, Deserialize, ToSchema)]
@@ -25,11 +26,16 @@ pub struct MdofForcedRequest {
     pub frequency: Frequency,
     /// With a time grid, the steady motion as series too.
     pub time: Option<TimeGrid>,
+    /// DOFs to report (0-based); default all.
+    #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, min_items = 1, max_items = 2000)]
+    pub outputs: Option<Vec<Count>>,
 }
 
 /// Amplitude and phase of one DOF: x_j = X_j cos(ωt + φ_j).
 #[derive(Debug, Serialize, ToSchema)]
 pub struct DofResponse {
+    /// The DOF j (0-based).
+    pub dof: usize,
     /// X_j [m].
     pub amplitude: f64,
     /// φ_j = arg X_j ∈ [−π, π) [rad], lagging: a negative real amplitude
@@ -42,12 +48,13 @@ pub struct DofResponse {
 pub struct MdofForcedResponse {
     pub frequency: FrequencyOut,
     pub dofs: Vec<DofResponse>,
-    /// Complex amplitudes X (x = Re(X e^{iωt})) [m].
+    /// Complex amplitudes X (x = Re(X e^{iωt})) [m], of the DOFs of `dofs`
+    /// in their order.
     pub displacement: ComplexVector,
     /// Instants [s] (with `time`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_s: Option<Vec<f64>>,
-    /// `[dof][sample]` steady motion [m] (with `time`).
+    /// `[k][sample]` steady motion [m] of DOF `dofs[k]` (with `time`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub displacement_series: Option<Vec<Vec<f64>>>,
 }
@@ -55,32 +62,35 @@ pub struct MdofForcedResponse {
 fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedResponse, ApiError> {
     let mut check = Check::new();
     let (model, f) = checked_model_and_force(&req.model, &req.force, &mut check, limits);
-    let n = model.as_ref().map_or(0, Model::dofs);
     let w = req.frequency.rad_s();
+    let outputs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
     let times = req
         .time
         .as_ref()
         .map(|t| t.expand(&mut check, "/time", limits));
     if let Some(t) = &times
-        && n.saturating_mul(t.len()) > limits.max_samples
+        && outputs.len().saturating_mul(t.len()) > limits.max_samples
     {
         check.rule(
             Rule::Cost,
             "/time",
             format!(
-                "DOFs × samples exceeds the limit of {} values (--max-samples)",
+                "outputs × samples exceeds the limit of {} values (--max-samples)",
                 limits.max_samples
             ),
         );
     }
     let model = check.finish_with(model)?;
-    let x = forced::steady_state(&model, &f, w).map_err(solver_err)?;
+    let all = forced::steady_state(&model, &f, w).map_err(solver_err)?;
+    let x = DVector::from_iterator(outputs.len(), outputs.iter().map(|&j| all[j]));
     let series = times.as_ref().map(|t| forced::series(&x, w, t));
     Ok(MdofForcedResponse {
         frequency: FrequencyOut::from_rad_s(w),
-        dofs: x
+        dofs: outputs
             .iter()
-            .map(|c| DofResponse {
+            .zip(x.iter())
+            .map(|(&dof, c)| DofResponse {
+                dof,
                 amplitude: c.norm(),
                 phase_rad: crate::solver::lag_phase(*c),
             })
