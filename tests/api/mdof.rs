@@ -716,6 +716,15 @@ async fn rigid_body_modes_follow_one_rule_on_both_paths() {
     }
 }
 
+/// `base` with the fields of `extra` added.
+fn with(base: &Value, extra: Value) -> Value {
+    let mut b = base.clone();
+    b.as_object_mut()
+        .unwrap()
+        .extend(extra.as_object().unwrap().clone());
+    b
+}
+
 /// Asking for less: a modal answer without shapes, a free response of
 /// chosen DOFs and series, equal to the same entries of the full answer.
 #[tokio::test]
@@ -748,14 +757,9 @@ async fn answers_carry_only_what_is_asked() {
         }
     }
     // free response: DOFs 2 and 0, displacement only
-    let body = |extra: Value| {
-        let mut b = json!({"model": model, "initial": {"displacement": [0.1, 0.0, -0.1]},
-            "time": {"start": 0, "end": 2, "samples": 21}});
-        b.as_object_mut()
-            .unwrap()
-            .extend(extra.as_object().unwrap().clone());
-        b
-    };
+    let free = json!({"model": model, "initial": {"displacement": [0.1, 0.0, -0.1]},
+        "time": {"start": 0, "end": 2, "samples": 21}});
+    let body = |extra: Value| with(&free, extra);
     let all = app
         .post("/v1/mdof/free-response", &body(json!({})))
         .await
@@ -778,14 +782,9 @@ async fn answers_carry_only_what_is_asked() {
         .expect_problem(422, Some("/outputs/0"));
     assert_eq!(p["type"], "urn:vibration-service:problem:indices", "{p}");
     // forced response: DOF 1 alone, amplitude, phase, complex value, series
-    let forced = |extra: Value| {
-        let mut b = json!({"model": model, "force": {"amplitude": [1, 0, 0]},
-            "frequency": {"rad_s": 5}, "time": {"start": 0, "end": 1, "samples": 11}});
-        b.as_object_mut()
-            .unwrap()
-            .extend(extra.as_object().unwrap().clone());
-        b
-    };
+    let base = json!({"model": model, "force": {"amplitude": [1, 0, 0]},
+        "frequency": {"rad_s": 5}, "time": {"start": 0, "end": 1, "samples": 11}});
+    let forced = |extra: Value| with(&base, extra);
     let all = app
         .post("/v1/mdof/forced-response", &forced(json!({})))
         .await
