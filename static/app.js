@@ -38,11 +38,15 @@ function curl(path, body) {
 
 const runs = {};
 /** Starts a new run of a panel: aborts the requests of the run before
- * (a slow older answer never overwrites a newer one). */
+ * (a slow older answer never overwrites a newer one) and clears its error
+ * line, which any failed request of this run then fills. */
 function begin(panel) {
   if (runs[panel]) runs[panel].abort();
   runs[panel] = new AbortController();
   playground.requests[panel] = new Map();
+  const error = $(`${panel}-error`);
+  error.textContent = "";
+  delete error.dataset.pointers;
   return runs[panel].signal;
 }
 
@@ -78,8 +82,6 @@ async function call(panel, path, body, signal) {
     if (!error.textContent) error.textContent = String(e);
     throw e;
   }
-  error.textContent = "";
-  delete error.dataset.pointers;
   playground.last[path] = answer;
   return answer;
 }

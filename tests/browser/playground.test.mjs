@@ -284,3 +284,20 @@ test("an undamped resonance is shown as growth, not an error", async () => {
   assert.deepEqual(errors, []);
   await page.close();
 });
+
+test("a failed call of a run stays shown when its other call succeeds", async () => {
+  const { page } = await openPage();
+  // the sweep fails at once; the forced response succeeds after it
+  const detail = "the sweep failed (injected)";
+  await page.route("**/v1/sdof/sweep", (route) =>
+    route.fulfill({ status: 422, contentType: "application/problem+json", body: JSON.stringify({ title: "x", status: 422, detail, errors: [] }) })
+  );
+  await page.route("**/v1/sdof/forced-response", async (route) => {
+    await new Promise((r) => setTimeout(r, 200));
+    await route.continue();
+  });
+  await page.evaluate(() => window.forced().catch(() => {}));
+  await page.waitForTimeout(400);
+  assert.equal(await page.textContent("#forced-error"), detail);
+  await page.close();
+});
