@@ -29,13 +29,20 @@ impl ser::Error for NotFinite {
 
 /// `Ok(())` when every float in `value` is finite.
 pub fn check<T: Serialize + ?Sized>(value: &T) -> Result<(), NotFinite> {
-    value.serialize(&mut Walker {
-        path: String::new(),
-    })
+    value.serialize(&mut Walker { path: Vec::new() })
+}
+
+/// One step of the path to the number being walked: kept as is, and
+/// written as a JSON pointer only when a number fails (formatting an index
+/// per element would cost more than the walk).
+enum Segment {
+    Field(&'static str),
+    Index(usize),
+    Key(String),
 }
 
 struct Walker {
-    path: String,
+    path: Vec<Segment>,
 }
 
 impl Walker {
@@ -43,20 +50,31 @@ impl Walker {
         if v.is_finite() {
             Ok(())
         } else {
-            Err(NotFinite(if self.path.is_empty() {
-                "/".into()
-            } else {
-                self.path.clone()
-            }))
+            Err(NotFinite(self.pointer()))
         }
     }
 
-    fn nested<T: Serialize + ?Sized>(&mut self, key: &str, value: &T) -> Result<(), NotFinite> {
-        let len = self.path.len();
-        self.path.push('/');
-        self.path.push_str(key);
+    /// The JSON pointer of the current value ("/" for the root).
+    fn pointer(&self) -> String {
+        if self.path.is_empty() {
+            return "/".into();
+        }
+        let mut out = String::new();
+        for s in &self.path {
+            out.push('/');
+            match s {
+                Segment::Field(f) => out.push_str(f),
+                Segment::Index(i) => out.push_str(&i.to_string()),
+                Segment::Key(k) => out.push_str(k),
+            }
+        }
+        out
+    }
+
+    fn nested<T: Serialize + ?Sized>(&mut self, at: Segment, value: &T) -> Result<(), NotFinite> {
+        self.path.push(at);
         let out = value.serialize(&mut *self);
-        self.path.truncate(len);
+        self.path.pop();
         out
     }
 }
@@ -133,7 +151,7 @@ impl<'a> ser::Serializer for &'a mut Walker {
         variant: &'static str,
         v: &T,
     ) -> Result<(), NotFinite> {
-        self.nested(variant, v)
+        self.nested(Segment::Field(variant), v)
     }
     fn serialize_seq(self, _: Option<usize>) -> Result<Seq<'a>, NotFinite> {
         Ok(Seq {
@@ -199,9 +217,9 @@ pub struct Seq<'a> {
 
 impl Seq<'_> {
     fn element<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), NotFinite> {
-        let key = self.index.to_string();
+        let at = Segment::Index(self.index);
         self.index += 1;
-        self.walker.nested(&key, v)
+        self.walker.nested(at, v)
     }
 }
 
@@ -232,7 +250,7 @@ macro_rules! struct_like {
             type Ok = ();
             type Error = NotFinite;
             fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, v: &T) -> Result<(), NotFinite> {
-                self.walker.nested(key, v)
+                self.walker.nested(Segment::Field(key), v)
             }
             fn end(self) -> Result<(), NotFinite> {
                 Ok(())
@@ -260,7 +278,7 @@ impl ser::SerializeMap for Map<'_> {
     }
     fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), NotFinite> {
         let key = std::mem::take(&mut self.key);
-        self.walker.nested(&key, v)
+        self.walker.nested(Segment::Key(key), v)
     }
     fn end(self) -> Result<(), NotFinite> {
         Ok(())
@@ -299,5 +317,9 @@ mod tests {
             list: vec![],
         };
         assert_eq!(check(&nan).unwrap_err().0, "/a");
+        // map keys, nested lists and the root
+        let map = std::collections::BTreeMap::from([("k", vec![vec![1.0], vec![2.0, f64::NAN]])]);
+        assert_eq!(check(&map).unwrap_err().0, "/k/1/1");
+        assert_eq!(check(&f64::NEG_INFINITY).unwrap_err().0, "/");
     }
 }
