@@ -776,6 +776,9 @@ async fn answers_carry_only_what_is_asked() {
     assert!(some.get("velocity").is_none(), "{some}");
     assert_eq!(some["displacement"][0], all["displacement"][2]);
     assert_eq!(some["displacement"][1], all["displacement"][0]);
+    app.post("/v1/mdof/free-response", &body(json!({"quantities": []})))
+        .await
+        .expect_problem(422, Some("/quantities"));
     let p = app
         .post("/v1/mdof/free-response", &body(json!({"outputs": [3]})))
         .await

@@ -107,6 +107,9 @@ fn free_of(
     );
     let v0 = vector(&mut check, "/initial/velocity", &req.initial.velocity, n);
     let dofs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
+    if let Some(qs) = &req.quantities {
+        check.len("/quantities", qs.len(), 1, 2);
+    }
     let wants = |q| req.quantities.as_ref().is_none_or(|qs| qs.contains(&q));
     if n.saturating_mul(times.len()) > limits.max_samples {
         check.rule(
