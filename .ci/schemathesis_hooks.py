@@ -35,3 +35,16 @@ def rejections_of_valid_data_name_a_documented_rule(ctx, response, case):
             f"{problem.get('detail')}"
         )
     return None
+
+
+ARROW = "application/vnd.apache.arrow.stream"
+
+
+@schemathesis.hook
+def filter_case(ctx, case):
+    """Leaves out Arrow IPC request bodies: an Arrow stream is binary with a
+    layout (flatbuffer messages, columns named by JSON pointers) that no
+    JSON Schema can state, so a generated string is never one and its 400
+    says nothing about the service. tests/api/arrow.rs tests those bodies;
+    the JSON form of every such operation is still generated here."""
+    return case.media_type != ARROW

@@ -9,6 +9,9 @@ use crate::solver::linalg::lapack::Choice;
 
 /// Default request body limit: 16 MiB.
 pub const DEFAULT_MAX_BODY_BYTES: usize = 16 * 1024 * 1024;
+/// Default Arrow IPC request body limit: 256 MiB (10⁶ samples of float64
+/// are 8 MB; FRFs of many outputs take more).
+pub const DEFAULT_MAX_ARROW_BODY_BYTES: usize = 256 << 20;
 /// Default largest time grid (samples per series).
 pub const DEFAULT_MAX_SAMPLES: usize = 1_000_000;
 /// Default largest frequency grid.
@@ -87,6 +90,10 @@ pub struct ServeConfig {
     /// Largest accepted request body in bytes.
     #[arg(long, env = "VIBRATION_MAX_BODY_BYTES", default_value_t = DEFAULT_MAX_BODY_BYTES)]
     pub max_body_bytes: usize,
+    /// Largest accepted Arrow IPC request body in bytes (the endpoints
+    /// that take measured records).
+    #[arg(long, env = "VIBRATION_MAX_ARROW_BODY_BYTES", default_value_t = DEFAULT_MAX_ARROW_BODY_BYTES)]
+    pub max_arrow_body_bytes: usize,
     /// Largest time grid (samples) a request may ask for.
     #[arg(long, env = "VIBRATION_MAX_SAMPLES", default_value_t = DEFAULT_MAX_SAMPLES)]
     pub max_samples: usize,

@@ -48,6 +48,7 @@ impl Application {
             pool,
             draining: draining.clone(),
             max_body_bytes: config.max_body_bytes,
+            max_arrow_body_bytes: config.max_arrow_body_bytes,
             body_timeout: seconds(config.body_timeout_secs),
         };
         Ok(Self {
@@ -95,7 +96,8 @@ fn worker_spawn(config: &ServeConfig) -> std::io::Result<Spawn> {
         exe,
         settings: WorkerSettings {
             limits: Limits::of(config),
-            max_body_bytes: config.max_body_bytes,
+            // the server holds each kind of body to its own limit
+            max_body_bytes: config.max_body_bytes.max(config.max_arrow_body_bytes),
             max_answer_bytes: config.max_answer_bytes,
             memory_budget_bytes: config.memory_budget_bytes,
             lapack: config.lapack.to_string(),

@@ -465,6 +465,17 @@ pub enum QuantityInput {
     Acceleration,
 }
 
+impl QuantityInput {
+    /// The SI unit of the quantity's amplitude.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Self::Displacement => "m",
+            Self::Velocity => "m/s",
+            Self::Acceleration => "m/s²",
+        }
+    }
+}
+
 impl From<QuantityInput> for Quantity {
     fn from(q: QuantityInput) -> Self {
         match q {

@@ -78,23 +78,23 @@ impl AppState {
     }
 
     /// Runs `job` and answers its value in the representation `Accept`
-    /// asks for: JSON, CSV (`table`) or SVG (`figure`).
+    /// asks for: JSON, its columns as CSV or Arrow, or (with a `figure`)
+    /// SVG.
     pub async fn compute_negotiated<T, F>(
         &self,
         headers: &axum::http::HeaderMap,
         job: F,
-        table: fn(&T) -> render::Table,
-        figure: fn(&T) -> render::Figure,
+        figure: Option<fn(&T) -> render::Figure>,
     ) -> Result<axum::response::Response, ApiError>
     where
-        T: serde::Serialize + Send + 'static,
+        T: render::Columnar + Send + 'static,
         F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
     {
-        let format = render::negotiate(headers)?;
+        let format = render::negotiate(headers, figure.is_some())?;
         let gzip = encoding::accepted();
         self.compute(move |limits, deadline| {
             let value = job(limits, deadline)?;
-            render::respond(format, value, table, figure, gzip, limits.max_answer_bytes)
+            render::respond(format, value, figure, gzip, limits.max_answer_bytes)
         })
         .await
     }
@@ -157,9 +157,6 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(service::metrics))
 }
 
-/// Paths whose answers can also be SVG or CSV (and so 406).
-const NEGOTIATED: &[&str] = &["/v1/sdof/sweep", "/v1/mdof/sweep"];
-
 fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response> {
     let content = oa::ContentBuilder::new()
         .schema(Some(oa::Ref::from_schema_name("Problem")))
@@ -186,17 +183,39 @@ fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response>
 /// Adds the error answers every operation shares.
 fn add_error_responses(doc: &mut oa::OpenApi) {
     for (path, item) in doc.paths.paths.iter_mut() {
-        let negotiated = NEGOTIATED.contains(&path.as_str());
         for op in [item.get.as_mut(), item.post.as_mut()]
             .into_iter()
             .flatten()
         {
+            // answers in several representations can be refused with 406
+            let negotiated = matches!(op.responses.responses.get("200"),
+                Some(RefOr::T(ok)) if ok.content.len() > 1);
+            let records = matches!(&op.request_body,
+                Some(RefOr::T(body)) if body.content.contains_key(crate::http::arrow::MEDIA_TYPE));
+            let (too_large, media) = if records {
+                (
+                    "The body exceeds --max-body-bytes (JSON) or --max-arrow-body-bytes (Arrow) (type body-too-large)",
+                    "The body is neither application/json nor application/vnd.apache.arrow.stream",
+                )
+            } else {
+                (
+                    "The body exceeds --max-body-bytes (type body-too-large)",
+                    "The body is not application/json",
+                )
+            };
             let r = &mut op.responses.responses;
             r.insert("405".into(), problem_response("Method not allowed", false));
             if path.starts_with("/v1/") {
                 r.insert(
                     "400".into(),
-                    problem_response("The body is not valid JSON", false),
+                    problem_response(
+                        if records {
+                            "The body is not valid JSON, or not a readable Arrow IPC stream"
+                        } else {
+                            "The body is not valid JSON"
+                        },
+                        false,
+                    ),
                 );
                 r.insert(
                     "408".into(),
@@ -205,17 +224,8 @@ fn add_error_responses(doc: &mut oa::OpenApi) {
                         false,
                     ),
                 );
-                r.insert(
-                    "413".into(),
-                    problem_response(
-                        "The body exceeds --max-body-bytes (type body-too-large)",
-                        false,
-                    ),
-                );
-                r.insert(
-                    "415".into(),
-                    problem_response("The body is not application/json", false),
-                );
+                r.insert("413".into(), problem_response(too_large, false));
+                r.insert("415".into(), problem_response(media, false));
                 r.insert(
                     "422".into(),
                     problem_response(

@@ -1,23 +1,83 @@
-//! Content negotiation and the CSV and SVG forms of sweep results.
+//! Content negotiation, and the CSV, Arrow and SVG forms of answers.
 
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::Response;
 use plotters::prelude::*;
 use serde::Serialize;
 
+use crate::http::arrow;
 use crate::http::problem::ApiError;
+pub use crate::http::table::{Column, Table};
 
 /// Representation chosen from the `Accept` header.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     Json,
-    Svg,
     Csv,
+    Arrow,
+    Svg,
 }
 
-/// Picks the representation with the highest `q` in `Accept`
-/// (`application/json` when absent or `*/*`); 406 when none is acceptable.
-pub fn negotiate(headers: &HeaderMap) -> Result<Format, ApiError> {
+impl Format {
+    /// The media type answered.
+    fn media_type(self) -> &'static str {
+        match self {
+            Self::Json => "application/json",
+            Self::Csv => "text/csv",
+            Self::Arrow => arrow::MEDIA_TYPE,
+            Self::Svg => "image/svg+xml",
+        }
+    }
+}
+
+/// An answer with a columnar form (CSV, Arrow): its arrays that run along
+/// the rows (times, frequencies, DOFs) can be moved out into a [`Table`],
+/// and what is left of it is the rest of the answer.
+pub trait Columnar: Serialize {
+    /// Moves the row-wise arrays into the table's columns (leaving them
+    /// empty, or absent where the field is optional).
+    fn take_columns(&mut self) -> Table;
+}
+
+/// The schema of an Arrow IPC stream, answered or sent (its layout is in
+/// the description; docs/ARROW.md has examples).
+pub struct ArrowStream;
+
+impl utoipa::PartialSchema for ArrowStream {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{KnownFormat, ObjectBuilder, SchemaFormat, Type};
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .format(Some(SchemaFormat::KnownFormat(KnownFormat::Binary)))
+            .content_media_type(arrow::MEDIA_TYPE)
+            // the larger of the two limits it meets (request bodies; answers
+            // are held to --max-answer-bytes, 128 MiB by default)
+            .max_length(Some(crate::config::DEFAULT_MAX_ARROW_BODY_BYTES))
+            .description(Some(ARROW_LAYOUT))
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for ArrowStream {}
+
+/// The Arrow layouts, as the OpenAPI document states them.
+const ARROW_LAYOUT: &str = "An Arrow IPC stream (application/vnd.apache.arrow.stream). \
+As an answer: one record batch whose columns are the answer's arrays that run along \
+the rows (times, frequencies or DOFs), named as in the CSV form (`time_s`, \
+`displacement_dof0`, …): Float64 (nullable where the JSON answer has nulls) or UInt64 \
+for indices; each field's metadata `unit` is its SI unit (absent when dimensionless) \
+and `pointer` the JSON pointer of the array it holds in the JSON answer; the schema \
+metadata `vibration.answer` is the rest of the JSON answer as JSON text, and putting \
+each column at its pointer gives back the JSON answer. As a request body: each \
+column's name is the JSON pointer of the array it fills (`/signal/values`), of any \
+integer or float type; the schema metadata `vibration.request` is the rest of the JSON \
+body; the body so assembled is checked like a JSON body, and may be up to \
+--max-arrow-body-bytes.";
+
+/// Picks the representation with the highest `q` in `Accept` among JSON,
+/// CSV, Arrow and (with `svg`) SVG; JSON when `Accept` is absent or `*/*`;
+/// 406 when none is acceptable.
+pub fn negotiate(headers: &HeaderMap, svg: bool) -> Result<Format, ApiError> {
     let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
         return Ok(Format::Json);
     };
@@ -25,8 +85,9 @@ pub fn negotiate(headers: &HeaderMap) -> Result<Format, ApiError> {
     for (media, q) in crate::http::encoding::weighted(accept) {
         let format = match media.as_str() {
             "application/json" | "application/*" | "*/*" => Format::Json,
-            "image/svg+xml" | "image/*" => Format::Svg,
             "text/csv" | "text/*" => Format::Csv,
+            m if m == arrow::MEDIA_TYPE => Format::Arrow,
+            "image/svg+xml" | "image/*" if svg => Format::Svg,
             _ => continue,
         };
         if q > 0.0 && best.is_none_or(|(bq, _)| q > bq) {
@@ -34,53 +95,18 @@ pub fn negotiate(headers: &HeaderMap) -> Result<Format, ApiError> {
         }
     }
     best.map(|(_, f)| f).ok_or_else(|| {
+        let mut offered = vec![Format::Json, Format::Csv, Format::Arrow];
+        if svg {
+            offered.push(Format::Svg);
+        }
+        let offered: Vec<&str> = offered.into_iter().map(Format::media_type).collect();
         ApiError::new(
             StatusCode::NOT_ACCEPTABLE,
             "not-acceptable",
             "Not acceptable",
-            "this endpoint answers application/json, image/svg+xml or text/csv",
+            format!("this endpoint answers {}", offered.join(", ")),
         )
     })
-}
-
-/// A table of equally long numeric columns (`None` is an empty cell).
-pub struct Table {
-    pub columns: Vec<(String, Vec<Option<f64>>)>,
-}
-
-impl Table {
-    /// A table from named columns.
-    pub fn new(columns: Vec<(String, Vec<Option<f64>>)>) -> Self {
-        Self { columns }
-    }
-
-    /// RFC 4180 CSV with a header row; numbers in shortest round-trip form.
-    pub fn to_csv(&self) -> String {
-        let rows = self.columns.iter().map(|c| c.1.len()).max().unwrap_or(0);
-        let mut out = String::with_capacity(rows * self.columns.len() * 20);
-        let names: Vec<&str> = self.columns.iter().map(|c| c.0.as_str()).collect();
-        out.push_str(&names.join(","));
-        out.push_str("\r\n");
-        for r in 0..rows {
-            for (i, (_, col)) in self.columns.iter().enumerate() {
-                if i > 0 {
-                    out.push(',');
-                }
-                if let Some(Some(v)) = col.get(r) {
-                    out.push_str(&csv_number(*v));
-                }
-            }
-            out.push_str("\r\n");
-        }
-        out
-    }
-}
-
-/// `v` in the shortest form that reads back to it, with an exponent where
-/// that is shorter (`1e-20`, not `0.00000000000000000001`): JSON's number
-/// syntax, which every CSV reader takes.
-fn csv_number(v: f64) -> String {
-    serde_json::to_string(&v).unwrap_or_default()
 }
 
 /// One curve of a plot panel.
@@ -245,33 +271,40 @@ impl Figure {
     }
 }
 
-/// Answers `value` as JSON, or the table as CSV, or the figure as SVG.
-pub fn respond<T: Serialize>(
+/// Answers `value` as JSON, its columns as CSV or Arrow, or the figure
+/// drawn from it as SVG (only asked for when there is one).
+pub fn respond<T: Columnar>(
     format: Format,
-    value: T,
-    table: impl FnOnce(&T) -> Table,
-    figure: impl FnOnce(&T) -> Figure,
+    mut value: T,
+    figure: Option<fn(&T) -> Figure>,
     gzip: bool,
     max_bytes: usize,
 ) -> Result<Response, ApiError> {
     crate::http::finite::check(&value).map_err(ApiError::not_finite)?;
-    let (body, content_type) = match format {
+    let body = match format {
         Format::Json => return json(&value, gzip, max_bytes).map(vary_on_accept),
-        Format::Csv => (
-            table(&value).to_csv().into_bytes(),
-            "text/csv; charset=utf-8",
-        ),
-        Format::Svg => (
+        Format::Csv => value.take_columns().to_csv().into_bytes(),
+        Format::Arrow => {
+            let table = value.take_columns();
+            let rest =
+                serde_json::to_string(&value).map_err(|e| ApiError::internal(e.to_string()))?;
+            arrow::encode(table, rest).map_err(|e| ApiError::internal(e.to_string()))?
+        }
+        Format::Svg => {
+            let figure = figure.ok_or_else(|| ApiError::internal("no figure for this answer"))?;
             figure(&value)
                 .to_svg()
                 .map_err(ApiError::internal)?
-                .into_bytes(),
-            "image/svg+xml",
-        ),
+                .into_bytes()
+        }
     };
     if body.len() > max_bytes {
         return Err(answer_too_large(max_bytes));
     }
+    let content_type = match format {
+        Format::Csv => "text/csv; charset=utf-8",
+        other => other.media_type(),
+    };
     Ok(vary_on_accept(crate::http::encoding::respond(
         content_type,
         body,
@@ -346,16 +379,20 @@ mod tests {
     fn accept(v: &str) -> Result<Format, ApiError> {
         let mut h = HeaderMap::new();
         h.insert(header::ACCEPT, HeaderValue::from_str(v).unwrap());
-        negotiate(&h)
+        negotiate(&h, true)
     }
 
     #[test]
     fn negotiation_honours_q_values() {
-        assert_eq!(negotiate(&HeaderMap::new()).unwrap(), Format::Json);
+        assert_eq!(negotiate(&HeaderMap::new(), true).unwrap(), Format::Json);
         assert_eq!(accept("image/svg+xml").unwrap(), Format::Svg);
         assert_eq!(
             accept("text/csv;q=0.9, image/svg+xml;q=0.5").unwrap(),
             Format::Csv
+        );
+        assert_eq!(
+            accept("application/vnd.apache.arrow.stream, application/json;q=0.5").unwrap(),
+            Format::Arrow
         );
         assert_eq!(accept("*/*").unwrap(), Format::Json);
         assert_eq!(accept("text/html").unwrap_err().problem.status, 406);
@@ -364,25 +401,12 @@ mod tests {
             accept("image/svg+xml;q=oops, text/csv;q=0.1").unwrap(),
             Format::Csv
         );
-    }
-
-    #[test]
-    fn csv_has_header_and_empty_cells() {
-        let t = Table::new(vec![
-            ("a".into(), vec![Some(1.0), Some(2.5)]),
-            ("b".into(), vec![None, Some(-3.0)]),
-        ]);
-        assert_eq!(t.to_csv(), "a,b\r\n1.0,\r\n2.5,-3.0\r\n");
-    }
-
-    #[test]
-    fn csv_numbers_are_shortest_round_trip_with_exponents() {
-        for v in [1e-20, 1.0 / 3.0, -2.5e300, 123456789.0, 5e-324] {
-            let text = csv_number(v);
-            assert_eq!(text.parse::<f64>().unwrap(), v, "{text}");
-            assert!(text.len() <= 24, "{text}");
-        }
-        assert_eq!(csv_number(1e-20), "1e-20");
+        // no figure: SVG is not offered
+        let mut h = HeaderMap::new();
+        h.insert(header::ACCEPT, HeaderValue::from_static("image/svg+xml"));
+        let e = negotiate(&h, false).unwrap_err();
+        assert_eq!(e.problem.status, 406);
+        assert!(!e.problem.detail.contains("svg"), "{e:?}");
     }
 
     #[test]

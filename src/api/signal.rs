@@ -9,7 +9,7 @@ use super::AppState;
 use super::common::{FrequencyOut, Limits};
 use super::domain::{PositiveFrequencyValue, SignedValue, TimeValue};
 use super::sampled::{SampledIn, Timing};
-use crate::http::json::ApiJson;
+use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::hz_to_rad_s;
@@ -139,11 +139,13 @@ fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse
 ///
 /// Of a measured signal (notes 5.1.3).
 #[utoipa::path(post, path = "/v1/signal/features", tag = "identify",
-    request_body = FeaturesRequest,
+    request_body(content(
+        (FeaturesRequest = "application/json"),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
     responses((status = 200, description = "The features", body = FeaturesResponse)))]
 pub async fn features(
     State(app): State<AppState>,
-    ApiJson(req): ApiJson<FeaturesRequest>,
+    ApiRecords(req): ApiRecords<FeaturesRequest>,
 ) -> Result<Serialized<FeaturesResponse>, ApiError> {
     app.compute_json(move |limits, _| features_of(req, limits))
         .await

@@ -47,6 +47,7 @@ pub struct Front {
     /// Set once SIGTERM has arrived: `/ready` answers 503.
     pub draining: Arc<AtomicBool>,
     pub max_body_bytes: usize,
+    pub max_arrow_body_bytes: usize,
     pub body_timeout: Duration,
 }
 
@@ -70,8 +71,13 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
     if req.method() != Method::POST {
         return next.run(req).await;
     }
+    let limit = if super::json::media_type(&req) == super::arrow::MEDIA_TYPE {
+        (front.max_arrow_body_bytes, "--max-arrow-body-bytes")
+    } else {
+        (front.max_body_bytes, "--max-body-bytes")
+    };
     let (parts, body) = req.into_parts();
-    let body = match read_body(body, front.max_body_bytes, front.body_timeout).await {
+    let body = match read_body(body, limit, front.body_timeout).await {
         Ok(b) => b,
         Err(e) => return e.into_response(),
     };
@@ -100,9 +106,13 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
         .unwrap_or_else(IntoResponse::into_response)
 }
 
+/// A body limit in bytes and the flag that sets it.
+type Limit = (usize, &'static str);
+
 /// The whole body, at most `limit` bytes (413 past it), within `timeout`
 /// (408 past it).
-async fn read_body(body: Body, limit: usize, timeout: Duration) -> Result<Bytes, ApiError> {
+async fn read_body(body: Body, limit: Limit, timeout: Duration) -> Result<Bytes, ApiError> {
+    let (limit, flag) = limit;
     let limited = http_body_util::Limited::new(body, limit);
     match tokio::time::timeout(timeout, limited.collect()).await {
         Err(_) => Err(ApiError::new(
@@ -114,7 +124,9 @@ async fn read_body(body: Body, limit: usize, timeout: Duration) -> Result<Bytes,
                 timeout.as_secs_f64()
             ),
         )),
-        Ok(Err(e)) if e.is::<http_body_util::LengthLimitError>() => Err(body_too_large(limit)),
+        Ok(Err(e)) if e.is::<http_body_util::LengthLimitError>() => {
+            Err(body_too_large(limit, flag))
+        }
         Ok(Err(e)) => Err(ApiError::new(
             StatusCode::BAD_REQUEST,
             "unreadable-body",
@@ -125,12 +137,12 @@ async fn read_body(body: Body, limit: usize, timeout: Duration) -> Result<Bytes,
     }
 }
 
-/// 413: the body is over `--max-body-bytes`.
-pub fn body_too_large(limit: usize) -> ApiError {
+/// 413: the body is over `limit` (set by `flag`).
+pub fn body_too_large(limit: usize, flag: &str) -> ApiError {
     ApiError::new(
         StatusCode::PAYLOAD_TOO_LARGE,
         "body-too-large",
         "The request body is too large",
-        format!("the request body exceeds the limit of {limit} bytes (--max-body-bytes)"),
+        format!("the request body exceeds the limit of {limit} bytes ({flag})"),
     )
 }

@@ -59,20 +59,54 @@ impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for Ap
     }
 }
 
-fn is_json(req: &Request) -> bool {
-    let Some(ct) = req
-        .headers()
+/// Like [`ApiJson`], but the body may also be an Arrow IPC stream
+/// (`Content-Type: application/vnd.apache.arrow.stream`), whose columns
+/// stand for the JSON body's large arrays ([`super::arrow::decode_request`]);
+/// the body so assembled is parsed as a JSON one, with the same 422s. For
+/// the endpoints that take measured records.
+#[derive(Debug, Clone)]
+pub struct ApiRecords<T>(pub T);
+
+impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for ApiRecords<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+        if media_type(&req) != super::arrow::MEDIA_TYPE {
+            return ApiJson::from_request(req, state)
+                .await
+                .map(|ApiJson(v)| ApiRecords(v));
+        }
+        let bytes = Bytes::from_request(req, state).await.map_err(|rej| {
+            ApiError::new(
+                rej.status(),
+                "unreadable-body",
+                "The body could not be read",
+                rej.body_text(),
+            )
+        })?;
+        tokio::task::spawn_blocking(move || {
+            super::arrow::decode_request(&bytes).and_then(parse_value)
+        })
+        .await
+        .map_err(|_| ApiError::internal("parsing the request failed unexpectedly"))?
+        .map(ApiRecords)
+    }
+}
+
+/// The lower-cased media type of the request's `Content-Type` ("" when
+/// absent), without parameters.
+pub fn media_type(req: &Request) -> String {
+    req.headers()
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
-    else {
-        return false;
-    };
-    let essence = ct
-        .split(';')
-        .next()
+        .and_then(|ct| ct.split(';').next())
         .unwrap_or("")
         .trim()
-        .to_ascii_lowercase();
+        .to_ascii_lowercase()
+}
+
+fn is_json(req: &Request) -> bool {
+    let essence = media_type(req);
     essence == "application/json"
         || (essence.starts_with("application/") && essence.ends_with("+json"))
 }
@@ -85,6 +119,15 @@ pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     serde_json::from_slice::<IgnoredAny>(bytes).map_err(|e| classify(&e, String::new()))?;
     let mut de = serde_json::Deserializer::from_slice(bytes);
     serde_path_to_error::deserialize(Objects(&mut de)).map_err(|err| {
+        let pointer = pointer_of(err.path());
+        classify(&err.into_inner(), pointer)
+    })
+}
+
+/// Deserializes an assembled JSON value as the request type `T`, with the
+/// 422s of [`parse`].
+pub fn parse_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
+    serde_path_to_error::deserialize(Objects(value)).map_err(|err| {
         let pointer = pointer_of(err.path());
         classify(&err.into_inner(), pointer)
     })

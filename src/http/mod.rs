@@ -1,8 +1,10 @@
 //! The HTTP plumbing under the endpoints of [`crate::api`]: the JSON
 //! extractor and its strict deserializer, problem details and the field
 //! checks that build them, content encoding, the compute pool's front,
-//! metrics, request ids, the finite-number guard and the static files.
+//! metrics, request ids, the finite-number guard, the static files, and the
+//! columnar forms of answers (CSV, Arrow IPC).
 
+pub mod arrow;
 pub mod assets;
 pub mod compute;
 pub mod encoding;
@@ -12,4 +14,5 @@ pub mod metrics;
 pub mod objects;
 pub mod problem;
 pub mod request_id;
+pub mod table;
 pub mod validate;

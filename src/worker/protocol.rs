@@ -62,6 +62,7 @@ impl Default for Hello {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WorkerSettings {
     pub limits: crate::api::common::Limits,
+    /// The larger of the JSON and the Arrow body limits.
     pub max_body_bytes: usize,
     pub max_answer_bytes: usize,
     pub memory_budget_bytes: u64,

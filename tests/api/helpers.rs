@@ -21,6 +21,8 @@ pub struct Answer {
     pub status: StatusCode,
     pub headers: HeaderMap,
     pub text: String,
+    /// The body as sent (for binary answers: Arrow, gzip).
+    pub bytes: Vec<u8>,
 }
 
 impl Answer {
@@ -123,12 +125,14 @@ impl TestApp {
     async fn answer(what: String, res: reqwest::Response) -> Answer {
         let status = res.status();
         let headers = res.headers().clone();
-        let text = res.text().await.unwrap_or_default();
+        let bytes = res.bytes().await.map(|b| b.to_vec()).unwrap_or_default();
+        let text = String::from_utf8_lossy(&bytes).into_owned();
         Answer {
             what,
             status,
             headers,
             text,
+            bytes,
         }
     }
 

@@ -3,6 +3,7 @@
 
 mod helpers;
 
+mod arrow;
 mod conventions;
 mod design;
 mod energy;

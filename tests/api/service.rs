@@ -134,11 +134,15 @@ async fn raw_post(
     }
     let res = req.send().await.unwrap();
     assert_eq!(res.status(), 200);
+    // a header that comes several times (Vary) is one comma-separated list
     let header = |name: &str| {
-        res.headers()
-            .get(name)
+        let values: Vec<String> = res
+            .headers()
+            .get_all(name)
+            .iter()
             .map(|v| v.to_str().unwrap().to_ascii_lowercase())
-            .unwrap_or_default()
+            .collect();
+        values.join(", ")
     };
     (header("content-encoding"), header("vary"))
 }
@@ -175,12 +179,16 @@ async fn gzip_bodies_decompress_to_the_plain_answer_large_and_small() {
             "gzip",
             "{samples} samples"
         );
+        // Vary may come as several headers: their values form one list
+        let vary: Vec<String> = res
+            .headers()
+            .get_all("vary")
+            .iter()
+            .map(|v| v.to_str().unwrap().to_ascii_lowercase())
+            .collect();
         assert!(
-            res.headers()["vary"]
-                .to_str()
-                .unwrap()
-                .to_ascii_lowercase()
-                .contains("accept-encoding")
+            vary.iter().any(|v| v.contains("accept-encoding")),
+            "{vary:?}"
         );
         let zipped = res.bytes().await.unwrap();
         // deterministic answers: 2.3× (level 1 in the job) and 2.5× (the layer)

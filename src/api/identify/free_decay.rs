@@ -1,7 +1,9 @@
 //! `POST /v1/identify/free-decay`: ωn and ζ from a decay (5.3.2).
 
-use crate::api::Serialized;
+use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -13,7 +15,7 @@ use crate::api::domain::{
     TimeValue,
 };
 use crate::api::sampled::{SampledIn, Timing};
-use crate::http::json::ApiJson;
+use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::identify;
@@ -237,13 +239,39 @@ fn decay_of(
 ///
 /// From T and δ, measured peaks, or a whole (noisy, offset) record (notes
 /// 5.3.2).
+///
+/// JSON, or its peaks as `text/csv` or an Arrow stream.
 #[utoipa::path(post, path = "/v1/identify/free-decay", tag = "identify",
-    request_body = FreeDecayRequest,
-    responses((status = 200, description = "The identified decay", body = FreeDecayResponse)))]
+    request_body(content(
+        (FreeDecayRequest = "application/json"),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
+    responses((status = 200, description = "The identified decay",
+        content(
+            (FreeDecayResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn free_decay(
     State(app): State<AppState>,
-    ApiJson(req): ApiJson<FreeDecayRequest>,
-) -> Result<Serialized<FreeDecayResponse>, ApiError> {
-    app.compute_json(move |limits, deadline| decay_of(req, limits, deadline))
-        .await
+    headers: HeaderMap,
+    ApiRecords(req): ApiRecords<FreeDecayRequest>,
+) -> Result<Response, ApiError> {
+    let job =
+        move |limits: &Limits, deadline: &crate::solver::Deadline| decay_of(req, limits, deadline);
+    app.compute_negotiated(&headers, job, None).await
+}
+
+impl Columnar for FreeDecayResponse {
+    /// One row per peak: `peak_time_s`, `peak_displacement` (a few
+    /// objects: also left in the rest of the answer).
+    fn take_columns(&mut self) -> Table {
+        let (t, x) = self
+            .peaks
+            .iter()
+            .map(|p| (p.time_s, p.displacement))
+            .unzip();
+        Table::new(vec![
+            Column::numbers("peak_time_s", "s", t),
+            Column::numbers("peak_displacement", "m", x),
+        ])
+    }
 }

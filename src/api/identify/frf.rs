@@ -1,15 +1,17 @@
 //! `POST /v1/identify/frf`: several modes from measured FRFs.
 
-use crate::api::Serialized;
 use crate::api::rules::Rule;
 use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, FrequencyUnit, Limits};
 use crate::api::domain::{self, FrequencyValue, ModeCount, ModelOrder, SignedValue};
-use crate::http::json::ApiJson;
+use crate::api::render::{ArrowStream, Column, Columnar, Table};
+use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 
@@ -237,13 +239,49 @@ fn frf_of(
 ///
 /// Natural frequencies, damping ratios and shapes of several modes at once
 /// (LSCF poles with a stabilisation diagram, LSFD residues).
+///
+/// JSON, or (with `reconstruct`) the fitted FRFs as `text/csv` or an
+/// Arrow stream.
 #[utoipa::path(post, path = "/v1/identify/frf", tag = "identify",
-    request_body = FrfRequest,
-    responses((status = 200, description = "The identified modes", body = FrfResponse)))]
+    request_body(content(
+        (FrfRequest = "application/json"),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
+    responses((status = 200, description = "The identified modes",
+        content(
+            (FrfResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn frf(
     State(app): State<AppState>,
-    ApiJson(req): ApiJson<FrfRequest>,
-) -> Result<Serialized<FrfResponse>, ApiError> {
-    app.compute_json(move |limits, deadline| frf_of(req, limits, deadline))
-        .await
+    headers: HeaderMap,
+    ApiRecords(req): ApiRecords<FrfRequest>,
+) -> Result<Response, ApiError> {
+    let job =
+        move |limits: &Limits, deadline: &crate::solver::Deadline| frf_of(req, limits, deadline);
+    app.compute_negotiated(&headers, job, None).await
+}
+
+impl Columnar for FrfResponse {
+    /// With `reconstruct`: `frequency` (in the request's unit) and
+    /// `re_response{j}`, `im_response{j}` per response (no rows without).
+    fn take_columns(&mut self) -> Table {
+        let Some(frequency) = self.fit.frequency.take() else {
+            return Table::default();
+        };
+        let mut cols = vec![Column::numbers("frequency", "", frequency).at("/fit/frequency")];
+        for (j, r) in self
+            .fit
+            .responses
+            .take()
+            .unwrap_or_default()
+            .into_iter()
+            .enumerate()
+        {
+            let re = Column::numbers(format!("re_response{j}"), "", r.re);
+            let im = Column::numbers(format!("im_response{j}"), "", r.im);
+            cols.push(re.at(format!("/fit/responses/{j}/re")));
+            cols.push(im.at(format!("/fit/responses/{j}/im")));
+        }
+        Table::new(cols)
+    }
 }

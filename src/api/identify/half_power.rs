@@ -10,7 +10,7 @@ use super::StaticTest;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, FrequencyUnit, Limits};
 use crate::api::domain::{self, FrequencyValue, MagnitudeValue};
-use crate::http::json::ApiJson;
+use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::identify;
@@ -157,11 +157,13 @@ fn half_power_of(
 /// The half-power rule, its exact inversion, and a least-squares fit (notes
 /// 5.4.6).
 #[utoipa::path(post, path = "/v1/identify/half-power", tag = "identify",
-    request_body = HalfPowerRequest,
+    request_body(content(
+        (HalfPowerRequest = "application/json"),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
     responses((status = 200, description = "The analysis", body = HalfPowerResponse)))]
 pub async fn half_power(
     State(app): State<AppState>,
-    ApiJson(req): ApiJson<HalfPowerRequest>,
+    ApiRecords(req): ApiRecords<HalfPowerRequest>,
 ) -> Result<Serialized<HalfPowerResponse>, ApiError> {
     app.compute_json(move |limits, deadline| half_power_of(req, limits, deadline))
         .await

@@ -1,6 +1,5 @@
 //! `POST /v1/mdof/forced-response`: the harmonic steady state of a many-DOF model (5.6.3).
 
-use crate::api::Serialized;
 use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
@@ -10,6 +9,7 @@ use super::input::{ForceInput, ModelInput};
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{ComplexVector, Count, Frequency, FrequencyOut, Limits, TimeGrid};
+use crate::api::render::{ArrowStream, Columnar};
 use nalgebra::DVector;
 
 use crate::http::json::ApiJson;
@@ -101,14 +101,38 @@ fn forced_of(req: MdofForcedRequest, limits: &Limits) -> Result<MdofForcedRespon
     })
 }
 
+impl Columnar for MdofForcedResponse {
+    /// With `time`: `time_s` and `displacement_dof{j}` per DOF (no rows
+    /// without).
+    fn take_columns(&mut self) -> Table {
+        let Some(time_s) = self.time_s.take() else {
+            return Table::default();
+        };
+        let series = self.displacement_series.take().unwrap_or_default();
+        let mut cols = vec![Column::numbers("time_s", "s", time_s).at("/time_s")];
+        for (k, (d, x)) in self.dofs.iter().zip(series).enumerate() {
+            let column = Column::numbers(format!("displacement_dof{}", d.dof), "m", x);
+            cols.push(column.at(format!("/displacement_series/{k}")));
+        }
+        Table::new(cols)
+    }
+}
+
 /// Steady-state response to harmonic forces at one frequency.
+///
+/// JSON, or (with `time`) its series as `text/csv` or an Arrow stream.
 #[utoipa::path(post, path = "/v1/mdof/forced-response", tag = "mdof",
     request_body = MdofForcedRequest,
-    responses((status = 200, description = "Amplitudes and phases per DOF", body = MdofForcedResponse)))]
+    responses((status = 200, description = "Amplitudes and phases per DOF",
+        content(
+            (MdofForcedResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn forced_response(
     State(app): State<AppState>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<MdofForcedRequest>,
-) -> Result<Serialized<MdofForcedResponse>, ApiError> {
-    app.compute_json(move |limits, _| forced_of(req, limits))
+) -> Result<Response, ApiError> {
+    app.compute_negotiated(&headers, move |limits, _| forced_of(req, limits), None)
         .await
 }

@@ -1,6 +1,6 @@
 //! `POST /v1/mdof/free-response`: free vibration of a many-DOF model (5.6).
 
-use crate::api::Serialized;
+use crate::api::render::{ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
@@ -142,14 +142,40 @@ fn free_of(
     })
 }
 
+impl Columnar for MdofFreeResponse {
+    /// `time_s`, then `displacement_dof{j}` and `velocity_dof{j}` of the
+    /// DOFs and quantities reported.
+    fn take_columns(&mut self) -> Table {
+        let time_s = std::mem::take(&mut self.time_s);
+        let mut cols = vec![Column::numbers("time_s", "s", time_s).at("/time_s")];
+        for (name, unit, series) in [
+            ("displacement", "m", self.displacement.take()),
+            ("velocity", "m/s", self.velocity.take()),
+        ] {
+            for (k, (d, x)) in self.dofs.iter().zip(series.unwrap_or_default()).enumerate() {
+                let column = Column::numbers(format!("{name}_dof{d}"), unit, x);
+                cols.push(column.at(format!("/{name}/{k}")));
+            }
+        }
+        Table::new(cols)
+    }
+}
+
 /// Free vibration of a many-DOF model from initial conditions.
+///
+/// JSON, or its series as `text/csv` or an Arrow stream.
 #[utoipa::path(post, path = "/v1/mdof/free-response", tag = "mdof",
     request_body = MdofFreeRequest,
-    responses((status = 200, description = "The motion on the time grid", body = MdofFreeResponse)))]
+    responses((status = 200, description = "The motion on the time grid",
+        content(
+            (MdofFreeResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn free_response(
     State(app): State<AppState>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<MdofFreeRequest>,
-) -> Result<Serialized<MdofFreeResponse>, ApiError> {
-    app.compute_json(move |limits, deadline| free_of(req, limits, deadline))
-        .await
+) -> Result<Response, ApiError> {
+    let job = move |limits: &Limits, deadline: &Deadline| free_of(req, limits, deadline);
+    app.compute_negotiated(&headers, job, None).await
 }

@@ -147,22 +147,33 @@ fn noise_warning(
     ))
 }
 
-fn sweep_table(s: &MdofSweepResponse) -> Table {
-    let mut cols = vec![
-        (
-            "frequency_hz".to_owned(),
-            s.frequency_hz.iter().map(|&x| Some(x)).collect(),
-        ),
-        (
-            "frequency_rad_s".to_owned(),
-            s.frequency_rad_s.iter().map(|&x| Some(x)).collect(),
-        ),
-    ];
-    for r in &s.responses {
-        cols.push((format!("amplitude_dof{}", r.dof), r.amplitude.clone()));
-        cols.push((format!("phase_rad_dof{}", r.dof), r.phase_rad.clone()));
+impl render::Columnar for MdofSweepResponse {
+    fn take_columns(&mut self) -> Table {
+        let unit = self.quantity.unit();
+        let mut cols = vec![
+            Column::numbers("frequency_hz", "Hz", std::mem::take(&mut self.frequency_hz))
+                .at("/frequency_hz"),
+            Column::numbers(
+                "frequency_rad_s",
+                "rad/s",
+                std::mem::take(&mut self.frequency_rad_s),
+            )
+            .at("/frequency_rad_s"),
+        ];
+        for (k, r) in self.responses.iter_mut().enumerate() {
+            let amplitude = std::mem::take(&mut r.amplitude);
+            cols.push(
+                Column::gaps(format!("amplitude_dof{}", r.dof), unit, amplitude)
+                    .at(format!("/responses/{k}/amplitude")),
+            );
+            let phase = std::mem::take(&mut r.phase_rad);
+            cols.push(
+                Column::gaps(format!("phase_rad_dof{}", r.dof), "rad", phase)
+                    .at(format!("/responses/{k}/phase_rad")),
+            );
+        }
+        Table::new(cols)
     }
-    Table::new(cols)
 }
 
 fn sweep_figure(s: &MdofSweepResponse) -> Figure {
@@ -244,8 +255,7 @@ pub async fn sweep(
     app.compute_negotiated(
         &headers,
         move |limits, deadline| sweep_of(req, limits, deadline),
-        sweep_table,
-        sweep_figure,
+        Some(sweep_figure),
     )
     .await
 }

@@ -18,7 +18,7 @@ use utoipa::ToSchema;
 use self::input::{ForceInput, ModelInput};
 use super::AppState;
 use super::common::{Count, FrequencyGrid, FrequencyOut, Limits};
-use super::render::{self, Curve, Figure, Marker, Panel, Table};
+use super::render::{self, Column, Curve, Figure, Marker, Panel, Table};
 use super::rules::Rule;
 
 use crate::http::json::ApiJson;

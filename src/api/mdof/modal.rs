@@ -1,6 +1,6 @@
 //! `POST /v1/modal`: undamped and damped modes, dense or sparse (5.6.2).
 
-use crate::api::Serialized;
+use crate::api::render::{ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
@@ -319,14 +319,49 @@ fn modal_of(
     })
 }
 
+impl Columnar for ModalResponse {
+    /// One row per DOF: `dof`, `shape_mode{i}` per mode, and
+    /// `shape_re_damped{i}`, `shape_im_damped{i}` per damped mode (no rows
+    /// without shapes).
+    fn take_columns(&mut self) -> Table {
+        let mut cols = Vec::new();
+        for (k, m) in self.modes.iter_mut().enumerate() {
+            if let Some(shape) = m.shape.take() {
+                let column = Column::numbers(format!("shape_mode{}", m.index), "", shape);
+                cols.push(column.at(format!("/modes/{k}/shape")));
+            }
+        }
+        for (k, m) in self.damped_modes.iter_mut().flatten().enumerate() {
+            if let Some(ComplexVector { re, im }) = m.shape.take() {
+                let (i, at) = (m.index, format!("/damped_modes/{k}/shape"));
+                let re = Column::numbers(format!("shape_re_damped{i}"), "", re);
+                let im = Column::numbers(format!("shape_im_damped{i}"), "", im);
+                cols.push(re.at(format!("{at}/re")));
+                cols.push(im.at(format!("{at}/im")));
+            }
+        }
+        if !cols.is_empty() {
+            cols.insert(0, Column::indices("dof", 0..self.dof_count));
+        }
+        Table::new(cols)
+    }
+}
+
 /// Natural frequencies, mode shapes, and damped complex modes.
+///
+/// JSON, or its mode shapes as `text/csv` or an Arrow stream.
 #[utoipa::path(post, path = "/v1/modal", tag = "mdof",
     request_body = ModalRequest,
-    responses((status = 200, description = "The modes", body = ModalResponse)))]
+    responses((status = 200, description = "The modes",
+        content(
+            (ModalResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn modal(
     State(app): State<AppState>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<ModalRequest>,
-) -> Result<Serialized<ModalResponse>, ApiError> {
-    app.compute_json(move |limits, deadline| modal_of(req, limits, deadline))
-        .await
+) -> Result<Response, ApiError> {
+    let job = move |limits: &Limits, deadline: &Deadline| modal_of(req, limits, deadline);
+    app.compute_negotiated(&headers, job, None).await
 }

@@ -1,7 +1,8 @@
 //! `POST /v1/sdof/forced-response`: the harmonic steady state and the full solution (5.4).
 
-use crate::api::Serialized;
 use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -10,6 +11,7 @@ use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, TimeGrid};
 use crate::api::domain::SignedValue;
+use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -104,57 +106,95 @@ pub struct ForcedResponseResponse {
     pub transient_displacement: Option<Vec<f64>>,
 }
 
+impl Columnar for ForcedResponseResponse {
+    /// The series of the full solution (no rows without `time`).
+    fn take_columns(&mut self) -> Table {
+        let col = |name, unit, v: &mut Option<Vec<f64>>| {
+            v.take()
+                .map(|v| Column::numbers(name, unit, v).at(format!("/{name}")))
+        };
+        Table::new(
+            [
+                col("time_s", "s", &mut self.time_s),
+                col("displacement", "m", &mut self.displacement),
+                col("velocity", "m/s", &mut self.velocity),
+                col("acceleration", "m/s²", &mut self.acceleration),
+                col("steady_displacement", "m", &mut self.steady_displacement),
+                col(
+                    "transient_displacement",
+                    "m",
+                    &mut self.transient_displacement,
+                ),
+            ]
+            .into_iter()
+            .flatten()
+            .collect(),
+        )
+    }
+}
+
 /// Response to a harmonic force, base motion or rotating unbalance.
+///
+/// JSON, or (with `time`) its series as `text/csv` or an Arrow stream.
 #[utoipa::path(post, path = "/v1/sdof/forced-response", tag = "sdof",
     request_body = ForcedResponseRequest,
-    responses((status = 200, description = "Steady state (and full solution)", body = ForcedResponseResponse)))]
+    responses((status = 200, description = "Steady state (and full solution)",
+        content(
+            (ForcedResponseResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn forced_response(
     State(app): State<AppState>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<ForcedResponseRequest>,
-) -> Result<Serialized<ForcedResponseResponse>, ApiError> {
-    app.compute_json(move |limits, deadline| {
-        let mut check = Check::new();
-        let system = req.system.check(&mut check, "/system");
-        let (load, omega) = req.excitation.load();
-        let excited = load.check(&mut check, ("/excitation", "/system"), system, omega);
-        let c = req.equilibrium.map_or(0.0, SignedValue::get);
-        let (x0, v0) = req.initial.unwrap_or_default().or(c);
-        let times = req
-            .time
-            .as_ref()
-            .map(|t| t.expand(&mut check, "/time", limits));
-        let e = check.finish_with(excited)?;
-        let sys = e.system.sdof;
-        let err = |e| ApiError::from_solver(e, sdof_pointer);
-        let particular = forced::particular(&sys, &e.drive).map_err(err)?;
-        let (steady_state, resonant_growth_m_s) = match particular {
-            Particular::Steady(ss) => (Some(ss.into()), None),
-            Particular::Resonant { growth } => (None, Some(growth)),
-        };
-        let mut out = ForcedResponseResponse {
-            steady_state,
-            resonant_growth_m_s,
-            natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
-            damping_ratio: sys.zeta,
-            regime: sys.regime().into(),
-            time_s: None,
-            displacement: None,
-            velocity: None,
-            acceleration: None,
-            steady_displacement: None,
-            transient_displacement: None,
-        };
-        if let Some(times) = times {
-            let fm = forced::forced_response(&sys, &e.drive, x0, v0, c, &times, deadline)
-                .map_err(err)?;
-            out.time_s = Some(times);
-            out.displacement = Some(fm.total.displacement);
-            out.velocity = Some(fm.total.velocity);
-            out.acceleration = Some(fm.total.acceleration);
-            out.steady_displacement = Some(fm.steady_displacement);
-            out.transient_displacement = Some(fm.transient_displacement);
-        }
-        Ok(out)
-    })
+) -> Result<Response, ApiError> {
+    app.compute_negotiated(
+        &headers,
+        move |limits, deadline| {
+            let mut check = Check::new();
+            let system = req.system.check(&mut check, "/system");
+            let (load, omega) = req.excitation.load();
+            let excited = load.check(&mut check, ("/excitation", "/system"), system, omega);
+            let c = req.equilibrium.map_or(0.0, SignedValue::get);
+            let (x0, v0) = req.initial.unwrap_or_default().or(c);
+            let times = req
+                .time
+                .as_ref()
+                .map(|t| t.expand(&mut check, "/time", limits));
+            let e = check.finish_with(excited)?;
+            let sys = e.system.sdof;
+            let err = |e| ApiError::from_solver(e, sdof_pointer);
+            let particular = forced::particular(&sys, &e.drive).map_err(err)?;
+            let (steady_state, resonant_growth_m_s) = match particular {
+                Particular::Steady(ss) => (Some(ss.into()), None),
+                Particular::Resonant { growth } => (None, Some(growth)),
+            };
+            let mut out = ForcedResponseResponse {
+                steady_state,
+                resonant_growth_m_s,
+                natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
+                damping_ratio: sys.zeta,
+                regime: sys.regime().into(),
+                time_s: None,
+                displacement: None,
+                velocity: None,
+                acceleration: None,
+                steady_displacement: None,
+                transient_displacement: None,
+            };
+            if let Some(times) = times {
+                let fm = forced::forced_response(&sys, &e.drive, x0, v0, c, &times, deadline)
+                    .map_err(err)?;
+                out.time_s = Some(times);
+                out.displacement = Some(fm.total.displacement);
+                out.velocity = Some(fm.total.velocity);
+                out.acceleration = Some(fm.total.acceleration);
+                out.steady_displacement = Some(fm.steady_displacement);
+                out.transient_displacement = Some(fm.transient_displacement);
+            }
+            Ok(out)
+        },
+        None,
+    )
     .await
 }

@@ -1,7 +1,8 @@
 //! `POST /v1/sdof/free-response`: free vibration from initial conditions (5.2.2, 5.3.1).
 
-use crate::api::Serialized;
 use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -10,6 +11,7 @@ use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, TimeGrid};
 use crate::api::domain::SignedValue;
+use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -50,46 +52,76 @@ pub struct FreeResponseResponse {
     pub acceleration: Vec<f64>,
 }
 
+impl Columnar for FreeResponseResponse {
+    fn take_columns(&mut self) -> Table {
+        Table::new(vec![
+            Column::numbers("time_s", "s", std::mem::take(&mut self.time_s)).at("/time_s"),
+            Column::numbers("displacement", "m", std::mem::take(&mut self.displacement))
+                .at("/displacement"),
+            Column::numbers("velocity", "m/s", std::mem::take(&mut self.velocity)).at("/velocity"),
+            Column::numbers(
+                "acceleration",
+                "m/s²",
+                std::mem::take(&mut self.acceleration),
+            )
+            .at("/acceleration"),
+        ])
+    }
+}
+
 /// Free vibration from initial conditions, in every damping regime.
+///
+/// JSON, or its series as `text/csv` or an Arrow stream.
 #[utoipa::path(post, path = "/v1/sdof/free-response", tag = "sdof",
     request_body = FreeResponseRequest,
-    responses((status = 200, description = "The motion on the time grid", body = FreeResponseResponse)))]
+    responses((status = 200, description = "The motion on the time grid",
+        content(
+            (FreeResponseResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn free_response(
     State(app): State<AppState>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<FreeResponseRequest>,
-) -> Result<Serialized<FreeResponseResponse>, ApiError> {
-    app.compute_json(move |limits, deadline| {
-        let mut check = Check::new();
-        let system = req.system.check(&mut check, "/system");
-        let c = req.equilibrium.map_or(0.0, SignedValue::get);
-        let (x0, v0) = req.initial.or(0.0);
-        let times = req.time.expand(&mut check, "/time", limits);
-        let system = check.finish_with(system)?;
-        let sys = system.sdof;
-        let Motion {
-            displacement,
-            velocity,
-            acceleration,
-        } = free::free_response(&sys, x0, v0, c, &times, deadline)
-            .map_err(|e| ApiError::from_solver(e, sdof_pointer))?;
-        let (amplitude, phase) = if sys.zeta == 0.0 {
-            let (a, p) = free::undamped_amplitude_phase(sys.omega_n, x0, v0, c);
-            (Some(a), Some(p))
-        } else {
-            (None, None)
-        };
-        Ok(FreeResponseResponse {
-            regime: sys.regime().into(),
-            natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
-            damping_ratio: sys.zeta,
-            damped_natural_frequency: sys.damped_natural_frequency().map(FrequencyOut::from_rad_s),
-            amplitude,
-            phase_rad: phase,
-            time_s: times,
-            displacement,
-            velocity,
-            acceleration,
-        })
-    })
+) -> Result<Response, ApiError> {
+    app.compute_negotiated(
+        &headers,
+        move |limits, deadline| {
+            let mut check = Check::new();
+            let system = req.system.check(&mut check, "/system");
+            let c = req.equilibrium.map_or(0.0, SignedValue::get);
+            let (x0, v0) = req.initial.or(0.0);
+            let times = req.time.expand(&mut check, "/time", limits);
+            let system = check.finish_with(system)?;
+            let sys = system.sdof;
+            let Motion {
+                displacement,
+                velocity,
+                acceleration,
+            } = free::free_response(&sys, x0, v0, c, &times, deadline)
+                .map_err(|e| ApiError::from_solver(e, sdof_pointer))?;
+            let (amplitude, phase) = if sys.zeta == 0.0 {
+                let (a, p) = free::undamped_amplitude_phase(sys.omega_n, x0, v0, c);
+                (Some(a), Some(p))
+            } else {
+                (None, None)
+            };
+            Ok(FreeResponseResponse {
+                regime: sys.regime().into(),
+                natural_frequency: FrequencyOut::from_rad_s(sys.omega_n),
+                damping_ratio: sys.zeta,
+                damped_natural_frequency: sys
+                    .damped_natural_frequency()
+                    .map(FrequencyOut::from_rad_s),
+                amplitude,
+                phase_rad: phase,
+                time_s: times,
+                displacement,
+                velocity,
+                acceleration,
+            })
+        },
+        None,
+    )
     .await
 }

@@ -10,7 +10,7 @@ use super::input::{SdofInput, SweepExcitation};
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyGrid, FrequencyOut, QuantityInput};
-use crate::api::render::{self, Curve, Figure, Marker, Panel, Table};
+use crate::api::render::{self, Column, Curve, Figure, Marker, Panel, Table};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -125,17 +125,34 @@ fn sweep_of(
     })
 }
 
-fn sweep_table(s: &SweepResponse) -> Table {
-    let col = |name: &str, v: &[f64]| (name.to_owned(), v.iter().map(|&x| Some(x)).collect());
-    let opt = |name: &str, v: &[Option<f64>]| (name.to_owned(), v.to_vec());
-    Table::new(vec![
-        col("frequency_hz", &s.frequency_hz),
-        col("frequency_rad_s", &s.frequency_rad_s),
-        col("frequency_ratio", &s.frequency_ratio),
-        opt("magnification", &s.magnification),
-        opt("amplitude", &s.amplitude),
-        opt("phase_rad", &s.phase_rad),
-    ])
+impl render::Columnar for SweepResponse {
+    fn take_columns(&mut self) -> Table {
+        Table::new(vec![
+            Column::numbers("frequency_hz", "Hz", std::mem::take(&mut self.frequency_hz))
+                .at("/frequency_hz"),
+            Column::numbers(
+                "frequency_rad_s",
+                "rad/s",
+                std::mem::take(&mut self.frequency_rad_s),
+            )
+            .at("/frequency_rad_s"),
+            Column::numbers(
+                "frequency_ratio",
+                "",
+                std::mem::take(&mut self.frequency_ratio),
+            )
+            .at("/frequency_ratio"),
+            Column::gaps("magnification", "", std::mem::take(&mut self.magnification))
+                .at("/magnification"),
+            Column::gaps(
+                "amplitude",
+                self.quantity.unit(),
+                std::mem::take(&mut self.amplitude),
+            )
+            .at("/amplitude"),
+            Column::gaps("phase_rad", "rad", std::mem::take(&mut self.phase_rad)).at("/phase_rad"),
+        ])
+    }
 }
 
 fn sweep_figure(s: &SweepResponse) -> Figure {
@@ -213,8 +230,7 @@ pub async fn sweep(
     app.compute_negotiated(
         &headers,
         move |limits, deadline| sweep_of(req, limits, deadline),
-        sweep_table,
-        sweep_figure,
+        Some(sweep_figure),
     )
     .await
 }
