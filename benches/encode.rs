@@ -1,14 +1,17 @@
 //! Encoding a large answer: the 13 MB sweep answer of issue 19 (200 DOFs ×
 //! 1000 frequencies, amplitude and phase), through the two passes the
 //! service makes (the finite-number guard, then serde_json into a buffer),
-//! each and together, in bytes of JSON per second.
+//! each and together, and the Arrow IPC form of the same answer (the
+//! guard, the columns moved out, the rest as JSON, the stream written), all
+//! in bytes of JSON per second so that they compare.
 
 use std::hint::black_box;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use vibration_service::api::render::Columnar;
 use vibration_service::api::common::QuantityInput;
 use vibration_service::api::mdof::frequency_sweep::{DofSweep, MdofSweepResponse};
-use vibration_service::http::finite;
+use vibration_service::http::{arrow, finite};
 
 /// A sweep answer of `dofs` × `n` points with realistic doubles.
 fn answer(dofs: usize, n: usize) -> MdofSweepResponse {
@@ -31,8 +34,8 @@ fn answer(dofs: usize, n: usize) -> MdofSweepResponse {
                     .collect(),
             })
             .collect(),
-        resonances: Vec::new(),
-        antiresonances: Vec::new(),
+        resonances: Some(Vec::new()),
+        antiresonances: Some(Vec::new()),
         warnings: Vec::new(),
     }
 }
@@ -60,6 +63,18 @@ fn encode(c: &mut Criterion) {
             serde_json::to_writer(&mut out, black_box(&value)).unwrap();
             out
         })
+    });
+    g.bench_function("guard and Arrow stream (the Arrow answer path)", |b| {
+        b.iter_batched(
+            || answer(200, 1000),
+            |mut v| {
+                finite::check(&v).unwrap();
+                let table = v.take_columns();
+                let rest = serde_json::to_string(&v).unwrap();
+                arrow::encode(table, rest).unwrap()
+            },
+            BatchSize::LargeInput,
+        )
     });
     g.finish();
 }

@@ -446,6 +446,15 @@ async fn sweep_finds_resonances_and_the_antiresonance_of_5_6_4() {
     let anti = at(&s["antiresonances"], 0);
     assert_eq!(anti.len(), 1, "{s}");
     close("anti-resonance √(2k/m)", anti[0], 2f64.sqrt(), 1e-13);
+    // without the search: the same curves, no extrema
+    let mut curves_only = body.clone();
+    curves_only["extrema"] = json!(false);
+    let c = app.post("/v1/mdof/sweep", &curves_only).await.expect(200);
+    assert_eq!(c["responses"], s["responses"], "{c}");
+    assert!(
+        c["resonances"].is_null() && c["antiresonances"].is_null(),
+        "{c}"
+    );
     // the grid point at ω = 1 is singular: null, not a number
     let amp = s["responses"][0]["amplitude"].as_array().unwrap();
     assert!(amp[50].is_null(), "{}", amp[50]);

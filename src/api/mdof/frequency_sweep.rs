@@ -17,6 +17,11 @@ pub struct MdofSweepRequest {
     pub outputs: Option<Vec<Count>>,
     /// Default `displacement`.
     pub quantity: Option<QuantityInput>,
+    /// Whether to search the resonances and anti-resonances of every
+    /// output (default true); false leaves `resonances` and
+    /// `antiresonances` null and answers the curves alone, which for many
+    /// outputs is most of the work and of the answer.
+    pub extrema: Option<bool>,
 }
 
 /// The swept response of one DOF.
@@ -60,10 +65,11 @@ pub struct MdofSweepResponse {
     pub frequency_hz: Vec<f64>,
     pub responses: Vec<DofSweep>,
     /// Maxima of |X_j|, refined between grid points (exact natural
-    /// frequencies when undamped).
-    pub resonances: Vec<Extremum>,
-    /// Minima of |X_j| (exact zeros when undamped), refined likewise.
-    pub antiresonances: Vec<Extremum>,
+    /// frequencies when undamped); null with `extrema: false`.
+    pub resonances: Option<Vec<Extremum>>,
+    /// Minima of |X_j| (exact zeros when undamped), refined likewise; null
+    /// with `extrema: false`.
+    pub antiresonances: Option<Vec<Extremum>>,
     /// Notes on the results (extrema on rounding noise).
     pub warnings: Vec<String>,
 }
@@ -89,8 +95,16 @@ fn sweep_of(
     let p = sweep_quantity_power(quantity.into());
     let eval = sweep::reduce(&model, &f, &outputs).map_err(solver_err)?;
     let resp = sweep::evaluate(&eval, &omegas, outputs.len(), p, deadline).map_err(solver_err)?;
-    let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p, deadline).map_err(solver_err)?;
-    let warnings = noise_warning(&res, &anti, &outputs).into_iter().collect();
+    let (res, anti) = if req.extrema.unwrap_or(true) {
+        let (res, anti) = sweep::extrema(&eval, &omegas, &resp, p, deadline).map_err(solver_err)?;
+        (Some(res), Some(anti))
+    } else {
+        (None, None)
+    };
+    let warnings = match (&res, &anti) {
+        (Some(res), Some(anti)) => noise_warning(res, anti, &outputs).into_iter().collect(),
+        _ => Vec::new(),
+    };
     let ext = |v: Vec<sweep::Extremum>| {
         v.into_iter()
             .map(|e| Extremum {
@@ -118,8 +132,8 @@ fn sweep_of(
                     .collect(),
             })
             .collect(),
-        resonances: ext(res),
-        antiresonances: ext(anti),
+        resonances: res.map(ext),
+        antiresonances: anti.map(ext),
         warnings,
     })
 }
@@ -196,6 +210,7 @@ fn sweep_figure(s: &MdofSweepResponse) -> Figure {
     let markers = s
         .resonances
         .iter()
+        .flatten()
         .filter_map(|e| {
             e.amplitude.map(|a| Marker {
                 label: format!("res {:.4} Hz", e.frequency.hz),
@@ -203,7 +218,7 @@ fn sweep_figure(s: &MdofSweepResponse) -> Figure {
                 y: a,
             })
         })
-        .chain(s.antiresonances.iter().filter_map(|e| {
+        .chain(s.antiresonances.iter().flatten().filter_map(|e| {
             e.amplitude.filter(|&a| a > 0.0).map(|a| Marker {
                 label: format!("anti {:.4} Hz", e.frequency.hz),
                 x: e.frequency.hz,
