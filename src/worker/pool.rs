@@ -65,6 +65,8 @@ impl Worker {
         let (Some(stdin), Some(stdout)) = (child.stdin.take(), child.stdout.take()) else {
             return Err(std::io::Error::other("the worker has no pipes"));
         };
+        widen(&stdin);
+        widen(&stdout);
         let mut input = BufWriter::new(stdin);
         let mut line = serde_json::to_vec(&spawn.settings).map_err(std::io::Error::other)?;
         line.push(b'\n');
@@ -93,6 +95,22 @@ impl Worker {
                 spawn.exe.display()
             ))),
         }
+    }
+}
+
+/// Pipe capacity asked for: 1 MiB (Linux's default limit for an
+/// unprivileged process) instead of 64 KiB, so that a worker writes a
+/// megabytes answer in 1 MiB steps, not 64 KiB ones with a wake-up of the
+/// server each.
+const PIPE_BYTES: libc::c_int = 1 << 20;
+
+/// Asks for [`PIPE_BYTES`] of pipe buffer; where the system refuses, the
+/// pipe keeps its size (only slower).
+fn widen(pipe: &impl std::os::fd::AsRawFd) {
+    // SAFETY: F_SETPIPE_SZ on a descriptor this process owns changes only
+    // the pipe's capacity; an error leaves it as it was
+    unsafe {
+        libc::fcntl(pipe.as_raw_fd(), libc::F_SETPIPE_SZ, PIPE_BYTES);
     }
 }
 
