@@ -8,9 +8,9 @@
 use std::hint::black_box;
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use vibration_service::api::render::Columnar;
 use vibration_service::api::common::QuantityInput;
 use vibration_service::api::mdof::frequency_sweep::{DofSweep, MdofSweepResponse};
+use vibration_service::api::render::Columnar;
 use vibration_service::http::{arrow, finite};
 
 /// A sweep answer of `dofs` × `n` points with realistic doubles.

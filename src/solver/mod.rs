@@ -73,6 +73,20 @@ pub fn lag_phase(c: linalg::C64) -> f64 {
     }
 }
 
+/// |c| = √(re² + im²): directly where the squares can neither overflow
+/// nor lose precision to underflow (both parts within 1e±150, or zero),
+/// else by `hypot`, which scales; glibc's `hypot` took a tenth of a
+/// 200-output sweep.
+pub fn modulus(c: linalg::C64) -> f64 {
+    const SAFE: std::ops::RangeInclusive<f64> = 1e-150..=1e150;
+    let (a, b) = (c.re.abs(), c.im.abs());
+    if (SAFE.contains(&a) || a == 0.0) && (SAFE.contains(&b) || b == 0.0) {
+        (a * a + b * b).sqrt()
+    } else {
+        a.hypot(b)
+    }
+}
+
 /// The first index i ≥ 1 where v[i] does not exceed v[i − 1] (NaN
 /// included), or `None` when `v` increases strictly.
 pub fn first_not_increasing(v: &[f64]) -> Option<usize> {
@@ -83,4 +97,31 @@ pub fn first_not_increasing(v: &[f64]) -> Option<usize> {
 /// acceleration 2).
 pub fn sweep_quantity_power(q: sdof::sweep::Quantity) -> i32 {
     q.power()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use linalg::C64;
+
+    #[test]
+    fn modulus_is_hypot_within_an_ulp_and_never_overflows() {
+        // a deterministic spread of magnitudes from 1e-300 to 1e300
+        let mut x = 0.123_456_789_f64;
+        for k in 0..20_000 {
+            x = (x * 997.0 + 0.618_033_988_75).fract();
+            let e = -300.0 + 600.0 * x;
+            let (re, im) = (10f64.powf(e) * (x - 0.5), 10f64.powf(e * 0.9) * (0.3 - x));
+            let (m, h) = (modulus(C64::new(re, im)), re.hypot(im));
+            assert!(
+                (m - h).abs() <= 2.0 * f64::EPSILON * h,
+                "{k}: {re} {im}: {m} vs {h}"
+            );
+        }
+        assert_eq!(modulus(C64::new(3e300, 4e300)), 5e300);
+        assert_eq!(modulus(C64::new(3e-300, 4e-300)), 3e-300f64.hypot(4e-300));
+        assert_eq!(modulus(C64::new(0.0, -2.0)), 2.0);
+        assert_eq!(modulus(C64::new(f64::INFINITY, 1.0)), f64::INFINITY);
+        assert!(modulus(C64::new(f64::NAN, 1.0)).is_nan());
+    }
 }

@@ -125,7 +125,10 @@ fn sweep_of(
             .zip(&resp)
             .map(|(&dof, series)| DofSweep {
                 dof,
-                amplitude: series.iter().map(|x| x.map(|c| c.norm())).collect(),
+                amplitude: series
+                    .iter()
+                    .map(|x| x.map(crate::solver::modulus))
+                    .collect(),
                 phase_rad: series
                     .iter()
                     .map(|x| x.map(crate::solver::lag_phase))

@@ -139,9 +139,10 @@ class Operations:
         *,
         outputs: ArrayLike | None = None,
         quantity: Any | None = None,
+        extrema: bool | None = None,
     ) -> dict[str, Any]:
         """Many-DOF steady-state response over a frequency grid (`POST /v1/mdof/sweep`)."""
-        return self._post("/v1/mdof/sweep", {"force": force, "frequencies": frequencies, "model": model, "outputs": outputs, "quantity": quantity}, columnar=True)
+        return self._post("/v1/mdof/sweep", {"force": force, "frequencies": frequencies, "model": model, "outputs": outputs, "quantity": quantity, "extrema": extrema}, columnar=True)
 
     def modal(
         self,
