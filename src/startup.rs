@@ -50,6 +50,7 @@ impl Application {
             max_body_bytes: config.max_body_bytes,
             max_arrow_body_bytes: config.max_arrow_body_bytes,
             body_timeout: seconds(config.body_timeout_secs),
+            in_process: api::in_process,
         };
         Ok(Self {
             listener,

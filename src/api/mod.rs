@@ -157,6 +157,20 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(service::metrics))
 }
 
+/// Whether a POST to `path` with `body` is answered on the server itself,
+/// without the round trip to a worker (which costs more than the work):
+/// only work whose cost is bounded by construction, so that it can neither
+/// hang nor take memory: the closed forms of `/v1/sdof/properties` (no
+/// grid, no model, no loop), and the few-DOF models of
+/// [`mdof::modal::is_small`].
+pub fn in_process(path: &str, body: &[u8]) -> bool {
+    match path {
+        "/v1/sdof/properties" => true,
+        "/v1/modal" => mdof::modal::is_small(body),
+        _ => false,
+    }
+}
+
 fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response> {
     let content = oa::ContentBuilder::new()
         .schema(Some(oa::Ref::from_schema_name("Problem")))

@@ -49,6 +49,9 @@ pub struct Front {
     pub max_body_bytes: usize,
     pub max_arrow_body_bytes: usize,
     pub body_timeout: Duration,
+    /// Whether a POST to a path with a body is answered on the server
+    /// itself (see [`crate::api::in_process`]).
+    pub in_process: fn(&str, &[u8]) -> bool,
 }
 
 impl Front {
@@ -58,15 +61,10 @@ impl Front {
     }
 }
 
-/// Routes answered on the server itself: closed-form work whose cost does
-/// not grow with anything in the request (no grid, no model, no loop), so
-/// that it can neither hang nor take memory; a round trip to a worker
-/// would cost more than the formulas.
-pub const IN_PROCESS: &[&str] = &["/v1/sdof/properties"];
-
 /// Route middleware on the server: a POST's body is read (limit and
-/// timeout), admitted, and answered by a worker (or, on the
-/// [`IN_PROCESS`] routes, by the route); other methods go on to the route.
+/// timeout), admitted, and answered by a worker (or, when
+/// [`Front::in_process`] says so, by the route); other methods go on to
+/// the route.
 pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> Response {
     if req.method() != Method::POST {
         return next.run(req).await;
@@ -84,7 +82,7 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
     let in_process = parts
         .extensions
         .get::<MatchedPath>()
-        .is_some_and(|p| IN_PROCESS.contains(&p.as_str()));
+        .is_some_and(|p| (front.in_process)(p.as_str(), &body));
     if in_process {
         return next.run(Request::from_parts(parts, Body::from(body))).await;
     }

@@ -306,6 +306,18 @@ async fn a_full_pool_answers_503_and_health_stays_up() {
         a.expect_problem(503, None);
         assert_eq!(a.header("retry-after"), "1", "{a}");
         app.get("/health").await.expect(200);
+        // a few-DOF modal request is answered on the server itself, and
+        // the same for 9 DOFs needs the (busy) worker
+        let chain = |n: usize| {
+            let mut springs = vec![json!({"dofs": [0], "stiffness": 1})];
+            springs.extend((1..n).map(|i| json!({"dofs": [i - 1, i], "stiffness": 1})));
+            json!({"model": {"masses": vec![1; n], "springs": springs}})
+        };
+        let modes = app.post("/v1/modal", &chain(8)).await.expect(200);
+        assert_eq!(modes["dof_count"], 8, "{modes}");
+        app.post("/v1/modal", &chain(9))
+            .await
+            .expect_problem(503, None);
         // a large body is turned away before it is parsed, and the client
         // still gets the 503 (not a broken pipe while it sends)
         let n = 300;

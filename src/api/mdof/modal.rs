@@ -6,7 +6,7 @@ use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::input::ModelInput;
+use super::input::{ModelInput, ModelSizes};
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{ComplexNumber, ComplexVector, Count, FrequencyOut, Limits};
@@ -221,7 +221,34 @@ fn sparse_modal(
     })
 }
 
-/// Normalizes a sparse-path shape (M-orthonormal as computed) and fixes its sign.
+/// The largest model a `/v1/modal` request answered on the server itself
+/// may have.
+const SMALL: ModelSizes = ModelSizes {
+    dofs: 8,
+    springs: 64,
+};
+
+/// The largest body of such a request: parsing it is bounded too.
+const SMALL_BODY: usize = 4096;
+
+/// Whether a `/v1/modal` body is answered on the server itself: at most
+/// [`SMALL_BODY`] bytes of a request whose model passes every check within
+/// [`SMALL`]. Its cost is then bounded by construction: dense
+/// eigenproblems of at most 8 DOFs (16 states when damped) with finite,
+/// checked entries, by faer's eigensolvers (n < 300: no LAPACK), whose QR
+/// iterations are capped (they answer no-convergence rather than loop).
+/// Anything else, invalid requests included, goes to a worker.
+pub fn is_small(body: &[u8]) -> bool {
+    body.len() <= SMALL_BODY
+        && crate::http::json::parse::<ModalRequest>(body).is_ok_and(|req| {
+            req.model
+                .check(&mut Check::new(), "/model", SMALL)
+                .is_some()
+        })
+}
+
+/// The modes a request asks for: by the sparse path for the lowest few of
+/// a large lumped model, else by the dense analysis.
 fn modal_of(
     req: ModalRequest,
     limits: &Limits,
