@@ -21,6 +21,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from scipy_baseline import chain
 from vibration_client import Client
 
 BIN = sys.argv[1]
@@ -52,19 +53,8 @@ def springs(n, dashpot_on_first=0.0):
 
 
 def dense(n, dashpot_on_first=0.0):
-    m = np.diag(masses(n))
-    k = np.zeros((n, n))
-    c = np.zeros((n, n))
-    k[0, 0] += 2.0
-    c[0, 0] += dashpot_on_first
-    for i in range(n - 1):
-        s = 1.0 + (i % 3)
-        k[i, i] += s
-        k[i + 1, i + 1] += s
-        k[i, i + 1] -= s
-        k[i + 1, i] -= s
-    k[n - 1, n - 1] += 1.5
-    return m, k, c
+    """M, K, C of the chain, dense."""
+    return chain(n, dashpot_on_first)
 
 
 def sparse_chain(n):

@@ -87,6 +87,16 @@ impl Column {
 }
 
 impl Column {
+    /// A column of numbers holding the JSON answer's top-level array `name`.
+    pub fn field(name: &str, unit: &'static str, values: Vec<f64>) -> Self {
+        Self::numbers(name, unit, values).at(format!("/{name}"))
+    }
+
+    /// A column of numbers with gaps holding the top-level array `name`.
+    pub fn field_gaps(name: &str, unit: &'static str, values: Vec<Option<f64>>) -> Self {
+        Self::gaps(name, unit, values).at(format!("/{name}"))
+    }
+
     /// The column, as the array at `pointer` of the JSON answer.
     pub fn at(mut self, pointer: impl Into<String>) -> Self {
         self.pointer = Some(pointer.into());

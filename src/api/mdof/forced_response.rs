@@ -109,7 +109,7 @@ impl Columnar for MdofForcedResponse {
             return Table::default();
         };
         let series = self.displacement_series.take().unwrap_or_default();
-        let mut cols = vec![Column::numbers("time_s", "s", time_s).at("/time_s")];
+        let mut cols = vec![Column::field("time_s", "s", time_s)];
         for (k, (d, x)) in self.dofs.iter().zip(series).enumerate() {
             let column = Column::numbers(format!("displacement_dof{}", d.dof), "m", x);
             cols.push(column.at(format!("/displacement_series/{k}")));

@@ -147,7 +147,7 @@ impl Columnar for MdofFreeResponse {
     /// DOFs and quantities reported.
     fn take_columns(&mut self) -> Table {
         let time_s = std::mem::take(&mut self.time_s);
-        let mut cols = vec![Column::numbers("time_s", "s", time_s).at("/time_s")];
+        let mut cols = vec![Column::field("time_s", "s", time_s)];
         for (name, unit, series) in [
             ("displacement", "m", self.displacement.take()),
             ("velocity", "m/s", self.velocity.take()),

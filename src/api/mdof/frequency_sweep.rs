@@ -168,14 +168,12 @@ impl render::Columnar for MdofSweepResponse {
     fn take_columns(&mut self) -> Table {
         let unit = self.quantity.unit();
         let mut cols = vec![
-            Column::numbers("frequency_hz", "Hz", std::mem::take(&mut self.frequency_hz))
-                .at("/frequency_hz"),
-            Column::numbers(
+            Column::field("frequency_hz", "Hz", std::mem::take(&mut self.frequency_hz)),
+            Column::field(
                 "frequency_rad_s",
                 "rad/s",
                 std::mem::take(&mut self.frequency_rad_s),
-            )
-            .at("/frequency_rad_s"),
+            ),
         ];
         for (k, r) in self.responses.iter_mut().enumerate() {
             let amplitude = std::mem::take(&mut r.amplitude);

@@ -109,10 +109,8 @@ pub struct ForcedResponseResponse {
 impl Columnar for ForcedResponseResponse {
     /// The series of the full solution (no rows without `time`).
     fn take_columns(&mut self) -> Table {
-        let col = |name, unit, v: &mut Option<Vec<f64>>| {
-            v.take()
-                .map(|v| Column::numbers(name, unit, v).at(format!("/{name}")))
-        };
+        let col =
+            |name, unit, v: &mut Option<Vec<f64>>| v.take().map(|v| Column::field(name, unit, v));
         Table::new(
             [
                 col("time_s", "s", &mut self.time_s),

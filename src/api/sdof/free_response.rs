@@ -55,16 +55,14 @@ pub struct FreeResponseResponse {
 impl Columnar for FreeResponseResponse {
     fn take_columns(&mut self) -> Table {
         Table::new(vec![
-            Column::numbers("time_s", "s", std::mem::take(&mut self.time_s)).at("/time_s"),
-            Column::numbers("displacement", "m", std::mem::take(&mut self.displacement))
-                .at("/displacement"),
-            Column::numbers("velocity", "m/s", std::mem::take(&mut self.velocity)).at("/velocity"),
-            Column::numbers(
+            Column::field("time_s", "s", std::mem::take(&mut self.time_s)),
+            Column::field("displacement", "m", std::mem::take(&mut self.displacement)),
+            Column::field("velocity", "m/s", std::mem::take(&mut self.velocity)),
+            Column::field(
                 "acceleration",
                 "m/s²",
                 std::mem::take(&mut self.acceleration),
-            )
-            .at("/acceleration"),
+            ),
         ])
     }
 }

@@ -128,29 +128,24 @@ fn sweep_of(
 impl render::Columnar for SweepResponse {
     fn take_columns(&mut self) -> Table {
         Table::new(vec![
-            Column::numbers("frequency_hz", "Hz", std::mem::take(&mut self.frequency_hz))
-                .at("/frequency_hz"),
-            Column::numbers(
+            Column::field("frequency_hz", "Hz", std::mem::take(&mut self.frequency_hz)),
+            Column::field(
                 "frequency_rad_s",
                 "rad/s",
                 std::mem::take(&mut self.frequency_rad_s),
-            )
-            .at("/frequency_rad_s"),
-            Column::numbers(
+            ),
+            Column::field(
                 "frequency_ratio",
                 "",
                 std::mem::take(&mut self.frequency_ratio),
-            )
-            .at("/frequency_ratio"),
-            Column::gaps("magnification", "", std::mem::take(&mut self.magnification))
-                .at("/magnification"),
-            Column::gaps(
+            ),
+            Column::field_gaps("magnification", "", std::mem::take(&mut self.magnification)),
+            Column::field_gaps(
                 "amplitude",
                 self.quantity.unit(),
                 std::mem::take(&mut self.amplitude),
-            )
-            .at("/amplitude"),
-            Column::gaps("phase_rad", "rad", std::mem::take(&mut self.phase_rad)).at("/phase_rad"),
+            ),
+            Column::field_gaps("phase_rad", "rad", std::mem::take(&mut self.phase_rad)),
         ])
     }
 }
