@@ -49,6 +49,7 @@ impl Application {
             draining: draining.clone(),
             max_body_bytes: config.max_body_bytes,
             max_arrow_body_bytes: config.max_arrow_body_bytes,
+            arrow_paths: api::arrow_body_paths().into(),
             body_timeout: seconds(config.body_timeout_secs),
             in_process: api::in_process,
         };

@@ -157,6 +157,21 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(service::metrics))
 }
 
+/// The paths whose operations declare an Arrow IPC request body (those
+/// that extract [`crate::http::json::ApiRecords`]).
+pub fn arrow_body_paths() -> Vec<String> {
+    openapi()
+        .paths
+        .paths
+        .into_iter()
+        .filter(|(_, item)| {
+            matches!(item.post.as_ref().and_then(|op| op.request_body.as_ref()),
+                Some(RefOr::T(body)) if body.content.contains_key(crate::http::arrow::MEDIA_TYPE))
+        })
+        .map(|(path, _)| path)
+        .collect()
+}
+
 /// Whether a POST to `path` with `body` is answered on the server itself,
 /// without the round trip to a worker (which costs more than the work):
 /// only work whose cost is bounded by construction, so that it can neither

@@ -48,6 +48,8 @@ pub struct Front {
     pub draining: Arc<AtomicBool>,
     pub max_body_bytes: usize,
     pub max_arrow_body_bytes: usize,
+    /// The paths that take an Arrow body (only they get its limit).
+    pub arrow_paths: Arc<[String]>,
     pub body_timeout: Duration,
     /// Whether a POST to a path with a body is answered on the server
     /// itself (see [`crate::api::in_process`]).
@@ -69,7 +71,11 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
     if req.method() != Method::POST {
         return next.run(req).await;
     }
-    let limit = if super::json::media_type(&req) == super::arrow::MEDIA_TYPE {
+    let takes_arrow = req
+        .extensions()
+        .get::<MatchedPath>()
+        .is_some_and(|p| front.arrow_paths.iter().any(|a| a == p.as_str()));
+    let limit = if takes_arrow && super::json::media_type(&req) == super::arrow::MEDIA_TYPE {
         (front.max_arrow_body_bytes, "--max-arrow-body-bytes")
     } else {
         (front.max_body_bytes, "--max-body-bytes")

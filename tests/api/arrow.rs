@@ -408,7 +408,11 @@ async fn arrow_request_bodies_answer_like_their_json_twins() {
 
 #[tokio::test]
 async fn bad_arrow_bodies_are_refused_with_what_is_wrong() {
-    let app = spawn_with(|c| c.max_arrow_body_bytes = 4096).await;
+    let app = spawn_with(|c| {
+        c.max_arrow_body_bytes = 4096;
+        c.max_body_bytes = 3000;
+    })
+    .await;
     let rest = json!({"signal": {"sample_rate_hz": 100}});
     // a rule of the JSON body, at the column's pointer
     let short = arrow_body(vec![("/signal/values", floats(&json!([1.0])))], &rest);
@@ -451,4 +455,16 @@ async fn bad_arrow_bodies_are_refused_with_what_is_wrong() {
     app.post_raw("/v1/modal", ARROW, elsewhere)
         .await
         .expect_problem(415, None);
+    // where Arrow is not taken, an Arrow body gets the JSON limit, not its own
+    let long = floats(&json!(vec![1.0; 1000]));
+    let body = arrow_body(vec![("/signal/values", long)], &rest);
+    let big = app.post_raw("/v1/modal", ARROW, body).await;
+    let problem = big.expect_problem(413, None);
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("--max-body-bytes"),
+        "{big}"
+    );
 }
