@@ -4,13 +4,15 @@
 //! stalled body, a client that stops reading its answer), and a shutdown
 //! that ends within its grace period whatever the clients do.
 
+use std::convert::Infallible;
 use std::future::Future;
 use std::pin::pin;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use axum::Router;
+use axum::http::{Request, Response};
+use hyper::body::{Body, Incoming};
 use hyper::server::conn::http1;
 use hyper_util::rt::{TokioIo, TokioTimer};
 use hyper_util::server::graceful::GracefulShutdown;
@@ -18,6 +20,7 @@ use hyper_util::service::TowerToHyperService;
 use tokio::net::TcpListener;
 use tokio::sync::Semaphore;
 use tokio_io_timeout::TimeoutStream;
+use tower::Service;
 
 /// The connection limits.
 #[derive(Debug, Clone, Copy)]
@@ -28,16 +31,26 @@ pub struct ConnectionLimits {
     pub shutdown_grace: Duration,
 }
 
-/// Serves `router` on `listener` until `shutdown` completes; then sets
+/// Serves `app` on `listener` until `shutdown` completes; then sets
 /// `draining`, stops accepting, lets in-flight requests finish for at most
 /// the grace period, and returns.
-pub async fn serve(
+pub async fn serve<S, B>(
     listener: TcpListener,
-    router: Router,
+    app: S,
     limits: ConnectionLimits,
     draining: Arc<AtomicBool>,
     shutdown: impl Future<Output = ()>,
-) -> std::io::Result<()> {
+) -> std::io::Result<()>
+where
+    S: Service<Request<Incoming>, Response = Response<B>, Error = Infallible>
+        + Clone
+        + Send
+        + 'static,
+    S::Future: Send + 'static,
+    B: Body + Send + 'static,
+    B::Data: Send,
+    B::Error: Into<Box<dyn std::error::Error + Send + Sync>>,
+{
     let open = Arc::new(Semaphore::new(limits.max_connections.max(1)));
     let graceful = GracefulShutdown::new();
     let mut shutdown = pin!(shutdown);
@@ -68,7 +81,7 @@ pub async fn serve(
             .header_read_timeout(limits.header_timeout)
             .serve_connection(
                 TokioIo::new(Box::pin(io)),
-                TowerToHyperService::new(router.clone()),
+                TowerToHyperService::new(app.clone()),
             );
         let conn = graceful.watch(conn);
         tokio::spawn(async move {

@@ -7,7 +7,6 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use axum::Router;
 use tokio::net::TcpListener;
 
 use crate::api::common::Limits;
@@ -24,7 +23,7 @@ use crate::{api, telemetry};
 /// A bound, not yet running server, with its workers started.
 pub struct Application {
     listener: TcpListener,
-    router: Router,
+    app: api::App,
     draining: Arc<AtomicBool>,
     limits: ConnectionLimits,
 }
@@ -55,7 +54,7 @@ impl Application {
         };
         Ok(Self {
             listener,
-            router: api::router(config, front, metrics),
+            app: api::app(config, front, metrics),
             draining,
             limits: ConnectionLimits {
                 max_connections: config.max_connections,
@@ -79,7 +78,7 @@ impl Application {
     pub async fn run_until_stopped(self) -> std::io::Result<()> {
         server::serve(
             self.listener,
-            self.router,
+            self.app,
             self.limits,
             self.draining,
             shutdown_signal(),

@@ -30,10 +30,10 @@ use axum::Router;
 use axum::extract::DefaultBodyLimit;
 use axum::http::{HeaderName, Method, header};
 use tower::ServiceBuilder;
-use tower_http::catch_panic::CatchPanicLayer;
-use tower_http::compression::CompressionLayer;
-use tower_http::compression::predicate::{NotForContentType, Predicate, SizeAbove};
-use tower_http::cors::{AllowOrigin, CorsLayer};
+use tower_http::catch_panic::{CatchPanic, CatchPanicLayer};
+use tower_http::compression::predicate::{And, NotForContentType, Predicate, SizeAbove};
+use tower_http::compression::{Compression, CompressionLayer};
+use tower_http::cors::{AllowOrigin, Cors, CorsLayer};
 use utoipa::OpenApi;
 use utoipa::openapi::{self as oa, RefOr};
 use utoipa_axum::router::OpenApiRouter;
@@ -43,9 +43,11 @@ use utoipa_swagger_ui::SwaggerUi;
 use self::common::Limits;
 use crate::config::ServeConfig;
 use crate::http::compute::Front;
-use crate::http::metrics::Metrics;
+use crate::http::metrics::{Metrics, TrackLayer};
 use crate::http::problem::{ApiError, PROBLEM_JSON};
-use crate::http::{assets, compute, encoding, finite, metrics, problem, request_id};
+use crate::http::request_id::Assign;
+use crate::http::request_id::AssignLayer;
+use crate::http::{assets, compute, encoding, finite, problem};
 use crate::solver::Deadline;
 
 /// Shared state of the handlers (configuration, no data).
@@ -369,9 +371,21 @@ fn cors(config: &ServeConfig) -> CorsLayer {
         .max_age(std::time::Duration::from_secs(600))
 }
 
+/// The server's whole service, outermost first: the request id, CORS,
+/// compression and the panic guard wrap the router once (not each route);
+/// inside it, metrics and the log line see the matched route, and every
+/// API route hands its POSTs to a worker process.
+pub type App = Assign<Cors<Compression<CatchPanic<Router, PanicAnswer>, CompressWhen>>>;
+
+/// Which answers are compressed: over 1 KiB, not gRPC.
+type CompressWhen = And<SizeAbove, NotForContentType>;
+
+/// The answer to a panic.
+type PanicAnswer = fn(Box<dyn std::any::Any + Send>) -> axum::response::Response;
+
 /// The server's application: API routes (each POST answered by a worker
 /// process), docs, fallbacks and middleware.
-pub fn router(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> Router {
+pub fn app(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> App {
     let state = AppState {
         limits: Limits::of(config),
         metrics: metrics.clone(),
@@ -379,7 +393,7 @@ pub fn router(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> Rout
     };
     let (routes, _) = api_routes().split_for_parts();
     let doc = openapi();
-    routes
+    let router = routes
         .route_layer(axum::middleware::from_fn_with_state(
             front,
             compute::dispatch,
@@ -387,21 +401,17 @@ pub fn router(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> Rout
         .merge(static_routes(doc))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
-        .layer(axum::middleware::from_fn_with_state(
-            metrics,
-            metrics::track,
-        ))
+        .layer(TrackLayer(metrics))
+        .with_state(state);
+    ServiceBuilder::new()
+        .layer(AssignLayer)
+        .layer(cors(config))
         .layer(
-            ServiceBuilder::new()
-                .layer(axum::middleware::from_fn(request_id::assign))
-                .layer(cors(config))
-                .layer(
-                    CompressionLayer::new()
-                        .compress_when(SizeAbove::new(1024).and(NotForContentType::GRPC)),
-                )
-                .layer(catch_panic()),
+            CompressionLayer::new()
+                .compress_when(SizeAbove::new(1024).and(NotForContentType::GRPC)),
         )
-        .with_state(state)
+        .layer(catch_panic())
+        .service(router)
 }
 
 /// The documentation and the playground, compressed once.
@@ -429,12 +439,12 @@ pub fn worker_router(settings: &crate::worker::protocol::WorkerSettings) -> Rout
         .with_state(state)
 }
 
-fn catch_panic() -> CatchPanicLayer<fn(Box<dyn std::any::Any + Send>) -> axum::response::Response> {
+fn catch_panic() -> CatchPanicLayer<PanicAnswer> {
     fn answer(_: Box<dyn std::any::Any + Send>) -> axum::response::Response {
         use axum::response::IntoResponse;
         ApiError::internal("the request failed unexpectedly").into_response()
     }
-    CatchPanicLayer::custom(answer as fn(_) -> _)
+    CatchPanicLayer::custom(answer as PanicAnswer)
 }
 
 /// A JSON response body already serialized on the compute pool: a large

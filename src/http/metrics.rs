@@ -1,11 +1,13 @@
 //! Prometheus metrics: requests per route and status, latency, computations.
 
+use std::future::Future;
+use std::pin::Pin;
 use std::sync::Arc;
+use std::task::{Context, Poll, ready};
 use std::time::Instant;
 
-use axum::extract::{MatchedPath, Request, State};
+use axum::extract::{MatchedPath, Request};
 use axum::http::{HeaderValue, header};
-use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use prometheus_client::encoding::EncodeLabelSet;
 use prometheus_client::metrics::counter::Counter;
@@ -13,6 +15,7 @@ use prometheus_client::metrics::family::Family;
 use prometheus_client::metrics::gauge::Gauge;
 use prometheus_client::metrics::histogram::{Histogram, exponential_buckets};
 use prometheus_client::registry::Registry;
+use tower::{Layer, Service};
 
 /// Labels of the per-request metrics.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, EncodeLabelSet)]
@@ -161,37 +164,113 @@ impl Default for Metrics {
     }
 }
 
+/// Layer of [`Track`].
+#[derive(Clone)]
+pub struct TrackLayer(pub Arc<Metrics>);
+
+impl<S> Layer<S> for TrackLayer {
+    type Service = Track<S>;
+
+    fn layer(&self, inner: S) -> Track<S> {
+        Track {
+            inner,
+            metrics: self.0.clone(),
+        }
+    }
+}
+
 /// Middleware recording each request under its route template, with one
-/// log line at `info` (method, route, status, duration, request id).
-pub async fn track(State(metrics): State<Arc<Metrics>>, req: Request, next: Next) -> Response {
-    let started = Instant::now();
-    let method = method_label(req.method());
-    let route = req
-        .extensions()
-        .get::<MatchedPath>()
-        .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
-    let id = super::request_id::of(&req);
-    let res = next.run(req).await;
-    let status = res.status().as_u16();
-    tracing::info!(
-        method,
-        route = route.as_str(),
-        status,
-        duration_ms = started.elapsed().as_secs_f64() * 1e3,
-        request_id = id.as_str(),
-        "request"
-    );
-    let labels = RequestLabels {
-        method,
-        route,
-        status,
-    };
-    metrics.requests.get_or_create(&labels).inc();
-    metrics
-        .latency
-        .get_or_create(&labels)
-        .observe(started.elapsed().as_secs_f64());
-    res
+/// log line at `info` (method, route, status, duration, request id). A
+/// plain service (no boxed future, no clone of the inner service), since
+/// it is on the path of every request.
+#[derive(Clone)]
+pub struct Track<S> {
+    inner: S,
+    metrics: Arc<Metrics>,
+}
+
+impl<S> Service<Request> for Track<S>
+where
+    S: Service<Request, Response = Response>,
+{
+    type Response = Response;
+    type Error = S::Error;
+    type Future = Tracked<S::Future>;
+
+    fn poll_ready(&mut self, cx: &mut Context<'_>) -> Poll<Result<(), Self::Error>> {
+        self.inner.poll_ready(cx)
+    }
+
+    fn call(&mut self, req: Request) -> Self::Future {
+        let seen = Seen {
+            started: Instant::now(),
+            method: method_label(req.method()),
+            route: req.extensions().get::<MatchedPath>().cloned(),
+            id: super::request_id::of(&req),
+            metrics: self.metrics.clone(),
+        };
+        Tracked {
+            inner: self.inner.call(req),
+            seen: Some(seen),
+        }
+    }
+}
+
+/// What [`Track`] notes of a request before its answer.
+struct Seen {
+    started: Instant,
+    method: &'static str,
+    route: Option<MatchedPath>,
+    id: String,
+    metrics: Arc<Metrics>,
+}
+
+impl Seen {
+    /// Logs and counts the answer.
+    fn record(self, status: u16) {
+        let route = self.route.as_ref().map_or("unmatched", MatchedPath::as_str);
+        let seconds = self.started.elapsed().as_secs_f64();
+        tracing::info!(
+            method = self.method,
+            route,
+            status,
+            duration_ms = seconds * 1e3,
+            request_id = self.id.as_str(),
+            "request"
+        );
+        let labels = RequestLabels {
+            method: self.method,
+            route: route.to_owned(),
+            status,
+        };
+        self.metrics.requests.get_or_create(&labels).inc();
+        self.metrics.latency.get_or_create(&labels).observe(seconds);
+    }
+}
+
+pin_project_lite::pin_project! {
+    /// The answer of [`Track`].
+    pub struct Tracked<F> {
+        #[pin]
+        inner: F,
+        seen: Option<Seen>,
+    }
+}
+
+impl<F, E> Future for Tracked<F>
+where
+    F: Future<Output = Result<Response, E>>,
+{
+    type Output = F::Output;
+
+    fn poll(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<Self::Output> {
+        let this = self.project();
+        let res = ready!(this.inner.poll(cx));
+        if let (Ok(res), Some(seen)) = (&res, this.seen.take()) {
+            seen.record(res.status().as_u16());
+        }
+        Poll::Ready(res)
+    }
 }
 
 /// Body of `GET /metrics`.

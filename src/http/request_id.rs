@@ -2,13 +2,14 @@
 //! safe characters; otherwise the server makes one. The request carries it
 //! to the handlers and the log line, and the answer carries it back.
 
+use std::future::Future;
+use std::pin::Pin;
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::task::{Context, Poll, ready};
 
-use axum::extract::Request;
-use axum::http::{HeaderName, HeaderValue};
-use axum::middleware::Next;
-use axum::response::Response;
+use axum::http::{HeaderMap, HeaderName, HeaderValue, Request, Response};
+use tower::{Layer, Service};
 
 /// The header.
 pub const X_REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
@@ -39,22 +40,85 @@ fn fresh() -> HeaderValue {
         .unwrap_or_else(|_| HeaderValue::from_static("-"))
 }
 
-/// Middleware: sets the request's id and copies it onto the answer.
-pub async fn assign(mut req: Request, next: Next) -> Response {
-    let id = req
-        .headers()
+/// The id a request is given: the client's when [`is_safe`], else a new
+/// one.
+fn id_of(headers: &HeaderMap) -> HeaderValue {
+    headers
         .get(X_REQUEST_ID)
         .filter(|v| is_safe(v.as_bytes()))
         .cloned()
-        .unwrap_or_else(fresh);
-    req.headers_mut().insert(X_REQUEST_ID, id.clone());
-    let mut res = next.run(req).await;
-    res.headers_mut().insert(X_REQUEST_ID, id);
-    res
+        .unwrap_or_else(fresh)
 }
 
-/// The id of a request that went through [`assign`] ("-" otherwise).
-pub fn of(req: &Request) -> String {
+/// Layer of [`Assign`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AssignLayer;
+
+impl<S> Layer<S> for AssignLayer {
+    type Service = Assign<S>;
+
+    fn layer(&self, inner: S) -> Assign<S> {
+        Assign { inner }
+    }
+}
+
+/// Middleware: sets the request's id and copies it onto the answer. A
+/// plain service (no boxed future, no clone of the inner service), since
+/// it is on the path of every request.
+#[derive(Debug, Clone)]
+pub struct Assign<S> {
+    inner: S,
+}
+
+impl<S, B, R> Service<Request<B>> for Assign<S>
+where
+    S: Service<Request<B>, Response = Response<R>>,
+{
+    type Response = Response<R>;
+    type Error = S::Error;
+    type Future = Assigned<S::Future>;
+
+    fn poll_ready(&mut self, cx: &mut Context<'_>) -> Poll<Result<(), Self::Error>> {
+        self.inner.poll_ready(cx)
+    }
+
+    fn call(&mut self, mut req: Request<B>) -> Self::Future {
+        let id = id_of(req.headers());
+        req.headers_mut().insert(X_REQUEST_ID, id.clone());
+        Assigned {
+            inner: self.inner.call(req),
+            id: Some(id),
+        }
+    }
+}
+
+pin_project_lite::pin_project! {
+    /// The answer of [`Assign`], which gets the request's id.
+    pub struct Assigned<F> {
+        #[pin]
+        inner: F,
+        id: Option<HeaderValue>,
+    }
+}
+
+impl<F, R, E> Future for Assigned<F>
+where
+    F: Future<Output = Result<Response<R>, E>>,
+{
+    type Output = F::Output;
+
+    fn poll(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<Self::Output> {
+        let this = self.project();
+        let mut res = ready!(this.inner.poll(cx))?;
+        if let Some(id) = this.id.take() {
+            res.headers_mut().insert(X_REQUEST_ID, id);
+        }
+        Poll::Ready(Ok(res))
+    }
+}
+
+/// The id of a request that went through [`Assign`] ("-" otherwise).
+pub fn of<B>(req: &Request<B>) -> String {
     req.headers()
         .get(X_REQUEST_ID)
         .and_then(|v| v.to_str().ok())
