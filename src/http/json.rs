@@ -111,11 +111,16 @@ fn is_json(req: &Request) -> bool {
         || (essence.starts_with("application/") && essence.ends_with("+json"))
 }
 
-/// Deserializes `bytes` as the request type `T`: syntax first (400, in a
-/// pass that builds nothing), then the typed fields straight from the bytes
-/// (422 with serde's path as a JSON pointer; a struct given as an array is
-/// refused by [`Objects`]).
+/// Deserializes `bytes` as the request type `T`, straight from the bytes
+/// (a struct given as an array is refused by [`Objects`]). A valid body
+/// takes one pass that tracks nothing. A refused one is read again to say
+/// why: syntax first (400, in a pass that builds nothing), then the typed
+/// fields with serde's path (422 naming the field as a JSON pointer).
 pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    if let Ok(value) = T::deserialize(Objects(&mut de)).and_then(|v| de.end().map(|()| v)) {
+        return Ok(value);
+    }
     serde_json::from_slice::<IgnoredAny>(bytes).map_err(|e| classify(&e, String::new()))?;
     let mut de = serde_json::Deserializer::from_slice(bytes);
     serde_path_to_error::deserialize(Objects(&mut de)).map_err(|err| {
@@ -203,6 +208,13 @@ mod tests {
 
     fn err(body: &str) -> ApiError {
         parse::<PropertiesRequest>(body.as_bytes()).unwrap_err()
+    }
+
+    #[test]
+    fn a_valid_body_with_trailing_bytes_is_malformed() {
+        let body = r#"{"system": {"mass": 1, "stiffness": 4}} x"#;
+        assert_eq!(err(body).problem.status, 400);
+        assert!(parse::<PropertiesRequest>(&body.as_bytes()[..body.len() - 2]).is_ok());
     }
 
     #[test]
