@@ -28,7 +28,7 @@ use std::sync::Arc;
 
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
-use axum::http::{HeaderName, Method, header};
+use axum::http::{Extensions, HeaderName, Method, header};
 use tower::ServiceBuilder;
 use tower_http::catch_panic::{CatchPanic, CatchPanicLayer};
 use tower_http::compression::predicate::{And, NotForContentType, Predicate, SizeAbove};
@@ -179,11 +179,11 @@ pub fn arrow_body_paths() -> Vec<String> {
 /// only work whose cost is bounded by construction, so that it can neither
 /// hang nor take memory: the closed forms of `/v1/sdof/properties` (no
 /// grid, no model, no loop), and the few-DOF models of
-/// [`mdof::modal::is_small`].
-pub fn in_process(path: &str, body: &[u8]) -> bool {
+/// [`mdof::modal::is_small`], whose parsed body is left in `extensions`.
+pub fn in_process(path: &str, body: &[u8], extensions: &mut Extensions) -> bool {
     match path {
         "/v1/sdof/properties" => true,
-        "/v1/modal" => mdof::modal::is_small(body),
+        "/v1/modal" => mdof::modal::is_small(body, extensions),
         _ => false,
     }
 }

@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use axum::body::{Body, Bytes};
 use axum::extract::{MatchedPath, Request, State};
-use axum::http::{Method, StatusCode};
+use axum::http::{Extensions, Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use http_body_util::BodyExt;
@@ -52,8 +52,9 @@ pub struct Front {
     pub arrow_paths: Arc<[String]>,
     pub body_timeout: Duration,
     /// Whether a POST to a path with a body is answered on the server
-    /// itself (see [`crate::api::in_process`]).
-    pub in_process: fn(&str, &[u8]) -> bool,
+    /// itself (see [`crate::api::in_process`]), which may leave the body
+    /// it parsed to decide in the request's extensions.
+    pub in_process: fn(&str, &[u8], &mut Extensions) -> bool,
 }
 
 impl Front {
@@ -80,15 +81,14 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
     } else {
         (front.max_body_bytes, "--max-body-bytes")
     };
-    let (parts, body) = req.into_parts();
+    let (mut parts, body) = req.into_parts();
     let body = match read_body(body, limit, front.body_timeout).await {
         Ok(b) => b,
         Err(e) => return e.into_response(),
     };
-    let in_process = parts
-        .extensions
-        .get::<MatchedPath>()
-        .is_some_and(|p| (front.in_process)(p.as_str(), &body));
+    let path = parts.extensions.get::<MatchedPath>().cloned();
+    let in_process =
+        path.is_some_and(|p| (front.in_process)(p.as_str(), &body, &mut parts.extensions));
     if in_process {
         return next.run(Request::from_parts(parts, Body::from(body))).await;
     }

@@ -1,5 +1,8 @@
 //! The JSON body extractor: every rejection is a problem details answer.
 
+use std::any::Any;
+use std::sync::{Arc, Mutex};
+
 use axum::body::Bytes;
 use axum::extract::{FromRequest, Request};
 use axum::http::{StatusCode, header};
@@ -31,6 +34,9 @@ impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for Ap
                 "the request body must be JSON, sent with Content-Type: application/json",
             ));
         }
+        if let Some(value) = req.extensions().get::<Parsed>().and_then(Parsed::take) {
+            return Ok(ApiJson(value));
+        }
         let bytes = Bytes::from_request(req, state).await.map_err(|rej| {
             let status = rej.status();
             if status == StatusCode::PAYLOAD_TOO_LARGE {
@@ -56,6 +62,30 @@ impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for Ap
             .await
             .map_err(|_| ApiError::internal("parsing the request failed unexpectedly"))?
             .map(ApiJson)
+    }
+}
+
+/// A request body the server has already parsed, to decide where it is
+/// computed ([`crate::api::in_process`]): [`ApiJson`] takes it rather than
+/// parsing the bytes again.
+#[derive(Clone)]
+pub struct Parsed(Arc<Mutex<Option<Box<dyn Any + Send>>>>);
+
+impl Parsed {
+    pub fn new<T: Send + 'static>(value: T) -> Self {
+        Self(Arc::new(Mutex::new(Some(Box::new(value)))))
+    }
+
+    /// The value, once, if it is a `T`.
+    fn take<T: 'static>(&self) -> Option<T> {
+        let mut slot = self.0.lock().ok()?;
+        match slot.take()?.downcast::<T>() {
+            Ok(value) => Some(*value),
+            Err(other) => {
+                *slot = Some(other);
+                None
+            }
+        }
     }
 }
 
@@ -208,6 +238,14 @@ mod tests {
 
     fn err(body: &str) -> ApiError {
         parse::<PropertiesRequest>(body.as_bytes()).unwrap_err()
+    }
+
+    #[test]
+    fn a_parsed_body_is_taken_once_and_only_as_its_own_type() {
+        let parsed = Parsed::new(7_u32);
+        assert_eq!(parsed.take::<i64>(), None);
+        assert_eq!(parsed.clone().take::<u32>(), Some(7));
+        assert_eq!(parsed.take::<u32>(), None);
     }
 
     #[test]

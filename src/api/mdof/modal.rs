@@ -3,6 +3,7 @@
 use crate::api::render::{ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use axum::extract::State;
+use axum::http::Extensions;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -11,7 +12,7 @@ use super::*;
 use crate::api::AppState;
 use crate::api::common::{ComplexNumber, ComplexVector, Count, FrequencyOut, Limits};
 
-use crate::http::json::ApiJson;
+use crate::http::json::{ApiJson, Parsed};
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::Deadline;
@@ -237,14 +238,23 @@ const SMALL_BODY: usize = 4096;
 /// eigenproblems of at most 8 DOFs (16 states when damped) with finite,
 /// checked entries, by faer's eigensolvers (n < 300: no LAPACK), whose QR
 /// iterations are capped (they answer no-convergence rather than loop).
-/// Anything else, invalid requests included, goes to a worker.
-pub fn is_small(body: &[u8]) -> bool {
-    body.len() <= SMALL_BODY
-        && crate::http::json::parse::<ModalRequest>(body).is_ok_and(|req| {
-            req.model
-                .check(&mut Check::new(), "/model", SMALL)
-                .is_some()
-        })
+/// Anything else, invalid requests included, goes to a worker. A small
+/// request is left parsed in `extensions`, for the handler.
+pub fn is_small(body: &[u8], extensions: &mut Extensions) -> bool {
+    if body.len() > SMALL_BODY {
+        return false;
+    }
+    let Ok(req) = crate::http::json::parse::<ModalRequest>(body) else {
+        return false;
+    };
+    let small = req
+        .model
+        .check(&mut Check::new(), "/model", SMALL)
+        .is_some();
+    if small {
+        extensions.insert(Parsed::new(req));
+    }
+    small
 }
 
 /// The modes a request asks for: by the sparse path for the lowest few of
