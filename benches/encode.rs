@@ -1,17 +1,19 @@
 //! Encoding a large answer: the 13 MB sweep answer of issue 19 (200 DOFs ×
-//! 1000 frequencies, amplitude and phase), through the two passes the
-//! service makes (the finite-number guard, then serde_json into a buffer),
-//! each and together, and the Arrow IPC form of the same answer (the
-//! guard, the columns moved out, the rest as JSON, the stream written), all
-//! in bytes of JSON per second so that they compare.
+//! 1000 frequencies, amplitude and phase). The JSON answer path
+//! (`render::json`: one pass, the finite-number guard folded into the
+//! write) against its parts and against the two passes it replaced (the
+//! guard's walk, then serde_json into a buffer); and the Arrow IPC form of
+//! the same answer (the guard, the columns moved out, the rest as JSON,
+//! the stream written). All in bytes of JSON per second so that they
+//! compare.
 
 use std::hint::black_box;
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use vibration_service::api::common::QuantityInput;
 use vibration_service::api::mdof::frequency_sweep::{DofSweep, MdofSweepResponse};
-use vibration_service::api::render::Columnar;
-use vibration_service::http::{arrow, finite};
+use vibration_service::api::render::{self, Columnar};
+use vibration_service::http::{arrow, finite, finite_json};
 
 /// A sweep answer of `dofs` × `n` points with realistic doubles.
 fn answer(dofs: usize, n: usize) -> MdofSweepResponse {
@@ -56,13 +58,23 @@ fn encode(c: &mut Criterion) {
             out
         })
     });
-    g.bench_function("guard and write (the answer path)", |b| {
+    g.bench_function("guard walk, then write (two passes)", |b| {
         b.iter(|| {
             finite::check(black_box(&value)).unwrap();
             let mut out = Vec::with_capacity(bytes);
             serde_json::to_writer(&mut out, black_box(&value)).unwrap();
             out
         })
+    });
+    g.bench_function("guarded write (one pass)", |b| {
+        b.iter(|| {
+            let mut out = Vec::with_capacity(bytes);
+            finite_json::to_writer(&mut out, black_box(&value)).unwrap();
+            out
+        })
+    });
+    g.bench_function("render::json (the answer path)", |b| {
+        b.iter(|| render::json(black_box(&value), false, usize::MAX).unwrap())
     });
     g.bench_function("guard and Arrow stream (the Arrow answer path)", |b| {
         b.iter_batched(

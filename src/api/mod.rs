@@ -47,7 +47,7 @@ use crate::http::metrics::{Metrics, TrackLayer};
 use crate::http::problem::{ApiError, PROBLEM_JSON};
 use crate::http::request_id::Assign;
 use crate::http::request_id::AssignLayer;
-use crate::http::{assets, compute, encoding, finite, problem};
+use crate::http::{assets, compute, encoding, problem};
 use crate::solver::Deadline;
 
 /// Shared state of the handlers (configuration, no data).
@@ -60,8 +60,8 @@ pub struct AppState {
 }
 
 impl AppState {
-    /// Runs `job` and answers its value as JSON, after checking that every
-    /// number in it is finite.
+    /// Runs `job` and answers its value as JSON, refusing it if a number in
+    /// it is not finite.
     pub async fn compute_json<T, F>(&self, job: F) -> Result<Serialized<T>, ApiError>
     where
         T: serde::Serialize + Send + 'static,
@@ -70,7 +70,6 @@ impl AppState {
         let gzip = encoding::accepted();
         self.compute(move |limits, deadline| {
             let value = job(limits, deadline)?;
-            finite::check(&value).map_err(ApiError::not_finite)?;
             Ok(Serialized(
                 render::json(&value, gzip, limits.max_answer_bytes)?,
                 std::marker::PhantomData,

@@ -6,6 +6,7 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::http::arrow;
+use crate::http::finite_json::{self, WriteError};
 use crate::http::problem::ApiError;
 pub use crate::http::table::{Column, Table};
 
@@ -280,17 +281,23 @@ pub fn respond<T: Columnar>(
     gzip: bool,
     max_bytes: usize,
 ) -> Result<Response, ApiError> {
-    crate::http::finite::check(&value).map_err(ApiError::not_finite)?;
+    // JSON checks its numbers as it writes them; the others first
+    let finite = |value: &T| crate::http::finite::check(value).map_err(ApiError::not_finite);
     let body = match format {
         Format::Json => return json(&value, gzip, max_bytes).map(vary_on_accept),
-        Format::Csv => value.take_columns().to_csv().into_bytes(),
+        Format::Csv => {
+            finite(&value)?;
+            value.take_columns().to_csv().into_bytes()
+        }
         Format::Arrow => {
+            finite(&value)?;
             let table = value.take_columns();
             let rest =
                 serde_json::to_string(&value).map_err(|e| ApiError::internal(e.to_string()))?;
             arrow::encode(table, rest).map_err(|e| ApiError::internal(e.to_string()))?
         }
         Format::Svg => {
+            finite(&value)?;
             let figure = figure.ok_or_else(|| ApiError::internal("no figure for this answer"))?;
             figure(&value)
                 .to_svg()
@@ -321,21 +328,23 @@ fn vary_on_accept(mut res: Response) -> Response {
 }
 
 /// `value` as a JSON response (gzip from [`crate::http::encoding::OFF_RUNTIME_FROM`]
-/// bytes when `gzip`); the caller has checked that its numbers are finite.
-/// Writing stops as soon as the body passes `max_bytes`: a 422.
+/// bytes when `gzip`), written in one pass that refuses a non-finite
+/// number ([`finite_json`]). Writing stops as soon as the body passes
+/// `max_bytes`: a 422.
 pub fn json<T: Serialize>(value: &T, gzip: bool, max_bytes: usize) -> Result<Response, ApiError> {
     let mut body = Bounded {
         bytes: Vec::new(),
         max: max_bytes,
     };
-    match serde_json::to_writer(&mut body, value) {
+    match finite_json::to_writer(&mut body, value) {
         Ok(()) => Ok(crate::http::encoding::respond(
             "application/json",
             body.bytes,
             gzip,
         )),
-        Err(e) if e.is_io() => Err(answer_too_large(max_bytes)),
-        Err(e) => Err(ApiError::internal(e.to_string())),
+        Err(WriteError::NotFinite(e)) => Err(ApiError::not_finite(e)),
+        Err(WriteError::Json(e)) if e.is_io() => Err(answer_too_large(max_bytes)),
+        Err(WriteError::Json(e)) => Err(ApiError::internal(e.to_string())),
     }
 }
 
@@ -346,12 +355,19 @@ struct Bounded {
 }
 
 impl std::io::Write for Bounded {
+    #[inline]
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.write_all(buf).map(|()| buf.len())
+    }
+
+    /// What serde_json calls, for every few bytes: kept inline.
+    #[inline]
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
         if self.bytes.len() + buf.len() > self.max {
             return Err(std::io::Error::other("the answer is over its limit"));
         }
         self.bytes.extend_from_slice(buf);
-        Ok(buf.len())
+        Ok(())
     }
 
     fn flush(&mut self) -> std::io::Result<()> {

@@ -9,6 +9,7 @@ pub mod assets;
 pub mod compute;
 pub mod encoding;
 pub mod finite;
+pub mod finite_json;
 pub mod json;
 pub mod metrics;
 pub mod objects;
