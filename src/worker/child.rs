@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use axum::Router;
-use axum::body::Body;
+use axum::body::{Body, Bytes};
 use axum::http::Request;
 use http_body_util::BodyExt;
 use tower::ServiceExt;
@@ -113,8 +113,9 @@ fn serve() -> std::io::Result<()> {
 /// worker then trims it and reports its resident memory.
 const LARGE_BYTES: usize = 1 << 20;
 
-/// Runs one request through the handlers.
-async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHead, Vec<u8>) {
+/// Runs one request through the handlers; the answer's body as the
+/// handler wrote it (one buffer, not copied).
+async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHead, Bytes) {
     let deadline = crate::solver::Deadline::after(Duration::from_millis(head.deadline_ms));
     let res = match request(head, body) {
         Ok(req) => {
@@ -128,8 +129,8 @@ async fn answer(router: &Router, head: RequestHead, body: Vec<u8>) -> (AnswerHea
     };
     let (parts, body) = res.into_parts();
     let body = match body.collect().await {
-        Ok(b) => b.to_bytes().to_vec(),
-        Err(_) => Vec::new(),
+        Ok(b) => b.to_bytes(),
+        Err(_) => Bytes::new(),
     };
     let headers = protocol::header_pairs(&parts.headers);
     let head = AnswerHead {
