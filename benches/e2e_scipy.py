@@ -11,6 +11,8 @@ The server is started here on a free loopback port with its defaults and
 stopped at the end; the models are those of benches/scipy_baseline.py.
 """
 
+import http.client
+import json
 import socket
 import subprocess
 import sys
@@ -156,6 +158,37 @@ def free_case():
     )
 
 
+def json_share(port, extrema, repeat=REPEAT):
+    """The server's part of a JSON answer, end to end: the sweep of
+    issue 19 (200 DOFs x 1000 frequencies, every DOF), with its resonances
+    and anti-resonances (`extrema`) or its curves alone, posted with
+    http.client; from sending the request to its last byte (the server's
+    part: parse, compute, write, send), then Python's json.loads of it
+    (the client's)."""
+    n = 200
+    body = json.dumps({
+        "model": {"masses": masses(n), "springs": springs(n),
+                  "rayleigh": {"alpha": 0.01, "beta": 0.01}},
+        "force": {"amplitude": [1.0] + [0.0] * (n - 1)},
+        "frequencies": {"unit": "rad_s", "start": 0.01, "end": 3.007, "points": 1000},
+        "extrema": extrema,
+    }).encode()
+    runs = []
+    for _ in range(repeat + 1):
+        conn = http.client.HTTPConnection("127.0.0.1", port)
+        t0 = time.perf_counter()
+        conn.request("POST", "/v1/mdof/sweep", body, {"Content-Type": "application/json"})
+        raw = conn.getresponse().read()
+        t1 = time.perf_counter()
+        json.loads(raw)
+        t2 = time.perf_counter()
+        conn.close()
+        runs.append(((t1 - t0) * 1e3, (t2 - t1) * 1e3, len(raw)))
+    runs = sorted(runs[1:], key=lambda r: r[0] + r[1])
+    server, client, size = runs[len(runs) // 2]
+    return server, client, size
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -182,6 +215,12 @@ def main():
             t_json = median_ms(lambda: service(plain), max(3, REPEAT // 2))
             print(f"| {name} | {t_arrow:.1f} ms | {t_json:.1f} ms | {s:.1f} ms "
                   f"| {t_arrow / s:.2f}x | {t_json / s:.2f}x |", flush=True)
+        print()
+        for extrema, what in [(True, "with its extrema"), (False, "curves alone")]:
+            server_ms, client_ms, size = json_share(port, extrema)
+            print(f"JSON sweep answer, {what} ({size / 1e6:.1f} MB): request to last byte "
+                  f"{server_ms:.1f} ms, json.loads {client_ms:.1f} ms; the server's part "
+                  f"{server_ms / (server_ms + client_ms):.0%} of the total", flush=True)
     finally:
         server.terminate()
         server.wait()
