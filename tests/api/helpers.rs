@@ -1,13 +1,16 @@
 //! `spawn_app()` and request helpers. A failed expectation prints the
 //! request and the whole response, so a CI log is enough to debug it.
+//! `TEST_LOG=1` (or a log filter: `TEST_LOG=debug`) also shows the log of
+//! the server and its workers on stderr; without it they are silent.
 
 use std::net::SocketAddr;
 
 use reqwest::StatusCode;
 use reqwest::header::HeaderMap;
 use serde_json::Value;
-use vibration_service::config::ServeConfig;
+use vibration_service::config::{LogFormat, ServeConfig};
 use vibration_service::startup::Application;
+use vibration_service::telemetry;
 
 /// A running server and a client for it.
 pub struct TestApp {
@@ -100,11 +103,27 @@ pub async fn spawn_app() -> TestApp {
     spawn_with(|_| {}).await
 }
 
+/// The log filter of the spawned servers: `TEST_LOG`'s (`1` or empty:
+/// `info`), whose log the first server sets up for the whole test binary;
+/// `off` without it.
+fn test_log() -> String {
+    let Ok(filter) = std::env::var("TEST_LOG") else {
+        return "off".into();
+    };
+    let filter = match filter.as_str() {
+        "" | "1" | "true" => "info".to_owned(),
+        other => other.to_owned(),
+    };
+    telemetry::init(LogFormat::Text, &filter);
+    filter
+}
+
 /// Starts the server after `tweak` has changed the configuration.
 pub async fn spawn_with(tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
     let mut config = ServeConfig {
         bind: "127.0.0.1:0".parse().unwrap(),
         worker_exe: Some(env!("CARGO_BIN_EXE_vibration-service").into()),
+        log: test_log(),
         ..Default::default()
     };
     tweak(&mut config);
