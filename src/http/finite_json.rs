@@ -66,6 +66,14 @@ impl<T: Serialize + ?Sized> Serialize for Guarded<'_, '_, T> {
     }
 }
 
+impl<'f, S: Serializer> Guard<'f, S> {
+    /// A non-finite float: noted, and the write stops.
+    fn refuse(self) -> Result<S::Ok, S::Error> {
+        self.found.set(true);
+        Err(S::Error::custom("non-finite number"))
+    }
+}
+
 impl<'f, S> Guard<'f, S> {
     fn guarded<'a, T: ?Sized>(&self, value: &'a T) -> Guarded<'a, 'f, T> {
         Guarded {
@@ -80,6 +88,19 @@ macro_rules! forward {
     ($($method:ident($($arg:ident: $ty:ty),*)),* $(,)?) => {
         $(fn $method(self, $($arg: $ty),*) -> Result<S::Ok, S::Error> {
             self.inner.$method($($arg),*)
+        })*
+    };
+}
+
+/// Forwards methods that start a compound value, which is guarded too.
+macro_rules! compound {
+    ($($method:ident($($arg:ident: $ty:ty),*) -> $state:ident),* $(,)?) => {
+        $(fn $method(self, $($arg: $ty),*) -> Result<Self::$state, S::Error> {
+            let found = self.found;
+            Ok(Guard {
+                inner: self.inner.$method($($arg),*)?,
+                found,
+            })
         })*
     };
 }
@@ -117,20 +138,16 @@ impl<'f, S: Serializer> Serializer for Guard<'f, S> {
     );
 
     fn serialize_f32(self, v: f32) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            self.inner.serialize_f32(v)
-        } else {
-            self.found.set(true);
-            Err(S::Error::custom("non-finite number"))
+        match v.is_finite() {
+            true => self.inner.serialize_f32(v),
+            false => self.refuse(),
         }
     }
 
     fn serialize_f64(self, v: f64) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            self.inner.serialize_f64(v)
-        } else {
-            self.found.set(true);
-            Err(S::Error::custom("non-finite number"))
+        match v.is_finite() {
+            true => self.inner.serialize_f64(v),
+            false => self.refuse(),
         }
     }
 
@@ -160,85 +177,17 @@ impl<'f, S: Serializer> Serializer for Guard<'f, S> {
             .serialize_newtype_variant(name, index, variant, &value)
     }
 
-    fn serialize_seq(self, len: Option<usize>) -> Result<Self::SerializeSeq, S::Error> {
-        let found = self.found;
-        Ok(Guard {
-            inner: self.inner.serialize_seq(len)?,
-            found,
-        })
-    }
-
-    fn serialize_tuple(self, len: usize) -> Result<Self::SerializeTuple, S::Error> {
-        let found = self.found;
-        Ok(Guard {
-            inner: self.inner.serialize_tuple(len)?,
-            found,
-        })
-    }
-
-    fn serialize_tuple_struct(
-        self,
-        name: &'static str,
-        len: usize,
-    ) -> Result<Self::SerializeTupleStruct, S::Error> {
-        let found = self.found;
-        Ok(Guard {
-            inner: self.inner.serialize_tuple_struct(name, len)?,
-            found,
-        })
-    }
-
-    fn serialize_tuple_variant(
-        self,
-        name: &'static str,
-        index: u32,
-        variant: &'static str,
-        len: usize,
-    ) -> Result<Self::SerializeTupleVariant, S::Error> {
-        let found = self.found;
-        Ok(Guard {
-            inner: self
-                .inner
-                .serialize_tuple_variant(name, index, variant, len)?,
-            found,
-        })
-    }
-
-    fn serialize_map(self, len: Option<usize>) -> Result<Self::SerializeMap, S::Error> {
-        let found = self.found;
-        Ok(Guard {
-            inner: self.inner.serialize_map(len)?,
-            found,
-        })
-    }
-
-    fn serialize_struct(
-        self,
-        name: &'static str,
-        len: usize,
-    ) -> Result<Self::SerializeStruct, S::Error> {
-        let found = self.found;
-        Ok(Guard {
-            inner: self.inner.serialize_struct(name, len)?,
-            found,
-        })
-    }
-
-    fn serialize_struct_variant(
-        self,
-        name: &'static str,
-        index: u32,
-        variant: &'static str,
-        len: usize,
-    ) -> Result<Self::SerializeStructVariant, S::Error> {
-        let found = self.found;
-        Ok(Guard {
-            inner: self
-                .inner
-                .serialize_struct_variant(name, index, variant, len)?,
-            found,
-        })
-    }
+    compound!(
+        serialize_seq(len: Option<usize>) -> SerializeSeq,
+        serialize_tuple(len: usize) -> SerializeTuple,
+        serialize_tuple_struct(name: &'static str, len: usize) -> SerializeTupleStruct,
+        serialize_tuple_variant(name: &'static str, index: u32, variant: &'static str, len: usize)
+            -> SerializeTupleVariant,
+        serialize_map(len: Option<usize>) -> SerializeMap,
+        serialize_struct(name: &'static str, len: usize) -> SerializeStruct,
+        serialize_struct_variant(name: &'static str, index: u32, variant: &'static str, len: usize)
+            -> SerializeStructVariant,
+    );
 
     fn collect_str<T: Display + ?Sized>(self, value: &T) -> Result<S::Ok, S::Error> {
         self.inner.collect_str(value)
