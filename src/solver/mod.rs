@@ -14,6 +14,7 @@ pub mod harmonic;
 pub mod identify;
 pub mod linalg;
 pub mod mdof;
+pub mod optimize;
 pub mod poly;
 pub mod sdof;
 pub mod signal;

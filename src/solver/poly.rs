@@ -4,6 +4,8 @@
 //! every squared amplitude curve of 5.4.3 is a ratio of low-degree
 //! polynomials in s = (ω/ωn)², so its extrema are polynomial roots.
 
+use super::optimize::bisect;
+
 /// A polynomial Σ cᵢ sⁱ, coefficients in ascending order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Poly(pub Vec<f64>);
@@ -102,34 +104,6 @@ impl Poly {
     }
 }
 
-/// The root of a continuous `f` on (a, b) when f(a) and f(b) have opposite
-/// signs (or one end is an exact zero strictly inside), by bisection until
-/// the interval cannot shrink; `None` without a sign change.
-pub fn bisect(f: impl Fn(f64) -> f64, a: f64, b: f64) -> Option<f64> {
-    let (mut lo, mut hi) = (a, b);
-    let (flo, fhi) = (f(lo), f(hi));
-    if flo.is_nan() || fhi.is_nan() || flo == 0.0 || fhi == 0.0 || flo.signum() == fhi.signum() {
-        return None;
-    }
-    let lo_negative = flo < 0.0;
-    for _ in 0..2000 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        let fm = f(mid);
-        if fm == 0.0 {
-            return Some(mid);
-        }
-        if (fm < 0.0) == lo_negative {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Some(0.5 * (lo + hi))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,12 +126,5 @@ mod tests {
         let r = p.real_roots(0.0, 10.0);
         assert_eq!(r.len(), 1, "{r:?}");
         assert!((r[0] - 3.0).abs() < 1e-7, "{r:?}");
-    }
-
-    #[test]
-    fn bisection_reaches_full_precision() {
-        let r = bisect(|x| x * x - 2.0, 0.0, 2.0).unwrap();
-        assert!((r - 2f64.sqrt()).abs() <= 4.0 * f64::EPSILON);
-        assert!(bisect(|x| x * x + 1.0, -1.0, 1.0).is_none());
     }
 }

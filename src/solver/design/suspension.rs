@@ -5,7 +5,7 @@
 //! magnification is at most M_max, then the largest ωn for which
 //! M(ω₁/ωn, ζ) ≤ M₁ at the limit frequency ω₁ and every frequency above it.
 
-use crate::solver::poly::bisect;
+use crate::solver::optimize::bisect;
 use crate::solver::sdof::forced::{ExcitationKind, transfer};
 use crate::solver::{SolverError, SolverResult};
 

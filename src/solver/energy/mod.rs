@@ -15,7 +15,7 @@ pub use expression::{Expression, MAX_EXPRESSION_LEN, MAX_NESTING};
 pub use jet::{Jet, is_reserved};
 
 use super::deadline::CHECK_EVERY;
-use super::poly::bisect;
+use super::optimize::bisect;
 use super::{Condition, Deadline, SolverError, SolverResult};
 use expression::bad;
 

@@ -12,7 +12,7 @@ use super::state::state_form;
 use crate::solver::linalg::hessenberg::solve_shifted;
 use crate::solver::linalg::tridiagonal;
 use crate::solver::linalg::{self, C64};
-use crate::solver::poly::bisect;
+use crate::solver::optimize::{bisect, brent};
 use crate::solver::{Deadline, SolverResult};
 
 /// How the sweep evaluates the response.
@@ -1406,7 +1406,7 @@ fn search_extrema(
                 continue;
             }
             deadline.check()?;
-            let peak = brent(|x| amp(x).unwrap_or(0.0), a, b, true);
+            let peak = brent(|x| amp(x).unwrap_or(0.0), a, b, true, EXTREMUM_TOLERANCE);
             let (Some(pa), Some(ea), Some(eb)) = (amp(peak), amp(a), amp(b)) else {
                 continue;
             };
@@ -1424,10 +1424,11 @@ fn search_extrema(
                 deadline.check()?;
             }
             if m > l && m >= r {
-                let w = brent(|w| amp(w).unwrap_or(0.0), wl, wr, true);
+                let w = brent(|w| amp(w).unwrap_or(0.0), wl, wr, true, EXTREMUM_TOLERANCE);
                 push_peak(w, amp(w));
             } else if m < l && m <= r {
-                let w = brent(|w| amp(w).unwrap_or(f64::INFINITY), wl, wr, false);
+                let least = |w| amp(w).unwrap_or(f64::INFINITY);
+                let w = brent(least, wl, wr, false, EXTREMUM_TOLERANCE);
                 anti.push(Extremum {
                     output: o,
                     omega: w,
@@ -1667,81 +1668,6 @@ fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut
 /// Relative precision of a located extremum: near an optimum |X| is flat
 /// to second order, so ω is only resolved to about √ε of the function.
 const EXTREMUM_TOLERANCE: f64 = 1e-9;
-
-/// Brent's method (golden section with parabolic steps; Brent 1973,
-/// ch. 5) for the maximum (or minimum) of a unimodal `f` on [a, b], to
-/// [`EXTREMUM_TOLERANCE`] relative: about 10–20 evaluations where golden
-/// section alone takes 40.
-fn brent(f: impl Fn(f64) -> f64, a: f64, b: f64, maximum: bool) -> f64 {
-    const CGOLD: f64 = 0.381_966_011_250_105_1;
-    let f = |x: f64| if maximum { -f(x) } else { f(x) };
-    let (mut a, mut b) = (a.min(b), a.max(b));
-    let mut x = a + CGOLD * (b - a);
-    let (mut w, mut v) = (x, x);
-    let mut fx = f(x);
-    let (mut fw, mut fv) = (fx, fx);
-    let (mut d, mut e) = (0.0f64, 0.0f64);
-    for _ in 0..200 {
-        let xm = 0.5 * (a + b);
-        let tol1 = EXTREMUM_TOLERANCE * x.abs() + f64::MIN_POSITIVE;
-        let tol2 = 2.0 * tol1;
-        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
-            break;
-        }
-        let mut golden_step = true;
-        if e.abs() > tol1 {
-            // parabola through (v, fv), (w, fw), (x, fx)
-            let r = (x - w) * (fx - fv);
-            let q = (x - v) * (fx - fw);
-            let mut p = (x - v) * q - (x - w) * r;
-            let mut q = 2.0 * (q - r);
-            if q > 0.0 {
-                p = -p;
-            }
-            q = q.abs();
-            let e_old = e;
-            e = d;
-            if p.abs() < (0.5 * q * e_old).abs() && p > q * (a - x) && p < q * (b - x) {
-                d = p / q;
-                let u = x + d;
-                if u - a < tol2 || b - u < tol2 {
-                    d = tol1.copysign(xm - x);
-                }
-                golden_step = false;
-            }
-        }
-        if golden_step {
-            e = if x >= xm { a - x } else { b - x };
-            d = CGOLD * e;
-        }
-        let u = if d.abs() >= tol1 {
-            x + d
-        } else {
-            x + tol1.copysign(d)
-        };
-        let fu = f(u);
-        if fu <= fx {
-            if u >= x {
-                a = x;
-            } else {
-                b = x;
-            }
-            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
-        } else {
-            if u < x {
-                a = u;
-            } else {
-                b = u;
-            }
-            if fu <= fw || w == x {
-                (v, fv, w, fw) = (w, fw, u, fu);
-            } else if fu <= fv || v == x || v == w {
-                (v, fv) = (u, fu);
-            }
-        }
-    }
-    x
-}
 
 #[cfg(test)]
 mod tests {

@@ -4,7 +4,8 @@
 use super::Sdof;
 use super::forced::{ExcitationKind, transfer};
 use crate::solver::deadline::CHECK_EVERY;
-use crate::solver::poly::{Poly, bisect};
+use crate::solver::optimize::bisect;
+use crate::solver::poly::Poly;
 use crate::solver::{Deadline, SolverResult, finite};
 
 /// Which derivative of the displacement a curve shows: receptance (p = 0),
