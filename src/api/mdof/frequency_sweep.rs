@@ -46,7 +46,9 @@ pub struct Extremum {
     /// 1e-9 of the sum of the terms it is computed from (modal terms, or on
     /// the Hessenberg path the state-space components): rounding noise far
     /// below the other DOFs' response, not a physical peak or notch, so its
-    /// frequency and amplitude are not reliable.
+    /// frequency and amplitude are not reliable. An extremum of the grid
+    /// whose three points are all noise is reported at its grid point,
+    /// unrefined.
     pub rounding_noise: bool,
 }
 

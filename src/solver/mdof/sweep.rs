@@ -1320,7 +1320,10 @@ pub const NOISE: f64 = 1e-9;
 /// [`Evaluator::output`] (partial fractions where the terms are
 /// independent); the low-rank path searches on its complex modes when they
 /// pay ([`Evaluator::for_refinement`]). The deadline is checked per output
-/// and per window.
+/// and per window. A grid extremum whose three grid points are all
+/// rounding noise ([`NoiseFloor`]) is reported at its grid point, marked
+/// and unrefined: refining noise finds more noise (on a 200-DOF chain,
+/// 56 000 of 80 000 grid extrema).
 pub fn extrema(
     eval: &Evaluator,
     omegas: &[f64],
@@ -1360,6 +1363,9 @@ fn search_extrema(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
             (a.min(w), b.max(w))
         });
+    let floor = NoiseFloor::of(eval, omegas, responses, p, deadline)?;
+    // grid extrema on rounding noise, reported where the grid has them
+    let (mut noisy_res, mut noisy_anti) = (Vec::new(), Vec::new());
     for (o, series) in responses.iter().enumerate() {
         deadline.check()?;
         if let Some(poles) = undamped_poles(search, o) {
@@ -1423,7 +1429,21 @@ fn search_extrema(
             if (m > l && m >= r) || (m < l && m <= r) {
                 deadline.check()?;
             }
-            if m > l && m >= r {
+            let wm = omegas[k];
+            if (k - 1..=k + 1).all(|j| floor.at_grid_point(o, j)) {
+                // rounding noise: refining it finds more noise
+                let e = Extremum {
+                    output: o,
+                    omega: wm,
+                    amplitude: Some(m),
+                    at_noise: true,
+                };
+                if m > l && m >= r {
+                    noisy_res.push(e);
+                } else if m < l && m <= r {
+                    noisy_anti.push(e);
+                }
+            } else if m > l && m >= r {
                 let w = brent(|w| amp(w).unwrap_or(0.0), wl, wr, true, EXTREMUM_TOLERANCE);
                 push_peak(w, amp(w));
             } else if m < l && m <= r {
@@ -1438,7 +1458,6 @@ fn search_extrema(
             }
         }
     }
-    let floor = NoiseFloor::of(eval, omegas, responses, p, deadline)?;
     for (e, peak) in res
         .iter_mut()
         .map(|e| (e, true))
@@ -1446,6 +1465,8 @@ fn search_extrema(
     {
         e.at_noise = floor.covers(e, peak);
     }
+    res.append(&mut noisy_res);
+    anti.append(&mut noisy_anti);
     let key = |e: &Extremum| (e.output, e.omega);
     res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
@@ -1464,6 +1485,8 @@ struct NoiseFloor {
     floor: DMatrix<f64>,
     /// Whether |X_o(ωⱼ)| is below it.
     noise: DMatrix<bool>,
+    /// The position in `sorted` of each grid point.
+    rank: Vec<usize>,
 }
 
 impl NoiseFloor {
@@ -1507,11 +1530,21 @@ impl NoiseFloor {
         let noise = DMatrix::from_fn(responses.len(), sorted.len(), |o, j| {
             responses[o][order[j]].is_some_and(|x| x.norm() < floor[(o, j)])
         });
+        let mut rank = vec![0; order.len()];
+        for (position, &j) in order.iter().enumerate() {
+            rank[j] = position;
+        }
         Ok(NoiseFloor {
             sorted,
             floor,
             noise,
+            rank,
         })
+    }
+
+    /// Whether output `o` is rounding noise at the grid's j-th point.
+    fn at_grid_point(&self, o: usize, j: usize) -> bool {
+        self.noise[(o, self.rank[j])]
     }
 
     /// Whether an extremum sits on noise: at both neighbouring grid points,
@@ -2486,6 +2519,18 @@ mod tests {
         let omegas: Vec<f64> = (0..300).map(|i| 0.02 + i as f64 * 0.007).collect();
         let r = evaluate(&e, &omegas, n, 0, &Deadline::none()).unwrap();
         let (res, anti) = extrema(&e, &omegas, &r, 0, &Deadline::none()).unwrap();
+        // a grid extremum with noise at its three points is reported at
+        // its grid point, marked; every other one is refined off the grid
+        let floor = NoiseFloor::of(&e, &omegas, &r, 0, &Deadline::none()).unwrap();
+        for x in res.iter().chain(&anti) {
+            let k = omegas.partition_point(|&w| w < x.omega);
+            let all_noise = k > 0
+                && k + 1 < omegas.len()
+                && (k - 1..=k + 1).all(|j| floor.at_grid_point(x.output, j));
+            if omegas[k.min(omegas.len() - 1)] == x.omega {
+                assert!(all_noise && x.at_noise, "{x:?} on a grid point");
+            }
+        }
         let mut noisy = 0;
         for x in res.iter().chain(&anti) {
             let d = steady_state(model, &force, x.omega).unwrap();
