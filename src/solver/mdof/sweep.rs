@@ -1322,8 +1322,8 @@ pub const NOISE: f64 = 1e-9;
 /// pay ([`Evaluator::for_refinement`]). The deadline is checked per output
 /// and per window. A grid extremum whose three grid points are all
 /// rounding noise ([`NoiseFloor`]) is reported at its grid point, marked
-/// and unrefined: refining noise finds more noise (on a 200-DOF chain,
-/// 56 000 of 80 000 grid extrema).
+/// and unrefined: refining noise finds more noise (how many there are:
+/// docs/BENCHMARKS.md).
 pub fn extrema(
     eval: &Evaluator,
     omegas: &[f64],
