@@ -1,0 +1,436 @@
+//! `"state-space eigendecomposition"`: complex modes of the state matrix
+//! once, then X = Σₖ Rₖ F / (iω − λₖ), O(n) per output and frequency:
+//! from the physical state matrix (symmetric or general models), or from
+//! the state form in modal coordinates (damping that couples the undamped
+//! modes), its eigenpairs by the tridiagonal route or a dense eigensolver.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::modal_superposition::{CLASSICAL_TOLERANCE, Coupled};
+use super::terms::Term;
+use super::{Coefficients, Evaluator, Method};
+use crate::solver::SolverResult;
+use crate::solver::linalg::{self, C64, tridiagonal};
+use crate::solver::mdof::Model;
+
+/// Largest eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (or ‖V‖‖V⁻¹‖) for the
+/// eigen-expansion paths; beyond it the Hessenberg path is taken. A
+/// defective eigenvalue comes out of the eigensolver split by rounding into
+/// two with κ ~ ε^(−1/2) ≈ 7·10⁷ (a free-free chain with dashpots only
+/// between its masses: 6.7·10⁷ and 8.2·10⁷ in the physical state form;
+/// the modal form splits that mode off first, [`modal_state_expansion`]),
+/// so the limit sits well below
+/// that; an accepted expansion is then accurate to about κε ≈ 2·10⁻¹⁰.
+const EIGEN_CONDITION_LIMIT: f64 = 1e6;
+
+/// Complex modes of symmetric M, C, K (5.6.5): right eigenvectors of A are
+/// ψ = [φ; λφ] and left ones wᵀ = [φᵀ(λM + C), φᵀM], so
+/// (iωI − A)⁻¹b = Σₖ ψₖ (φₖᵀF) / (aₖ (iω − λₖ)) with aₖ = wₖᵀψₖ =
+/// 2λₖφₖᵀMφₖ + φₖᵀCφₖ: no inverse of the eigenvector matrix. `None` when
+/// an eigenvalue is ill-conditioned (nearly defective).
+pub(super) fn symmetric_state_expansion(
+    model: &Model,
+    a: &DMatrix<f64>,
+    force: &DVector<C64>,
+    outputs: &[usize],
+) -> SolverResult<Option<Evaluator>> {
+    let n = model.dofs();
+    let (lambda, v) = linalg::eigen(a)?;
+    let keep: Vec<usize> = (0..2 * n).filter(|&k| lambda[k].im >= 0.0).collect();
+    let pairs = keep.iter().filter(|&&k| lambda[k].im > 0.0).count();
+    if 2 * pairs + (keep.len() - pairs) != 2 * n {
+        return Ok(None);
+    }
+    let phi = DMatrix::from_fn(n, keep.len(), |i, j| v[(i, keep[j])]);
+    let (m_phi, c_phi) = (
+        times(&model.mass, &phi),
+        model.damping.as_ref().map(|c| times(c, &phi)),
+    );
+    let mut modes = Vec::with_capacity(keep.len());
+    for (j, &k) in keep.iter().enumerate() {
+        let l = lambda[k];
+        let p = phi.column(j);
+        let mp = m_phi.column(j).into_owned();
+        let cp = c_phi
+            .as_ref()
+            .map_or(DVector::zeros(n), |c| c.column(j).into_owned());
+        let dot = |x: &DVector<C64>| -> C64 { p.iter().zip(x.iter()).map(|(a, b)| a * b).sum() };
+        let ak = l * dot(&mp) * 2.0 + dot(&cp);
+        let w_norm = ((&cp + &mp * l).norm_squared() + mp.norm_squared()).sqrt();
+        if !is_well_conditioned(l, ak, w_norm, p.norm()) {
+            return Ok(None);
+        }
+        let rotate = real_rotation(l, p.iter());
+        modes.push(ComplexMode {
+            lambda: l,
+            shape: outputs.iter().map(|&o| p[o] * rotate).collect(),
+            s: (p.transpose() * force)[0] / ak / rotate,
+            s_conj: (p.map(|x| x.conj()).transpose() * force)[0] / ak.conj(),
+        });
+    }
+    Ok(Some(complex_mode_expansion(
+        Vec::new(),
+        modes,
+        outputs.len(),
+    )))
+}
+
+/// For a real pole the residue φφᵀ/a is real: the unit factor that makes
+/// the shape real (the conjugate phase of its largest entry); 1 for a pair.
+fn real_rotation<'a>(lambda: C64, shape: impl Iterator<Item = &'a C64>) -> C64 {
+    let one = C64::new(1.0, 0.0);
+    if lambda.im != 0.0 {
+        return one;
+    }
+    shape
+        .copied()
+        .max_by(|x, y| x.norm().total_cmp(&y.norm()))
+        .map_or(one, |b| b.conj() / b.norm())
+}
+
+/// The eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (ψ = [φ; λφ]) is at most
+/// [`EIGEN_CONDITION_LIMIT`].
+fn is_well_conditioned(lambda: C64, a: C64, w_norm: f64, phi_norm: f64) -> bool {
+    let psi_norm = phi_norm * (1.0 + lambda.norm_sqr()).sqrt();
+    let kappa = w_norm * psi_norm / a.norm();
+    kappa.is_finite() && kappa <= EIGEN_CONDITION_LIMIT
+}
+
+/// A complex mode's share of the response at the outputs, ψ s/(iω − λ)
+/// with s = φᵀF/a, and for a pair its conjugate's s̃ = φ̄ᵀF/ā; the shape of
+/// a real pole is real.
+struct ComplexMode {
+    lambda: C64,
+    shape: Vec<C64>,
+    s: C64,
+    s_conj: C64,
+}
+
+/// The expansion over complex modes of Im λ ≥ 0, conjugate pairs summed in
+/// real form: a real pole is one column, a pair two (φ_re, φ_im); after
+/// the columns (output rows of φᵣ) and terms of the modes on their own.
+fn complex_mode_expansion(
+    on_their_own: Vec<(Vec<f64>, Term)>,
+    modes: Vec<ComplexMode>,
+    outputs: usize,
+) -> Evaluator {
+    let (mut basis, mut terms): (Vec<Vec<f64>>, Vec<Term>) = on_their_own.into_iter().unzip();
+    for m in modes {
+        if m.lambda.im == 0.0 {
+            basis.push(m.shape.iter().map(|x| x.re).collect::<Vec<_>>());
+            terms.push(Term::Pole {
+                mu: m.lambda,
+                s: m.s,
+                rho: C64::new(1.0, 0.0),
+            });
+        } else {
+            basis.push(m.shape.iter().map(|x| x.re).collect());
+            basis.push(m.shape.iter().map(|x| x.im).collect());
+            for imaginary in [false, true] {
+                terms.push(Term::Pair {
+                    mu: m.lambda,
+                    s: m.s,
+                    s_conj: m.s_conj,
+                    imaginary,
+                });
+            }
+        }
+    }
+    let basis = DMatrix::from_fn(outputs, basis.len(), |o, k| basis[k][o]);
+    Evaluator::Expansion {
+        method: Method::StateEigen,
+        basis,
+        coefficients: Coefficients::Terms(terms),
+    }
+}
+
+/// Undamped eigenvalues below this fraction of the largest are rigid-body
+/// modes: their coordinate is not scaled (√λ would be rounding noise).
+pub(super) const RIGID: f64 = 1e-10;
+
+/// Complex modes of the state form in the undamped modes' coordinates
+/// (Φ M-orthonormal, ΦᵀKΦ = Λ, D = ΦᵀCΦ, x = Φq).
+///
+/// A mode whose row of D is negligible off the diagonal
+/// ([`CLASSICAL_TOLERANCE`]) is on its own, qᵣ = gᵣ/(λᵣ − ω² + iωdᵣᵣ)
+/// ([`Term::Mode`]): above all the rigid-body mode of a free structure
+/// whose dashpots sit between its masses, whose λ = 0 is a defective
+/// eigenvalue of the state matrix (x = a + bt) that no eigen-expansion
+/// can hold. The other m modes' eigenpairs of λ²q + λDq + Λq = 0 come
+/// from [`tridiagonal_state_modes`] (O(m²) after one reduction, and
+/// checked) when every λᵣ > 0, else or when its checks fail from
+/// [`dense_state_modes`] (a dense eigensolver of the 2m × 2m state
+/// matrix). As in [`symmetric_state_expansion`], with M = I and C = D:
+/// a = 2λqᵀq + qᵀDq, w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). `None`
+/// when an eigenvalue is ill-conditioned.
+pub(super) fn modal_state_expansion(
+    coupled: &Coupled,
+    outputs: &[usize],
+) -> SolverResult<Option<Evaluator>> {
+    let (alone, linked) = decoupled_modes(&coupled.d);
+    let output_rows =
+        |r: usize| -> Vec<f64> { outputs.iter().map(|&o| coupled.phi[(o, r)]).collect() };
+    let on_their_own: Vec<(Vec<f64>, Term)> = alone
+        .iter()
+        .map(|&r| {
+            let term = Term::Mode {
+                lambda: coupled.lambda[r],
+                damping: coupled.d[(r, r)],
+                gain: coupled.gain[r],
+            };
+            (output_rows(r), term)
+        })
+        .collect();
+    let n = linked.len();
+    if n == 0 {
+        return Ok(Some(complex_mode_expansion(
+            on_their_own,
+            Vec::new(),
+            outputs.len(),
+        )));
+    }
+    let lambda_r: Vec<f64> = linked.iter().map(|&r| coupled.lambda[r]).collect();
+    let d = DMatrix::from_fn(n, n, |i, j| coupled.d[(linked[i], linked[j])]);
+    let top = coupled.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+    let found = match tridiagonal_state_modes(&lambda_r, &d, top) {
+        Some(found) => Some(found),
+        None => dense_state_modes(&lambda_r, &d, top)?,
+    };
+    let Some((lambda, q)) = found else {
+        return Ok(None);
+    };
+    let dq = times(&d, &q);
+    let phi_out = DMatrix::from_fn(outputs.len(), n, |o, r| {
+        coupled.phi[(outputs[o], linked[r])]
+    });
+    let shapes = times(&phi_out, &q);
+    let g: Vec<C64> = linked.iter().map(|&r| coupled.gain[r]).collect();
+    let mut modes = Vec::with_capacity(lambda.len());
+    for (j, &l) in lambda.iter().enumerate() {
+        let (qj, dqj) = (q.column(j), dq.column(j));
+        let a = l * qj.dot(&qj) * 2.0 + qj.dot(&dqj);
+        let w_norm = ((dqj + qj * l).norm_squared() + qj.norm_squared()).sqrt();
+        if !is_well_conditioned(l, a, w_norm, qj.norm()) {
+            return Ok(None);
+        }
+        let rotate = real_rotation(l, qj.iter());
+        let gq: C64 = qj.iter().zip(&g).map(|(x, y)| x * y).sum();
+        let gq_conj: C64 = qj.iter().zip(&g).map(|(x, y)| x.conj() * y).sum();
+        modes.push(ComplexMode {
+            lambda: l,
+            shape: shapes.column(j).iter().map(|x| x * rotate).collect(),
+            s: gq / a / rotate,
+            s_conj: gq_conj / a.conj(),
+        });
+    }
+    Ok(Some(complex_mode_expansion(
+        on_their_own,
+        modes,
+        outputs.len(),
+    )))
+}
+
+/// The linked modes' eigenvalues in the closed upper half plane and their
+/// q (columns), from the dense eigendecomposition of the state form: with
+/// u = Sq, v = λq and sᵣ = √λᵣ (1 where λᵣ ≤ [`RIGID`] λₘₐₓ: rigid-body
+/// and unstable modes),
+///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v]  (2m × 2m),
+/// which for a positive definite K is [[0, Ω], [−Ω, −D]]: skew-symmetric
+/// but for D, and its Schur iteration ran 10 % faster than the physical
+/// A's (benches/mdof.rs), with no M⁻¹ to form. q is recovered from u and v
+/// by least squares, qᵣ = (sᵣuᵣ + λ̄vᵣ)/(sᵣ² + |λ|²). `None` when the
+/// eigenvalues are not in conjugate pairs.
+pub(super) fn dense_state_modes(
+    lambda_r: &[f64],
+    d: &DMatrix<f64>,
+    top: f64,
+) -> SolverResult<Option<(Vec<C64>, DMatrix<C64>)>> {
+    let n = lambda_r.len();
+    let scale: Vec<f64> = lambda_r
+        .iter()
+        .map(|&l| if l > RIGID * top { l.sqrt() } else { 1.0 })
+        .collect();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    for r in 0..n {
+        a[(r, n + r)] = scale[r];
+        a[(n + r, r)] = -lambda_r[r] / scale[r];
+    }
+    a.view_mut((n, n), (n, n)).copy_from(&(-d));
+    let (lambda, z) = linalg::eigen(&a)?;
+    let keep: Vec<usize> = (0..2 * n).filter(|&k| lambda[k].im >= 0.0).collect();
+    let pairs = keep.iter().filter(|&&k| lambda[k].im > 0.0).count();
+    if 2 * pairs + (keep.len() - pairs) != 2 * n {
+        return Ok(None);
+    }
+    let q = DMatrix::from_fn(n, keep.len(), |r, j| {
+        let (k, s) = (keep[j], scale[r]);
+        (z[(r, k)] * s + z[(n + r, k)] * lambda[k].conj()) / (s * s + lambda[k].norm_sqr())
+    });
+    Ok(Some((keep.iter().map(|&k| lambda[k]).collect(), q)))
+}
+
+/// Relative residual accepted from each pair of
+/// [`tridiagonal_state_modes`].
+const RESIDUAL_TOLERANCE: f64 = 1e-8;
+
+/// Relative error accepted in the completeness sums of
+/// [`tridiagonal_state_modes`].
+const COMPLETENESS_TOLERANCE: f64 = 1e-9;
+
+/// The linked modes as [`dense_state_modes`] gives them, through the
+/// tridiagonal–diagonal form instead of a dense eigensolver, when every
+/// λᵣ > [`RIGID`] λₘₐₓ. With S = diag(Λ^½, I), J = diag(I, −I), the
+/// symmetric linearization of λ²q + λDq + Λq = 0,
+///   [[Λ + λD, λI], [λI, −I]] [q; λq] = S (J + λB̃) S [q; λq] = 0,
+///   B̃ = [[Λ^−½DΛ^−½, Λ^−½], [Λ^−½, 0]],
+/// is reduced once, HᵀB̃H = T, HᵀJH = J₂ ([`tridiagonal::reduce`]); the
+/// eigenvalues of J₂ + λT come from the Aberth iteration seeded with each
+/// mode's own −dᵣᵣ/2 ± √(dᵣᵣ²/4 − λᵣ), O(N²) in all, the null vectors ψ
+/// from inverse iteration, O(N) each, and q = [Λ^−½ 0] Hψ. Nothing from
+/// that route is trusted unchecked: each pair must leave a residual
+/// ‖λ²q + λDq + Λq‖∞ ≤ [`RESIDUAL_TOLERANCE`] (|λ|² + |λ|‖D‖∞ + λₘₐₓ)‖q‖∞,
+/// and the set must
+/// be complete, Σₖ qₖqₖᵀ/aₖ = 0 and Σₖ λₖqₖqₖᵀ/aₖ = I over all 2m
+/// eigenvalues (aₖ = 2λₖqₖᵀqₖ + qₖᵀDqₖ: the blocks of Σψₖwₖᵀ/aₖ = I),
+/// to [`COMPLETENESS_TOLERANCE`] of the terms' size; else `None`,
+/// and the dense eigensolver runs.
+pub(super) fn tridiagonal_state_modes(
+    lambda_r: &[f64],
+    d: &DMatrix<f64>,
+    top: f64,
+) -> Option<(Vec<C64>, DMatrix<C64>)> {
+    let m = lambda_r.len();
+    if m == 0 || lambda_r.iter().any(|&l| l.is_nan() || l <= RIGID * top) {
+        return None;
+    }
+    let s: Vec<f64> = lambda_r.iter().map(|l| l.sqrt()).collect();
+    let mut b = DMatrix::zeros(2 * m, 2 * m);
+    for j in 0..m {
+        for i in j..m {
+            b[(i, j)] = d[(i, j)] / (s[i] * s[j]);
+        }
+        b[(m + j, j)] = 1.0 / s[j];
+    }
+    let reduction = tridiagonal::reduce(b, m)?;
+    let mut guesses = Vec::with_capacity(2 * m);
+    for r in 0..m {
+        let (half, disc) = (-0.5 * d[(r, r)], 0.25 * d[(r, r)].powi(2) - lambda_r[r]);
+        // distinct seeds for repeated modes
+        let nudge = 1.0 + 1e-9 * (r % 17) as f64;
+        if disc < 0.0 {
+            guesses.push(C64::new(half, (-disc).sqrt() * nudge));
+        } else {
+            guesses.push(C64::new((half - disc.sqrt()) * nudge, 0.0));
+            guesses.push(C64::new((half + disc.sqrt()) * nudge, 0.0));
+        }
+    }
+    let lambda = reduction.eigenvalues(&guesses)?;
+    let (lambda, vectors) = reduction.eigenpairs(&lambda)?;
+    let psi = DMatrix::from_fn(2 * m, lambda.len(), |i, k| vectors[k][i]);
+    let mut hm = DMatrix::from_fn(m, 2 * m, |i, k| if i == k { 1.0 / s[i] } else { 0.0 });
+    reduction.times_h(&mut hm);
+    let q = times(&hm, &psi);
+    state_modes_are_accurate(&lambda, &q, lambda_r, d).then_some((lambda, q))
+}
+
+/// The residual and completeness checks of [`tridiagonal_state_modes`].
+pub(super) fn state_modes_are_accurate(
+    lambda: &[C64],
+    q: &DMatrix<C64>,
+    lambda_r: &[f64],
+    d: &DMatrix<f64>,
+) -> bool {
+    let m = lambda_r.len();
+    let dq = times(d, q);
+    let d_norm = (0..m)
+        .map(|i| d.row(i).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let top = lambda_r.iter().fold(0.0f64, |a, &l| a.max(l));
+    let (mut y0, mut y1) = (q.clone(), q.clone());
+    let mut size = 0.0;
+    for (k, &l) in lambda.iter().enumerate() {
+        let (qk, dqk) = (q.column(k), dq.column(k));
+        let (mut q2, mut r2) = (0.0f64, 0.0f64);
+        for i in 0..m {
+            q2 = q2.max(qk[i].norm_sqr());
+            r2 = r2.max((qk[i] * (l * l + lambda_r[i]) + dqk[i] * l).norm_sqr());
+        }
+        let scale = l.norm_sqr() + l.norm() * d_norm + top;
+        let res = r2.sqrt();
+        if res.is_nan() || res > RESIDUAL_TOLERANCE * scale * q2.sqrt() {
+            return false;
+        }
+        let a = l * qk.dot(&qk) * 2.0 + qk.dot(&dqk);
+        // a pair's term and its conjugate: twice the real part
+        let weight = if l.im == 0.0 { 1.0 } else { 2.0 };
+        let c = a.inv() * weight;
+        y0.column_mut(k).iter_mut().for_each(|x| *x *= c);
+        y1.column_mut(k).iter_mut().for_each(|x| *x *= c * l);
+        size += weight * q2 / a.norm() * (1.0 + l.norm());
+    }
+    // Re(Q Yᵀ) = Q_re Y_reᵀ − Q_im Y_imᵀ
+    let (qr, qi) = (q.map(|x| x.re), q.map(|x| x.im));
+    let re_product = |y: &DMatrix<C64>| {
+        linalg::matmul(&qr, &y.map(|x| x.re).transpose())
+            - linalg::matmul(&qi, &y.map(|x| x.im).transpose())
+    };
+    let s0 = re_product(&y0);
+    let s1 = re_product(&y1) - DMatrix::<f64>::identity(m, m);
+    let tol = COMPLETENESS_TOLERANCE * size.max(1.0);
+    s0.amax() <= tol && s1.amax() <= tol
+}
+
+/// The modes whose row of D has no off-diagonal entry above
+/// [`CLASSICAL_TOLERANCE`] times D's largest entry, and the others.
+pub(super) fn decoupled_modes(d: &DMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
+    let n = d.nrows();
+    let floor = CLASSICAL_TOLERANCE * linalg::amax(d.as_slice()).max(f64::MIN_POSITIVE);
+    (0..n).partition(|&r| (0..n).all(|s| s == r || d[(r, s)].abs() <= floor))
+}
+
+/// M·Φ for a real M and complex Φ, as two real products.
+pub(super) fn times(m: &DMatrix<f64>, phi: &DMatrix<C64>) -> DMatrix<C64> {
+    let re = linalg::matmul(m, &phi.map(|x| x.re));
+    let im = linalg::matmul(m, &phi.map(|x| x.im));
+    re.zip_map(&im, C64::new)
+}
+
+/// Any real A = V Λ V⁻¹ (non-symmetric models): X = V_out diag(1/(iω − λ))
+/// V⁻¹b, the complex basis split into real columns V_re, V_im with
+/// coefficients z and iz. `None` when ‖V‖‖V⁻¹‖ is too large.
+pub(super) fn general_state_expansion(
+    a: &DMatrix<f64>,
+    b: &DVector<C64>,
+    outputs: &[usize],
+) -> SolverResult<Option<Evaluator>> {
+    let dim = a.nrows();
+    let (lambda, v) = linalg::eigen(a)?;
+    let Ok(v_inv) = linalg::solve_complex(&v, &DMatrix::identity(dim, dim)) else {
+        return Ok(None);
+    };
+    let cond = v.norm() * v_inv.norm();
+    if !(cond.is_finite() && cond <= EIGEN_CONDITION_LIMIT) {
+        return Ok(None);
+    }
+    let g = &v_inv * b;
+    let basis = DMatrix::from_fn(outputs.len(), 2 * dim, |o, k| {
+        let x = v[(outputs[o], k / 2)];
+        if k % 2 == 0 { x.re } else { x.im }
+    });
+    let terms = (0..2 * dim)
+        .map(|k| Term::Pole {
+            mu: lambda[k / 2],
+            s: g[k / 2],
+            rho: if k % 2 == 0 {
+                C64::new(1.0, 0.0)
+            } else {
+                C64::new(0.0, 1.0)
+            },
+        })
+        .collect();
+    Ok(Some(Evaluator::Expansion {
+        method: Method::StateEigen,
+        basis,
+        coefficients: Coefficients::Terms(terms),
+    }))
+}

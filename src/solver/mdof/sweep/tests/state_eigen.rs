@@ -1,0 +1,155 @@
+//! The complex-mode expansions: the physical and modal state forms, and
+//! the tridiagonal route against the dense eigensolver.
+
+use super::*;
+
+/// The same expansion built from the physical state matrix A (with M
+/// and C) and from the state form in modal coordinates.
+fn both_state_expansions(model: &Model, f: &DVector<C64>, outputs: &[usize]) -> [Evaluator; 2] {
+    let Some(Modal::Coupled(coupled)) = modal_expansion(model, f, outputs).unwrap() else {
+        panic!("the damping should couple the modes");
+    };
+    let modal = modal_state_expansion(&coupled, outputs)
+        .unwrap()
+        .expect("modal form");
+    let (a, _) = state_and_input(model, f).unwrap();
+    let physical = symmetric_state_expansion(model, &a, f, outputs)
+        .unwrap()
+        .expect("physical form");
+    [modal, physical]
+}
+
+#[test]
+fn modal_and_physical_state_forms_agree_with_direct_solves() {
+    // light and heavy dashpots everywhere, and a free-free chain held
+    // by a dashpot alone (a rigid-body mode: λᵣ = 0, unscaled in the
+    // modal form; the state matrix's eigenvalue 0 is simple)
+    let mut free = chain(5, 0.3, false);
+    free.stiffness[(0, 0)] -= 1.0;
+    let (rigid, _) = linalg::sym_gen_eigen(&free.stiffness, &free.mass)
+        .unwrap()
+        .unwrap();
+    assert!(rigid[0].abs() < 1e-12, "{rigid:?}");
+    for model in [chain(6, 0.08, false), chain(5, 30.0, false), free] {
+        let n = model.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        for (which, e) in both_state_expansions(&model, &f, &outputs)
+            .into_iter()
+            .enumerate()
+        {
+            assert_eq!(e.method(), Method::StateEigen);
+            agrees_with_direct_solves(&model, &f, &e, &format!("form {which}, n = {n}"));
+        }
+    }
+}
+
+#[test]
+fn the_tridiagonal_route_finds_the_dense_eigensolver_s_modes() {
+    for model in [
+        chain(6, 0.08, false),
+        chain(40, 0.05, false),
+        chain(25, 0.5, false),
+        chain(8, 3.0, false),
+    ] {
+        let n = model.dofs();
+        let (lambda_r, d, top) = linked_modes(&model);
+        let (tri, q) = tridiagonal_state_modes(&lambda_r, &d, top)
+            .unwrap_or_else(|| panic!("n = {n}: the tridiagonal route declined"));
+        let (dense, _) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
+        assert_eq!(tri.len(), dense.len(), "n = {n}");
+        same_spectrum(&tri, &dense, 1e-10).unwrap_or_else(|e| panic!("n = {n}: {e}"));
+        // each pair solves λ²q + λDq + Λq = 0 (the check it passed, redone)
+        let dq = times(&d, &q);
+        for (k, &l) in tri.iter().enumerate() {
+            let qk = q.column(k);
+            let scale = qk.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+            for i in 0..lambda_r.len() {
+                let r = qk[i] * (l * l + lambda_r[i]) + dq[(i, k)] * l;
+                assert!(
+                    r.norm() <= 1e-9 * scale * (1.0 + l.norm_sqr()),
+                    "n = {n}, λ = {l}"
+                );
+            }
+        }
+        check_against_direct(&model, Method::StateEigen);
+    }
+}
+
+#[test]
+fn the_tridiagonal_route_s_checks_catch_a_missing_or_wrong_mode() {
+    let (lambda_r, d, top) = linked_modes(&chain(12, 0.1, false));
+    let (lambda, q) = tridiagonal_state_modes(&lambda_r, &d, top).expect("accepted");
+    assert!(state_modes_are_accurate(&lambda, &q, &lambda_r, &d));
+    // one mode left out: complete no more
+    let k = lambda.len() / 2;
+    let fewer: Vec<C64> = (0..lambda.len())
+        .filter(|&j| j != k)
+        .map(|j| lambda[j])
+        .collect();
+    let q_fewer = q.clone().remove_column(k);
+    assert!(!state_modes_are_accurate(&fewer, &q_fewer, &lambda_r, &d));
+    // one mode's eigenvalue moved by 10⁻⁶: its residual shows it
+    let mut moved = lambda.clone();
+    moved[k] *= 1.0 + 1e-6;
+    assert!(!state_modes_are_accurate(&moved, &q, &lambda_r, &d));
+}
+
+#[test]
+fn twin_chains_with_double_eigenvalues_take_the_tridiagonal_route() {
+    // two identical, unconnected damped chains: every eigenvalue is
+    // double and semisimple (one eigenvector per chain), which inverse
+    // iteration alone cannot split; the cluster's space is taken whole
+    let one = chain(5, 0.1, false);
+    let n = 2 * one.dofs();
+    let mut twin = one.clone();
+    let grow = |m: &DMatrix<f64>| {
+        let h = m.nrows();
+        DMatrix::from_fn(2 * h, 2 * h, |i, j| {
+            if i / h == j / h {
+                m[(i % h, j % h)]
+            } else {
+                0.0
+            }
+        })
+    };
+    twin.mass = grow(&one.mass);
+    twin.stiffness = grow(&one.stiffness);
+    twin.damping = one.damping.as_ref().map(grow);
+    assert_eq!(twin.dofs(), n);
+    let (lambda_r, d, top) = linked_modes(&twin);
+    let (tri, _) = tridiagonal_state_modes(&lambda_r, &d, top)
+        .expect("the double eigenvalues are taken as clusters");
+    let (dense, _) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
+    same_spectrum(&tri, &dense, 1e-9).unwrap();
+    let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+    let outputs: Vec<usize> = (0..n).collect();
+    let e = reduce(&twin, &f, &outputs).unwrap();
+    assert_eq!(e.method(), Method::StateEigen);
+    agrees_with_direct_solves(&twin, &f, &e, "twin chains");
+}
+
+#[test]
+fn a_linked_rigid_body_mode_leaves_the_tridiagonal_route_to_the_dense_one() {
+    // free-free with a dashpot to the ground: the rigid-body mode is
+    // damped, so linked, and λ = 0 has no Λ^−½
+    let mut free = chain(6, 0.3, false);
+    free.stiffness[(0, 0)] -= 1.0;
+    let (lambda_r, d, top) = linked_modes(&free);
+    assert!(lambda_r.iter().any(|l| l.abs() <= RIGID * top));
+    assert!(tridiagonal_state_modes(&lambda_r, &d, top).is_none());
+    check_against_direct(&free, Method::StateEigen);
+}
+
+#[test]
+fn an_indefinite_symmetric_mass_takes_the_physical_state_form() {
+    // no modal coordinates without a definite M: the physical A, with
+    // the symmetric left eigenvectors, still gives the exact response
+    let mut model = chain(4, 0.2, false);
+    model.mass[(3, 3)] = -0.5;
+    let n = model.dofs();
+    let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+    let outputs: Vec<usize> = (0..n).collect();
+    assert!(modal_expansion(&model, &f, &outputs).unwrap().is_none());
+    check_against_direct(&model, Method::StateEigen);
+}
