@@ -177,18 +177,22 @@ fn sweeps(c: &mut Criterion) {
             sweep::evaluate(&e, black_box(&omegas), n, 0, &Deadline::none()).unwrap()
         })
     });
-    for (name, model) in [
-        ("nonclassical_one_dashpot_low_rank", &general),
-        ("nonclassical_every_dashpot_state_eigen", &dashpots),
+    // the every-dashpot chain's complex modes fail the expansion check
+    // (sweep::verify): the API's choice is the Hessenberg path, after the
+    // attempt
+    for (name, model, method) in [
+        (
+            "nonclassical_one_dashpot_low_rank",
+            &general,
+            sweep::Method::LowRankDamping,
+        ),
+        (
+            "nonclassical_every_dashpot_api_choice",
+            &dashpots,
+            sweep::Method::Hessenberg,
+        ),
     ] {
-        assert_eq!(
-            sweep::reduce(model, &f, &outputs).unwrap().method(),
-            if name.ends_with("low_rank") {
-                sweep::Method::LowRankDamping
-            } else {
-                sweep::Method::StateEigen
-            }
-        );
+        assert_eq!(sweep::reduce(model, &f, &outputs).unwrap().method(), method);
         g.bench_function(name, |b| {
             b.iter(|| {
                 let e = sweep::reduce(model, &f, &outputs).unwrap();

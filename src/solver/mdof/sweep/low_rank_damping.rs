@@ -171,7 +171,7 @@ impl Evaluator {
             gain: l.gain.clone(),
             d: linalg::matmul(&us, &l.u.transpose()),
         };
-        modal_state_expansion(&coupled, &(0..outputs).collect::<Vec<_>>())
+        Ok(modal_state_expansion(&coupled, &(0..outputs).collect::<Vec<_>>())?.map(|(e, _)| e))
     }
 }
 

@@ -15,8 +15,10 @@
 //! The reduced system ([`Evaluator`]) is then evaluated on the grid
 //! ([`grid`]), one output at a time as partial fractions ([`fractions`]),
 //! and searched for extrema ([`extrema`](mod@extrema)), which are marked
-//! where the response is rounding noise ([`noise_floor`]). The coefficient model
-//! shared by the methods is [`terms`].
+//! where the response is rounding noise ([`noise_floor`]). The coefficient
+//! model shared by the methods is [`terms`]; every complex-mode expansion
+//! is checked against the equation it solves before it is used
+//! ([`verify`]), and one that fails gives way to [`hessenberg`](mod@hessenberg).
 
 pub mod extrema;
 pub mod fractions;
@@ -29,6 +31,7 @@ pub mod state_eigen;
 pub mod terms;
 #[cfg(test)]
 mod tests;
+pub mod verify;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -48,6 +51,7 @@ pub use terms::{Coefficients, Term};
 use hessenberg::{hessenberg, state_and_input};
 use modal_superposition::{Modal, modal_expansion};
 use state_eigen::{general_state_expansion, modal_state_expansion, symmetric_state_expansion};
+use verify::Dynamic;
 
 /// How the sweep evaluates the response.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -116,7 +120,13 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
         match modal {
             Modal::Reduced(e) => return Ok(e),
             Modal::Coupled(coupled) if symmetric_damping() => {
-                if let Some(e) = modal_state_expansion(&coupled, outputs)? {
+                // checked in modal coordinates as it is built, then against
+                // the model itself: Φ's own rounding shows there
+                if let Some((e, spectral)) = modal_state_expansion(&coupled, outputs)?
+                    && spectral
+                        .mapped(&coupled.phi)
+                        .solves(&Dynamic::of(model), force)
+                {
                     return Ok(e);
                 }
                 let (a, b) = state_and_input(model, force)?;
@@ -129,7 +139,7 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
     let found = if model.is_symmetric() && symmetric_damping() {
         symmetric_state_expansion(model, &a, force, outputs)?
     } else {
-        general_state_expansion(&a, &b, outputs)?
+        general_state_expansion(model, &a, &b, force, outputs)?
     };
     Ok(found.unwrap_or_else(|| hessenberg(&a, &b, outputs)))
 }

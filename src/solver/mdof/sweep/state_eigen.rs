@@ -8,6 +8,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::modal_superposition::{CLASSICAL_TOLERANCE, Coupled};
 use super::terms::Term;
+use super::verify::{Alone, Dynamic, Spectral};
 use super::{Coefficients, Evaluator, Method};
 use crate::solver::SolverResult;
 use crate::solver::linalg::{self, C64, tridiagonal};
@@ -27,7 +28,8 @@ const EIGEN_CONDITION_LIMIT: f64 = 1e6;
 /// ψ = [φ; λφ] and left ones wᵀ = [φᵀ(λM + C), φᵀM], so
 /// (iωI − A)⁻¹b = Σₖ ψₖ (φₖᵀF) / (aₖ (iω − λₖ)) with aₖ = wₖᵀψₖ =
 /// 2λₖφₖᵀMφₖ + φₖᵀCφₖ: no inverse of the eigenvector matrix. `None` when
-/// an eigenvalue is ill-conditioned (nearly defective).
+/// an eigenvalue is ill-conditioned (nearly defective) or the expansion
+/// fails [`Spectral::solves`].
 pub(super) fn symmetric_state_expansion(
     model: &Model,
     a: &DMatrix<f64>,
@@ -46,16 +48,18 @@ pub(super) fn symmetric_state_expansion(
         times(&model.mass, &phi),
         model.damping.as_ref().map(|c| times(c, &phi)),
     );
+    let lambda: Vec<C64> = keep.iter().map(|&k| lambda[k]).collect();
+    let c_phi = c_phi.unwrap_or_else(|| DMatrix::zeros(n, keep.len()));
+    let a = pencil_normalizers(&lambda, &phi, &m_phi, &c_phi);
+    let z = Dynamic::of(model);
+    if !symmetric_spectral(&lambda, phi.clone(), &a).solves(&z, force) {
+        return Ok(None);
+    }
     let mut modes = Vec::with_capacity(keep.len());
-    for (j, &k) in keep.iter().enumerate() {
-        let l = lambda[k];
+    for (j, (&l, &ak)) in lambda.iter().zip(&a).enumerate() {
         let p = phi.column(j);
         let mp = m_phi.column(j).into_owned();
-        let cp = c_phi
-            .as_ref()
-            .map_or(DVector::zeros(n), |c| c.column(j).into_owned());
-        let dot = |x: &DVector<C64>| -> C64 { p.iter().zip(x.iter()).map(|(a, b)| a * b).sum() };
-        let ak = l * dot(&mp) * 2.0 + dot(&cp);
+        let cp = c_phi.column(j).into_owned();
         let w_norm = ((&cp + &mp * l).norm_squared() + mp.norm_squared()).sqrt();
         if !is_well_conditioned(l, ak, w_norm, p.norm()) {
             return Ok(None);
@@ -161,12 +165,15 @@ pub(super) const RIGID: f64 = 1e-10;
 /// checked) when every λᵣ > 0, else or when its checks fail from
 /// [`dense_state_modes`] (a dense eigensolver of the 2m × 2m state
 /// matrix). As in [`symmetric_state_expansion`], with M = I and C = D:
-/// a = 2λqᵀq + qᵀDq, w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). `None`
-/// when an eigenvalue is ill-conditioned.
+/// a = 2λqᵀq + qᵀDq, w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). Each
+/// route's modes must solve the whole modal equation (Λ − ω²I + iωD)q = g
+/// ([`Spectral::solves`]); the expansion comes with them, for the caller
+/// to check against the model itself. `None` when an eigenvalue is
+/// ill-conditioned or neither route passes.
 pub(super) fn modal_state_expansion(
     coupled: &Coupled,
     outputs: &[usize],
-) -> SolverResult<Option<Evaluator>> {
+) -> SolverResult<Option<(Evaluator, Spectral)>> {
     let (alone, linked) = decoupled_modes(&coupled.d);
     let output_rows =
         |r: usize| -> Vec<f64> { outputs.iter().map(|&o| coupled.phi[(o, r)]).collect() };
@@ -181,30 +188,73 @@ pub(super) fn modal_state_expansion(
             (output_rows(r), term)
         })
         .collect();
+    let all = coupled.lambda.len();
+    let on_its_own = Alone {
+        shapes: DMatrix::from_fn(
+            all,
+            alone.len(),
+            |i, j| {
+                if alone[j] == i { 1.0 } else { 0.0 }
+            },
+        ),
+        lambda: alone.iter().map(|&r| coupled.lambda[r]).collect(),
+        damping: alone.iter().map(|&r| coupled.d[(r, r)]).collect(),
+    };
     let n = linked.len();
     if n == 0 {
-        return Ok(Some(complex_mode_expansion(
-            on_their_own,
-            Vec::new(),
-            outputs.len(),
+        let spectral = symmetric_spectral(&[], DMatrix::zeros(all, 0), &[]);
+        let e = complex_mode_expansion(on_their_own, Vec::new(), outputs.len());
+        return Ok(Some((
+            e,
+            Spectral {
+                alone: on_its_own,
+                ..spectral
+            },
         )));
     }
     let lambda_r: Vec<f64> = linked.iter().map(|&r| coupled.lambda[r]).collect();
     let d = DMatrix::from_fn(n, n, |i, j| coupled.d[(linked[i], linked[j])]);
     let top = coupled.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
-    let found = match tridiagonal_state_modes(&lambda_r, &d, top) {
+    let g: Vec<C64> = linked.iter().map(|&r| coupled.gain[r]).collect();
+    // checked against the whole modal equation, (Λ − ω²I + iωD) q = ΦᵀF,
+    // D's entries left out by `decoupled_modes` included
+    let (k, id) = (
+        DMatrix::from_diagonal(&DVector::from_column_slice(&coupled.lambda)),
+        DMatrix::identity(all, all),
+    );
+    let z = Dynamic {
+        k: &k,
+        m: &id,
+        c: Some(&coupled.d),
+    };
+    let gain = DVector::from_column_slice(&coupled.gain);
+    let spectral_of = |lambda: &[C64], q: &DMatrix<C64>| {
+        let dq = times(&d, q);
+        let a = pencil_normalizers(lambda, q, q, &dq);
+        let embedded = DMatrix::from_fn(all, q.ncols(), |i, j| {
+            linked
+                .iter()
+                .position(|&r| r == i)
+                .map_or(C64::new(0.0, 0.0), |p| q[(p, j)])
+        });
+        let mut spectral = symmetric_spectral(lambda, embedded, &a);
+        spectral.alone = on_its_own.clone();
+        spectral
+    };
+    let solves = |(lambda, q): &(Vec<C64>, DMatrix<C64>)| spectral_of(lambda, q).solves(&z, &gain);
+    let found = match tridiagonal_state_modes(&lambda_r, &d, top).filter(solves) {
         Some(found) => Some(found),
-        None => dense_state_modes(&lambda_r, &d, top)?,
+        None => dense_state_modes(&lambda_r, &d, top)?.filter(solves),
     };
     let Some((lambda, q)) = found else {
         return Ok(None);
     };
+    let spectral = spectral_of(&lambda, &q);
     let dq = times(&d, &q);
     let phi_out = DMatrix::from_fn(outputs.len(), n, |o, r| {
         coupled.phi[(outputs[o], linked[r])]
     });
     let shapes = times(&phi_out, &q);
-    let g: Vec<C64> = linked.iter().map(|&r| coupled.gain[r]).collect();
     let mut modes = Vec::with_capacity(lambda.len());
     for (j, &l) in lambda.iter().enumerate() {
         let (qj, dqj) = (q.column(j), dq.column(j));
@@ -223,11 +273,8 @@ pub(super) fn modal_state_expansion(
             s_conj: gq_conj / a.conj(),
         });
     }
-    Ok(Some(complex_mode_expansion(
-        on_their_own,
-        modes,
-        outputs.len(),
-    )))
+    let e = complex_mode_expansion(on_their_own, modes, outputs.len());
+    Ok(Some((e, spectral)))
 }
 
 /// The linked modes' eigenvalues in the closed upper half plane and their
@@ -397,10 +444,13 @@ pub(super) fn times(m: &DMatrix<f64>, phi: &DMatrix<C64>) -> DMatrix<C64> {
 
 /// Any real A = V Λ V⁻¹ (non-symmetric models): X = V_out diag(1/(iω − λ))
 /// V⁻¹b, the complex basis split into real columns V_re, V_im with
-/// coefficients z and iz. `None` when ‖V‖‖V⁻¹‖ is too large.
+/// coefficients z and iz. `None` when ‖V‖‖V⁻¹‖ is too large or the
+/// expansion fails [`Spectral::solves`].
 pub(super) fn general_state_expansion(
+    model: &Model,
     a: &DMatrix<f64>,
     b: &DVector<C64>,
+    force: &DVector<C64>,
     outputs: &[usize],
 ) -> SolverResult<Option<Evaluator>> {
     let dim = a.nrows();
@@ -410,6 +460,23 @@ pub(super) fn general_state_expansion(
     };
     let cond = v.norm() * v_inv.norm();
     if !(cond.is_finite() && cond <= EIGEN_CONDITION_LIMIT) {
+        return Ok(None);
+    }
+    // ℓₖᵀF = (V⁻¹b)ₖ with b = [0; M⁻¹F]: ℓₖ = M⁻ᵀ (the lower half of row k of V⁻¹)
+    let n = model.dofs();
+    let mass_t = model.mass.transpose().map(|x| C64::new(x, 0.0));
+    let Ok(lefts) = linalg::solve_complex(&mass_t, &v_inv.columns(n, n).transpose()) else {
+        return Ok(None);
+    };
+    let spectral = Spectral {
+        conj: vec![false; dim],
+        alone: Alone::none(n),
+        lambda: lambda.clone(),
+        shapes: v.rows(0, n).into_owned(),
+        lefts,
+    };
+    let z = Dynamic::of(model);
+    if !spectral.solves(&z, force) {
         return Ok(None);
     }
     let g = &v_inv * b;
@@ -433,4 +500,38 @@ pub(super) fn general_state_expansion(
         basis,
         coefficients: Coefficients::Terms(terms),
     }))
+}
+
+/// aₖ = 2λₖφₖᵀMφₖ + φₖᵀCφₖ = wₖᵀψₖ for each mode, from the columns of Φ,
+/// MΦ and CΦ.
+fn pencil_normalizers(
+    lambda: &[C64],
+    phi: &DMatrix<C64>,
+    m_phi: &DMatrix<C64>,
+    c_phi: &DMatrix<C64>,
+) -> Vec<C64> {
+    lambda
+        .iter()
+        .enumerate()
+        .map(|(k, &l)| {
+            let p = phi.column(k);
+            l * p.dot(&m_phi.column(k)) * 2.0 + p.dot(&c_phi.column(k))
+        })
+        .collect()
+}
+
+/// The expansion of a symmetric pencil's modes Φ (Im λ ≥ 0, pairs with
+/// their conjugates) for any force: left vectors φₖ/aₖ.
+fn symmetric_spectral(lambda: &[C64], phi: DMatrix<C64>, a: &[C64]) -> Spectral {
+    let mut lefts = phi.clone();
+    for (k, &ak) in a.iter().enumerate() {
+        lefts.column_mut(k).iter_mut().for_each(|x| *x /= ak);
+    }
+    Spectral {
+        conj: lambda.iter().map(|l| l.im > 0.0).collect(),
+        alone: Alone::none(phi.nrows()),
+        lambda: lambda.to_vec(),
+        lefts,
+        shapes: phi,
+    }
 }

@@ -9,7 +9,7 @@ fn both_state_expansions(model: &Model, f: &DVector<C64>, outputs: &[usize]) -> 
     let Some(Modal::Coupled(coupled)) = modal_expansion(model, f, outputs).unwrap() else {
         panic!("the damping should couple the modes");
     };
-    let modal = modal_state_expansion(&coupled, outputs)
+    let (modal, _) = modal_state_expansion(&coupled, outputs)
         .unwrap()
         .expect("modal form");
     let (a, _) = state_and_input(model, f).unwrap();
@@ -152,4 +152,108 @@ fn an_indefinite_symmetric_mass_takes_the_physical_state_form() {
     let outputs: Vec<usize> = (0..n).collect();
     assert!(modal_expansion(&model, &f, &outputs).unwrap().is_none());
     check_against_direct(&model, Method::StateEigen);
+}
+
+/// A chain of n masses between two walls with a dashpot beside every
+/// spring, its masses, springs and dashpots repeating with periods 7, 3
+/// and 5: bands of near-degenerate modes (benches/mdof.rs `dashpot_chain`).
+fn banded_dashpot_chain(n: usize) -> Model {
+    let mut springs = vec![Spring {
+        i: 0,
+        j: None,
+        stiffness: 2.0,
+        damping: 0.5,
+    }];
+    for i in 0..n - 1 {
+        springs.push(Spring {
+            i,
+            j: Some(i + 1),
+            stiffness: 1.0 + (i % 3) as f64,
+            damping: 0.01 * (1.0 + (i % 5) as f64),
+        });
+    }
+    springs.push(Spring {
+        i: n - 1,
+        j: None,
+        stiffness: 1.5,
+        damping: 0.0,
+    });
+    let masses: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 / 7.0).collect();
+    assemble(&masses, &springs)
+}
+
+/// Two copies of `one`, joined by a spring of stiffness `eps` between
+/// their last masses: every eigenvalue is split into a pair ~eps apart.
+fn weakly_joined_twins(one: &Model, eps: f64) -> Model {
+    let h = one.dofs();
+    let grow = |m: &DMatrix<f64>| {
+        DMatrix::from_fn(2 * h, 2 * h, |i, j| {
+            if i / h == j / h {
+                m[(i % h, j % h)]
+            } else {
+                0.0
+            }
+        })
+    };
+    let mut twin = one.clone();
+    twin.mass = grow(&one.mass);
+    twin.stiffness = grow(&one.stiffness);
+    twin.damping = one.damping.as_ref().map(grow);
+    for (i, j, v) in [(h - 1, h - 1, eps), (2 * h - 1, 2 * h - 1, eps)] {
+        twin.stiffness[(i, j)] += v;
+    }
+    twin.stiffness[(h - 1, 2 * h - 1)] -= eps;
+    twin.stiffness[(2 * h - 1, h - 1)] -= eps;
+    twin
+}
+
+#[test]
+fn every_sweep_path_agrees_with_direct_solves_on_near_degenerate_models() {
+    // Without the expansion check the 300-DOF chain's sweep took the dense
+    // eigensolver's modes, off by 1.4·10⁻³ of the largest response (its
+    // vectors on near-double eigenvalues); each such expansion must be
+    // caught and sent to an exact path.
+    // The grid reaches past the highest natural frequency and holds
+    // every fifth of them, where the response is most sensitive, from the
+    // tenth on: about the lowest few, K − ω²M + iωC is so ill-conditioned
+    // that a direct solve and the Hessenberg path differ by 10⁻⁸ there.
+    for (name, model) in [
+        ("banded dashpot chain, 300 DOFs", banded_dashpot_chain(300)),
+        ("banded dashpot chain, 400 DOFs", banded_dashpot_chain(400)),
+        (
+            "weakly joined twin chains, 2 × 150 DOFs",
+            weakly_joined_twins(&chain(150, 0.05, false), 1e-6),
+        ),
+    ] {
+        let n = model.dofs();
+        let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+        let outputs: Vec<usize> = (0..n).collect();
+        let e = reduce(&model, &f, &outputs).unwrap();
+        let (undamped, _) = linalg::sym_gen_eigen(&model.stiffness, &model.mass)
+            .unwrap()
+            .unwrap();
+        let top = undamped.iter().fold(0.0f64, |m, &l| m.max(l)).sqrt();
+        let low = undamped[10].sqrt();
+        let mut omegas: Vec<f64> = (0..40)
+            .map(|j| low + (top * 1.05 - low) * j as f64 / 39.0)
+            .collect();
+        omegas.extend(undamped.iter().skip(10).step_by(5).map(|l| l.sqrt()));
+        let grid = evaluate(&e, &omegas, n, 0, &Deadline::none()).unwrap();
+        let (mut error, mut largest) = (0.0f64, 0.0f64);
+        for (j, &w) in omegas.iter().enumerate() {
+            let direct = steady_state(&model, &f, w).unwrap();
+            for (o, d) in direct.iter().enumerate() {
+                let got = grid[o][j].expect("finite");
+                error = error.max((got - d).norm());
+                largest = largest.max(d.norm());
+            }
+        }
+        eprintln!("{name}: {:?}, {:e}", e.method(), error / largest);
+        assert!(
+            error <= 1e-9 * largest,
+            "{name} ({:?}): off by {:e} of the largest response",
+            e.method(),
+            error / largest
+        );
+    }
 }
