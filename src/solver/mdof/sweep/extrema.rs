@@ -48,14 +48,13 @@ pub fn extrema(
     deadline: &Deadline,
 ) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
     let refined = eval.for_refinement(responses.len(), deadline)?;
-    search_extrema(
-        eval,
-        refined.as_ref().unwrap_or(eval),
-        omegas,
-        responses,
-        p,
-        deadline,
-    )
+    let search = match eval {
+        Evaluator::Hessenberg {
+            search: Some(s), ..
+        } => s,
+        _ => refined.as_ref().unwrap_or(eval),
+    };
+    search_extrema(eval, search, omegas, responses, p, deadline)
 }
 
 /// [`extrema`] with the grid's evaluator `eval` (its rounding-noise floor)
@@ -98,6 +97,16 @@ pub(super) fn search_extrema(
         }
         let output = search.output(o, hi);
         let amp = |w: f64| output.at(w).map(|x| derivative(x, w, p).norm());
+        // where the search runs on other modes (the low-rank path's
+        // complex modes, or those the exact path declined), the amplitude
+        // of what it finds comes from the grid's own evaluator
+        let exact = |w: f64| {
+            if std::ptr::eq(eval, search) {
+                amp(w)
+            } else {
+                eval.at_output(o, w).map(|x| derivative(x, w, p).norm())
+            }
+        };
         // this output's peaks so far are res[first..]
         let first = res.len();
         let mut push_peak = |w: f64, amplitude: Option<f64>| {
@@ -133,7 +142,7 @@ pub(super) fn search_extrema(
                 continue;
             };
             if pa > ea * (1.0 + 1e-12) && pa > eb * (1.0 + 1e-12) {
-                push_peak(peak, Some(pa));
+                push_peak(peak, exact(peak));
             }
         }
         let a: Vec<Option<f64>> = series.iter().map(|x| x.map(|v| v.norm())).collect();
@@ -161,14 +170,14 @@ pub(super) fn search_extrema(
                 }
             } else if m > l && m >= r {
                 let w = brent(|w| amp(w).unwrap_or(0.0), wl, wr, true, EXTREMUM_TOLERANCE);
-                push_peak(w, amp(w));
+                push_peak(w, exact(w));
             } else if m < l && m <= r {
                 let least = |w| amp(w).unwrap_or(f64::INFINITY);
                 let w = brent(least, wl, wr, false, EXTREMUM_TOLERANCE);
                 anti.push(Extremum {
                     output: o,
                     omega: w,
-                    amplitude: amp(w),
+                    amplitude: exact(w),
                     at_noise: false,
                 });
             }

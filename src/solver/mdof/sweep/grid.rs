@@ -27,7 +27,7 @@ pub(super) fn block_factors<'a>(
             coefficients,
             ..
         } => (basis, chunk.iter().map(|&w| coefficients.at(w)).collect()),
-        Evaluator::Hessenberg { h, q_out, c } => {
+        Evaluator::Hessenberg { h, q_out, c, .. } => {
             let shifts: Vec<C64> = chunk.iter().map(|&w| C64::new(0.0, w)).collect();
             (q_out, solve_shifted(h, &shifts, c))
         }

@@ -51,5 +51,10 @@ pub(super) fn hessenberg(a: &DMatrix<f64>, b: &DVector<C64>, outputs: &[usize]) 
         },
     );
     let q_out = hs.q_transpose_times(&pick).transpose();
-    Evaluator::Hessenberg { h: hs.h, q_out, c }
+    Evaluator::Hessenberg {
+        h: hs.h,
+        q_out,
+        c,
+        search: None,
+    }
 }

@@ -50,7 +50,9 @@ pub use terms::{Coefficients, Term};
 
 use hessenberg::{hessenberg, state_and_input};
 use modal_superposition::{Modal, modal_expansion};
-use state_eigen::{general_state_expansion, modal_state_expansion, symmetric_state_expansion};
+use state_eigen::{
+    Checked, general_state_expansion, modal_state_expansion, symmetric_state_expansion,
+};
 use verify::Dynamic;
 
 /// How the sweep evaluates the response.
@@ -100,6 +102,10 @@ pub enum Evaluator {
         q_out: DMatrix<f64>,
         /// Qᵀ b with b = [0; M⁻¹F].
         c: Vec<C64>,
+        /// Complex modes that passed the check in modal coordinates but not
+        /// against the model itself: they locate the extrema, whose
+        /// amplitudes this path then computes.
+        search: Option<Box<Evaluator>>,
     },
 }
 
@@ -122,15 +128,22 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
             Modal::Coupled(coupled) if symmetric_damping() => {
                 // checked in modal coordinates as it is built, then against
                 // the model itself: Φ's own rounding shows there
-                if let Some((e, spectral)) = modal_state_expansion(&coupled, outputs)?
-                    && spectral
-                        .mapped(&coupled.phi)
-                        .solves(&Dynamic::of(model), force)
-                {
-                    return Ok(e);
-                }
+                let search = match modal_state_expansion(&coupled, outputs, Checked::Yes)? {
+                    Some((e, spectral))
+                        if spectral
+                            .mapped(&coupled.phi)
+                            .solves(&Dynamic::of(model), force) =>
+                    {
+                        return Ok(e);
+                    }
+                    found => found.map(|(e, _)| Box::new(e)),
+                };
                 let (a, b) = state_and_input(model, force)?;
-                return Ok(hessenberg(&a, &b, outputs));
+                let mut exact = hessenberg(&a, &b, outputs);
+                if let Evaluator::Hessenberg { search: s, .. } = &mut exact {
+                    *s = search;
+                }
+                return Ok(exact);
             }
             Modal::Coupled(_) => {}
         }
@@ -176,7 +189,7 @@ impl Evaluator {
                 coefficients,
                 ..
             } => Some((basis, coefficients.at(omega)?)),
-            Evaluator::Hessenberg { h, q_out, c } => {
+            Evaluator::Hessenberg { h, q_out, c, .. } => {
                 Some((q_out, solve_shifted(h, &[C64::new(0.0, omega)], c).pop()??))
             }
         }

@@ -169,10 +169,13 @@ pub(super) const RIGID: f64 = 1e-10;
 /// route's modes must solve the whole modal equation (Λ − ω²I + iωD)q = g
 /// ([`Spectral::solves`]); the expansion comes with them, for the caller
 /// to check against the model itself. `None` when an eigenvalue is
-/// ill-conditioned or neither route passes.
+/// ill-conditioned or neither route passes. With [`Checked::No`] (modes
+/// that only locate extrema, whose amplitudes come from an exact
+/// evaluator) the first route's modes are taken unchecked.
 pub(super) fn modal_state_expansion(
     coupled: &Coupled,
     outputs: &[usize],
+    checked: Checked,
 ) -> SolverResult<Option<(Evaluator, Spectral)>> {
     let (alone, linked) = decoupled_modes(&coupled.d);
     let output_rows =
@@ -241,7 +244,9 @@ pub(super) fn modal_state_expansion(
         spectral.alone = on_its_own.clone();
         spectral
     };
-    let solves = |(lambda, q): &(Vec<C64>, DMatrix<C64>)| spectral_of(lambda, q).solves(&z, &gain);
+    let solves = |(lambda, q): &(Vec<C64>, DMatrix<C64>)| {
+        checked == Checked::No || spectral_of(lambda, q).solves(&z, &gain)
+    };
     let found = match tridiagonal_state_modes(&lambda_r, &d, top).filter(solves) {
         Some(found) => Some(found),
         None => dense_state_modes(&lambda_r, &d, top)?.filter(solves),
@@ -534,4 +539,13 @@ fn symmetric_spectral(lambda: &[C64], phi: DMatrix<C64>, a: &[C64]) -> Spectral 
         lefts,
         shapes: phi,
     }
+}
+
+/// Whether [`modal_state_expansion`] checks its modes against the modal
+/// equation ([`Spectral::solves`]).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Checked {
+    Yes,
+    /// For a search whose amplitudes an exact evaluator computes.
+    No,
 }

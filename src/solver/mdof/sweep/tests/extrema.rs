@@ -149,3 +149,46 @@ fn extrema_on_rounding_noise_are_marked() {
         0
     );
 }
+
+#[test]
+fn extrema_on_the_exact_path_are_located_on_the_modes_it_declined() {
+    // the 200-DOF banded chain's complex modes pass the check in modal
+    // coordinates but not against the model (off by 6·10⁻⁹ near its
+    // lowest modes): the grid takes the Hessenberg path, the search
+    // locates on those modes, and every amplitude comes from the exact path
+    let model = banded_dashpot_chain(200);
+    let n = model.dofs();
+    let mut f = vec![0.0; n];
+    f[0] = 1.0;
+    let force = complex_force(&f, &vec![0.0; n]);
+    let outputs = [0, 99, 199];
+    let e = reduce(&model, &force, &outputs).unwrap();
+    assert!(
+        matches!(
+            e,
+            Evaluator::Hessenberg {
+                search: Some(_),
+                ..
+            }
+        ),
+        "expected the exact path with a search on the declined modes"
+    );
+    let omegas: Vec<f64> = (0..300).map(|i| 0.01 + i as f64 * 0.01).collect();
+    let r = evaluate(&e, &omegas, outputs.len(), 0, &Deadline::none()).unwrap();
+    let (res, anti) = extrema(&e, &omegas, &r, 0, &Deadline::none()).unwrap();
+    assert!(res.len() > 100, "{} resonances", res.len());
+    // to 10⁻⁸ of itself, or 10⁻⁹ of the output's largest response on the
+    // grid (a notch far down the chain is rounding noise for any method)
+    let largest: Vec<f64> = r
+        .iter()
+        .map(|s| s.iter().flatten().fold(0.0f64, |m, x| m.max(x.norm())))
+        .collect();
+    for x in res.iter().chain(&anti).filter(|x| !x.at_noise) {
+        let d = steady_state(&model, &force, x.omega).unwrap();
+        let (direct, amp) = (d[outputs[x.output]].norm(), x.amplitude.unwrap());
+        assert!(
+            (amp - direct).abs() <= 1e-8 * direct + 1e-9 * largest[x.output],
+            "{x:?}: the direct solve gives {direct:e}"
+        );
+    }
+}

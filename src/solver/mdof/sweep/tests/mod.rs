@@ -45,6 +45,34 @@ fn chain(n: usize, c: f64, c_first_only: bool) -> Model {
     assemble(&masses, &springs)
 }
 
+/// A chain of n masses between two walls with a dashpot beside every
+/// spring, its masses, springs and dashpots repeating with periods 7, 3
+/// and 5: bands of near-degenerate modes (benches/mdof.rs `dashpot_chain`).
+fn banded_dashpot_chain(n: usize) -> Model {
+    let mut springs = vec![Spring {
+        i: 0,
+        j: None,
+        stiffness: 2.0,
+        damping: 0.5,
+    }];
+    for i in 0..n - 1 {
+        springs.push(Spring {
+            i,
+            j: Some(i + 1),
+            stiffness: 1.0 + (i % 3) as f64,
+            damping: 0.01 * (1.0 + (i % 5) as f64),
+        });
+    }
+    springs.push(Spring {
+        i: n - 1,
+        j: None,
+        stiffness: 1.5,
+        damping: 0.0,
+    });
+    let masses: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 / 7.0).collect();
+    assemble(&masses, &springs)
+}
+
 /// 5.6.4's undamped chain: wall – k – m – k – m – k – wall, k = m = 1.
 fn two_equal_masses() -> Model {
     let spring = |i, j| Spring {

@@ -9,7 +9,7 @@ fn both_state_expansions(model: &Model, f: &DVector<C64>, outputs: &[usize]) -> 
     let Some(Modal::Coupled(coupled)) = modal_expansion(model, f, outputs).unwrap() else {
         panic!("the damping should couple the modes");
     };
-    let (modal, _) = modal_state_expansion(&coupled, outputs)
+    let (modal, _) = modal_state_expansion(&coupled, outputs, Checked::Yes)
         .unwrap()
         .expect("modal form");
     let (a, _) = state_and_input(model, f).unwrap();
@@ -152,34 +152,6 @@ fn an_indefinite_symmetric_mass_takes_the_physical_state_form() {
     let outputs: Vec<usize> = (0..n).collect();
     assert!(modal_expansion(&model, &f, &outputs).unwrap().is_none());
     check_against_direct(&model, Method::StateEigen);
-}
-
-/// A chain of n masses between two walls with a dashpot beside every
-/// spring, its masses, springs and dashpots repeating with periods 7, 3
-/// and 5: bands of near-degenerate modes (benches/mdof.rs `dashpot_chain`).
-fn banded_dashpot_chain(n: usize) -> Model {
-    let mut springs = vec![Spring {
-        i: 0,
-        j: None,
-        stiffness: 2.0,
-        damping: 0.5,
-    }];
-    for i in 0..n - 1 {
-        springs.push(Spring {
-            i,
-            j: Some(i + 1),
-            stiffness: 1.0 + (i % 3) as f64,
-            damping: 0.01 * (1.0 + (i % 5) as f64),
-        });
-    }
-    springs.push(Spring {
-        i: n - 1,
-        j: None,
-        stiffness: 1.5,
-        damping: 0.0,
-    });
-    let masses: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 / 7.0).collect();
-    assemble(&masses, &springs)
 }
 
 /// Two copies of `one`, joined by a spring of stiffness `eps` between
