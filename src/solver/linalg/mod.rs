@@ -16,7 +16,6 @@ pub mod hessenberg;
 pub mod lanczos;
 pub mod lapack;
 pub mod scratch;
-pub mod tridiagonal;
 
 use std::sync::Once;
 

@@ -8,7 +8,7 @@ use std::time::Duration;
 use nalgebra::{DMatrix, DVector};
 
 use super::modal_superposition::Coupled;
-use super::state_eigen::{Checked, modal_state_expansion};
+use super::state_eigen::modal_state_expansion;
 use super::{Coefficients, Evaluator};
 use crate::solver::linalg::{self, C64};
 use crate::solver::{Deadline, SolverResult};
@@ -173,7 +173,7 @@ impl Evaluator {
         };
         let outputs: Vec<usize> = (0..outputs).collect();
         // the search locates on these modes; Woodbury gives the amplitudes
-        Ok(modal_state_expansion(&coupled, &outputs, Checked::No)?.map(|(e, _)| e))
+        Ok(modal_state_expansion(&coupled, &outputs)?.map(|(e, _)| e))
     }
 }
 

@@ -51,7 +51,8 @@ pub use terms::{Coefficients, Term};
 use hessenberg::{hessenberg, state_and_input};
 use modal_superposition::{Modal, modal_expansion};
 use state_eigen::{
-    Checked, general_state_expansion, modal_state_expansion, symmetric_state_expansion,
+    general_state_expansion, modal_state_expansion, solves_modal_equation,
+    symmetric_state_expansion,
 };
 use verify::Dynamic;
 
@@ -126,13 +127,15 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
         match modal {
             Modal::Reduced(e) => return Ok(e),
             Modal::Coupled(coupled) if symmetric_damping() => {
-                // checked in modal coordinates as it is built, then against
-                // the model itself: Φ's own rounding shows there
-                let search = match modal_state_expansion(&coupled, outputs, Checked::Yes)? {
+                // checked in modal coordinates, then against the model
+                // itself: Φ's own rounding shows there; modes that fail
+                // still locate the extrema for the exact path
+                let search = match modal_state_expansion(&coupled, outputs)? {
                     Some((e, spectral))
-                        if spectral
-                            .mapped(&coupled.phi)
-                            .solves(&Dynamic::of(model), force) =>
+                        if solves_modal_equation(&coupled, &spectral)
+                            && spectral
+                                .mapped(&coupled.phi)
+                                .solves(&Dynamic::of(model), force) =>
                     {
                         return Ok(e);
                     }

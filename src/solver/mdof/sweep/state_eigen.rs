@@ -2,7 +2,8 @@
 //! once, then X = Σₖ Rₖ F / (iω − λₖ), O(n) per output and frequency:
 //! from the physical state matrix (symmetric or general models), or from
 //! the state form in modal coordinates (damping that couples the undamped
-//! modes), its eigenpairs by the tridiagonal route or a dense eigensolver.
+//! modes), its eigenpairs by a dense eigensolver. Every expansion is
+//! checked against the equation it solves ([`Spectral::solves`]).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -11,7 +12,7 @@ use super::terms::Term;
 use super::verify::{Alone, Dynamic, Spectral};
 use super::{Coefficients, Evaluator, Method};
 use crate::solver::SolverResult;
-use crate::solver::linalg::{self, C64, tridiagonal};
+use crate::solver::linalg::{self, C64};
 use crate::solver::mdof::Model;
 
 /// Largest eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (or ‖V‖‖V⁻¹‖) for the
@@ -161,21 +162,17 @@ pub(super) const RIGID: f64 = 1e-10;
 /// whose dashpots sit between its masses, whose λ = 0 is a defective
 /// eigenvalue of the state matrix (x = a + bt) that no eigen-expansion
 /// can hold. The other m modes' eigenpairs of λ²q + λDq + Λq = 0 come
-/// from [`tridiagonal_state_modes`] (O(m²) after one reduction, and
-/// checked) when every λᵣ > 0, else or when its checks fail from
-/// [`dense_state_modes`] (a dense eigensolver of the 2m × 2m state
+/// from [`dense_state_modes`] (a dense eigensolver of the 2m × 2m state
 /// matrix). As in [`symmetric_state_expansion`], with M = I and C = D:
-/// a = 2λqᵀq + qᵀDq, w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). Each
-/// route's modes must solve the whole modal equation (Λ − ω²I + iωD)q = g
-/// ([`Spectral::solves`]); the expansion comes with them, for the caller
-/// to check against the model itself. `None` when an eigenvalue is
-/// ill-conditioned or neither route passes. With [`Checked::No`] (modes
-/// that only locate extrema, whose amplitudes come from an exact
-/// evaluator) the first route's modes are taken unchecked.
+/// a = 2λqᵀq + qᵀDq, w = [(λI + D)q; q], and φᵀF = qᵀg (g = ΦᵀF). The
+/// expansion comes unchecked, with its [`Spectral`] for the caller to check
+/// ([`solves_modal_equation`], then against the model itself) or, where it
+/// only locates extrema whose amplitudes an exact evaluator computes, not.
+/// `None` when an eigenvalue is ill-conditioned or the eigenvalues are not
+/// in conjugate pairs.
 pub(super) fn modal_state_expansion(
     coupled: &Coupled,
     outputs: &[usize],
-    checked: Checked,
 ) -> SolverResult<Option<(Evaluator, Spectral)>> {
     let (alone, linked) = decoupled_modes(&coupled.d);
     let output_rows =
@@ -219,18 +216,6 @@ pub(super) fn modal_state_expansion(
     let d = DMatrix::from_fn(n, n, |i, j| coupled.d[(linked[i], linked[j])]);
     let top = coupled.lambda.iter().fold(0.0f64, |m, l| m.max(l.abs()));
     let g: Vec<C64> = linked.iter().map(|&r| coupled.gain[r]).collect();
-    // checked against the whole modal equation, (Λ − ω²I + iωD) q = ΦᵀF,
-    // D's entries left out by `decoupled_modes` included
-    let (k, id) = (
-        DMatrix::from_diagonal(&DVector::from_column_slice(&coupled.lambda)),
-        DMatrix::identity(all, all),
-    );
-    let z = Dynamic {
-        k: &k,
-        m: &id,
-        c: Some(&coupled.d),
-    };
-    let gain = DVector::from_column_slice(&coupled.gain);
     let spectral_of = |lambda: &[C64], q: &DMatrix<C64>| {
         let dq = times(&d, q);
         let a = pencil_normalizers(lambda, q, q, &dq);
@@ -244,13 +229,7 @@ pub(super) fn modal_state_expansion(
         spectral.alone = on_its_own.clone();
         spectral
     };
-    let solves = |(lambda, q): &(Vec<C64>, DMatrix<C64>)| {
-        checked == Checked::No || spectral_of(lambda, q).solves(&z, &gain)
-    };
-    let found = match tridiagonal_state_modes(&lambda_r, &d, top).filter(solves) {
-        Some(found) => Some(found),
-        None => dense_state_modes(&lambda_r, &d, top)?.filter(solves),
-    };
+    let found = dense_state_modes(&lambda_r, &d, top)?;
     let Some((lambda, q)) = found else {
         return Ok(None);
     };
@@ -319,117 +298,6 @@ pub(super) fn dense_state_modes(
         (z[(r, k)] * s + z[(n + r, k)] * lambda[k].conj()) / (s * s + lambda[k].norm_sqr())
     });
     Ok(Some((keep.iter().map(|&k| lambda[k]).collect(), q)))
-}
-
-/// Relative residual accepted from each pair of
-/// [`tridiagonal_state_modes`].
-const RESIDUAL_TOLERANCE: f64 = 1e-8;
-
-/// Relative error accepted in the completeness sums of
-/// [`tridiagonal_state_modes`].
-const COMPLETENESS_TOLERANCE: f64 = 1e-9;
-
-/// The linked modes as [`dense_state_modes`] gives them, through the
-/// tridiagonal–diagonal form instead of a dense eigensolver, when every
-/// λᵣ > [`RIGID`] λₘₐₓ. With S = diag(Λ^½, I), J = diag(I, −I), the
-/// symmetric linearization of λ²q + λDq + Λq = 0,
-///   [[Λ + λD, λI], [λI, −I]] [q; λq] = S (J + λB̃) S [q; λq] = 0,
-///   B̃ = [[Λ^−½DΛ^−½, Λ^−½], [Λ^−½, 0]],
-/// is reduced once, HᵀB̃H = T, HᵀJH = J₂ ([`tridiagonal::reduce`]); the
-/// eigenvalues of J₂ + λT come from the Aberth iteration seeded with each
-/// mode's own −dᵣᵣ/2 ± √(dᵣᵣ²/4 − λᵣ), O(N²) in all, the null vectors ψ
-/// from inverse iteration, O(N) each, and q = [Λ^−½ 0] Hψ. Nothing from
-/// that route is trusted unchecked: each pair must leave a residual
-/// ‖λ²q + λDq + Λq‖∞ ≤ [`RESIDUAL_TOLERANCE`] (|λ|² + |λ|‖D‖∞ + λₘₐₓ)‖q‖∞,
-/// and the set must
-/// be complete, Σₖ qₖqₖᵀ/aₖ = 0 and Σₖ λₖqₖqₖᵀ/aₖ = I over all 2m
-/// eigenvalues (aₖ = 2λₖqₖᵀqₖ + qₖᵀDqₖ: the blocks of Σψₖwₖᵀ/aₖ = I),
-/// to [`COMPLETENESS_TOLERANCE`] of the terms' size; else `None`,
-/// and the dense eigensolver runs.
-pub(super) fn tridiagonal_state_modes(
-    lambda_r: &[f64],
-    d: &DMatrix<f64>,
-    top: f64,
-) -> Option<(Vec<C64>, DMatrix<C64>)> {
-    let m = lambda_r.len();
-    if m == 0 || lambda_r.iter().any(|&l| l.is_nan() || l <= RIGID * top) {
-        return None;
-    }
-    let s: Vec<f64> = lambda_r.iter().map(|l| l.sqrt()).collect();
-    let mut b = DMatrix::zeros(2 * m, 2 * m);
-    for j in 0..m {
-        for i in j..m {
-            b[(i, j)] = d[(i, j)] / (s[i] * s[j]);
-        }
-        b[(m + j, j)] = 1.0 / s[j];
-    }
-    let reduction = tridiagonal::reduce(b, m)?;
-    let mut guesses = Vec::with_capacity(2 * m);
-    for r in 0..m {
-        let (half, disc) = (-0.5 * d[(r, r)], 0.25 * d[(r, r)].powi(2) - lambda_r[r]);
-        // distinct seeds for repeated modes
-        let nudge = 1.0 + 1e-9 * (r % 17) as f64;
-        if disc < 0.0 {
-            guesses.push(C64::new(half, (-disc).sqrt() * nudge));
-        } else {
-            guesses.push(C64::new((half - disc.sqrt()) * nudge, 0.0));
-            guesses.push(C64::new((half + disc.sqrt()) * nudge, 0.0));
-        }
-    }
-    let lambda = reduction.eigenvalues(&guesses)?;
-    let (lambda, vectors) = reduction.eigenpairs(&lambda)?;
-    let psi = DMatrix::from_fn(2 * m, lambda.len(), |i, k| vectors[k][i]);
-    let mut hm = DMatrix::from_fn(m, 2 * m, |i, k| if i == k { 1.0 / s[i] } else { 0.0 });
-    reduction.times_h(&mut hm);
-    let q = times(&hm, &psi);
-    state_modes_are_accurate(&lambda, &q, lambda_r, d).then_some((lambda, q))
-}
-
-/// The residual and completeness checks of [`tridiagonal_state_modes`].
-pub(super) fn state_modes_are_accurate(
-    lambda: &[C64],
-    q: &DMatrix<C64>,
-    lambda_r: &[f64],
-    d: &DMatrix<f64>,
-) -> bool {
-    let m = lambda_r.len();
-    let dq = times(d, q);
-    let d_norm = (0..m)
-        .map(|i| d.row(i).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let top = lambda_r.iter().fold(0.0f64, |a, &l| a.max(l));
-    let (mut y0, mut y1) = (q.clone(), q.clone());
-    let mut size = 0.0;
-    for (k, &l) in lambda.iter().enumerate() {
-        let (qk, dqk) = (q.column(k), dq.column(k));
-        let (mut q2, mut r2) = (0.0f64, 0.0f64);
-        for i in 0..m {
-            q2 = q2.max(qk[i].norm_sqr());
-            r2 = r2.max((qk[i] * (l * l + lambda_r[i]) + dqk[i] * l).norm_sqr());
-        }
-        let scale = l.norm_sqr() + l.norm() * d_norm + top;
-        let res = r2.sqrt();
-        if res.is_nan() || res > RESIDUAL_TOLERANCE * scale * q2.sqrt() {
-            return false;
-        }
-        let a = l * qk.dot(&qk) * 2.0 + qk.dot(&dqk);
-        // a pair's term and its conjugate: twice the real part
-        let weight = if l.im == 0.0 { 1.0 } else { 2.0 };
-        let c = a.inv() * weight;
-        y0.column_mut(k).iter_mut().for_each(|x| *x *= c);
-        y1.column_mut(k).iter_mut().for_each(|x| *x *= c * l);
-        size += weight * q2 / a.norm() * (1.0 + l.norm());
-    }
-    // Re(Q Yᵀ) = Q_re Y_reᵀ − Q_im Y_imᵀ
-    let (qr, qi) = (q.map(|x| x.re), q.map(|x| x.im));
-    let re_product = |y: &DMatrix<C64>| {
-        linalg::matmul(&qr, &y.map(|x| x.re).transpose())
-            - linalg::matmul(&qi, &y.map(|x| x.im).transpose())
-    };
-    let s0 = re_product(&y0);
-    let s1 = re_product(&y1) - DMatrix::<f64>::identity(m, m);
-    let tol = COMPLETENESS_TOLERANCE * size.max(1.0);
-    s0.amax() <= tol && s1.amax() <= tol
 }
 
 /// The modes whose row of D has no off-diagonal entry above
@@ -541,11 +409,19 @@ fn symmetric_spectral(lambda: &[C64], phi: DMatrix<C64>, a: &[C64]) -> Spectral 
     }
 }
 
-/// Whether [`modal_state_expansion`] checks its modes against the modal
-/// equation ([`Spectral::solves`]).
-#[derive(Clone, Copy, PartialEq, Eq)]
-pub(super) enum Checked {
-    Yes,
-    /// For a search whose amplitudes an exact evaluator computes.
-    No,
+/// Whether the modes of [`modal_state_expansion`] solve the whole modal
+/// equation (Λ − ω²I + iωD)q = ΦᵀF ([`Spectral::solves`]), D's entries
+/// that [`decoupled_modes`] neglected included.
+pub(super) fn solves_modal_equation(coupled: &Coupled, spectral: &Spectral) -> bool {
+    let all = coupled.lambda.len();
+    let (k, id) = (
+        DMatrix::from_diagonal(&DVector::from_column_slice(&coupled.lambda)),
+        DMatrix::identity(all, all),
+    );
+    let z = Dynamic {
+        k: &k,
+        m: &id,
+        c: Some(&coupled.d),
+    };
+    spectral.solves(&z, &DVector::from_column_slice(&coupled.gain))
 }

@@ -1,5 +1,6 @@
-//! The complex-mode expansions: the physical and modal state forms, and
-//! the tridiagonal route against the dense eigensolver.
+//! The complex-mode expansions: the physical and modal state forms, their
+//! modes against the physical state matrix's, and the check that sends a
+//! wrong expansion to the exact path.
 
 use super::*;
 
@@ -9,7 +10,7 @@ fn both_state_expansions(model: &Model, f: &DVector<C64>, outputs: &[usize]) -> 
     let Some(Modal::Coupled(coupled)) = modal_expansion(model, f, outputs).unwrap() else {
         panic!("the damping should couple the modes");
     };
-    let (modal, _) = modal_state_expansion(&coupled, outputs, Checked::Yes)
+    let (modal, _) = modal_state_expansion(&coupled, outputs)
         .unwrap()
         .expect("modal form");
     let (a, _) = state_and_input(model, f).unwrap();
@@ -44,8 +45,28 @@ fn modal_and_physical_state_forms_agree_with_direct_solves() {
     }
 }
 
+/// The physical state matrix's eigenvalues in the closed upper half plane.
+fn physical_spectrum(model: &Model) -> Vec<C64> {
+    let n = model.dofs();
+    let f = complex_force(&vec![1.0; n], &vec![0.0; n]);
+    let (a, _) = state_and_input(model, &f).unwrap();
+    let (lambda, _) = linalg::eigen(&a).unwrap();
+    lambda.into_iter().filter(|l| l.im >= 0.0).collect()
+}
+
+/// Whichever path [`reduce`] takes, its response within 10⁻¹⁰ of direct
+/// solves.
+fn sweep_agrees_with_direct_solves(model: &Model, what: &str) -> Method {
+    let n = model.dofs();
+    let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+    let outputs: Vec<usize> = (0..n).collect();
+    let e = reduce(model, &f, &outputs).unwrap();
+    agrees_with_direct_solves(model, &f, &e, what);
+    e.method()
+}
+
 #[test]
-fn the_tridiagonal_route_finds_the_dense_eigensolver_s_modes() {
+fn the_modal_state_modes_are_the_physical_state_matrix_s() {
     for model in [
         chain(6, 0.08, false),
         chain(40, 0.05, false),
@@ -54,52 +75,69 @@ fn the_tridiagonal_route_finds_the_dense_eigensolver_s_modes() {
     ] {
         let n = model.dofs();
         let (lambda_r, d, top) = linked_modes(&model);
-        let (tri, q) = tridiagonal_state_modes(&lambda_r, &d, top)
-            .unwrap_or_else(|| panic!("n = {n}: the tridiagonal route declined"));
-        let (dense, _) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
-        assert_eq!(tri.len(), dense.len(), "n = {n}");
-        same_spectrum(&tri, &dense, 1e-10).unwrap_or_else(|e| panic!("n = {n}: {e}"));
-        // each pair solves λ²q + λDq + Λq = 0 (the check it passed, redone)
+        let (modal, q) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
+        same_spectrum(&modal, &physical_spectrum(&model), 1e-10)
+            .unwrap_or_else(|e| panic!("n = {n}: {e}"));
+        // each pair solves λ²q + λDq + Λq = 0
         let dq = times(&d, &q);
-        for (k, &l) in tri.iter().enumerate() {
+        for (k, &l) in modal.iter().enumerate() {
             let qk = q.column(k);
             let scale = qk.iter().fold(0.0f64, |m, x| m.max(x.norm()));
             for i in 0..lambda_r.len() {
                 let r = qk[i] * (l * l + lambda_r[i]) + dq[(i, k)] * l;
                 assert!(
-                    r.norm() <= 1e-9 * scale * (1.0 + l.norm_sqr()),
+                    r.norm() <= 1e-9 * scale * (1.0 + l.norm_sqr() + top),
                     "n = {n}, λ = {l}"
                 );
             }
         }
-        check_against_direct(&model, Method::StateEigen);
+        sweep_agrees_with_direct_solves(&model, &format!("chain of {n}"));
     }
 }
 
 #[test]
-fn the_tridiagonal_route_s_checks_catch_a_missing_or_wrong_mode() {
-    let (lambda_r, d, top) = linked_modes(&chain(12, 0.1, false));
-    let (lambda, q) = tridiagonal_state_modes(&lambda_r, &d, top).expect("accepted");
-    assert!(state_modes_are_accurate(&lambda, &q, &lambda_r, &d));
-    // one mode left out: complete no more
-    let k = lambda.len() / 2;
-    let fewer: Vec<C64> = (0..lambda.len())
-        .filter(|&j| j != k)
-        .map(|j| lambda[j])
-        .collect();
-    let q_fewer = q.clone().remove_column(k);
-    assert!(!state_modes_are_accurate(&fewer, &q_fewer, &lambda_r, &d));
-    // one mode's eigenvalue moved by 10⁻⁶: its residual shows it
-    let mut moved = lambda.clone();
-    moved[k] *= 1.0 + 1e-6;
-    assert!(!state_modes_are_accurate(&moved, &q, &lambda_r, &d));
+fn the_expansion_check_catches_a_missing_or_moved_mode() {
+    let model = chain(12, 0.1, false);
+    let n = model.dofs();
+    let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
+    let outputs: Vec<usize> = (0..n).collect();
+    let Some(Modal::Coupled(coupled)) = modal_expansion(&model, &f, &outputs).unwrap() else {
+        panic!("the damping should couple the modes");
+    };
+    let (_, spectral) = modal_state_expansion(&coupled, &outputs)
+        .unwrap()
+        .expect("well-conditioned");
+    assert!(solves_modal_equation(&coupled, &spectral));
+    let physical = Dynamic::of(&model);
+    assert!(spectral.mapped(&coupled.phi).solves(&physical, &f));
+    // one mode left out
+    let k = spectral.lambda.len() / 2;
+    let mut fewer = spectral.mapped(&coupled.phi);
+    fewer.lambda.remove(k);
+    fewer.conj.remove(k);
+    fewer.shapes = fewer.shapes.remove_column(k);
+    fewer.lefts = fewer.lefts.remove_column(k);
+    assert!(!fewer.solves(&physical, &f));
+    // the lowest, most lightly damped mode's eigenvalue moved by 10⁻⁶ of
+    // itself: its peak moves by about 3·10⁻⁴ of the largest response (a middle
+    // mode's, under its smaller peak, by less than the 10⁻⁹ accepted)
+    let lowest = (0..spectral.lambda.len())
+        .min_by(|&a, &b| {
+            spectral.lambda[a]
+                .norm()
+                .total_cmp(&spectral.lambda[b].norm())
+        })
+        .unwrap();
+    let mut moved = spectral.mapped(&coupled.phi);
+    moved.lambda[lowest] *= 1.0 + 1e-6;
+    assert!(!moved.solves(&physical, &f));
 }
 
 #[test]
-fn twin_chains_with_double_eigenvalues_take_the_tridiagonal_route() {
+fn twin_chains_with_double_eigenvalues_agree_with_direct_solves() {
     // two identical, unconnected damped chains: every eigenvalue is
-    // double and semisimple (one eigenvector per chain), which inverse
-    // iteration alone cannot split; the cluster's space is taken whole
+    // double and semisimple (one eigenvector per chain), where an
+    // eigensolver's vectors need not be the symmetric expansion's
     let one = chain(5, 0.1, false);
     let n = 2 * one.dofs();
     let mut twin = one.clone();
@@ -118,26 +156,19 @@ fn twin_chains_with_double_eigenvalues_take_the_tridiagonal_route() {
     twin.damping = one.damping.as_ref().map(grow);
     assert_eq!(twin.dofs(), n);
     let (lambda_r, d, top) = linked_modes(&twin);
-    let (tri, _) = tridiagonal_state_modes(&lambda_r, &d, top)
-        .expect("the double eigenvalues are taken as clusters");
-    let (dense, _) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
-    same_spectrum(&tri, &dense, 1e-9).unwrap();
-    let f = complex_force(&vec![1.0; n], &vec![0.3; n]);
-    let outputs: Vec<usize> = (0..n).collect();
-    let e = reduce(&twin, &f, &outputs).unwrap();
-    assert_eq!(e.method(), Method::StateEigen);
-    agrees_with_direct_solves(&twin, &f, &e, "twin chains");
+    let (modal, _) = dense_state_modes(&lambda_r, &d, top).unwrap().unwrap();
+    same_spectrum(&modal, &physical_spectrum(&twin), 1e-9).unwrap();
+    sweep_agrees_with_direct_solves(&twin, "twin chains");
 }
 
 #[test]
-fn a_linked_rigid_body_mode_leaves_the_tridiagonal_route_to_the_dense_one() {
+fn a_linked_rigid_body_mode_is_kept_unscaled_in_the_modal_state_form() {
     // free-free with a dashpot to the ground: the rigid-body mode is
     // damped, so linked, and λ = 0 has no Λ^−½
     let mut free = chain(6, 0.3, false);
     free.stiffness[(0, 0)] -= 1.0;
-    let (lambda_r, d, top) = linked_modes(&free);
+    let (lambda_r, _, top) = linked_modes(&free);
     assert!(lambda_r.iter().any(|l| l.abs() <= RIGID * top));
-    assert!(tridiagonal_state_modes(&lambda_r, &d, top).is_none());
     check_against_direct(&free, Method::StateEigen);
 }
 
