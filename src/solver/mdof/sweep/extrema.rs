@@ -4,6 +4,7 @@
 
 use super::grid::derivative;
 use super::noise_floor::NoiseFloor;
+use super::params::SweepParams;
 use super::terms::{Term, ZERO};
 use super::{Coefficients, Evaluator};
 use crate::solver::linalg::C64;
@@ -18,7 +19,7 @@ pub struct Extremum {
     pub omega: f64,
     /// Amplitude there; `None` at an undamped resonance (infinite).
     pub amplitude: Option<f64>,
-    /// The response here is rounding noise ([`NOISE`](super::NOISE)), not a
+    /// The response here is rounding noise ([`noise`](SweepParams::noise)), not a
     /// physical peak or notch.
     pub at_noise: bool,
 }
@@ -31,7 +32,7 @@ pub struct Extremum {
 /// frequencies in the grid's range and the anti-resonances the sign changes
 /// of the real response, found by bisection.
 ///
-/// A window holding [`RESOLVED`] grid points or more is left to the grid
+/// A window holding [`resolved`](SweepParams::resolved) grid points or more is left to the grid
 /// search, which finds that peak anyway. Each output is evaluated through
 /// [`Evaluator::output`] (partial fractions where the terms are
 /// independent); the low-rank path searches on its complex modes when they
@@ -112,7 +113,7 @@ pub(super) fn search_extrema(
         let mut push_peak = |w: f64, amplitude: Option<f64>| {
             if !res[first..]
                 .iter()
-                .any(|e: &Extremum| (e.omega - w).abs() <= 1e-6 * w)
+                .any(|e: &Extremum| (e.omega - w).abs() <= SweepParams::DEFAULT.same_extremum * w)
             {
                 res.push(Extremum {
                     output: o,
@@ -133,11 +134,18 @@ pub(super) fn search_extrema(
                 continue;
             }
             let (a, b) = ((w * (1.0 - delta)).max(lo), (w * (1.0 + delta)).min(hi));
-            if points_within(w * (1.0 - delta), w * (1.0 + delta)) >= RESOLVED {
+            if points_within(w * (1.0 - delta), w * (1.0 + delta)) >= SweepParams::DEFAULT.resolved
+            {
                 continue;
             }
             deadline.check()?;
-            let peak = brent(|x| amp(x).unwrap_or(0.0), a, b, true, EXTREMUM_TOLERANCE);
+            let peak = brent(
+                |x| amp(x).unwrap_or(0.0),
+                a,
+                b,
+                true,
+                SweepParams::DEFAULT.extremum,
+            );
             let (Some(pa), Some(ea), Some(eb)) = (amp(peak), amp(a), amp(b)) else {
                 continue;
             };
@@ -169,11 +177,17 @@ pub(super) fn search_extrema(
                     noisy_anti.push(e);
                 }
             } else if m > l && m >= r {
-                let w = brent(|w| amp(w).unwrap_or(0.0), wl, wr, true, EXTREMUM_TOLERANCE);
+                let w = brent(
+                    |w| amp(w).unwrap_or(0.0),
+                    wl,
+                    wr,
+                    true,
+                    SweepParams::DEFAULT.extremum,
+                );
                 push_peak(w, exact(w));
             } else if m < l && m <= r {
                 let least = |w| amp(w).unwrap_or(f64::INFINITY);
-                let w = brent(least, wl, wr, false, EXTREMUM_TOLERANCE);
+                let w = brent(least, wl, wr, false, SweepParams::DEFAULT.extremum);
                 anti.push(Extremum {
                     output: o,
                     omega: w,
@@ -197,10 +211,6 @@ pub(super) fn search_extrema(
     anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     Ok((res, anti))
 }
-
-/// Grid points within a peak window ωₙ(1 ± 3ζ) from which the grid alone
-/// resolves the peak.
-const RESOLVED: usize = 8;
 
 /// The natural frequencies that output `o` resonates at when the expansion
 /// is modal and undamped; `None` otherwise.
@@ -330,7 +340,3 @@ fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut
         }
     }
 }
-
-/// Relative precision of a located extremum: near an optimum |X| is flat
-/// to second order, so ω is only resolved to about √ε of the function.
-const EXTREMUM_TOLERANCE: f64 = 1e-9;

@@ -8,6 +8,7 @@ use std::time::Duration;
 use nalgebra::{DMatrix, DVector};
 
 use super::modal_superposition::Coupled;
+use super::params::SweepParams;
 use super::state_eigen::modal_state_expansion;
 use super::{Coefficients, Evaluator};
 use crate::solver::linalg::{self, C64};
@@ -24,10 +25,6 @@ pub struct LowRank {
     pub(super) modal_damping: Vec<f64>,
 }
 
-/// |λⱼ − ω²| ≤ NEAR (|λⱼ| + ω²) counts as at resonance: that mode joins the
-/// low-rank part instead of being divided by.
-const NEAR: f64 = 1e-3;
-
 impl LowRank {
     /// Woodbury with D = Λ − ω² kept away from zero: modes J at resonance get
     /// D_jj = ρⱼ and the difference moves into the update, so
@@ -40,7 +37,7 @@ impl LowRank {
         let inv_d: Vec<f64> = (0..n)
             .map(|j| {
                 let d = self.lambda[j] - w2;
-                let tau = NEAR * (self.lambda[j].abs() + w2);
+                let tau = SweepParams::DEFAULT.near_resonance * (self.lambda[j].abs() + w2);
                 if d.abs() <= tau {
                     near.push(j);
                     1.0 / if tau > 0.0 { tau } else { 1.0 }
@@ -122,7 +119,7 @@ pub(super) fn low_rank(c: &DMatrix<f64>, phi: &DMatrix<f64>) -> Option<(DMatrix<
     let (sigma, w) = linalg::sym_eigen(&block).ok()?;
     let big = sigma.iter().fold(0.0f64, |a, s| a.max(s.abs()));
     let kept: Vec<usize> = (0..sigma.len())
-        .filter(|&k| sigma[k].abs() > 1e-13 * big)
+        .filter(|&k| sigma[k].abs() > SweepParams::DEFAULT.low_rank_drop * big)
         .collect();
     let u = DMatrix::from_fn(n, kept.len(), |r, a| {
         touched

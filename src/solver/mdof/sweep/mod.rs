@@ -19,6 +19,7 @@
 //! model shared by the methods is [`terms`]; every complex-mode expansion
 //! is checked against the equation it solves before it is used
 //! ([`verify`]), and one that fails gives way to [`hessenberg`](mod@hessenberg).
+//! Every tolerance these use is a field of [`SweepParams`].
 
 pub mod extrema;
 pub mod fractions;
@@ -27,6 +28,7 @@ pub mod hessenberg;
 pub mod low_rank_damping;
 pub mod modal_superposition;
 pub mod noise_floor;
+pub mod params;
 pub mod state_eigen;
 pub mod terms;
 #[cfg(test)]
@@ -45,7 +47,7 @@ pub use fractions::{Fractions, OutputResponse};
 pub use grid::{derivative, evaluate};
 pub use hessenberg::reduce_by_hessenberg;
 pub use low_rank_damping::LowRank;
-pub use noise_floor::NOISE;
+pub use params::SweepParams;
 pub use terms::{Coefficients, Term};
 
 use hessenberg::{hessenberg, state_and_input};
@@ -121,7 +123,7 @@ pub fn reduce(model: &Model, force: &DVector<C64>, outputs: &[usize]) -> SolverR
         model
             .damping
             .as_ref()
-            .is_none_or(|c| linalg::asymmetry(c) <= 1e-12)
+            .is_none_or(|c| linalg::asymmetry(c) <= SweepParams::DEFAULT.symmetric_damping)
     };
     if let Some(modal) = modal_expansion(model, force, outputs)? {
         match modal {

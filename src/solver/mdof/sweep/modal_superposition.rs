@@ -6,15 +6,13 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::low_rank_damping::{LowRank, low_rank};
+use super::params::SweepParams;
 use super::terms::Term;
 use super::{Coefficients, Evaluator, Method};
 use crate::solver::SolverResult;
 use crate::solver::linalg::{self, C64};
 use crate::solver::mdof::Model;
 use crate::solver::mdof::model::DampingKind;
-
-/// Relative size of off-diagonal ΦᵀCΦ under which damping counts as classical.
-pub(super) const CLASSICAL_TOLERANCE: f64 = 1e-9;
 
 /// Modal coordinates when M, K are symmetric and M positive definite
 /// (Φ M-orthonormal, gains g = ΦᵀF): superposition when ΦᵀCΦ is diagonal
@@ -125,7 +123,7 @@ fn modes(lambda: &[f64], damping: Vec<f64>, gain: &[C64]) -> Coefficients {
     )
 }
 
-/// Whether the largest off-diagonal |c̃ᵢⱼ| is below CLASSICAL_TOLERANCE
+/// Whether the largest off-diagonal |c̃ᵢⱼ| is below [`classical`](SweepParams::classical)
 /// times the largest entry.
 fn off_diagonal_is_negligible(n: usize, diag: &[f64], c: impl Fn(usize, usize) -> f64) -> bool {
     let mut off = 0.0f64;
@@ -137,5 +135,5 @@ fn off_diagonal_is_negligible(n: usize, diag: &[f64], c: impl Fn(usize, usize) -
             scale = scale.max(v);
         }
     }
-    off <= CLASSICAL_TOLERANCE * scale.max(f64::MIN_POSITIVE)
+    off <= SweepParams::DEFAULT.classical * scale.max(f64::MIN_POSITIVE)
 }

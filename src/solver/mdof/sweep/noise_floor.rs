@@ -1,28 +1,24 @@
 //! Where a sweep's response is rounding noise: the cancellation bound
-//! |X| < NOISE · Σₖ|B_ok zₖ| on the grid, and the extrema that sit on it.
+//! |X| < [`noise`](SweepParams::noise) · Σₖ|B_ok zₖ| on the grid, and the extrema that sit on it.
 
 use nalgebra::DMatrix;
 
 use super::Evaluator;
 use super::extrema::Extremum;
 use super::grid::block_factors;
+use super::params::SweepParams;
 use crate::solver::linalg::{self, C64};
 use crate::solver::{Deadline, SolverResult};
 
-/// |X| below this fraction of Σₖ|B_ok zₖ|, the terms it is summed from, is
-/// rounding noise: cancellation leaves at most ~10⁷ ε of that sum (eigenvector
-/// errors included, up to the condition limit) as signal.
-pub const NOISE: f64 = 1e-9;
-
 /// Where each output's grid response is rounding noise: |X_o(ωⱼ)| <
-/// [`NOISE`]·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)|, the sums taken for the whole grid as one
+/// [`noise`](SweepParams::noise)·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)|, the sums taken for the whole grid as one
 /// matrix product |B|·|Z| per block of frequencies ([`block_factors`]: for
 /// the Hessenberg path B is Q's output rows and Z the shifted solves, which
 /// this pass repeats once, O(N²) per frequency).
 pub(super) struct NoiseFloor {
     /// The grid, ascending.
     sorted: Vec<f64>,
-    /// NOISE·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)| at the j-th frequency of `sorted`.
+    /// `noise`·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)| at the j-th frequency of `sorted`.
     floor: DMatrix<f64>,
     /// Whether |X_o(ωⱼ)| is below it.
     noise: DMatrix<bool>,
@@ -65,7 +61,7 @@ impl NoiseFloor {
             for (j, &w) in block.iter().enumerate() {
                 floor
                     .column_mut(start + j)
-                    .copy_from(&(sums.column(j) * (NOISE * w.powi(p))));
+                    .copy_from(&(sums.column(j) * (SweepParams::DEFAULT.noise * w.powi(p))));
             }
         }
         let noise = DMatrix::from_fn(responses.len(), sorted.len(), |o, j| {

@@ -7,23 +7,14 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::modal_superposition::{CLASSICAL_TOLERANCE, Coupled};
+use super::modal_superposition::Coupled;
+use super::params::SweepParams;
 use super::terms::Term;
 use super::verify::{Alone, Dynamic, Spectral};
 use super::{Coefficients, Evaluator, Method};
 use crate::solver::SolverResult;
 use crate::solver::linalg::{self, C64};
 use crate::solver::mdof::Model;
-
-/// Largest eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (or ‖V‖‖V⁻¹‖) for the
-/// eigen-expansion paths; beyond it the Hessenberg path is taken. A
-/// defective eigenvalue comes out of the eigensolver split by rounding into
-/// two with κ ~ ε^(−1/2) ≈ 7·10⁷ (a free-free chain with dashpots only
-/// between its masses: 6.7·10⁷ and 8.2·10⁷ in the physical state form;
-/// the modal form splits that mode off first, [`modal_state_expansion`]),
-/// so the limit sits well below
-/// that; an accepted expansion is then accurate to about κε ≈ 2·10⁻¹⁰.
-const EIGEN_CONDITION_LIMIT: f64 = 1e6;
 
 /// Complex modes of symmetric M, C, K (5.6.5): right eigenvectors of A are
 /// ψ = [φ; λφ] and left ones wᵀ = [φᵀ(λM + C), φᵀM], so
@@ -94,11 +85,11 @@ fn real_rotation<'a>(lambda: C64, shape: impl Iterator<Item = &'a C64>) -> C64 {
 }
 
 /// The eigenvalue condition number ‖w‖‖ψ‖/|wᵀψ| (ψ = [φ; λφ]) is at most
-/// [`EIGEN_CONDITION_LIMIT`].
+/// [`eigen_condition`](SweepParams::eigen_condition).
 fn is_well_conditioned(lambda: C64, a: C64, w_norm: f64, phi_norm: f64) -> bool {
     let psi_norm = phi_norm * (1.0 + lambda.norm_sqr()).sqrt();
     let kappa = w_norm * psi_norm / a.norm();
-    kappa.is_finite() && kappa <= EIGEN_CONDITION_LIMIT
+    kappa.is_finite() && kappa <= SweepParams::DEFAULT.eigen_condition
 }
 
 /// A complex mode's share of the response at the outputs, ψ s/(iω − λ)
@@ -149,15 +140,11 @@ fn complex_mode_expansion(
     }
 }
 
-/// Undamped eigenvalues below this fraction of the largest are rigid-body
-/// modes: their coordinate is not scaled (√λ would be rounding noise).
-pub(super) const RIGID: f64 = 1e-10;
-
 /// Complex modes of the state form in the undamped modes' coordinates
 /// (Φ M-orthonormal, ΦᵀKΦ = Λ, D = ΦᵀCΦ, x = Φq).
 ///
 /// A mode whose row of D is negligible off the diagonal
-/// ([`CLASSICAL_TOLERANCE`]) is on its own, qᵣ = gᵣ/(λᵣ − ω² + iωdᵣᵣ)
+/// ([`classical`](SweepParams::classical)) is on its own, qᵣ = gᵣ/(λᵣ − ω² + iωdᵣᵣ)
 /// ([`Term::Mode`]): above all the rigid-body mode of a free structure
 /// whose dashpots sit between its masses, whose λ = 0 is a defective
 /// eigenvalue of the state matrix (x = a + bt) that no eigen-expansion
@@ -263,7 +250,7 @@ pub(super) fn modal_state_expansion(
 
 /// The linked modes' eigenvalues in the closed upper half plane and their
 /// q (columns), from the dense eigendecomposition of the state form: with
-/// u = Sq, v = λq and sᵣ = √λᵣ (1 where λᵣ ≤ [`RIGID`] λₘₐₓ: rigid-body
+/// u = Sq, v = λq and sᵣ = √λᵣ (1 where λᵣ ≤ [`rigid_mode`](SweepParams::rigid_mode) λₘₐₓ: rigid-body
 /// and unstable modes),
 ///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v]  (2m × 2m),
 /// which for a positive definite K is [[0, Ω], [−Ω, −D]]: skew-symmetric
@@ -279,7 +266,13 @@ pub(super) fn dense_state_modes(
     let n = lambda_r.len();
     let scale: Vec<f64> = lambda_r
         .iter()
-        .map(|&l| if l > RIGID * top { l.sqrt() } else { 1.0 })
+        .map(|&l| {
+            if l > SweepParams::DEFAULT.rigid_mode * top {
+                l.sqrt()
+            } else {
+                1.0
+            }
+        })
         .collect();
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     for r in 0..n {
@@ -301,10 +294,10 @@ pub(super) fn dense_state_modes(
 }
 
 /// The modes whose row of D has no off-diagonal entry above
-/// [`CLASSICAL_TOLERANCE`] times D's largest entry, and the others.
+/// [`classical`](SweepParams::classical) times D's largest entry, and the others.
 pub(super) fn decoupled_modes(d: &DMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
     let n = d.nrows();
-    let floor = CLASSICAL_TOLERANCE * linalg::amax(d.as_slice()).max(f64::MIN_POSITIVE);
+    let floor = SweepParams::DEFAULT.classical * linalg::amax(d.as_slice()).max(f64::MIN_POSITIVE);
     (0..n).partition(|&r| (0..n).all(|s| s == r || d[(r, s)].abs() <= floor))
 }
 
@@ -332,7 +325,7 @@ pub(super) fn general_state_expansion(
         return Ok(None);
     };
     let cond = v.norm() * v_inv.norm();
-    if !(cond.is_finite() && cond <= EIGEN_CONDITION_LIMIT) {
+    if !(cond.is_finite() && cond <= SweepParams::DEFAULT.eigen_condition) {
         return Ok(None);
     }
     // ℓₖᵀF = (V⁻¹b)ₖ with b = [0; M⁻¹F]: ℓₖ = M⁻ᵀ (the lower half of row k of V⁻¹)

@@ -3,6 +3,7 @@
 //! all of them at once for [`LowRank`] coupling.
 
 use super::LowRank;
+use super::params::SweepParams;
 use crate::solver::linalg::C64;
 
 /// How the coefficients z(ω) of an expansion are found.
@@ -96,7 +97,10 @@ impl Term {
                 gain,
             } if lambda > 0.0 && gain != ZERO => {
                 let w = lambda.sqrt();
-                Some((w, (1.5 * damping / w).max(1e-4)))
+                Some((
+                    w,
+                    (1.5 * damping / w).max(SweepParams::DEFAULT.narrowest_window),
+                ))
             }
             Term::Pair {
                 mu,
@@ -104,7 +108,10 @@ impl Term {
                 ..
             } if mu.im > 0.0 => {
                 let w = mu.norm();
-                Some((w, (-3.0 * mu.re / w).max(1e-4)))
+                Some((
+                    w,
+                    (-3.0 * mu.re / w).max(SweepParams::DEFAULT.narrowest_window),
+                ))
             }
             _ => None,
         }

@@ -5,18 +5,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::params::SweepParams;
 use super::state_eigen::times;
 use crate::solver::linalg::{self, C64};
 use crate::solver::mdof::Model;
-
-/// Largest error accepted in an expansion's response, relative to the
-/// largest response at the checked frequencies: the sweep's goal, 10⁻⁹ of
-/// its largest response. The estimate holds the rounding of the residual
-/// too, so it errs on the side of the exact path.
-pub(super) const EXPANSION_TOLERANCE: f64 = 1e-9;
-
-/// Poles this small beside the largest are rigid-body modes.
-const RIGID: f64 = 1e-8;
 
 /// Z(ω) = K − ω²M + iωC, the dynamic stiffness of the equation an
 /// expansion solves: the model's own (physical coordinates) or Λ − ω²I +
@@ -141,7 +133,7 @@ impl Spectral {
 
     /// The frequencies to check: ω = Im λ of every peak, where the response
     /// is most sensitive to an error in λ (|λ| for a real pole); not at a
-    /// rigid-body pole (|λ| ≤ [`RIGID`] |λ|ₘₐₓ, rounding noise about 0).
+    /// rigid-body pole (|λ| ≤ [`rigid_pole`](SweepParams::rigid_pole) |λ|ₘₐₓ, rounding noise about 0).
     fn check_frequencies(&self) -> Vec<f64> {
         let undamped_poles: Vec<C64> = self
             .alone
@@ -159,7 +151,7 @@ impl Spectral {
             .lambda
             .iter()
             .chain(&undamped_poles)
-            .filter(|l| l.norm() > RIGID * top)
+            .filter(|l| l.norm() > SweepParams::DEFAULT.rigid_pole * top)
             .map(|l| if l.im != 0.0 { l.im.abs() } else { l.norm() })
             .collect();
         let mut chosen = poles;
@@ -168,7 +160,8 @@ impl Spectral {
         chosen
     }
 
-    /// Whether X(ω)F solves Z(ω)x = F to [`EXPANSION_TOLERANCE`]: at each
+    /// Whether X(ω)F solves Z(ω)x = F to
+    /// [`expansion`](SweepParams::expansion): at each
     /// check frequency the residual r = Z x − F, mapped back through the
     /// expansion, e = X(ω) r, estimates x's error to first order. Accepted
     /// when every ‖e‖∞ ≤ tolerance · max ‖x‖∞. The rounding in r is part of
@@ -182,7 +175,7 @@ impl Spectral {
         let e = self.apply(&omegas, &r);
         let amax = |m: &DMatrix<C64>| m.iter().fold(0.0f64, |a, v| a.max(v.norm()));
         let (error, size) = (amax(&e), amax(&x));
-        error.is_finite() && size.is_finite() && error <= EXPANSION_TOLERANCE * size
+        error.is_finite() && size.is_finite() && error <= SweepParams::DEFAULT.expansion * size
     }
 }
 

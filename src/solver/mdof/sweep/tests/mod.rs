@@ -14,7 +14,7 @@ use std::time::Duration;
 use super::extrema::search_extrema;
 use super::low_rank_damping::expansion_pays;
 use super::noise_floor::NoiseFloor;
-use super::state_eigen::{RIGID, decoupled_modes, dense_state_modes, times};
+use super::state_eigen::{decoupled_modes, dense_state_modes, times};
 use super::*;
 use crate::solver::Deadline;
 use crate::solver::mdof::forced::{complex_force, steady_state};

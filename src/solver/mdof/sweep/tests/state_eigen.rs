@@ -168,7 +168,11 @@ fn a_linked_rigid_body_mode_is_kept_unscaled_in_the_modal_state_form() {
     let mut free = chain(6, 0.3, false);
     free.stiffness[(0, 0)] -= 1.0;
     let (lambda_r, _, top) = linked_modes(&free);
-    assert!(lambda_r.iter().any(|l| l.abs() <= RIGID * top));
+    assert!(
+        lambda_r
+            .iter()
+            .any(|l| l.abs() <= SweepParams::DEFAULT.rigid_mode * top)
+    );
     check_against_direct(&free, Method::StateEigen);
 }
 
