@@ -91,14 +91,34 @@ impl Hessenberg {
 }
 
 /// zⱼ = (sⱼI − H)⁻¹c for every shift sⱼ; `None` where sⱼI − H is singular.
+/// The elimination is compiled for the CPU's best instruction set (`pulp`:
+/// AVX2 and FMA on x86-64-v3).
 pub fn solve_shifted(h: &DMatrix<f64>, shifts: &[C64], c: &[C64]) -> Vec<Option<Vec<C64>>> {
-    let mut work = Work::new(h.nrows());
-    shifts
-        .iter()
-        .map(|&s| {
-            eliminate_dispatch(h.as_slice(), h.nrows(), s, c, &mut work).then(|| work.unwind())?
-        })
-        .collect()
+    pulp::Arch::new().dispatch(SolveShifted { h, shifts, c })
+}
+
+/// [`solve_shifted`]'s loop, to be compiled once per instruction set: its
+/// body (and [`eliminate`]) inlined into pulp's `#[target_feature]` entry.
+struct SolveShifted<'a> {
+    h: &'a DMatrix<f64>,
+    shifts: &'a [C64],
+    c: &'a [C64],
+}
+
+impl pulp::WithSimd for SolveShifted<'_> {
+    type Output = Vec<Option<Vec<C64>>>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        let n = self.h.nrows();
+        let mut work = Work::new(n);
+        let mut out = Vec::with_capacity(self.shifts.len());
+        for &s in self.shifts {
+            let solved = eliminate(self.h.as_slice(), n, s, self.c, &mut work);
+            out.push(if solved { work.unwind() } else { None });
+        }
+        out
+    }
 }
 
 /// Buffers for one shift, reused from shift to shift.
@@ -140,22 +160,6 @@ impl Work {
             .all(|v| v.re.is_finite() && v.im.is_finite())
             .then_some(z)
     }
-}
-
-/// Runs [`eliminate`] with AVX2 and FMA where the CPU has them.
-fn eliminate_dispatch(h: &[f64], n: usize, s: C64, c: &[C64], work: &mut Work) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU supports the features the function is compiled for.
-        return unsafe { eliminate_avx2(h, n, s, c, work) };
-    }
-    eliminate(h, n, s, c, work)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn eliminate_avx2(h: &[f64], n: usize, s: C64, c: &[C64], work: &mut Work) -> bool {
-    eliminate(h, n, s, c, work)
 }
 
 /// The column elimination of sI − H (H column-major, n × n) with the back

@@ -1,9 +1,11 @@
 //! One output of an expansion of independent terms as partial fractions,
-//! evaluated four at a time in SIMD registers: the inner loop of the
-//! resonance search.
+//! evaluated a SIMD register at a time (compiled for the CPU's best
+//! instruction set through `pulp`): the inner loop of the resonance search.
 
 use nalgebra::DMatrix;
+use pulp::Simd;
 
+use super::params::SweepParams;
 use super::terms::{Term, ZERO};
 use super::{Coefficients, Evaluator};
 use crate::solver::linalg::C64;
@@ -16,53 +18,42 @@ use crate::solver::linalg::C64;
 ///   u = s/(iω − μ), ũ = s̃/(iω − μ̄): the poles μ and μ̄ with residues
 ///   s(B_ok + iB_o,k+1) and s̃(B_ok − iB_o,k+1).
 ///
-/// Each fraction costs one real reciprocal, r·d̄/|d|², four at a time in
-/// AVX2 registers where the CPU has them, where [`Evaluator::at_output`]
-/// takes a complex division per column (two per pair); the resonance
-/// search evaluates single outputs thousands of times.
+/// Each fraction costs one real reciprocal, r·d̄/|d|², a register's width
+/// at a time (four on AVX2), where [`Evaluator::at_output`] takes a complex
+/// division per column (two per pair); the resonance search evaluates
+/// single outputs thousands of times.
 pub struct Fractions {
-    blocks: Vec<FractionBlock>,
+    /// αⱼ, γⱼ, βⱼ, δⱼ, Re rⱼ, Im rⱼ, each padded to a multiple of
+    /// [`PADDED_TO`] with r = 0 over d = 1.
+    alpha: Vec<f64>,
+    gamma: Vec<f64>,
+    beta: Vec<f64>,
+    delta: Vec<f64>,
+    r_re: Vec<f64>,
+    r_im: Vec<f64>,
+    /// The instruction sets found on this CPU, detected once.
+    arch: pulp::Arch,
 }
 
-/// Lanes per block of [`Fractions`]: one AVX2 register of f64.
-const LANES: usize = 4;
-
-/// [`LANES`] fractions side by side; padding has r = 0 over d = 1.
-#[derive(Clone, Copy)]
-struct FractionBlock {
-    alpha: [f64; LANES],
-    gamma: [f64; LANES],
-    beta: [f64; LANES],
-    delta: [f64; LANES],
-    r_re: [f64; LANES],
-    r_im: [f64; LANES],
-}
-
-const PADDING: FractionBlock = FractionBlock {
-    alpha: [1.0; LANES],
-    gamma: [0.0; LANES],
-    beta: [0.0; LANES],
-    delta: [0.0; LANES],
-    r_re: [0.0; LANES],
-    r_im: [0.0; LANES],
-};
-
-/// Coefficients and residues up to this size keep |d|² and r·d̄ finite for
-/// every ω up to the same bound.
-const FRACTION_RANGE: f64 = 1e150;
-
-/// |d|² below this counts as too near a pole for the fast path (subnormal
-/// range, or an exact zero).
-const FRACTION_FLOOR: f64 = 1e-280;
+/// The columns' lengths are a multiple of this, so that every register
+/// width pulp chooses (1, 2, 4 or 8 doubles) divides them: no tail.
+const PADDED_TO: usize = 8;
 
 impl Fractions {
     /// Output `o` of `terms` with basis `b`, for ω ≤ `omega_max`; `None`
     /// when a coefficient is too large for the products to stay finite.
     fn of(b: &DMatrix<f64>, terms: &[Term], o: usize, omega_max: f64) -> Option<Fractions> {
         let w = omega_max.abs().max(1.0);
-        let fits = |x: f64, scale: f64| x.abs() * scale <= FRACTION_RANGE;
-        let mut blocks = Vec::new();
-        let mut count = 0;
+        let fits = |x: f64, scale: f64| x.abs() * scale <= SweepParams::DEFAULT.fraction_range;
+        let mut f = Fractions {
+            alpha: Vec::new(),
+            gamma: Vec::new(),
+            beta: Vec::new(),
+            delta: Vec::new(),
+            r_re: Vec::new(),
+            r_im: Vec::new(),
+            arch: pulp::Arch::new(),
+        };
         let mut ok = true;
         let mut push = |alpha: f64, gamma: f64, beta: f64, delta: f64, r: C64| {
             if r == ZERO {
@@ -74,14 +65,7 @@ impl Fractions {
                 && fits(delta, w)
                 && fits(r.re, 1.0)
                 && fits(r.im, 1.0);
-            let l = count % LANES;
-            if l == 0 {
-                blocks.push(PADDING);
-            }
-            let blk: &mut FractionBlock = blocks.last_mut().expect("pushed above");
-            (blk.alpha[l], blk.gamma[l], blk.beta[l], blk.delta[l]) = (alpha, gamma, beta, delta);
-            (blk.r_re[l], blk.r_im[l]) = (r.re, r.im);
-            count += 1;
+            f.push(alpha, gamma, beta, delta, r);
         };
         let i = C64::new(0.0, 1.0);
         let mut k = 0;
@@ -108,74 +92,86 @@ impl Fractions {
             }
             k += 1;
         }
-        ok.then_some(Fractions { blocks })
+        if !ok {
+            return None;
+        }
+        while !f.alpha.len().is_multiple_of(PADDED_TO) {
+            f.push(1.0, 0.0, 0.0, 0.0, ZERO);
+        }
+        Some(f)
     }
 
-    /// X_o(ω); `None` when some |d|² is below [`FRACTION_FLOOR`] (then the
-    /// caller divides exactly).
+    fn push(&mut self, alpha: f64, gamma: f64, beta: f64, delta: f64, r: C64) {
+        self.alpha.push(alpha);
+        self.gamma.push(gamma);
+        self.beta.push(beta);
+        self.delta.push(delta);
+        self.r_re.push(r.re);
+        self.r_im.push(r.im);
+    }
+
+    /// X_o(ω); `None` when some |d|² is below
+    /// [`fraction_floor`](SweepParams::fraction_floor) (then the
+    /// caller divides exactly). [`Fractions::sum`], compiled for the CPU's
+    /// best instruction set (AVX2 and FMA on x86-64-v3).
     pub fn at(&self, omega: f64) -> Option<C64> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            return unsafe { self.at_avx2(omega) };
-        }
-        self.sum(omega)
+        self.arch.dispatch(Sum {
+            fractions: self,
+            omega,
+        })
     }
 
-    /// [`Fractions::sum`] in AVX2 registers (the compiler keeps the
-    /// reciprocals scalar otherwise).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn at_avx2(&self, omega: f64) -> Option<C64> {
-        use std::arch::x86_64::*;
-        // SAFETY: each load reads one [f64; LANES] = 4 doubles of a block.
-        let load = |x: &[f64; LANES]| unsafe { _mm256_loadu_pd(x.as_ptr()) };
-        let (w, w2, one) = (
-            _mm256_set1_pd(omega),
-            _mm256_set1_pd(omega * omega),
-            _mm256_set1_pd(1.0),
+    /// Σ r·d̄/|d|² with d = α − γω² + i(β + δω), a register at a time
+    /// (`simd`'s width); `None` when some |d|² is below
+    /// [`fraction_floor`](SweepParams::fraction_floor) or the sum is not
+    /// finite.
+    #[inline(always)]
+    pub(super) fn sum<S: Simd>(&self, simd: S, omega: f64) -> Option<C64> {
+        let (alpha, gamma, beta, delta) = (
+            S::as_simd_f64s(&self.alpha).0,
+            S::as_simd_f64s(&self.gamma).0,
+            S::as_simd_f64s(&self.beta).0,
+            S::as_simd_f64s(&self.delta).0,
         );
-        let (mut re, mut im) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-        let mut floor = _mm256_set1_pd(f64::INFINITY);
-        for blk in &self.blocks {
-            let a = _mm256_fnmadd_pd(load(&blk.gamma), w2, load(&blk.alpha));
-            let b = _mm256_fmadd_pd(load(&blk.delta), w, load(&blk.beta));
-            let q = _mm256_fmadd_pd(a, a, _mm256_mul_pd(b, b));
-            floor = _mm256_min_pd(floor, q);
-            let inv = _mm256_div_pd(one, q);
-            let (r_re, r_im) = (load(&blk.r_re), load(&blk.r_im));
-            let x_re = _mm256_fmadd_pd(r_re, a, _mm256_mul_pd(r_im, b));
-            let x_im = _mm256_fmsub_pd(r_im, a, _mm256_mul_pd(r_re, b));
-            re = _mm256_fmadd_pd(x_re, inv, re);
-            im = _mm256_fmadd_pd(x_im, inv, im);
+        let (r_re, r_im) = (S::as_simd_f64s(&self.r_re).0, S::as_simd_f64s(&self.r_im).0);
+        let (w, w2) = (simd.splat_f64s(omega), simd.splat_f64s(omega * omega));
+        let one = simd.splat_f64s(1.0);
+        let (mut re, mut im) = (simd.splat_f64s(0.0), simd.splat_f64s(0.0));
+        let mut floor = simd.splat_f64s(f64::INFINITY);
+        for j in 0..alpha.len() {
+            // a = α − γω², b = β + δω, |d|² = a² + b²
+            let a = simd.negate_mul_add_e_f64s(gamma[j], w2, alpha[j]);
+            let b = simd.mul_add_e_f64s(delta[j], w, beta[j]);
+            let q = simd.mul_add_e_f64s(a, a, simd.mul_f64s(b, b));
+            floor = simd.min_f64s(floor, q);
+            let inv = simd.div_f64s(one, q);
+            // r·d̄ = (r_re a + r_im b) + i(r_im a − r_re b)
+            let x_re = simd.mul_add_e_f64s(r_re[j], a, simd.mul_f64s(r_im[j], b));
+            let x_im = simd.negate_mul_add_e_f64s(r_re[j], b, simd.mul_f64s(r_im[j], a));
+            re = simd.mul_add_e_f64s(x_re, inv, re);
+            im = simd.mul_add_e_f64s(x_im, inv, im);
         }
-        let lanes = |v: __m256d| {
-            let mut out = [0.0; LANES];
-            // SAFETY: stores 4 doubles into a [f64; 4].
-            unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) };
-            out
-        };
-        (lanes(floor).iter().all(|&q| q >= FRACTION_FLOOR))
-            .then(|| C64::new(lanes(re).iter().sum(), lanes(im).iter().sum()))
+        let x = C64::new(simd.reduce_sum_f64s(re), simd.reduce_sum_f64s(im));
+        (simd.reduce_min_f64s(floor) >= SweepParams::DEFAULT.fraction_floor
+            && x.re.is_finite()
+            && x.im.is_finite())
+        .then_some(x)
     }
+}
 
-    /// Σ r·d̄/|d|² with d = α − γω² + i(β + δω), lane by lane.
-    pub(super) fn sum(&self, omega: f64) -> Option<C64> {
-        let w2 = omega * omega;
-        let (mut re, mut im, mut floor) = ([0.0; LANES], [0.0; LANES], [f64::INFINITY; LANES]);
-        for blk in &self.blocks {
-            for l in 0..LANES {
-                let a = blk.alpha[l] - blk.gamma[l] * w2;
-                let b = blk.beta[l] + blk.delta[l] * omega;
-                let q = a * a + b * b;
-                floor[l] = floor[l].min(q);
-                re[l] += (blk.r_re[l] * a + blk.r_im[l] * b) / q;
-                im[l] += (blk.r_im[l] * a - blk.r_re[l] * b) / q;
-            }
-        }
-        (floor.iter().all(|&q| q >= FRACTION_FLOOR))
-            .then(|| C64::new(re.iter().sum(), im.iter().sum()))
+/// [`Fractions::sum`] at one ω, to be compiled once per instruction set:
+/// inlined into pulp's `#[target_feature]` entry.
+struct Sum<'a> {
+    fractions: &'a Fractions,
+    omega: f64,
+}
+
+impl pulp::WithSimd for Sum<'_> {
+    type Output = Option<C64>;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> Option<C64> {
+        self.fractions.sum(simd, self.omega)
     }
 }
 

@@ -27,7 +27,7 @@ fn partial_fractions_agree_with_the_expansion() {
                 let w = j as f64 * 0.01;
                 let exact = e.at_output(o, w).unwrap();
                 // the dispatched path (AVX2 here) and the portable one
-                for fast in [fr.at(w).unwrap(), fr.sum(w).unwrap()] {
+                for fast in [fr.at(w).unwrap(), fr.sum(pulp::Scalar::new(), w).unwrap()] {
                     assert!(
                         (fast - exact).norm() <= 1e-13 * exact.norm().max(1e-300),
                         "{method:?} dof {o} ω={w}: {fast} vs {exact}"
