@@ -17,12 +17,10 @@ use flate2::write::GzEncoder;
 /// Size from which a body is compressed in the compute job.
 pub const OFF_RUNTIME_FROM: usize = 64 * 1024;
 
-/// zlib level 1 for those: on 3.3 MB of JSON shaped like mode shapes
-/// (random 17-digit floats; measured with C zlib) it took 33 ms against
-/// 200 ms at the default level 6, for a body 7 % larger (2.12× against
-/// 2.28× smaller than the JSON), since most of the digits are
-/// incompressible; in the load test it doubled the throughput of gzip
-/// clients.
+/// zlib level 1 for those: most of the digits of a large answer are
+/// incompressible, so the default level 6 costs several times the time for
+/// a body a few per cent smaller (docs/BENCHMARKS.md, "Measurements behind
+/// the code").
 const LEVEL: u32 = 1;
 
 tokio::task_local! {

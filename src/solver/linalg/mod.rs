@@ -7,10 +7,9 @@
 //! n = [`lapack::LAPACK_FROM`] go to LAPACK instead when one is loaded
 //! ([`lapack`]: OpenBLAS's is faster than faer there), with faer as the
 //! fallback. Parallelism is chosen per call
-//! ([`parallelism`]): sequential below [`PARALLEL_FROM`], where on 2 cores
-//! it matched or beat 2 threads and concurrency comes from serving requests
-//! side by side; 2 threads above it (the symmetric generalized problem at
-//! n = 1000 ran 1.27× faster, benches/mdof.rs).
+//! ([`parallelism`]): sequential below [`PARALLEL_FROM`], where
+//! concurrency comes from serving requests side by side; every core above
+//! it (the measurements behind each threshold: docs/BENCHMARKS.md).
 
 pub mod hessenberg;
 pub mod lanczos;
@@ -120,10 +119,9 @@ pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
 /// [`sym_eigen`] by faer's tridiagonal divide and conquer (lower triangle).
 ///
 /// The Householder tridiagonalisation always runs on one thread: it is
-/// bound by memory traffic (one symmetric matrix-vector product per column),
-/// and on 2 cores splitting it made the whole decomposition slower (n = 1000:
-/// 147 ms with a parallel tridiagonalisation, 128 ms with a sequential one
-/// and the divide and conquer and back-transformation on 2 threads).
+/// bound by memory traffic (one symmetric matrix-vector product per
+/// column), and splitting it made the whole decomposition slower
+/// (docs/BENCHMARKS.md, "Measurements behind the code").
 pub fn faer_sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
     use faer::linalg::evd::{
         ComputeEigenvectors, SelfAdjointEvdParams, self_adjoint_evd, self_adjoint_evd_scratch,
@@ -309,16 +307,8 @@ const SHIFTS_TUNED: std::ops::RangeInclusive<usize> = 150..=1000;
 
 /// Shifts per multishift QR sweep: max(12, N/25) rounded down to even
 /// from N = 150, faer's defaults below (the deflation window's own QR).
-/// faer's default from 150 (32 shifts, 64 from N = 590, with a window of
-/// N/log₂N) ran 1.1–1.5× slower on the sweep's state matrices and no
-/// faster on random ones (faer 0.24, one thread; benches/mdof.rs,
-/// `general_eigen`, and a scan of 6–64 shifts at N = 100 … 1000):
-///
-/// | N | chain state matrix | random |
-/// | --- | --- | --- |
-/// | 400 | 77.5 → 65.5 ms | 79.6 → 69.8 ms |
-/// | 600 | 277 → 176 ms | 220 → 178 ms |
-/// | 1000 | 775 → 717 ms (modal coordinates) | 700 → 702 ms |
+/// faer's default from 150 is 32 shifts, 64 from N = 590, with a window of
+/// N/log₂N; why fewer: docs/BENCHMARKS.md, "Measurements behind the code".
 extern "C" fn shift_count(n: usize, _active: usize) -> usize {
     match n {
         0..30 => 2,

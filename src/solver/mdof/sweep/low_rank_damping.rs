@@ -174,24 +174,27 @@ impl Evaluator {
     }
 }
 
-/// Seconds per N³ of the N × N state eigendecomposition on this machine
-/// (N = 400: 62 ms, N = 600: 171 ms; benches/mdof.rs `general_eigen`).
+/// Seconds per N³ of the N × N state eigendecomposition (re-tuned as
+/// docs/BENCHMARKS.md says, like the two below).
 const STATE_EIGEN_SECONDS_PER_N3: f64 = 1e-9;
+
+/// Nanoseconds per n(1 + r²) of one Woodbury evaluation of one output.
+const WOODBURY_NS_PER_N_R2: f64 = 12.0;
+
+/// Nanoseconds per pole of one output's partial fractions.
+const FRACTION_NS_PER_POLE: f64 = 0.27;
 
 /// Whether the resonance search over `outputs` DOFs of an n-DOF model
 /// with damping of rank r costs more by Woodbury than by the complex
-/// modes. Up to 2n extrema per output, ~15 evaluations each; one costs
-/// ~12 ns · n(1 + r²) by Woodbury, ~0.27 ns · 2n as partial fractions,
-/// after an eigendecomposition of [`STATE_EIGEN_SECONDS_PER_N3`] · (2n)³
-/// (n = 200, this machine: 4.8 µs, 0.11 µs, 60 ms). Measured (n = 200, all outputs, 400-point
-/// grid): Woodbury's search took 3.8 s (r = 1), 16.6 s (5) and 121 s
-/// (25); on the complex modes, eigendecomposition included, 0.73 s
-/// (r = 1, criterion).
+/// modes: up to 2n extrema per output, ~15 evaluations each; one costs
+/// [`WOODBURY_NS_PER_N_R2`] · n(1 + r²) by Woodbury and
+/// [`FRACTION_NS_PER_POLE`] · 2n as partial fractions, after an
+/// eigendecomposition of [`STATE_EIGEN_SECONDS_PER_N3`] · (2n)³.
 pub(super) fn expansion_pays(n: usize, r: usize, outputs: usize) -> bool {
     let (n, r) = (n as f64, r as f64);
     let evaluations = outputs as f64 * 2.0 * n * 15.0;
-    let woodbury = evaluations * 12.0 * n * (1.0 + r * r);
+    let woodbury = evaluations * WOODBURY_NS_PER_N_R2 * n * (1.0 + r * r);
     let eigen_ns = STATE_EIGEN_SECONDS_PER_N3 * 1e9 * (2.0 * n).powi(3);
-    let modes = eigen_ns + evaluations * 0.27 * 2.0 * n;
+    let modes = eigen_ns + evaluations * FRACTION_NS_PER_POLE * 2.0 * n;
     woodbury > modes
 }

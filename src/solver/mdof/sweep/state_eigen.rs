@@ -254,8 +254,7 @@ pub(super) fn modal_state_expansion(
 /// and unstable modes),
 ///   λ [u; v] = [[0, S], [−ΛS⁻¹, −D]] [u; v]  (2m × 2m),
 /// which for a positive definite K is [[0, Ω], [−Ω, −D]]: skew-symmetric
-/// but for D, and its Schur iteration ran 10 % faster than the physical
-/// A's (benches/mdof.rs), with no M⁻¹ to form. q is recovered from u and v
+/// but for D, with no M⁻¹ to form. q is recovered from u and v
 /// by least squares, qᵣ = (sᵣuᵣ + λ̄vᵣ)/(sᵣ² + |λ|²). `None` when the
 /// eigenvalues are not in conjugate pairs.
 pub(super) fn dense_state_modes(
