@@ -3,6 +3,7 @@
 
 mod helpers;
 
+mod accuracy;
 mod arrow;
 mod conventions;
 mod design;

@@ -1,7 +1,5 @@
 //! Synthetic measurements with seeded noise, shared by the identification
-//! tests and `examples/accuracy.rs` (the README's accuracy table).
-
-#![allow(dead_code)]
+//! tests (`identify.rs`) and the README's accuracy table (`accuracy.rs`).
 
 use rand::SeedableRng;
 use rand::rngs::StdRng;
