@@ -15,6 +15,7 @@ mod harmonic;
 mod identify;
 mod mdof;
 mod openapi;
+mod modal;
 mod process;
 mod reliability;
 mod sdof_forced;
