@@ -147,7 +147,8 @@ pub struct ServeConfig {
     /// The executable started as a compute worker (default: this one).
     #[arg(long, env = "VIBRATION_WORKER_EXE", hide = true)]
     pub worker_exe: Option<std::path::PathBuf>,
-    /// Allowed CORS origins, comma separated; `*` (the default) allows any.
+    /// Allowed CORS origins, comma separated; `*` (the default) allows any,
+    /// and is refused with authentication on; an empty value allows none.
     #[arg(
         long,
         env = "VIBRATION_CORS_ORIGINS",
@@ -155,6 +156,22 @@ pub struct ServeConfig {
         value_delimiter = ','
     )]
     pub cors_origins: Vec<String>,
+    /// Bearer tokens that authenticate requests, comma separated. With any
+    /// (here or in --auth-tokens-file), every request but /health, /ready
+    /// and the documentation needs `Authorization: Bearer <token>` with one
+    /// of them, and --cors-origins must list its origins (no `*`). Several
+    /// are accepted at once, for rotation.
+    #[arg(
+        long,
+        env = "VIBRATION_AUTH_TOKENS",
+        value_delimiter = ',',
+        hide_env_values = true
+    )]
+    pub auth_tokens: Vec<String>,
+    /// A file of bearer tokens, one per line (blank lines and `#` comments
+    /// skipped), read at start-up; added to --auth-tokens.
+    #[arg(long, env = "VIBRATION_AUTH_TOKENS_FILE")]
+    pub auth_tokens_file: Option<std::path::PathBuf>,
     /// LAPACK for the dense symmetric eigenproblems from n = 300: `auto`
     /// (OpenBLAS's libopenblas.so.0 when installed), `off` (faer only), or
     /// the path of a shared library exporting dsygvd_ and dsyevd_.

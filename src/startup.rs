@@ -11,6 +11,7 @@ use tokio::net::TcpListener;
 
 use crate::api::common::Limits;
 use crate::config::{Cli, Command, LogFormat, ServeConfig, seconds};
+use crate::http::auth::Tokens;
 use crate::http::compute::Front;
 use crate::http::metrics::Metrics;
 use crate::server::{self, ConnectionLimits};
@@ -32,6 +33,14 @@ impl Application {
     /// Binds `config.bind` (port 0 picks a free port), starts the worker
     /// processes and builds the app.
     pub async fn build(config: &ServeConfig) -> std::io::Result<Self> {
+        let tokens = Tokens::load(&config.auth_tokens, config.auth_tokens_file.as_deref())?;
+        if tokens.is_some() && config.cors_origins.iter().any(|o| o.trim() == "*") {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "with authentication on, --cors-origins must list the allowed origins \
+                 (no `*`); an empty value allows none",
+            ));
+        }
         let listener = TcpListener::bind(config.bind).await?;
         let metrics = Arc::new(Metrics::new());
         let pool = WorkerPool::start(
@@ -54,7 +63,7 @@ impl Application {
         };
         Ok(Self {
             listener,
-            app: api::app(config, front, metrics),
+            app: api::app(config, front, metrics, tokens.map(Arc::new)),
             draining,
             limits: ConnectionLimits {
                 max_connections: config.max_connections,
@@ -195,7 +204,7 @@ fn serve(config: ServeConfig) -> ExitCode {
         let app = match Application::build(&config).await {
             Ok(app) => app,
             Err(e) => {
-                tracing::error!(bind = %config.bind, error = %e, "cannot start: bind or workers");
+                tracing::error!(bind = %config.bind, error = %e, "cannot start");
                 return ExitCode::FAILURE;
             }
         };

@@ -42,6 +42,7 @@ use utoipa_swagger_ui::SwaggerUi;
 
 use self::common::Limits;
 use crate::config::ServeConfig;
+use crate::http::auth::{self, Tokens};
 use crate::http::compute::Front;
 use crate::http::metrics::{Metrics, TrackLayer};
 use crate::http::problem::{ApiError, PROBLEM_JSON};
@@ -212,6 +213,21 @@ fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response>
 
 /// Adds the error answers every operation shares.
 fn add_error_responses(doc: &mut oa::OpenApi) {
+    doc.components
+        .get_or_insert_with(Default::default)
+        .add_security_scheme(
+            BEARER,
+            oa::security::SecurityScheme::Http(
+                oa::security::HttpBuilder::new()
+                    .scheme(oa::security::HttpAuthScheme::Bearer)
+                    .description(Some(
+                        "One of the tokens of --auth-tokens or --auth-tokens-file, when the \
+service is started with any; without them no operation needs one. /health, /ready and \
+the documentation never do.",
+                    ))
+                    .build(),
+            ),
+        );
     for (path, item) in doc.paths.paths.iter_mut() {
         for op in [item.get.as_mut(), item.post.as_mut()]
             .into_iter()
@@ -233,6 +249,21 @@ fn add_error_responses(doc: &mut oa::OpenApi) {
                     "The body is not application/json",
                 )
             };
+            if !auth::is_open(path) {
+                // optional: only with --auth-tokens configured
+                op.security = Some(vec![
+                    oa::security::SecurityRequirement::default(),
+                    oa::security::SecurityRequirement::new(BEARER, Vec::<String>::new()),
+                ]);
+                op.responses.responses.insert(
+                    "401".into(),
+                    problem_response(
+                        "Authentication is on (--auth-tokens) and the request carries no \
+accepted bearer token (type unauthorized; WWW-Authenticate: Bearer)",
+                        false,
+                    ),
+                );
+            }
             let r = &mut op.responses.responses;
             r.insert("405".into(), problem_response("Method not allowed", false));
             if path.starts_with("/v1/") {
@@ -284,6 +315,9 @@ computation: an answer over --max-answer-bytes (answer-too-large) or more memory
         }
     }
 }
+
+/// The name of the bearer-token security scheme in the OpenAPI document.
+const BEARER: &str = "bearer";
 
 /// The operationId of the operation at `path`: the path after `/v1/`, with
 /// `/` and `-` as `_` (`/v1/sdof/free-response` is `sdof_free_response`),
@@ -384,7 +418,15 @@ type PanicAnswer = fn(Box<dyn std::any::Any + Send>) -> axum::response::Response
 
 /// The server's application: API routes (each POST answered by a worker
 /// process), docs, fallbacks and middleware.
-pub fn app(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> App {
+/// With `tokens`, every request but the open paths needs one of them
+/// ([`auth::require`]); the CORS layer outside still answers preflights,
+/// and puts its headers on a 401.
+pub fn app(
+    config: &ServeConfig,
+    front: Front,
+    metrics: Arc<Metrics>,
+    tokens: Option<Arc<Tokens>>,
+) -> App {
     let state = AppState {
         limits: Limits::of(config),
         metrics: metrics.clone(),
@@ -400,8 +442,12 @@ pub fn app(config: &ServeConfig, front: Front, metrics: Arc<Metrics>) -> App {
         .merge(static_routes(doc))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)
-        .layer(TrackLayer(metrics))
-        .with_state(state);
+        .layer(TrackLayer(metrics));
+    let router = match tokens {
+        Some(tokens) => router.layer(axum::middleware::from_fn_with_state(tokens, auth::require)),
+        None => router,
+    }
+    .with_state(state);
     ServiceBuilder::new()
         .layer(AssignLayer)
         .layer(cors(config))

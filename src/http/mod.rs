@@ -1,4 +1,5 @@
-//! The HTTP plumbing under the endpoints of [`crate::api`]: the JSON
+//! The HTTP plumbing under the endpoints of [`crate::api`]: bearer-token
+//! authentication, the JSON
 //! extractor and its strict deserializer, problem details and the field
 //! checks that build them, content encoding, the compute pool's front,
 //! metrics, request ids, the finite-number guard, the static files, and the
@@ -6,6 +7,7 @@
 
 pub mod arrow;
 pub mod assets;
+pub mod auth;
 pub mod compute;
 pub mod encoding;
 pub mod finite;

@@ -5,6 +5,7 @@ mod helpers;
 
 mod accuracy;
 mod arrow;
+mod auth;
 mod conventions;
 mod design;
 mod energy;
@@ -14,8 +15,8 @@ mod fuzz;
 mod harmonic;
 mod identify;
 mod mdof;
-mod openapi;
 mod modal;
+mod openapi;
 mod process;
 mod reliability;
 mod sdof_forced;

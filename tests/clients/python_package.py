@@ -1,12 +1,14 @@
 """The Python client package (clients/python) against a running server.
 
-Usage: python python_package.py BASE_URL
+Usage: python python_package.py BASE_URL [AUTH_URL]
 
 For every operation of the OpenAPI document: the client has a method whose
 parameters are the request's fields (required ones without a default), and
 its answer to the operation's example, through Arrow and through JSON, is
 the server's plain JSON answer (fetched here with urllib) with its numeric
-arrays as numpy arrays. Then problems, and Arrow request bodies. Prints
+arrays as numpy arrays. Then problems, Arrow request bodies, and, given
+AUTH_URL (an instance started with --auth-tokens ci-token), the bearer
+token. Prints
 "python package: N passed, 0 failed" when all pass.
 """
 
@@ -122,5 +124,19 @@ same(arrow.signal_features(signal=signal), plain.signal_features(signal=signal),
 decay = {"signal": {"sample_rate_hz": 1000, "displacement": y}}
 same(arrow.identify_free_decay(**decay), plain.identify_free_decay(**decay), "decay")
 ok("Arrow request bodies answer like JSON ones")
+
+# the bearer token of an instance with authentication on
+if len(sys.argv) > 2:
+    AUTH = sys.argv[2]
+    system = {"mass": 1.0, "stiffness": 4.0}
+    got = Client(AUTH, token="ci-token").sdof_properties(system=system)
+    assert got["natural_frequency"]["rad_s"] == 2.0, got
+    for client in (Client(AUTH), Client(AUTH, token="not-the-token")):
+        try:
+            client.sdof_properties(system=system)
+            raise AssertionError("no ProblemError")
+        except ProblemError as e:
+            assert e.status == 401 and e.type.endswith("unauthorized"), e.problem
+    ok("the token is sent; without it, or with a wrong one, a 401 ProblemError")
 
 print(f"python package: {passed} passed, 0 failed")

@@ -43,7 +43,8 @@ class Client(Operations):
     """A client of one vibration-service instance.
 
     `arrow`: use Arrow IPC answers and bodies (default: when pyarrow is
-    installed). `timeout`: seconds per request."""
+    installed). `timeout`: seconds per request. `token`: the bearer token of
+    an instance started with --auth-tokens (sent as `Authorization: Bearer`)."""
 
     def __init__(
         self,
@@ -51,6 +52,7 @@ class Client(Operations):
         *,
         arrow: Optional[bool] = None,
         timeout: float = 60.0,
+        token: Optional[str] = None,
     ):
         url = urlsplit(base_url)
         if url.scheme not in ("http", "https"):
@@ -60,6 +62,7 @@ class Client(Operations):
         self._port = url.port
         self._prefix = url.path.rstrip("/")
         self._timeout = timeout
+        self._auth = {"authorization": f"Bearer {token}"} if token else {}
         if arrow and pyarrow is None:
             raise ImportError("arrow=True needs pyarrow: pip install 'vibration-client[arrow]'")
         self.arrow = pyarrow is not None if arrow is None else arrow
@@ -97,7 +100,9 @@ class Client(Operations):
         for attempt in (0, 1):
             conn = self._connection()
             try:
-                conn.request(method, self._prefix + path, body=body, headers=headers)
+                conn.request(
+                    method, self._prefix + path, body=body, headers={**self._auth, **headers}
+                )
                 res = conn.getresponse()
                 data = res.read()
                 break
