@@ -7,6 +7,12 @@ const playground = (window.playground = { plots: {}, last: {}, requests: {}, swe
 const reducedMotion = window.matchMedia("(prefers-reduced-motion: reduce)");
 const TAU = 2 * Math.PI;
 
+// the forms only hold controls: Enter never submits them (no inline
+// handler, which the Content-Security-Policy refuses)
+for (const form of document.querySelectorAll("form.controls")) {
+  form.addEventListener("submit", (e) => e.preventDefault());
+}
+
 // ------------------------------------------------------------ units
 
 /** The frequency unit chosen for the whole page: "rad_s" or "hz". */

@@ -459,12 +459,14 @@ pub fn app(
         .service(router)
 }
 
-/// The documentation and the playground, compressed once.
+/// The documentation and the playground, compressed once, with their
+/// security headers.
 fn static_routes(doc: oa::OpenApi) -> Router<AppState> {
     Router::from(SwaggerUi::new("/docs").url("/openapi.json", doc))
         .route("/", axum::routing::get(playground::index))
         .route("/static/{*path}", axum::routing::get(playground::asset))
         .layer(axum::middleware::from_fn(assets::gzip_once))
+        .layer(axum::middleware::from_fn(assets::security_headers))
 }
 
 /// A worker's application: the API routes alone, computed in place.

@@ -96,3 +96,47 @@ pub async fn gzip_once(req: Request, next: Next) -> Response {
     }
     respond(&c)
 }
+
+/// The Content-Security-Policy of the static answers: scripts, styles and
+/// connections from this origin only (no inline script or style, no
+/// `eval`), images also as `data:` URLs (Swagger UI's icons), and no page
+/// may frame these.
+const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self'; \
+style-src 'self'; img-src 'self' data:; connect-src 'self'; font-src 'self'; \
+object-src 'none'; base-uri 'none'; form-action 'self'; frame-ancestors 'none'";
+
+/// [`CONTENT_SECURITY_POLICY`] with the one inline style Swagger UI
+/// injects (its SHA-256, for utoipa-swagger-ui 10's bundle): no other
+/// inline style, and still no inline script. After an upgrade of the
+/// bundle the browser test (tests/browser) fails naming the new hash.
+const DOCS_CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self'; \
+style-src 'self' 'sha256-RL3ie0nH+Lzz2YNqQN83mnU0J1ot4QL7b99vMdIX99w='; \
+img-src 'self' data:; connect-src 'self'; font-src 'self'; object-src 'none'; \
+base-uri 'none'; form-action 'self'; frame-ancestors 'none'";
+
+/// Middleware of the static routes (the playground, `/docs`,
+/// `/openapi.json`): [`CONTENT_SECURITY_POLICY`] (under `/docs`,
+/// [`DOCS_CONTENT_SECURITY_POLICY`]), `X-Content-Type-Options: nosniff` and
+/// `Referrer-Policy: no-referrer` on every answer.
+pub async fn security_headers(req: Request, next: Next) -> Response {
+    let policy = if req.uri().path().starts_with("/docs") {
+        DOCS_CONTENT_SECURITY_POLICY
+    } else {
+        CONTENT_SECURITY_POLICY
+    };
+    let mut res = next.run(req).await;
+    let h = res.headers_mut();
+    h.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static(policy),
+    );
+    h.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    h.insert(
+        header::REFERRER_POLICY,
+        HeaderValue::from_static("no-referrer"),
+    );
+    res
+}

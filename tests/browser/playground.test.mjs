@@ -301,3 +301,27 @@ test("a failed call of a run stays shown when its other call succeeds", async ()
   assert.equal(await page.textContent("#forced-error"), detail);
   await page.close();
 });
+
+test("the playground and /docs run under their Content-Security-Policy", async () => {
+  for (const [path, ready] of [
+    ["/", (page) => page.evaluate(() => window.playground.ready)],
+    ["/docs/", (page) => page.locator(".opblock").first().waitFor({ timeout: 15000 })],
+  ]) {
+    const page = await browser.newPage();
+    const violations = [];
+    page.on("console", (m) => {
+      if (m.type() === "error" && /content security policy/i.test(m.text())) violations.push(m.text());
+    });
+    page.on("pageerror", (e) => violations.push(String(e)));
+    const res = await page.goto(`${base}${path}`);
+    const headers = res.headers();
+    assert.match(headers["content-security-policy"] ?? "", /frame-ancestors 'none'/, path);
+    assert.equal(headers["x-content-type-options"], "nosniff", path);
+    assert.equal(headers["referrer-policy"], "no-referrer", path);
+    await ready(page);
+    // violations are reported asynchronously
+    await page.waitForTimeout(300);
+    assert.deepEqual(violations, [], `${path}: ${violations.join("\n")}`);
+    await page.close();
+  }
+});
