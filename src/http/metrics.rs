@@ -207,6 +207,7 @@ where
             method: method_label(req.method()),
             route: req.extensions().get::<MatchedPath>().cloned(),
             id: super::request_id::of(&req),
+            trace: super::request_id::traceparent(&req),
             metrics: self.metrics.clone(),
         };
         Tracked {
@@ -222,6 +223,8 @@ struct Seen {
     method: &'static str,
     route: Option<MatchedPath>,
     id: String,
+    /// The W3C `traceparent`, when the client sent a well-formed one.
+    trace: Option<String>,
     metrics: Arc<Metrics>,
 }
 
@@ -236,6 +239,7 @@ impl Seen {
             status,
             duration_ms = seconds * 1e3,
             request_id = self.id.as_str(),
+            traceparent = self.trace.as_deref().unwrap_or("-"),
             "request"
         );
         let labels = RequestLabels {

@@ -126,9 +126,66 @@ pub fn of<B>(req: &Request<B>) -> String {
         .to_owned()
 }
 
+/// The request's W3C trace context (`traceparent`, Trace Context level 1):
+/// `00-<32 hex trace id>-<16 hex parent id>-<2 hex flags>`, lowercase, the
+/// ids not all zeros; `None` when absent or malformed, so that a client
+/// cannot put arbitrary text into the log line. A later version's header
+/// is read by its first four fields, as the specification says.
+pub fn traceparent<B>(req: &Request<B>) -> Option<String> {
+    let v = req.headers().get("traceparent")?.to_str().ok()?.trim();
+    let mut parts = v.splitn(5, '-');
+    let (version, trace, parent, flags) =
+        (parts.next()?, parts.next()?, parts.next()?, parts.next()?);
+    let hex = |s: &str, n: usize| {
+        s.len() == n && s.bytes().all(|c| matches!(c, b'0'..=b'9' | b'a'..=b'f'))
+    };
+    let nonzero = |s: &str| s.bytes().any(|c| c != b'0');
+    let later = parts.next();
+    let ok = hex(version, 2)
+        && version != "ff"
+        && (version != "00" || later.is_none())
+        && hex(trace, 32)
+        && nonzero(trace)
+        && hex(parent, 16)
+        && nonzero(parent)
+        && hex(flags, 2);
+    ok.then(|| format!("{version}-{trace}-{parent}-{flags}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_a_well_formed_traceparent_is_kept() {
+        let with = |v: &str| {
+            let req = Request::builder()
+                .header("traceparent", v)
+                .body(())
+                .unwrap();
+            traceparent(&req)
+        };
+        let good = "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01";
+        assert_eq!(with(good).as_deref(), Some(good));
+        assert_eq!(
+            with("01-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01-future").as_deref(),
+            Some("01-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01")
+        );
+        for bad in [
+            "",
+            "00-4BF92F3577B34DA6A3CE929D0E0E4736-00f067aa0ba902b7-01",
+            "00-00000000000000000000000000000000-00f067aa0ba902b7-01",
+            "00-4bf92f3577b34da6a3ce929d0e0e4736-0000000000000000-01",
+            "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01-extra",
+            "ff-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01",
+            "00-4bf92f3577b34da6a3ce929d0e0e473-00f067aa0ba902b7-01",
+            "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-1",
+            "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01 forged",
+        ] {
+            assert_eq!(with(bad), None, "{bad:?}");
+        }
+        assert_eq!(traceparent(&Request::builder().body(()).unwrap()), None);
+    }
 
     #[test]
     fn only_short_tokens_of_safe_characters_are_kept() {

@@ -1,4 +1,5 @@
-//! The binary itself: start-up flags, JSON logs, the healthcheck subcommand,
+//! The binary itself: start-up flags, JSON logs (with the W3C traceparent),
+//! the healthcheck subcommand,
 //! the openapi subcommand and graceful shutdown on SIGTERM.
 
 use std::io::{BufRead, BufReader};
@@ -225,4 +226,59 @@ async fn sigterm_ends_within_the_grace_period_whatever_clients_do() {
     let left: Vec<u32> = workers.into_iter().filter(|&p| running(p)).collect();
     assert!(left.is_empty(), "workers still running: {left:?}");
     drop(half);
+}
+
+/// The JSON log lines of `stderr` up to the one whose message is `message`
+/// (panics if the server exits first).
+fn log_until(stderr: &mut impl BufRead, message: &str) -> serde_json::Value {
+    loop {
+        let mut next = String::new();
+        assert!(
+            stderr.read_line(&mut next).unwrap() > 0,
+            "the server exited"
+        );
+        let line: serde_json::Value = serde_json::from_str(&next)
+            .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {next}"));
+        if line["message"] == message {
+            return line;
+        }
+    }
+}
+
+#[tokio::test]
+async fn a_request_s_log_line_carries_its_w3c_traceparent() {
+    let addr = format!("127.0.0.1:{}", free_port());
+    /// Kills the server however the test ends.
+    struct Killed(std::process::Child);
+    impl Drop for Killed {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let mut child = Killed(
+        Command::new(BIN)
+            .env("VIBRATION_BIND", &addr)
+            .env("VIBRATION_LOG_FORMAT", "json")
+            .env("VIBRATION_WORKERS", "1")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let mut stderr = BufReader::new(child.0.stderr.take().unwrap());
+    log_until(&mut stderr, "vibration-service listening");
+    let good = "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01";
+    let client = reqwest::Client::new();
+    for (sent, logged) in [(good, good), ("00-forged-log-text", "-")] {
+        let res = client
+            .get(format!("http://{addr}/health"))
+            .header("traceparent", sent)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status(), 200);
+        let line = log_until(&mut stderr, "request");
+        assert_eq!(line["traceparent"], logged, "{line}");
+    }
 }
