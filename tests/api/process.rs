@@ -62,18 +62,8 @@ async fn sigterm_lets_the_in_flight_request_finish() {
     let mut stderr = BufReader::new(child.stderr.take().unwrap());
     // every start-up line is JSON at INFO; the listener is bound once the
     // "listening" line is out (the LAPACK line comes before the bind)
-    loop {
-        let mut next = String::new();
-        assert!(
-            stderr.read_line(&mut next).unwrap() > 0,
-            "the server exited"
-        );
-        let line: serde_json::Value = serde_json::from_str(&next)
-            .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {next}"));
+    for line in log_until(&mut stderr, "vibration-service listening") {
         assert_eq!(line["level"], "INFO", "{line}");
-        if line["message"] == "vibration-service listening" {
-            break;
-        }
     }
     assert!(healthcheck(&addr));
 
@@ -228,9 +218,10 @@ async fn sigterm_ends_within_the_grace_period_whatever_clients_do() {
     drop(half);
 }
 
-/// The JSON log lines of `stderr` up to the one whose message is `message`
-/// (panics if the server exits first).
-fn log_until(stderr: &mut impl BufRead, message: &str) -> serde_json::Value {
+/// The JSON log lines of `stderr` up to and with the one whose message is
+/// `message` (panics if the server exits first, or a line is not JSON).
+fn log_until(stderr: &mut impl BufRead, message: &str) -> Vec<serde_json::Value> {
+    let mut lines = Vec::new();
     loop {
         let mut next = String::new();
         assert!(
@@ -239,8 +230,10 @@ fn log_until(stderr: &mut impl BufRead, message: &str) -> serde_json::Value {
         );
         let line: serde_json::Value = serde_json::from_str(&next)
             .unwrap_or_else(|e| panic!("log line is not JSON ({e}): {next}"));
-        if line["message"] == message {
-            return line;
+        let found = line["message"] == message;
+        lines.push(line);
+        if found {
+            return lines;
         }
     }
 }
@@ -278,7 +271,7 @@ async fn a_request_s_log_line_carries_its_w3c_traceparent() {
             .await
             .unwrap();
         assert_eq!(res.status(), 200);
-        let line = log_until(&mut stderr, "request");
+        let line = log_until(&mut stderr, "request").pop().unwrap();
         assert_eq!(line["traceparent"], logged, "{line}");
     }
 }
