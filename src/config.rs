@@ -156,6 +156,10 @@ pub struct ServeConfig {
         value_delimiter = ','
     )]
     pub cors_origins: Vec<String>,
+    /// Serve `/metrics` on this address alone (open, for the orchestrator's
+    /// network), and answer 404 for it on --bind.
+    #[arg(long, env = "VIBRATION_METRICS_BIND")]
+    pub metrics_bind: Option<SocketAddr>,
     /// Bearer tokens that authenticate requests, comma separated. With any
     /// (here or in --auth-tokens-file), every request but /health, /ready
     /// and the documentation needs `Authorization: Bearer <token>` with one

@@ -24,6 +24,8 @@ use crate::{api, telemetry};
 /// A bound, not yet running server, with its workers started.
 pub struct Application {
     listener: TcpListener,
+    /// The --metrics-bind listener and its application.
+    metrics: Option<(TcpListener, axum::Router)>,
     app: api::App,
     draining: Arc<AtomicBool>,
     limits: ConnectionLimits,
@@ -43,6 +45,13 @@ impl Application {
         }
         let listener = TcpListener::bind(config.bind).await?;
         let metrics = Arc::new(Metrics::new());
+        let metrics_listener = match config.metrics_bind {
+            Some(addr) => Some((
+                TcpListener::bind(addr).await?,
+                api::metrics_router(metrics.clone()),
+            )),
+            None => None,
+        };
         let pool = WorkerPool::start(
             worker_spawn(config)?,
             config.worker_count(),
@@ -63,6 +72,7 @@ impl Application {
         };
         Ok(Self {
             listener,
+            metrics: metrics_listener,
             app: api::app(config, front, metrics, tokens.map(Arc::new)),
             draining,
             limits: ConnectionLimits {
@@ -82,17 +92,30 @@ impl Application {
         self.listener.local_addr()
     }
 
+    /// The --metrics-bind address actually bound, if any.
+    pub fn metrics_addr(&self) -> Option<SocketAddr> {
+        self.metrics.as_ref().and_then(|(l, _)| l.local_addr().ok())
+    }
+
     /// Serves until SIGINT or SIGTERM, then lets in-flight requests finish
     /// within the shutdown grace period.
+    /// The metrics listener, if any, is served until the main one stops.
     pub async fn run_until_stopped(self) -> std::io::Result<()> {
-        server::serve(
+        let metrics = self
+            .metrics
+            .map(|(listener, router)| tokio::spawn(axum::serve(listener, router).into_future()));
+        let served = server::serve(
             self.listener,
             self.app,
             self.limits,
             self.draining,
             shutdown_signal(),
         )
-        .await
+        .await;
+        if let Some(task) = metrics {
+            task.abort();
+        }
+        served
     }
 }
 

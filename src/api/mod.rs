@@ -58,6 +58,9 @@ pub struct AppState {
     pub metrics: Arc<Metrics>,
     /// The server's side of the computations; `None` in a worker.
     pub front: Option<Front>,
+    /// Whether `/metrics` answers on this listener (not with
+    /// --metrics-bind, which serves it on its own).
+    pub metrics_here: bool,
 }
 
 impl AppState {
@@ -431,6 +434,7 @@ pub fn app(
         limits: Limits::of(config),
         metrics: metrics.clone(),
         front: Some(front.clone()),
+        metrics_here: config.metrics_bind.is_none(),
     };
     let (routes, _) = api_routes().split_for_parts();
     let doc = openapi();
@@ -469,12 +473,29 @@ fn static_routes(doc: oa::OpenApi) -> Router<AppState> {
         .layer(axum::middleware::from_fn(assets::security_headers))
 }
 
+/// The --metrics-bind listener's application: `/metrics` alone, open (the
+/// listener is meant for the orchestrator's network, not the public one).
+pub fn metrics_router(metrics: Arc<Metrics>) -> Router {
+    Router::new()
+        .route(
+            "/metrics",
+            axum::routing::get(
+                |axum::extract::State(m): axum::extract::State<Arc<Metrics>>| async move {
+                    crate::http::metrics::render(&m)
+                },
+            ),
+        )
+        .fallback(service::not_found)
+        .with_state(metrics)
+}
+
 /// A worker's application: the API routes alone, computed in place.
 pub fn worker_router(settings: &crate::worker::protocol::WorkerSettings) -> Router {
     let state = AppState {
         limits: settings.limits,
         metrics: Arc::new(Metrics::new()),
         front: None,
+        metrics_here: false,
     };
     let (routes, _) = api_routes().split_for_parts();
     routes

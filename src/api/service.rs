@@ -3,7 +3,7 @@
 use axum::Json;
 use axum::extract::State;
 use axum::http::{StatusCode, Uri};
-use axum::response::Response;
+use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
@@ -79,11 +79,17 @@ pub async fn ready(State(app): State<AppState>) -> (StatusCode, Json<Readiness>)
 /// Prometheus metrics in the OpenMetrics text format.
 ///
 /// Requests and latency per route and status, computations in flight and
-/// rejected.
+/// rejected. An instance started with --metrics-bind serves them on that
+/// address instead, and answers 404 here.
 #[utoipa::path(get, path = "/metrics", tag = "service",
     responses((status = 200, description = "Metrics in text format",
-        content_type = "application/openmetrics-text", body = String)))]
-pub async fn metrics(State(app): State<AppState>) -> Response {
+        content_type = "application/openmetrics-text", body = String),
+        (status = 404, description = "Served on the --metrics-bind address instead",
+        content_type = "application/problem+json", body = crate::http::problem::Problem)))]
+pub async fn metrics(State(app): State<AppState>, uri: Uri) -> Response {
+    if !app.metrics_here {
+        return not_found(uri).await.into_response();
+    }
     crate::http::metrics::render(&app.metrics)
 }
 

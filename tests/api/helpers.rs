@@ -15,6 +15,8 @@ use vibration_service::telemetry;
 /// A running server and a client for it.
 pub struct TestApp {
     pub addr: SocketAddr,
+    /// The --metrics-bind listener's address, if configured.
+    pub metrics_addr: Option<SocketAddr>,
     pub client: reqwest::Client,
 }
 
@@ -129,9 +131,11 @@ pub async fn spawn_with(tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
     tweak(&mut config);
     let app = Application::build(&config).await.expect("bind");
     let addr = app.local_addr().unwrap();
+    let metrics_addr = app.metrics_addr();
     tokio::spawn(app.run_until_stopped());
     TestApp {
         addr,
+        metrics_addr,
         client: reqwest::Client::new(),
     }
 }

@@ -1,8 +1,9 @@
-//! Health, metrics, request ids, CORS and compression.
+//! Health, metrics (and their own listener), request ids, CORS and
+//! compression.
 
 use serde_json::json;
 
-use crate::helpers::spawn_app;
+use crate::helpers::{spawn_app, spawn_with};
 
 #[tokio::test]
 async fn health_reports_ok_and_version() {
@@ -63,6 +64,29 @@ async fn metrics_count_requests_per_route_and_status() {
     ] {
         assert!(m.text.contains(needle), "metrics lack {needle}\n{m}");
     }
+}
+
+#[tokio::test]
+async fn metrics_bind_serves_the_metrics_on_their_own_listener_alone() {
+    let app = spawn_with(|c| c.metrics_bind = Some("127.0.0.1:0".parse().unwrap())).await;
+    app.post(
+        "/v1/sdof/properties",
+        &json!({"system": {"mass": 1, "stiffness": 1}}),
+    )
+    .await
+    .expect(200);
+    // gone from the main listener
+    app.get("/metrics").await.expect_problem(404, None);
+    let at = app.metrics_addr.expect("a metrics listener");
+    assert_ne!(at.port(), app.addr.port());
+    let res = reqwest::get(format!("http://{at}/metrics")).await.unwrap();
+    assert_eq!(res.status(), 200);
+    let text = res.text().await.unwrap();
+    let counted = r#"vibration_http_requests_total{method="POST",route="/v1/sdof/properties",status="200"} 1"#;
+    assert!(text.contains(counted), "metrics lack {counted}\n{text}");
+    // and nothing else is served there
+    let res = reqwest::get(format!("http://{at}/health")).await.unwrap();
+    assert_eq!(res.status(), 404);
 }
 
 #[tokio::test]
