@@ -305,3 +305,63 @@ async fn static_answers_are_compressed_once_and_decompress_to_the_plain_one() {
         assert_eq!(out, plain.text, "{path}");
     }
 }
+
+#[tokio::test]
+async fn the_grafana_dashboard_asks_only_for_metrics_the_service_exports() {
+    let app = spawn_app().await;
+    // a family shows once it has a sample: one request for the per-route
+    // ones, and a client that leaves before its long answer, whose worker
+    // is replaced (reason "abandoned")
+    app.get("/health").await;
+    let long = json!({"system": {"mass": 1, "stiffness": 100},
+        "initial": {"displacement": 1}, "time": {"start": 0, "end": 100, "samples": 1_000_000}});
+    let impatient = reqwest::Client::builder()
+        .timeout(std::time::Duration::from_millis(30))
+        .build()
+        .unwrap();
+    let _ = impatient
+        .post(app.url("/v1/sdof/free-response"))
+        .json(&long)
+        .send()
+        .await;
+    let mut m = app.get("/metrics").await;
+    for _ in 0..100 {
+        if m.text.contains("vibration_workers_replaced_total{") {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+        m = app.get("/metrics").await;
+    }
+    assert_eq!(m.status, 200, "{m}");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/deploy/grafana/vibration-service.json"
+    );
+    let dashboard: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut names = Vec::new();
+    for panel in dashboard["panels"].as_array().unwrap() {
+        for target in panel["targets"].as_array().unwrap() {
+            let expr = target["expr"].as_str().unwrap();
+            let mut rest = expr;
+            while let Some(at) = rest.find("vibration_") {
+                let name: String = rest[at..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                rest = &rest[at + name.len()..];
+                names.push(name);
+            }
+        }
+    }
+    assert!(names.len() >= 6, "{names:?}");
+    for name in names {
+        // every exported series starts its line with its name
+        assert!(
+            m.text
+                .lines()
+                .any(|l| l.starts_with(&format!("{name}{{")) || l.starts_with(&format!("{name} "))),
+            "the dashboard asks for {name}, which /metrics does not export\n{m}"
+        );
+    }
+}
