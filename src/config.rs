@@ -5,6 +5,7 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::http::rate_limit::ClientKey;
 use crate::solver::linalg::lapack::Choice;
 
 /// Default request body limit: 16 MiB.
@@ -39,6 +40,8 @@ pub const DEFAULT_BODY_TIMEOUT_SECS: f64 = 30.0;
 /// Default time a connection may stay silent (idle keep-alive, a stalled
 /// read or write), in seconds.
 pub const DEFAULT_IDLE_TIMEOUT_SECS: f64 = 60.0;
+/// Default burst of the per-client rate limit (requests at once).
+pub const DEFAULT_RATE_LIMIT_BURST: u32 = 20;
 /// Default time in-flight requests get after SIGTERM, in seconds.
 pub const DEFAULT_SHUTDOWN_GRACE_SECS: f64 = 30.0;
 
@@ -176,6 +179,21 @@ pub struct ServeConfig {
     /// skipped), read at start-up; added to --auth-tokens.
     #[arg(long, env = "VIBRATION_AUTH_TOKENS_FILE")]
     pub auth_tokens_file: Option<std::path::PathBuf>,
+    /// Requests per second each client may send after a burst of
+    /// --rate-limit-burst; more are answered 429 with `Retry-After`. 0 (the
+    /// default) sets no limit. /health, /ready and /metrics are never
+    /// limited.
+    #[arg(long, env = "VIBRATION_RATE_LIMIT_PER_SECOND", default_value_t = 0.0)]
+    pub rate_limit_per_second: f64,
+    /// Requests a client may send at once before --rate-limit-per-second
+    /// paces it.
+    #[arg(long, env = "VIBRATION_RATE_LIMIT_BURST", default_value_t = DEFAULT_RATE_LIMIT_BURST)]
+    pub rate_limit_burst: u32,
+    /// What identifies a client for the rate limit: `peer` (the connection's
+    /// address; IPv6 by /64) or `forwarded-for` (the last X-Forwarded-For
+    /// address, else the peer: only behind exactly one proxy that appends it).
+    #[arg(long, env = "VIBRATION_RATE_LIMIT_CLIENT", value_enum, default_value_t = ClientKey::Peer)]
+    pub rate_limit_client: ClientKey,
     /// LAPACK for the dense symmetric eigenproblems from n = 300: `auto`
     /// (OpenBLAS's libopenblas.so.0 when installed), `off` (faer only), or
     /// the path of a shared library exporting dsygvd_ and dsyevd_.
@@ -219,4 +237,34 @@ impl ServeConfig {
 /// that is not a finite number counts as a day).
 pub fn seconds(secs: f64) -> Duration {
     Duration::try_from_secs_f64(secs.max(0.001)).unwrap_or(Duration::from_secs(86_400))
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    /// The README's configuration table has a row for every flag that
+    /// `--help` shows, with its environment variable.
+    #[test]
+    fn the_readme_lists_every_flag_with_its_variable() {
+        let readme = include_str!("../README.md");
+        let cli = super::Cli::command();
+        let (mut missing, mut checked) = (Vec::new(), 0);
+        for arg in cli.get_arguments().filter(|a| !a.is_hide_set()) {
+            let (Some(long), Some(env)) = (arg.get_long(), arg.get_env()) else {
+                continue;
+            };
+            checked += 1;
+            let row = format!("| `--{long}` | `{}` |", env.to_string_lossy());
+            if !readme.contains(&row) {
+                missing.push(row);
+            }
+        }
+        assert!(checked > 25, "only {checked} flags seen");
+        assert!(
+            missing.is_empty(),
+            "README rows missing:\n{}",
+            missing.join("\n")
+        );
+    }
 }

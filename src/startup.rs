@@ -14,6 +14,7 @@ use crate::config::{Cli, Command, LogFormat, ServeConfig, seconds};
 use crate::http::auth::Tokens;
 use crate::http::compute::Front;
 use crate::http::metrics::Metrics;
+use crate::http::rate_limit::RateLimit;
 use crate::server::{self, ConnectionLimits};
 use crate::solver::linalg::lapack;
 use crate::worker::WorkerPool;
@@ -45,6 +46,13 @@ impl Application {
         }
         let listener = TcpListener::bind(config.bind).await?;
         let metrics = Arc::new(Metrics::new());
+        let rate_limit = RateLimit::new(
+            config.rate_limit_per_second,
+            config.rate_limit_burst,
+            config.rate_limit_client,
+            metrics.clone(),
+        )
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
         let metrics_listener = match config.metrics_bind {
             Some(addr) => Some((
                 TcpListener::bind(addr).await?,
@@ -73,7 +81,13 @@ impl Application {
         Ok(Self {
             listener,
             metrics: metrics_listener,
-            app: api::app(config, front, metrics, tokens.map(Arc::new)),
+            app: api::app(
+                config,
+                front,
+                metrics,
+                tokens.map(Arc::new),
+                rate_limit.map(Arc::new),
+            ),
             draining,
             limits: ConnectionLimits {
                 max_connections: config.max_connections,

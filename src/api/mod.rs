@@ -46,6 +46,7 @@ use crate::http::auth::{self, Tokens};
 use crate::http::compute::Front;
 use crate::http::metrics::{Metrics, TrackLayer};
 use crate::http::problem::{ApiError, PROBLEM_JSON};
+use crate::http::rate_limit::{self, RateLimit};
 use crate::http::request_id::Assign;
 use crate::http::request_id::AssignLayer;
 use crate::http::{assets, compute, encoding, problem};
@@ -268,6 +269,16 @@ accepted bearer token (type unauthorized; WWW-Authenticate: Bearer)",
                 );
             }
             let r = &mut op.responses.responses;
+            if !rate_limit::is_exempt(path) {
+                r.insert(
+                    "429".into(),
+                    problem_response(
+                        "Over the client's quota of --rate-limit-per-second after \
+--rate-limit-burst, when the service is started with a rate limit (type rate-limited)",
+                        true,
+                    ),
+                );
+            }
             r.insert("405".into(), problem_response("Method not allowed", false));
             if path.starts_with("/v1/") {
                 r.insert(
@@ -422,13 +433,15 @@ type PanicAnswer = fn(Box<dyn std::any::Any + Send>) -> axum::response::Response
 /// The server's application: API routes (each POST answered by a worker
 /// process), docs, fallbacks and middleware.
 /// With `tokens`, every request but the open paths needs one of them
-/// ([`auth::require`]); the CORS layer outside still answers preflights,
-/// and puts its headers on a 401.
+/// ([`auth::require`]); with `rate_limit`, each client is held to its quota
+/// before that ([`rate_limit::limit`]). The CORS layer outside still
+/// answers preflights, and puts its headers on a 401 or a 429.
 pub fn app(
     config: &ServeConfig,
     front: Front,
     metrics: Arc<Metrics>,
     tokens: Option<Arc<Tokens>>,
+    rate_limit: Option<Arc<RateLimit>>,
 ) -> App {
     let state = AppState {
         limits: Limits::of(config),
@@ -449,6 +462,13 @@ pub fn app(
         .layer(TrackLayer(metrics));
     let router = match tokens {
         Some(tokens) => router.layer(axum::middleware::from_fn_with_state(tokens, auth::require)),
+        None => router,
+    };
+    let router = match rate_limit {
+        Some(limit) => router.layer(axum::middleware::from_fn_with_state(
+            limit,
+            rate_limit::limit,
+        )),
         None => router,
     }
     .with_state(state);

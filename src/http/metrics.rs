@@ -88,6 +88,7 @@ pub struct Metrics {
     pub latency: Family<RequestLabels, Histogram, fn() -> Histogram>,
     pub in_flight: Gauge,
     pub rejected: Counter,
+    pub rate_limited: Counter,
     pub workers: Gauge,
     pub workers_replaced: Family<ReasonLabel, Counter>,
 }
@@ -102,6 +103,7 @@ impl Metrics {
         );
         let in_flight = Gauge::default();
         let rejected = Counter::default();
+        let rate_limited = Counter::default();
         let workers = Gauge::default();
         let workers_replaced = Family::<ReasonLabel, Counter>::default();
         registry.register(
@@ -130,12 +132,18 @@ impl Metrics {
             "Computations refused because the pool and its queue were full",
             rejected.clone(),
         );
+        registry.register(
+            "http_requests_rate_limited",
+            "Requests refused with 429 by the per-client rate limit",
+            rate_limited.clone(),
+        );
         Self {
             registry,
             requests,
             latency,
             in_flight,
             rejected,
+            rate_limited,
             workers,
             workers_replaced,
         }

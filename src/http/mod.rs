@@ -1,5 +1,5 @@
 //! The HTTP plumbing under the endpoints of [`crate::api`]: bearer-token
-//! authentication, the JSON
+//! authentication, per-client rate limiting, the JSON
 //! extractor and its strict deserializer, problem details and the field
 //! checks that build them, content encoding, the compute pool's front,
 //! metrics, request ids, the finite-number guard, the static files, and the
@@ -16,6 +16,7 @@ pub mod json;
 pub mod metrics;
 pub mod objects;
 pub mod problem;
+pub mod rate_limit;
 pub mod request_id;
 pub mod table;
 pub mod validate;

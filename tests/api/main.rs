@@ -18,6 +18,7 @@ mod mdof;
 mod modal;
 mod openapi;
 mod process;
+mod rate_limit;
 mod reliability;
 mod sdof_forced;
 mod sdof_free;
