@@ -147,6 +147,12 @@ pub struct ServeConfig {
     /// closes every connection and exits.
     #[arg(long, env = "VIBRATION_SHUTDOWN_GRACE_SECS", default_value_t = DEFAULT_SHUTDOWN_GRACE_SECS)]
     pub shutdown_grace_secs: f64,
+    /// Seconds after SIGTERM during which the server still accepts and
+    /// answers while `/ready` says `draining`, so that load balancers take
+    /// it out of rotation before its listener closes; then the shutdown
+    /// grace begins. 0 (the default) closes the listener at once.
+    #[arg(long, env = "VIBRATION_DRAIN_SECS", default_value_t = 0.0)]
+    pub drain_secs: f64,
     /// The executable started as a compute worker (default: this one).
     #[arg(long, env = "VIBRATION_WORKER_EXE", hide = true)]
     pub worker_exe: Option<std::path::PathBuf>,

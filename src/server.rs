@@ -29,12 +29,15 @@ pub struct ConnectionLimits {
     pub max_connections: usize,
     pub header_timeout: Duration,
     pub idle_timeout: Duration,
+    /// Time between the shutdown request and the listener's closing, with
+    /// `draining` set (`/ready` answers 503).
+    pub drain: Duration,
     pub shutdown_grace: Duration,
 }
 
 /// Serves `app` on `listener` until `shutdown` completes; then sets
-/// `draining`, stops accepting, lets in-flight requests finish for at most
-/// the grace period, and returns.
+/// `draining`, goes on accepting for the drain time, stops accepting, lets
+/// in-flight requests finish for at most the grace period, and returns.
 pub async fn serve<S, B>(
     listener: TcpListener,
     app: S,
@@ -54,7 +57,19 @@ where
 {
     let open = Arc::new(Semaphore::new(limits.max_connections.max(1)));
     let graceful = GracefulShutdown::new();
-    let mut shutdown = pin!(shutdown);
+    let drain = limits.drain;
+    let flag = draining.clone();
+    let mut shutdown = pin!(async move {
+        shutdown.await;
+        flag.store(true, Ordering::Relaxed);
+        if !drain.is_zero() {
+            tracing::info!(
+                drain_secs = drain.as_secs_f64(),
+                "shutdown requested; /ready answers draining while the listener stays open"
+            );
+            tokio::time::sleep(drain).await;
+        }
+    });
     loop {
         let (stream, peer) = tokio::select! {
             accepted = listener.accept() => match accepted {

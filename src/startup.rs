@@ -96,6 +96,11 @@ impl Application {
                 // read the socket while a worker computes
                 idle_timeout: seconds(config.idle_timeout_secs)
                     .max(config.deadline() + Duration::from_secs(5)),
+                drain: if config.drain_secs > 0.0 {
+                    seconds(config.drain_secs)
+                } else {
+                    Duration::ZERO
+                },
                 shutdown_grace: seconds(config.shutdown_grace_secs),
             },
         })

@@ -275,3 +275,65 @@ async fn a_request_s_log_line_carries_its_w3c_traceparent() {
         assert_eq!(line["traceparent"], logged, "{line}");
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_a_drain_time_sigterm_keeps_serving_while_ready_says_draining() {
+    let addr = format!("127.0.0.1:{}", free_port());
+    let mut child = Command::new(BIN)
+        .env("VIBRATION_BIND", &addr)
+        .env("VIBRATION_DRAIN_SECS", "3")
+        .env("VIBRATION_WORKERS", "1")
+        .env("VIBRATION_LOG", "warn")
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    for _ in 0..200 {
+        if healthcheck(&addr) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(25));
+    }
+    let started = std::time::Instant::now();
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    // within the drain: new connections are served, and /ready says so
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let client = reqwest::Client::builder()
+        .pool_max_idle_per_host(0)
+        .build()
+        .unwrap();
+    let ready = client
+        .get(format!("http://{addr}/ready"))
+        .send()
+        .await
+        .expect("a new connection during the drain");
+    assert_eq!(ready.status(), 503);
+    let body: serde_json::Value = ready.json().await.unwrap();
+    assert_eq!(body["status"], "draining", "{body}");
+    let answer = client
+        .post(format!("http://{addr}/v1/sdof/properties"))
+        .json(&serde_json::json!({"system": {"mass": 1.0, "stiffness": 4.0}}))
+        .send()
+        .await
+        .expect("a computation during the drain");
+    assert_eq!(answer.status(), 200);
+    assert!(
+        started.elapsed() < Duration::from_secs(3),
+        "the drain checks took {:?}, past the drain time",
+        started.elapsed()
+    );
+    // after it the listener closes and the process ends
+    let status = child.wait().unwrap();
+    let took = started.elapsed();
+    assert!(status.success(), "exit status {status}");
+    assert!(
+        took >= Duration::from_secs(3) && took < Duration::from_secs(7),
+        "exited after {took:?} with a drain of 3 s"
+    );
+    assert!(!healthcheck(&addr), "still listening after the drain");
+}

@@ -11,8 +11,8 @@ manifests with `kubectl kustomize` and checks:
   2. that they agree with one another and with the binary: every env
      variable is one the binary reads (`--help`), the bind ports are the
      named container ports, the probes reach /health and /ready on them,
-     the selectors select the pods, the grace period outlasts the preStop
-     sleep plus the shutdown grace, the memory limit holds every worker's
+     the selectors select the pods, the grace period outlasts the drain
+     time plus the shutdown grace, the memory limit holds every worker's
      budget, the workers follow the CPU limit, and the pod runs as non-root
      with a read-only root, no capabilities and the runtime's seccomp
      profile;
@@ -187,10 +187,13 @@ def check_agreement(name, docs, binary):
 
     grace = float(env.get("VIBRATION_SHUTDOWN_GRACE_SECS", {}).get("value")
                   or binary_default(binary, "VIBRATION_SHUTDOWN_GRACE_SECS"))
+    drain = float(env.get("VIBRATION_DRAIN_SECS", {}).get("value")
+                  or binary_default(binary, "VIBRATION_DRAIN_SECS"))
     pre_stop = c.get("lifecycle", {}).get("preStop", {}).get("sleep", {}).get("seconds", 0)
     term = spec.get("terminationGracePeriodSeconds", 30)
-    check(term > pre_stop + grace,
-          f"{name}: terminationGracePeriodSeconds {term} > preStop {pre_stop} + shutdown grace {grace}")
+    check(term > pre_stop + drain + grace,
+          f"{name}: terminationGracePeriodSeconds {term} > preStop {pre_stop} + drain "
+          f"{drain} + shutdown grace {grace}")
 
     limits, requests = c["resources"]["limits"], c["resources"]["requests"]
     check({"cpu", "memory"} <= set(limits) and {"cpu", "memory"} <= set(requests),
@@ -296,11 +299,12 @@ def run_with_container_env(name, c, workers, binary, scratch):
         check(code in (401, 404), f"{name}: /metrics not served on the API port ({code})")
         proc.send_signal(signal.SIGTERM)
         grace = float(env.get("VIBRATION_SHUTDOWN_GRACE_SECS", 30))
+        drain = float(env.get("VIBRATION_DRAIN_SECS", 0))
         try:
-            rc = proc.wait(timeout=grace + 5)
+            rc = proc.wait(timeout=drain + grace + 5)
         except subprocess.TimeoutExpired:
             rc = None
-        check(rc == 0, f"{name}: SIGTERM stops it within the grace (exit {rc})")
+        check(rc == 0, f"{name}: SIGTERM stops it within drain + grace (exit {rc})")
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -20,7 +20,7 @@ spec:
     spec:
       automountServiceAccountToken: false
       enableServiceLinks: false
-      # above preStop (5 s) + VIBRATION_SHUTDOWN_GRACE_SECS (20 s)
+      # above VIBRATION_DRAIN_SECS (5 s) + VIBRATION_SHUTDOWN_GRACE_SECS (20 s)
       terminationGracePeriodSeconds: 35
       securityContext:
         runAsNonRoot: true
@@ -51,6 +51,10 @@ spec:
                   divisor: "1"
             - name: VIBRATION_MEMORY_BUDGET_BYTES
               value: "1073741824"
+            # the endpoints drop the pod while it still serves (no preStop
+            # hook needed: the image has no shell or sleep)
+            - name: VIBRATION_DRAIN_SECS
+              value: "5"
             - name: VIBRATION_SHUTDOWN_GRACE_SECS
               value: "20"
             - name: VIBRATION_LOG_FORMAT
@@ -84,11 +88,6 @@ spec:
             periodSeconds: 2
             timeoutSeconds: 2
             failureThreshold: 1
-          lifecycle:
-            # the endpoints drop the pod before the server stops accepting
-            preStop:
-              sleep:
-                seconds: 5
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true
