@@ -284,6 +284,11 @@ bounded_count! {
 }
 
 bounded_count! {
+    /// The order n of a harmonic nΩ of a periodic load.
+    HarmonicOrder in [1, 1_000_000]
+}
+
+bounded_count! {
     /// The dimension of a mechanism: 2 (planar) or 3 (spatial).
     SpaceDimension in [2, 3]
 }

@@ -33,6 +33,7 @@ examples!(
     "sdof_free_response",
     "sdof_linearize",
     "sdof_properties",
+    "sdof_response",
     "sdof_sweep",
     "signal_features",
 );

@@ -14,6 +14,7 @@ pub mod energy;
 pub mod examples;
 pub mod harmonic;
 pub mod identify;
+pub mod load;
 pub mod mdof;
 pub mod playground;
 pub mod render;
@@ -143,6 +144,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(sdof::properties::properties))
         .routes(routes!(sdof::free_response::free_response))
         .routes(routes!(sdof::forced_response::forced_response))
+        .routes(routes!(sdof::response::response))
         .routes(routes!(sdof::sweep::sweep))
         .routes(routes!(harmonic::harmonic))
         .routes(routes!(mdof::modal::modal))

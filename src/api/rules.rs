@@ -120,6 +120,7 @@ pub fn of(path: &str) -> &'static [Rule] {
         "/v1/sdof/properties" | "/v1/harmonic" => &[Domain, Finite],
         "/v1/sdof/free-response" => SDOF,
         "/v1/sdof/forced-response" | "/v1/sdof/sweep" => FORCED,
+        "/v1/sdof/response" => &[Excitation, Sizes, Order, Cost, Resonance, Domain, Finite],
         "/v1/sdof/linearize" => &[Expression, Order, Cost, Finite],
         "/v1/dof-count" => &[Constraints],
         "/v1/modal" => MODEL,

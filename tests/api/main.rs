@@ -22,6 +22,7 @@ mod rate_limit;
 mod reliability;
 mod sdof_forced;
 mod sdof_free;
+mod sdof_response;
 mod sdof_sweep;
 mod service;
 mod synthetic;

@@ -4,6 +4,7 @@ pub mod forced_response;
 pub mod free_response;
 pub mod input;
 pub mod properties;
+pub mod response;
 pub mod sweep;
 
 use serde::{Deserialize, Serialize};

@@ -5,6 +5,7 @@ pub mod forced;
 pub mod free;
 pub mod rotor;
 pub mod sweep;
+pub mod transient;
 
 use super::{SolverError, SolverResult, TAU, finite};
 
