@@ -27,6 +27,7 @@ examples!(
     "identify_half_power",
     "mdof_forced_response",
     "mdof_free_response",
+    "mdof_response",
     "mdof_sweep",
     "modal",
     "sdof_forced_response",

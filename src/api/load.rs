@@ -21,6 +21,19 @@ crate::api::common::tag!(HalfSineTag, "half_sine");
 crate::api::common::tag!(HaversineTag, "haversine");
 crate::api::common::tag!(PeriodicTag, "periodic");
 
+/// Where the load acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadPoint {
+    /// A force [N] (on an SDOF's mass, which needs the stiffness in the
+    /// modal form; on many DOFs as `distribution` spreads it).
+    #[default]
+    Force,
+    /// An acceleration of the support [m/s²] (support motion; on many DOFs
+    /// `distribution` is how far each DOF moves with the support).
+    BaseAcceleration,
+}
+
 /// Most harmonics of a periodic load.
 pub const MAX_HARMONICS: usize = 10_000;
 /// Most harmonics × instants of a periodic load's answer (each a complex
@@ -129,7 +142,7 @@ crate::api::shapes::one_of! {
             /// Ω, the fundamental.
             fundamental: PositiveFrequency,
             /// The mean; default 0 (and 0 for a base acceleration, rule
-            /// `domain`: a mean acceleration carries the support away).
+            /// `load`: a mean acceleration carries the support away).
             mean: Option<SignedValue>,
             /// The terms, at most 10 000, harmonics distinct.
             #[schema(min_items = 1, max_items = 10_000)]
@@ -245,8 +258,9 @@ fn record(r: &RecordLoad, check: &mut Check, p: &str, limits: &Limits) -> Option
             (0..values.len()).map(|i| i as f64 * dt).collect()
         }
         _ => {
-            check.fail(
-                p.to_string(),
+            check.rule(
+                Rule::Load,
+                p,
                 "give exactly one of `time_s` and `sample_rate`",
             );
             return None;
@@ -270,7 +284,7 @@ fn periodic(s: &PeriodicLoad, check: &mut Check, p: &str, base: bool) -> Option<
     let mean = s.mean.map_or(0.0, SignedValue::get);
     if base && mean != 0.0 {
         check.rule(
-            Rule::Domain,
+            Rule::Load,
             format!("{p}/mean"),
             "a base acceleration with a mean carries the support away: no steady state",
         );
@@ -281,7 +295,7 @@ fn periodic(s: &PeriodicLoad, check: &mut Check, p: &str, base: bool) -> Option<
         let order = term.harmonic.get();
         if !seen.insert(order) {
             check.rule(
-                Rule::Order,
+                Rule::Load,
                 format!("{p}/terms/{i}/harmonic"),
                 format!("harmonic {order} is given twice"),
             );

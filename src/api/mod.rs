@@ -150,6 +150,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(mdof::modal::modal))
         .routes(routes!(mdof::free_response::free_response))
         .routes(routes!(mdof::forced_response::forced_response))
+        .routes(routes!(mdof::response::response))
         .routes(routes!(mdof::frequency_sweep::sweep))
         .routes(routes!(design::absorber::absorber))
         .routes(routes!(design::suspension::suspension))

@@ -54,6 +54,8 @@ rules! {
         "Every result is a finite double: inputs whose answer overflows (a near-resonant amplitude, a product of extreme values) are refused.";
     Excitation = "excitation", "The excitation does not fit the system":
         "A force on a system in the modal form needs its stiffness, and a rotor's mass is at most the machine's mass k/ωn².";
+    Load = "load", "The load does not fit the request":
+        "A load in time fits its request: a built-in or periodic load comes with a `time` grid (a record's own instants are the default), a record gives exactly one of `time_s` and `sample_rate`, a periodic load has no initial conditions, distinct harmonics and (as a base acceleration) no mean, and acts on one DOF; a force on many DOFs gives its `distribution`.";
     Expression = "expression", "An expression cannot be used":
         "Expressions parse, name only the coordinate, the parameters, functions and constants, and give a(q₀) > 0 and a finite V″ at every equilibrium; parameter names are not the coordinate's.";
     Constraints = "constraints", "The system is over-constrained":
@@ -120,7 +122,10 @@ pub fn of(path: &str) -> &'static [Rule] {
         "/v1/sdof/properties" | "/v1/harmonic" => &[Domain, Finite],
         "/v1/sdof/free-response" => SDOF,
         "/v1/sdof/forced-response" | "/v1/sdof/sweep" => FORCED,
-        "/v1/sdof/response" => &[Excitation, Sizes, Order, Cost, Resonance, Domain, Finite],
+        "/v1/sdof/response" => &[
+            Load, Excitation, Sizes, Order, Cost, Resonance, Domain, Finite,
+        ],
+        "/v1/mdof/response" => &[Load, Sizes, Indices, Order, Cost, Singular, Domain, Finite],
         "/v1/sdof/linearize" => &[Expression, Order, Cost, Finite],
         "/v1/dof-count" => &[Constraints],
         "/v1/modal" => MODEL,

@@ -15,6 +15,7 @@ mod fuzz;
 mod harmonic;
 mod identify;
 mod mdof;
+mod mdof_response;
 mod modal;
 mod openapi;
 mod process;

@@ -340,11 +340,7 @@ async fn bad_requests_name_their_fields() {
             "excitation",
         ),
         // a built-in load needs a grid
-        (
-            json!({"system": system(), "load": step}),
-            "/time",
-            "invalid-request",
-        ),
+        (json!({"system": system(), "load": step}), "/time", "load"),
         (
             json!({"system": system(), "load": {"kind": "record", "time_s": [0.0, 0.1, 0.2], "values": [1.0, 2.0]}}),
             "/load/time_s",
@@ -364,25 +360,25 @@ async fn bad_requests_name_their_fields() {
         (
             json!({"system": system(), "load": {"kind": "record", "values": [1.0, 2.0]}}),
             "/load",
-            "invalid-request",
+            "load",
         ),
         (
             json!({"system": system(), "input": "base_acceleration", "time": grid(1.0, 3),
                    "load": {"kind": "periodic", "fundamental": {"hz": 1.0}, "mean": 1.0, "terms": [{"harmonic": 1, "sine": 1.0}]}}),
             "/load/mean",
-            "domain",
+            "load",
         ),
         (
             json!({"system": system(), "initial": {"velocity": 1.0}, "time": grid(1.0, 3),
                    "load": {"kind": "periodic", "fundamental": {"hz": 1.0}, "terms": [{"harmonic": 1, "sine": 1.0}]}}),
             "/initial",
-            "invalid-request",
+            "load",
         ),
         (
             json!({"system": system(), "time": grid(1.0, 3),
                    "load": {"kind": "periodic", "fundamental": {"hz": 1.0}, "terms": [{"harmonic": 2, "sine": 1.0}, {"harmonic": 2}]}}),
             "/load/terms/1/harmonic",
-            "order",
+            "load",
         ),
         (
             json!({"system": {"mass": 1.0, "stiffness": 4.0}, "time": grid(1.0, 3),

@@ -6,6 +6,7 @@ pub mod free_response;
 pub mod frequency_sweep;
 pub mod input;
 pub mod modal;
+pub mod response;
 pub mod warnings;
 
 use axum::extract::State;

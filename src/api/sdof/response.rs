@@ -12,7 +12,7 @@ use super::input::SdofInput;
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, TimeGrid};
-use crate::api::load::{Load, LoadInput, MAX_PERIODIC_WORK};
+use crate::api::load::{Load, LoadInput, LoadPoint, MAX_PERIODIC_WORK};
 use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiJson;
@@ -20,17 +20,6 @@ use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::response::{Peak, peak};
 use crate::solver::sdof::transient::{self, Support, Transient};
-
-/// Where the load acts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum LoadPoint {
-    /// A force on the mass [N] (needs the stiffness in the modal form).
-    #[default]
-    Force,
-    /// An acceleration of the support [m/s²] (support motion).
-    BaseAcceleration,
-}
 
 /// `POST /v1/sdof/response` request.
 #[derive(Debug, Deserialize, ToSchema)]
@@ -196,7 +185,8 @@ pub async fn response(
                 (None, Some(Load::Transient { instants: Some(t), .. })) => t.clone(),
                 (None, None) => Vec::new(),
                 (None, Some(_)) => {
-                    check.fail(
+                    check.rule(
+                        Rule::Load,
                         "/time",
                         "needed with a built-in or periodic load (a record's instants are the default)",
                     );
@@ -205,7 +195,8 @@ pub async fn response(
             };
             if let Some(Load::Periodic { harmonics, .. }) = &load {
                 if req.initial.is_some() {
-                    check.fail(
+                    check.rule(
+                        Rule::Load,
                         "/initial",
                         "a periodic load's answer is its steady state: no initial conditions",
                     );

@@ -7,5 +7,6 @@ pub mod model;
 pub mod sparse;
 pub mod state;
 pub mod sweep;
+pub mod transient;
 
 pub use model::Model;

@@ -131,6 +131,20 @@ class Operations:
         """Free vibration of a many-DOF model from initial conditions (`POST /v1/mdof/free-response`)."""
         return self._post("/v1/mdof/free-response", {"initial": initial, "model": model, "outputs": outputs, "quantities": quantities, "time": time}, columnar=True)
 
+    def mdof_response(
+        self,
+        load: Mapping[str, Any],
+        model: Mapping[str, Any],
+        *,
+        distribution: ArrayLike | None = None,
+        initial: Mapping[str, Any] | None = None,
+        input: str | None = None,
+        outputs: ArrayLike | None = None,
+        time: Any | None = None,
+    ) -> dict[str, Any]:
+        """A many-DOF model under any load in time (`POST /v1/mdof/response`)."""
+        return self._post("/v1/mdof/response", {"distribution": distribution, "initial": initial, "input": input, "load": load, "model": model, "outputs": outputs, "time": time}, columnar=True)
+
     def mdof_sweep(
         self,
         force: Mapping[str, Any],
@@ -197,6 +211,18 @@ class Operations:
     ) -> dict[str, Any]:
         """Natural frequency, damping ratio, regime, log decrement, Q and peak (`POST /v1/sdof/properties`)."""
         return self._post("/v1/sdof/properties", {"system": system})
+
+    def sdof_response(
+        self,
+        load: Mapping[str, Any],
+        system: Mapping[str, Any],
+        *,
+        initial: Mapping[str, Any] | None = None,
+        input: str | None = None,
+        time: Any | None = None,
+    ) -> dict[str, Any]:
+        """The response of a single DOF to any load in time (`POST /v1/sdof/response`)."""
+        return self._post("/v1/sdof/response", {"initial": initial, "input": input, "load": load, "system": system, "time": time}, columnar=True)
 
     def sdof_sweep(
         self,

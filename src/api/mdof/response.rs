@@ -1,0 +1,276 @@
+//! `POST /v1/mdof/response`: a many-DOF model under a load that is any
+//! function of time, as a force spread over the DOFs or as an acceleration
+//! of the support.
+
+use axum::extract::State;
+use axum::http::HeaderMap;
+use axum::response::Response;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::free_response::InitialVectors;
+use super::input::ModelInput;
+use super::*;
+use crate::api::AppState;
+use crate::api::common::{Count, Limits, TimeGrid};
+use crate::api::domain::{self, SignedValue};
+use crate::api::load::{Load, LoadInput, LoadPoint};
+use crate::api::render::{ArrowStream, Columnar};
+use crate::api::rules::Rule;
+use crate::api::sdof::response::SeriesPeak;
+use crate::http::json::ApiJson;
+use crate::http::problem::ApiError;
+use crate::http::validate::Check;
+use crate::solver::Deadline;
+use crate::solver::mdof::Model;
+use crate::solver::mdof::transient::{self, Distribution};
+use crate::solver::response::peak;
+
+/// `POST /v1/mdof/response` request.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MdofResponseRequest {
+    pub model: ModelInput,
+    /// What the load is; default `force`.
+    pub input: Option<LoadPoint>,
+    /// The load's time history f(t) (a transient kind: not `periodic`).
+    pub load: LoadInput,
+    /// One factor per DOF: the force on DOF j is pⱼ f(t) (needed for a
+    /// force); for a base acceleration each DOF's displacement per unit of
+    /// the support's (default 1 on every DOF).
+    #[schema(max_items = 2000)]
+    pub distribution: Option<Vec<SignedValue>>,
+    /// x and ẋ per DOF at the load's start (relative to the support for a
+    /// base acceleration); default at rest.
+    pub initial: Option<InitialVectors>,
+    /// The instants, none before the load's start (rule `order`); default a
+    /// record's own instants (needed otherwise).
+    pub time: Option<TimeGrid>,
+    /// DOFs to report (0-based); default all.
+    #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, min_items = 1, max_items = 2000)]
+    pub outputs: Option<Vec<Count>>,
+}
+
+/// The response per reported DOF.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct MdofResponse {
+    /// How it was computed.
+    pub method: String,
+    /// Instants [s].
+    pub time_s: Vec<f64>,
+    /// f(t) at each instant.
+    pub load: Vec<f64>,
+    /// The DOFs reported, in the order of the series.
+    pub dofs: Vec<usize>,
+    /// `displacement[k][sample]` [m] of DOF `dofs[k]` (relative to the
+    /// support for a base acceleration).
+    pub displacement: Vec<Vec<f64>>,
+    /// `velocity[k][sample]` [m/s].
+    pub velocity: Vec<Vec<f64>>,
+    /// `acceleration[k][sample]` [m/s²].
+    pub acceleration: Vec<Vec<f64>>,
+    /// Base acceleration only: each DOF's absolute acceleration [m/s²].
+    pub absolute_acceleration: Option<Vec<Vec<f64>>>,
+    /// The extreme samples of each reported DOF's displacement.
+    pub peak_displacement: Vec<SeriesPeak>,
+}
+
+impl Columnar for MdofResponse {
+    /// `time_s`, `load`, then `{quantity}_dof{j}` per DOF reported.
+    fn take_columns(&mut self) -> Table {
+        let mut cols = vec![
+            Column::field("time_s", "s", std::mem::take(&mut self.time_s)),
+            Column::field("load", "N or m/s²", std::mem::take(&mut self.load)),
+        ];
+        for (name, unit, series) in [
+            ("displacement", "m", std::mem::take(&mut self.displacement)),
+            ("velocity", "m/s", std::mem::take(&mut self.velocity)),
+            (
+                "acceleration",
+                "m/s²",
+                std::mem::take(&mut self.acceleration),
+            ),
+            (
+                "absolute_acceleration",
+                "m/s²",
+                self.absolute_acceleration.take().unwrap_or_default(),
+            ),
+        ] {
+            for (k, (d, x)) in self.dofs.iter().zip(series).enumerate() {
+                let column = Column::numbers(format!("{name}_dof{d}"), unit, x);
+                cols.push(column.at(format!("/{name}/{k}")));
+            }
+        }
+        Table::new(cols)
+    }
+}
+
+fn vector_or(
+    check: &mut Check,
+    p: &str,
+    v: Option<&Vec<SignedValue>>,
+    n: usize,
+    default: f64,
+) -> Vec<f64> {
+    match v {
+        None => vec![default; n],
+        Some(v) => {
+            if v.len() != n {
+                check.rule(
+                    Rule::Sizes,
+                    p,
+                    format!("needs one value per DOF ({n}), got {}", v.len()),
+                );
+            }
+            domain::values(v)
+        }
+    }
+}
+
+fn response_of(
+    req: MdofResponseRequest,
+    limits: &Limits,
+    deadline: &Deadline,
+) -> Result<MdofResponse, ApiError> {
+    let mut check = Check::new();
+    let model = checked_model(&req.model, &mut check, limits);
+    let n = model.as_ref().map_or(0, Model::dofs);
+    let point = req.input.unwrap_or_default();
+    let base = point == LoadPoint::BaseAcceleration;
+    let load = req.load.check(&mut check, "/load", limits, base);
+    if matches!(load, Some(Load::Periodic { .. })) {
+        check.rule(
+            Rule::Load,
+            "/load/kind",
+            "a periodic load on many DOFs is not answered here: use /v1/mdof/forced-response per harmonic",
+        );
+    }
+    let distribution = match (point, &req.distribution) {
+        (LoadPoint::Force, None) => {
+            check.rule(
+                Rule::Load,
+                "/distribution",
+                "a force needs its factor on each DOF",
+            );
+            None
+        }
+        (LoadPoint::Force, Some(_)) => Some(Distribution::Force(vector_or(
+            &mut check,
+            "/distribution",
+            req.distribution.as_ref(),
+            n,
+            0.0,
+        ))),
+        (LoadPoint::BaseAcceleration, d) => Some(Distribution::Base(vector_or(
+            &mut check,
+            "/distribution",
+            d.as_ref(),
+            n,
+            1.0,
+        ))),
+    };
+    let initial = req.initial.as_ref();
+    let x0 = vector_or(
+        &mut check,
+        "/initial/displacement",
+        initial.and_then(|i| i.displacement.as_ref()),
+        n,
+        0.0,
+    );
+    let v0 = vector_or(
+        &mut check,
+        "/initial/velocity",
+        initial.and_then(|i| i.velocity.as_ref()),
+        n,
+        0.0,
+    );
+    let times = match (&req.time, &load) {
+        (Some(grid), _) => grid.expand(&mut check, "/time", limits),
+        (
+            None,
+            Some(Load::Transient {
+                instants: Some(t), ..
+            }),
+        ) => t.clone(),
+        (None, None) => Vec::new(),
+        (None, Some(_)) => {
+            check.rule(
+                Rule::Load,
+                "/time",
+                "needed with a built-in load (a record's instants are the default)",
+            );
+            Vec::new()
+        }
+    };
+    let dofs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
+    let values = dofs.len().saturating_mul(4).saturating_mul(times.len());
+    if n.saturating_mul(times.len()) > limits.max_samples {
+        check.rule(
+            Rule::Cost,
+            "/time",
+            format!(
+                "DOFs × samples = {} exceeds the limit of {} values (--max-samples)",
+                n.saturating_mul(times.len()),
+                limits.max_samples
+            ),
+        );
+    }
+    check.answer_size("/outputs", values, limits.max_answer_bytes);
+    let (model, load, distribution) = check.finish_with(
+        model
+            .zip(load)
+            .zip(distribution)
+            .map(|((m, l), d)| (m, l, d)),
+    )?;
+    let Load::Transient { input, start, .. } = load else {
+        return Err(ApiError::internal("a periodic load passed the checks"));
+    };
+    let m = transient::transient(
+        &model,
+        &distribution,
+        &input,
+        start,
+        (&x0, &v0),
+        &times,
+        deadline,
+    )
+    .map_err(solver_err)?;
+    let pick = |series: Vec<Vec<f64>>| -> Vec<Vec<f64>> {
+        dofs.iter().map(|&j| series[j].clone()).collect()
+    };
+    let displacement = pick(m.displacement);
+    let peak_displacement = displacement
+        .iter()
+        .filter_map(|x| peak(&times, x).map(SeriesPeak::from))
+        .collect();
+    Ok(MdofResponse {
+        method: "exact for the load's pieces (a record linear between samples): matrix exponential of the state form and the load's generator".into(),
+        load: m.load,
+        displacement,
+        velocity: pick(m.velocity),
+        acceleration: pick(m.acceleration),
+        absolute_acceleration: m.absolute_acceleration.map(pick),
+        peak_displacement,
+        dofs,
+        time_s: times,
+    })
+}
+
+/// A many-DOF model under any load in time.
+///
+/// JSON, or its series as `text/csv` or an Arrow stream.
+#[utoipa::path(post, path = "/v1/mdof/response", tag = "mdof",
+    request_body = MdofResponseRequest,
+    responses((status = 200, description = "The motion on the instants",
+        content(
+            (MdofResponse = "application/json"),
+            (String = "text/csv"),
+            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+pub async fn response(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    ApiJson(req): ApiJson<MdofResponseRequest>,
+) -> Result<Response, ApiError> {
+    let job = move |limits: &Limits, deadline: &Deadline| response_of(req, limits, deadline);
+    app.compute_negotiated(&headers, job, None).await
+}

@@ -1,0 +1,193 @@
+//! `POST /v1/mdof/response` against independent truths: for classical
+//! (Rayleigh) damping the modal sum of `/v1/sdof/response` answers, one per
+//! mode of `/v1/modal`; for a lone dashpot (non-classical) direct RK4
+//! integration of the state form; then the 422s naming their fields.
+
+use nalgebra::{DMatrix, DVector};
+use serde_json::{Value, json};
+
+use crate::helpers::{floats, spawn_app};
+
+/// A 3-mass chain fixed at one end, masses 1, 2, 1.5, springs 100, 80, 60.
+fn chain(damping: Value) -> Value {
+    let mut model = json!({
+        "masses": [1.0, 2.0, 1.5],
+        "springs": [
+            {"dofs": [0], "stiffness": 100.0},
+            {"dofs": [0, 1], "stiffness": 80.0},
+            {"dofs": [1, 2], "stiffness": 60.0}
+        ]
+    });
+    if let Value::Object(extra) = damping {
+        model.as_object_mut().unwrap().extend(extra);
+    }
+    model
+}
+
+fn near(what: &str, got: f64, want: f64, scale: f64, tol: f64) {
+    assert!(
+        (got - want).abs() <= tol * scale,
+        "{what}: got {got}, expected {want} (tolerance {tol} of {scale})"
+    );
+}
+
+#[tokio::test]
+async fn rayleigh_damping_is_the_sum_of_its_modes_sdof_responses() {
+    let app = spawn_app().await;
+    let (alpha, beta) = (0.3, 0.002);
+    let model = chain(json!({"rayleigh": {"alpha": alpha, "beta": beta}}));
+    let p = [0.0, 1.0, -0.5];
+    let load = json!({"kind": "haversine", "amplitude": 40.0, "duration_s": 0.15, "start_s": 0.05});
+    let time = json!({"start": 0.0, "end": 2.0, "samples": 81});
+    let r = app
+        .post(
+            "/v1/mdof/response",
+            &json!({"model": model, "load": load, "distribution": p, "time": time}),
+        )
+        .await
+        .expect(200);
+    let modes = app
+        .post("/v1/modal", &json!({"model": chain(json!({}))}))
+        .await
+        .expect(200);
+    let mut want = vec![vec![0.0; 81]; 3];
+    for mode in modes["modes"].as_array().unwrap() {
+        let w = mode["natural_frequency"]["rad_s"].as_f64().unwrap();
+        let phi = floats(&mode["shape"]);
+        let zeta = alpha / (2.0 * w) + beta * w / 2.0;
+        let gain: f64 = phi.iter().zip(&p).map(|(a, b)| a * b).sum();
+        let mut modal_load = load.clone();
+        modal_load["amplitude"] = json!(40.0 * gain);
+        let q = app
+            .post(
+                "/v1/sdof/response",
+                &json!({"system": {"mass": 1.0, "stiffness": w * w, "damping": 2.0 * zeta * w},
+                        "load": modal_load, "time": time}),
+            )
+            .await
+            .expect(200);
+        for (i, qi) in floats(&q["displacement"]).iter().enumerate() {
+            for (j, row) in want.iter_mut().enumerate() {
+                row[i] += phi[j] * qi;
+            }
+        }
+    }
+    for (j, row) in want.iter().enumerate() {
+        let got = floats(&r["displacement"][j]);
+        let scale = row.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        for i in 0..81 {
+            near(&format!("DOF {j} sample {i}"), got[i], row[i], scale, 1e-9);
+        }
+    }
+}
+
+#[tokio::test]
+async fn a_lone_dashpot_under_base_acceleration_agrees_with_rk4() {
+    let app = spawn_app().await;
+    let mut model = chain(json!({}));
+    model["springs"][1]["damping"] = json!(3.0);
+    let pulse = |t: f64| {
+        if (0.0..=0.2).contains(&t) {
+            5.0 * (std::f64::consts::PI * t / 0.2).sin()
+        } else {
+            0.0
+        }
+    };
+    let r = app
+        .post(
+            "/v1/mdof/response",
+            &json!({"model": model, "input": "base_acceleration", "outputs": [2, 0],
+                    "load": {"kind": "half_sine", "amplitude": 5.0, "duration_s": 0.2},
+                    "time": {"start": 0.0, "end": 1.0, "samples": 11}}),
+        )
+        .await
+        .expect(200);
+    assert_eq!(r["dofs"], json!([2, 0]), "{r}");
+    // the state form, written out: M z̈ + C ż + K z = −M 1 a(t)
+    let m = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 2.0, 1.5]));
+    let k = DMatrix::from_row_slice(
+        3,
+        3,
+        &[180.0, -80.0, 0.0, -80.0, 140.0, -60.0, 0.0, -60.0, 60.0],
+    );
+    let c = DMatrix::from_row_slice(3, 3, &[3.0, -3.0, 0.0, -3.0, 3.0, 0.0, 0.0, 0.0, 0.0]);
+    let m_inv = m.try_inverse().unwrap();
+    let f = |t: f64, y: &DVector<f64>| {
+        let (z, v) = (y.rows(0, 3).into_owned(), y.rows(3, 3).into_owned());
+        let a = -&m_inv * (&k * &z + &c * &v) - DVector::from_element(3, pulse(t));
+        let mut d = DVector::zeros(6);
+        d.rows_mut(0, 3).copy_from(&v);
+        d.rows_mut(3, 3).copy_from(&a);
+        d
+    };
+    let mut y = DVector::zeros(6);
+    let h = 1e-5;
+    let z2 = floats(&r["displacement"][0]);
+    let a2 = floats(&r["absolute_acceleration"][0]);
+    let acc2 = floats(&r["acceleration"][0]);
+    let scale = z2.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    for i in 1..11 {
+        for s in 0..10_000 {
+            let t = (i - 1) as f64 * 0.1 + s as f64 * h;
+            let k1 = f(t, &y);
+            let k2 = f(t + h / 2.0, &(&y + &k1 * (h / 2.0)));
+            let k3 = f(t + h / 2.0, &(&y + &k2 * (h / 2.0)));
+            let k4 = f(t + h, &(&y + &k3 * h));
+            y += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        }
+        near(&format!("z₂ at sample {i}"), z2[i], y[2], scale, 1e-8);
+        let t = i as f64 * 0.1;
+        near(
+            "absolute = relative + a",
+            a2[i],
+            acc2[i] + pulse(t),
+            1.0,
+            1e-12,
+        );
+    }
+}
+
+#[tokio::test]
+async fn bad_requests_name_their_fields() {
+    let app = spawn_app().await;
+    let step = json!({"kind": "step", "amplitude": 1.0});
+    let time = json!({"start": 0.0, "end": 1.0, "samples": 3});
+    let cases = [
+        (
+            json!({"model": chain(json!({})), "load": step, "time": time}),
+            "/distribution",
+            "load",
+        ),
+        (
+            json!({"model": chain(json!({})), "load": step, "time": time, "distribution": [1.0, 2.0]}),
+            "/distribution",
+            "sizes",
+        ),
+        (
+            json!({"model": chain(json!({})), "input": "base_acceleration", "time": time,
+                   "load": {"kind": "periodic", "fundamental": {"hz": 1.0}, "terms": [{"harmonic": 1, "sine": 1.0}]}}),
+            "/load/kind",
+            "load",
+        ),
+        (
+            json!({"model": chain(json!({})), "input": "base_acceleration", "load": step}),
+            "/time",
+            "load",
+        ),
+        (
+            json!({"model": chain(json!({})), "input": "base_acceleration", "load": step, "time": time,
+                   "outputs": [3]}),
+            "/outputs/0",
+            "indices",
+        ),
+    ];
+    for (body, pointer, kind) in cases {
+        let a = app.post("/v1/mdof/response", &body).await;
+        let p = a.expect_problem(422, Some(pointer));
+        assert_eq!(
+            p["type"],
+            format!("urn:vibration-service:problem:{kind}"),
+            "{body}: {a}"
+        );
+    }
+}
