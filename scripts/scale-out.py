@@ -181,12 +181,20 @@ def server_up(sock, backend, server):
                for r in haproxy_stats(sock))
 
 
+def wrk_command(port, seconds, connections, script):
+    return ["wrk", "-t2", f"-c{connections}", f"-d{seconds}s", "--timeout", "30s",
+            "-s", script, f"http://127.0.0.1:{port}/v1/modal"]
+
+
 def wrk(port, seconds, connections, script):
     """Runs wrk; returns (requests/s, requests, failures, its output)."""
-    out = subprocess.run(
-        ["wrk", "-t2", f"-c{connections}", f"-d{seconds}s", "--timeout", "30s",
-         "-s", script, f"http://127.0.0.1:{port}/v1/modal"],
-        capture_output=True, text=True, timeout=seconds + 60).stdout
+    out = subprocess.run(wrk_command(port, seconds, connections, script),
+                         capture_output=True, text=True, timeout=seconds + 60).stdout
+    return wrk_figures(out)
+
+
+def wrk_figures(out):
+    """(requests/s, requests, failures: non-2xx and socket errors, out)."""
     rate = float(re.search(r"Requests/sec:\s+([0-9.]+)", out).group(1))
     total = int(re.search(r"(\d+) requests in", out).group(1))
     non2xx = re.search(r"Non-2xx or 3xx responses: (\d+)", out)
@@ -270,10 +278,8 @@ def main():
             # the rolling restart, under load
             before = {(s["pxname"], s["svname"]): s for s in haproxy_stats(sock)}
             roll_seconds = max(seconds, 8)
-            load = subprocess.Popen(
-                ["wrk", "-t2", "-c8", f"-d{roll_seconds + 6}s", "--timeout", "30s", "-s",
-                 str(script), f"http://127.0.0.1:{two}/v1/modal"],
-                stdout=subprocess.PIPE, text=True)
+            load = subprocess.Popen(wrk_command(two, roll_seconds + 6, 8, str(script)),
+                                    stdout=subprocess.PIPE, text=True)
             time.sleep(1)
             restarts = []
             for r, name in zip(replicas, ("a", "b")):
@@ -287,14 +293,7 @@ def main():
                     time.sleep(0.05)
                 restarts.append(time.time() - t)
                 time.sleep(1)
-            out = load.communicate(timeout=roll_seconds + 70)[0]
-            total = int(re.search(r"(\d+) requests in", out).group(1))
-            rate = float(re.search(r"Requests/sec:\s+([0-9.]+)", out).group(1))
-            non2xx = re.search(r"Non-2xx or 3xx responses: (\d+)", out)
-            errors = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), "
-                               r"timeout (\d+)", out)
-            failed = (int(non2xx.group(1)) if non2xx else 0) + (
-                sum(int(g) for g in errors.groups()) if errors else 0)
+            rate, total, failed, out = wrk_figures(load.communicate(timeout=roll_seconds + 70)[0])
             after = {(s["pxname"], s["svname"]): s for s in haproxy_stats(sock)}
             retries = sum(int(after[k].get("wretr") or 0) - int(before[k].get("wretr") or 0)
                           for k in after if k[0] == "two" and k[1] in ("a", "b"))

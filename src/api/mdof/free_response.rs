@@ -30,9 +30,17 @@ pub struct InitialVectors {
     pub velocity: Option<Vec<SignedValue>>,
 }
 
-fn vector(check: &mut Check, p: &str, v: &Option<Vec<SignedValue>>, n: usize) -> Vec<f64> {
+/// A vector of one value per DOF, `default` in every entry when absent
+/// (rule `sizes`: n entries).
+pub fn vector_or(
+    check: &mut Check,
+    p: &str,
+    v: Option<&Vec<SignedValue>>,
+    n: usize,
+    default: f64,
+) -> Vec<f64> {
     match v {
-        None => vec![0.0; n],
+        None => vec![default; n],
         Some(v) => {
             if v.len() != n {
                 check.rule(
@@ -99,13 +107,20 @@ fn free_of(
     let model = checked_model(&req.model, &mut check, limits);
     let times = req.time.expand(&mut check, "/time", limits);
     let n = model.as_ref().map_or(0, Model::dofs);
-    let x0 = vector(
+    let x0 = vector_or(
         &mut check,
         "/initial/displacement",
-        &req.initial.displacement,
+        req.initial.displacement.as_ref(),
         n,
+        0.0,
     );
-    let v0 = vector(&mut check, "/initial/velocity", &req.initial.velocity, n);
+    let v0 = vector_or(
+        &mut check,
+        "/initial/velocity",
+        req.initial.velocity.as_ref(),
+        n,
+        0.0,
+    );
     let dofs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
     if let Some(qs) = &req.quantities {
         check.len("/quantities", qs.len(), 1, 2);

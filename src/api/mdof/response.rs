@@ -8,12 +8,12 @@ use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::free_response::InitialVectors;
+use super::free_response::{InitialVectors, vector_or};
 use super::input::ModelInput;
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{Count, Limits, TimeGrid};
-use crate::api::domain::{self, SignedValue};
+use crate::api::domain::SignedValue;
 use crate::api::load::{Load, LoadInput, LoadPoint};
 use crate::api::render::{ArrowStream, Columnar};
 use crate::api::rules::Rule;
@@ -102,28 +102,6 @@ impl Columnar for MdofResponse {
             }
         }
         Table::new(cols)
-    }
-}
-
-fn vector_or(
-    check: &mut Check,
-    p: &str,
-    v: Option<&Vec<SignedValue>>,
-    n: usize,
-    default: f64,
-) -> Vec<f64> {
-    match v {
-        None => vec![default; n],
-        Some(v) => {
-            if v.len() != n {
-                check.rule(
-                    Rule::Sizes,
-                    p,
-                    format!("needs one value per DOF ({n}), got {}", v.len()),
-                );
-            }
-            domain::values(v)
-        }
     }
 }
 
