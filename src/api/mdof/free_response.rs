@@ -54,6 +54,21 @@ pub fn vector_or(
     }
 }
 
+/// Rule `cost` at "/time": DOFs × samples at most --max-samples.
+pub fn dofs_by_samples(check: &mut Check, n: usize, samples: usize, limits: &Limits) {
+    let values = n.saturating_mul(samples);
+    if values > limits.max_samples {
+        check.rule(
+            Rule::Cost,
+            "/time",
+            format!(
+                "DOFs × samples = {values} exceeds the limit of {} values (--max-samples)",
+                limits.max_samples
+            ),
+        );
+    }
+}
+
 /// `POST /v1/mdof/free-response` request.
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -126,17 +141,7 @@ fn free_of(
         check.len("/quantities", qs.len(), 1, 2);
     }
     let wants = |q| req.quantities.as_ref().is_none_or(|qs| qs.contains(&q));
-    if n.saturating_mul(times.len()) > limits.max_samples {
-        check.rule(
-            Rule::Cost,
-            "/time",
-            format!(
-                "DOFs × samples = {} exceeds the limit of {} values (--max-samples)",
-                n * times.len(),
-                limits.max_samples
-            ),
-        );
-    }
+    dofs_by_samples(&mut check, n, times.len(), limits);
     let model = check.finish_with(model)?;
     let m = free::free_response(&model, &x0, &v0, &times, deadline).map_err(solver_err)?;
     // all DOFs in order (the default) keep the series as computed

@@ -8,7 +8,7 @@ use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::free_response::{InitialVectors, vector_or};
+use super::free_response::{InitialVectors, dofs_by_samples, vector_or};
 use super::input::ModelInput;
 use super::*;
 use crate::api::AppState;
@@ -182,17 +182,7 @@ fn response_of(
     };
     let dofs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
     let values = dofs.len().saturating_mul(4).saturating_mul(times.len());
-    if n.saturating_mul(times.len()) > limits.max_samples {
-        check.rule(
-            Rule::Cost,
-            "/time",
-            format!(
-                "DOFs × samples = {} exceeds the limit of {} values (--max-samples)",
-                n.saturating_mul(times.len()),
-                limits.max_samples
-            ),
-        );
-    }
+    dofs_by_samples(&mut check, n, times.len(), limits);
     check.answer_size("/outputs", values, limits.max_answer_bytes);
     let (model, load, distribution) = check.finish_with(
         model
