@@ -6,6 +6,10 @@
 //! forms of V′ and V″ (the baseline), and a scan at the operation budget
 //! (`energy::MAX_OPERATIONS`), whose time is the budget's meaning.
 //!
+//! The shock response spectrum of 10⁵ samples on 200 natural frequencies
+//! against a plain loop of Smallwood's recursion, one frequency at a time,
+//! tracking |ẍ| only (the baseline).
+//!
 //! Run with `cargo bench --bench sdof`; compare the ratios printed by
 //! criterion for each group.
 
@@ -20,6 +24,7 @@ use vibration_service::solver::grid::linspace;
 use vibration_service::solver::sdof::Sdof;
 use vibration_service::solver::sdof::forced::ExcitationKind;
 use vibration_service::solver::sdof::sweep::{self, Quantity};
+use vibration_service::solver::spectrum;
 use vibration_service::startup::Application;
 
 /// Baseline: M = 1/√((1 − r²)² + (2ζr)²), φ = atan2(−2ζr, 1 − r²), X = K F₀ M.
@@ -177,5 +182,56 @@ fn linearize(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sdof_sweep, linearize, end_to_end);
+/// Baseline: y_k = 2E cos B y_{k−1} − E² y_{k−2} + b₀x_k + b₁x_{k−1} +
+/// b₂x_{k−2} (A = ζωnT, B = ωd T, E = e^{−A}), max |y|.
+fn smallwood_loop(a: &[f64], o: &Sdof, dt: f64) -> f64 {
+    let (big_a, big_b) = (
+        o.zeta * o.omega_n * dt,
+        o.omega_n * (1.0 - o.zeta * o.zeta).sqrt() * dt,
+    );
+    let e = (-big_a).exp();
+    let sb = big_b.sin() / big_b;
+    let (b0, b1, b2) = (1.0 - e * sb, 2.0 * e * (sb - big_b.cos()), e * e - e * sb);
+    let (a1, a2) = (2.0 * e * big_b.cos(), -e * e);
+    let (mut y1, mut y2, mut x1, mut x2, mut hi) = (0.0, 0.0, 0.0, 0.0, 0.0f64);
+    for &x in a {
+        let y = a1 * y1 + a2 * y2 + b0 * x + b1 * x1 + b2 * x2;
+        hi = hi.max(y.abs());
+        (y2, y1, x2, x1) = (y1, y, x1, x);
+    }
+    hi
+}
+
+fn shock_spectrum(c: &mut Criterion) {
+    let (fs, n) = (10_000.0, 100_000);
+    let a: Vec<f64> = (0..n)
+        .map(|k| {
+            let t = k as f64 / fs;
+            100.0 * (-3.0 * t).exp() * (2.0 * std::f64::consts::PI * 77.0 * t).sin()
+        })
+        .collect();
+    let oscillators: Vec<Sdof> = vibration_service::solver::grid::logspace(1.0, 1000.0, 200)
+        .unwrap()
+        .into_iter()
+        .map(|f| Sdof::new(2.0 * std::f64::consts::PI * f, 0.05).unwrap())
+        .collect();
+    let mut g = c.benchmark_group("shock_spectrum_1e5x200");
+    g.sample_size(10);
+    g.bench_function("baseline_smallwood_loop", |b| {
+        b.iter(|| {
+            oscillators
+                .iter()
+                .map(|o| smallwood_loop(black_box(&a), o, 1.0 / fs))
+                .collect::<Vec<_>>()
+        })
+    });
+    g.bench_function("solver_peaks", |b| {
+        b.iter(|| {
+            spectrum::peaks(black_box(&a), 1.0 / fs, &oscillators, &Deadline::none()).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, sdof_sweep, linearize, shock_spectrum, end_to_end);
 criterion_main!(benches);

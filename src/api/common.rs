@@ -295,7 +295,7 @@ crate::api::shapes::one_of! {
 /// The order of a grid ([`Rule::Order`]): a range of two points or more
 /// runs forward (start < end), a range of one point is that point
 /// (start = end).
-fn range_order(check: &mut Check, pointer: &str, (start, end): (f64, f64), n: usize) {
+pub(crate) fn range_order(check: &mut Check, pointer: &str, (start, end): (f64, f64), n: usize) {
     if n >= 2 && start >= end {
         check.rule(
             Rule::Order,
@@ -313,7 +313,7 @@ fn range_order(check: &mut Check, pointer: &str, (start, end): (f64, f64), n: us
 
 /// The order of a listed grid ([`Rule::Order`]): its values increase
 /// strictly.
-fn list_order(check: &mut Check, pointer: &str, values: &[f64]) {
+pub(crate) fn list_order(check: &mut Check, pointer: &str, values: &[f64]) {
     if let Some(i) = crate::solver::first_not_increasing(values) {
         check.rule(
             Rule::Order,

@@ -25,6 +25,8 @@ pub struct OutOfRange {
     pub max: f64,
     /// Whether `min` itself is excluded.
     pub open_min: bool,
+    /// Whether `max` itself is excluded.
+    pub open_max: bool,
 }
 
 impl fmt::Display for OutOfRange {
@@ -34,9 +36,10 @@ impl fmt::Display for OutOfRange {
         } else {
             "at least"
         };
+        let upper = if self.open_max { "below" } else { "at most" };
         write!(
             f,
-            "must be {lower} {:e} and at most {:e}",
+            "must be {lower} {:e} and {upper} {:e}",
             self.min, self.max
         )
     }
@@ -44,28 +47,43 @@ impl fmt::Display for OutOfRange {
 
 impl std::error::Error for OutOfRange {}
 
-/// `v` when it lies in [min, max], or (min, max] when `open_min` (NaN
-/// never does).
-pub fn in_range(v: f64, min: f64, max: f64, open_min: bool) -> Result<f64, OutOfRange> {
+/// `v` when it lies in [min, max], with `min` excluded when `open_min` and
+/// `max` when `open_max` (NaN never does).
+pub fn in_range(
+    v: f64,
+    (min, max): (f64, f64),
+    open_min: bool,
+    open_max: bool,
+) -> Result<f64, OutOfRange> {
     let above = if open_min { v > min } else { v >= min };
-    if above && v <= max {
+    let below = if open_max { v < max } else { v <= max };
+    if above && below {
         Ok(v)
     } else {
-        Err(OutOfRange { min, max, open_min })
+        Err(OutOfRange {
+            min,
+            max,
+            open_min,
+            open_max,
+        })
     }
 }
 
 /// Declares `pub struct $name(f64)` holding a number in `[$min, $max]` (or
-/// in `($min, $max]`, written `above [$min, $max]`): its `Deserialize` refuses any other, its schema states
-/// the range, and its doc comment is the schema's description.
+/// in `($min, $max]`, written `above [$min, $max]`, or in `[$min, $max)`,
+/// written `below [$min, $max]`): its `Deserialize` refuses any other, its
+/// schema states the range, and its doc comment is the schema's description.
 macro_rules! bounded {
     ($(#[doc = $doc:literal])+ $name:ident in [$min:expr, $max:expr]) => {
-        bounded!(@ $(#[doc = $doc])+ $name, $min, $max, false);
+        bounded!(@ $(#[doc = $doc])+ $name, $min, $max, false, false);
     };
     ($(#[doc = $doc:literal])+ $name:ident above [$min:expr, $max:expr]) => {
-        bounded!(@ $(#[doc = $doc])+ $name, $min, $max, true);
+        bounded!(@ $(#[doc = $doc])+ $name, $min, $max, true, false);
     };
-    (@ $(#[doc = $doc:literal])+ $name:ident, $min:expr, $max:expr, $open:expr) => {
+    ($(#[doc = $doc:literal])+ $name:ident below [$min:expr, $max:expr]) => {
+        bounded!(@ $(#[doc = $doc])+ $name, $min, $max, false, true);
+    };
+    (@ $(#[doc = $doc:literal])+ $name:ident, $min:expr, $max:expr, $open:expr, $open_max:expr) => {
         $(#[doc = $doc])+
         #[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
         pub struct $name(f64);
@@ -77,10 +95,12 @@ macro_rules! bounded {
             pub const MAX: f64 = $max;
             /// Whether `MIN` itself is excluded.
             pub const OPEN_MIN: bool = $open;
+            /// Whether `MAX` itself is excluded.
+            pub const OPEN_MAX: bool = $open_max;
 
             /// `v` as this quantity, when it is in range.
             pub fn new(v: f64) -> Result<Self, OutOfRange> {
-                in_range(v, Self::MIN, Self::MAX, Self::OPEN_MIN).map(Self)
+                in_range(v, (Self::MIN, Self::MAX), Self::OPEN_MIN, Self::OPEN_MAX).map(Self)
             }
 
             /// The number.
@@ -102,8 +122,12 @@ macro_rules! bounded {
                 let number = utoipa::openapi::ObjectBuilder::new()
                     .schema_type(Type::Number)
                     .format(Some(SchemaFormat::KnownFormat(KnownFormat::Double)))
-                    .maximum(Some(Self::MAX))
                     .description(Some(doc.join(" ")));
+                let number = if Self::OPEN_MAX {
+                    number.exclusive_maximum(Some(Self::MAX))
+                } else {
+                    number.maximum(Some(Self::MAX))
+                };
                 if Self::OPEN_MIN {
                     number.exclusive_minimum(Some(Self::MIN)).into()
                 } else {
@@ -177,6 +201,17 @@ bounded! {
 bounded! {
     /// A duration greater than 0 [s].
     PositiveTimeValue in [1e-9, MAX_TIME]
+}
+
+bounded! {
+    /// A damping ratio ζ below 1 (dimensionless): an oscillator that
+    /// vibrates.
+    UnderdampedRatio below [0.0, 1.0]
+}
+
+bounded! {
+    /// A quality factor Q = 1/(2ζ), greater than 1/2 (dimensionless).
+    QualityFactor above [0.5, 1e6]
 }
 
 bounded! {
@@ -316,6 +351,8 @@ into_f64!(
     SignedValue,
     PhaseValue,
     RatioValue,
+    UnderdampedRatio,
+    QualityFactor,
     FrequencyValue,
     PositiveFrequencyValue,
     TimeValue,

@@ -37,6 +37,8 @@ examples!(
     "sdof_response",
     "sdof_sweep",
     "signal_features",
+    "spectrum_response",
+    "spectrum_shock",
 );
 
 /// The request example of an operation, parsed.

@@ -24,6 +24,7 @@ pub mod sdof;
 pub mod service;
 pub mod shapes;
 pub mod signal;
+pub mod spectrum;
 
 use std::sync::Arc;
 
@@ -134,6 +135,7 @@ problem details (application/problem+json)."
         (name = "mdof", description = "Many degrees of freedom (notes 5.2.3, 5.6)"),
         (name = "identify", description = "Identification from measurements and signal features (notes 5.1.3, 5.3.2, 5.4.6)"),
         (name = "design", description = "Absorber and suspension design (notes 5.6.4, 5.4.7)"),
+        (name = "spectrum", description = "Shock and response spectra of acceleration records (ISO 18431-4)"),
         (name = "service", description = "Health, metrics and documentation")
     )
 )]
@@ -160,6 +162,8 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(identify::free_decay::free_decay))
         .routes(routes!(identify::half_power::half_power))
         .routes(routes!(identify::frf::frf))
+        .routes(routes!(spectrum::shock::shock))
+        .routes(routes!(spectrum::response::response))
         .routes(routes!(dof::joints))
         .routes(routes!(service::health))
         .routes(routes!(service::ready))

@@ -19,6 +19,7 @@ pub mod poly;
 pub mod response;
 pub mod sdof;
 pub mod signal;
+pub mod spectrum;
 
 pub use deadline::Deadline;
 pub use error::{Condition, SolverError, SolverResult};

@@ -404,6 +404,42 @@ async fn arrow_request_bodies_answer_like_their_json_twins() {
         .await
         .expect(200);
     assert_eq!(answer, app.post("/v1/identify/frf", &frf).await.expect(200));
+
+    // a record for a spectrum
+    let shock = example("spectrum_shock");
+    let mut rest = shock.clone();
+    let values = rest["record"]
+        .as_object_mut()
+        .unwrap()
+        .remove("values")
+        .unwrap();
+    let answer = app
+        .post_raw(
+            "/v1/spectrum/shock",
+            ARROW,
+            arrow_body(vec![("/record/values", floats(&values))], &rest),
+        )
+        .await
+        .expect(200);
+    assert_eq!(
+        answer,
+        app.post("/v1/spectrum/shock", &shock).await.expect(200)
+    );
+}
+
+#[tokio::test]
+async fn spectra_are_columns_over_the_oscillators() {
+    let app = spawn_app().await;
+    let (json, cols) = both(&app, "/v1/spectrum/response", &example("spectrum_response")).await;
+    assert_eq!(cols.names[..2], ["period_s", "frequency_hz"]);
+    assert_eq!(
+        cols.json("pseudo_acceleration_spectrum1"),
+        json["spectra"][1]["pseudo_acceleration"]
+    );
+    assert_eq!(cols.unit("displacement_spectrum0"), Some("m"));
+    let (json, cols) = both(&app, "/v1/spectrum/shock", &example("spectrum_shock")).await;
+    assert_eq!(cols.json("maximax"), json["maximax"]);
+    assert_eq!(cols.unit("pseudo_velocity"), Some("m/s"));
 }
 
 #[tokio::test]

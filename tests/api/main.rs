@@ -26,4 +26,5 @@ mod sdof_free;
 mod sdof_response;
 mod sdof_sweep;
 mod service;
+mod spectrum;
 mod synthetic;

@@ -89,6 +89,17 @@ fn discretize(plant: &Plant, h: f64, omega: f64) -> Step {
     }
 }
 
+/// The first-order hold of one step h: y_{k+1} = Φ y_k + Γ₀ u_k + Γ₁ u_{k+1}
+/// for u linear between u_k and u_{k+1}, with Γ₀ = G₁ − G_σ/h and Γ₁ =
+/// G_σ/h (the ramp-invariant discretization: `scipy.signal.cont2discrete`'s
+/// `foh`).
+pub fn first_order_hold(plant: &Plant, h: f64) -> [DMatrix<f64>; 3] {
+    let Step { phi, g } = discretize(plant, h, 0.0);
+    let [g1, gs, _, _] = g;
+    let ramp = gs / h;
+    [phi, g1 - &ramp, ramp]
+}
+
 /// The response from y(t₀) = y₀ at every instant of `outputs` (each ≥ t₀,
 /// in any order): the walk visits the input's breakpoints and the outputs
 /// in time order, one exact step between each two; an impulse p δ(t − t₁)

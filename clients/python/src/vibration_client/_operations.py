@@ -242,3 +242,23 @@ class Operations:
         """Mean, RMS, peak-to-peak, period and dominant frequency of a signal (`POST /v1/signal/features`)."""
         return self._post("/v1/signal/features", {"signal": signal}, records=True)
 
+    def spectrum_response(
+        self,
+        periods: Mapping[str, Any],
+        record: Mapping[str, Any],
+        *,
+        damping_ratios: ArrayLike | None = None,
+    ) -> dict[str, Any]:
+        """The response spectrum of a ground acceleration record (`POST /v1/spectrum/response`)."""
+        return self._post("/v1/spectrum/response", {"periods": periods, "record": record, "damping_ratios": damping_ratios}, columnar=True, records=True)
+
+    def spectrum_shock(
+        self,
+        frequencies: Mapping[str, Any],
+        record: Mapping[str, Any],
+        *,
+        q: float | None = None,
+    ) -> dict[str, Any]:
+        """The shock response spectrum of an acceleration record (`POST /v1/spectrum/shock`)."""
+        return self._post("/v1/spectrum/shock", {"frequencies": frequencies, "record": record, "q": q}, columnar=True, records=True)
+
