@@ -311,13 +311,13 @@ pub(crate) fn range_order(check: &mut Check, pointer: &str, (start, end): (f64, 
     }
 }
 
-/// The order of a listed grid ([`Rule::Order`]): its values increase
-/// strictly.
+/// The order of a listed grid ([`Rule::Order`]): the values of the array
+/// at `pointer` increase strictly.
 pub(crate) fn list_order(check: &mut Check, pointer: &str, values: &[f64]) {
     if let Some(i) = crate::solver::first_not_increasing(values) {
         check.rule(
             Rule::Order,
-            format!("{pointer}/values/{i}"),
+            format!("{pointer}/{i}"),
             format!(
                 "must be greater than the value before it ({})",
                 values[i - 1]
@@ -335,7 +335,7 @@ impl FrequencyGrid {
             FrequencyGrid::List(list) => {
                 check.len(&format!("{pointer}/values"), list.values.len(), 1, max_n);
                 let values = domain::values(&list.values);
-                list_order(check, pointer, &values);
+                list_order(check, &format!("{pointer}/values"), &values);
                 (list.unit, values)
             }
             FrequencyGrid::Range(r) => {
@@ -408,7 +408,7 @@ impl TimeGrid {
             TimeGrid::List(list) => {
                 check.len(&format!("{pointer}/values"), list.values.len(), 1, max_n);
                 let values = domain::values(&list.values);
-                list_order(check, pointer, &values);
+                list_order(check, &format!("{pointer}/values"), &values);
                 values
             }
             TimeGrid::Range(r) => {

@@ -30,6 +30,7 @@ examples!(
     "mdof_response",
     "mdof_sweep",
     "modal",
+    "random_response",
     "sdof_forced_response",
     "sdof_free_response",
     "sdof_linearize",

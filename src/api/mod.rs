@@ -17,6 +17,7 @@ pub mod identify;
 pub mod load;
 pub mod mdof;
 pub mod playground;
+pub mod random;
 pub mod render;
 pub mod rules;
 pub mod sampled;
@@ -136,6 +137,7 @@ problem details (application/problem+json)."
         (name = "identify", description = "Identification from measurements and signal features (notes 5.1.3, 5.3.2, 5.4.6)"),
         (name = "design", description = "Absorber and suspension design (notes 5.6.4, 5.4.7)"),
         (name = "spectrum", description = "Shock and response spectra of acceleration records (ISO 18431-4)"),
+        (name = "random", description = "Random vibration: responses to a power spectral density"),
         (name = "service", description = "Health, metrics and documentation")
     )
 )]
@@ -164,6 +166,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(identify::frf::frf))
         .routes(routes!(spectrum::shock::shock))
         .routes(routes!(spectrum::response::response))
+        .routes(routes!(random::response))
         .routes(routes!(dof::joints))
         .routes(routes!(service::health))
         .routes(routes!(service::ready))

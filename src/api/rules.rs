@@ -135,6 +135,19 @@ pub fn of(path: &str) -> &'static [Rule] {
         | "/v1/identify/frf"
         | "/v1/signal/features" => MEASURED,
         "/v1/spectrum/shock" | "/v1/spectrum/response" => &[Sizes, Order, Cost, Domain, Finite],
+        "/v1/random/response" => &[
+            Excitation,
+            Load,
+            Sizes,
+            Indices,
+            Order,
+            Cost,
+            Singular,
+            Resonance,
+            Domain,
+            Convergence,
+            Finite,
+        ],
         "/v1/design/absorber" | "/v1/design/suspension" => &[Design, Domain, Convergence, Finite],
         _ => &[],
     }

@@ -16,6 +16,7 @@ pub mod linalg;
 pub mod mdof;
 pub mod optimize;
 pub mod poly;
+pub mod random;
 pub mod response;
 pub mod sdof;
 pub mod signal;

@@ -19,6 +19,7 @@ mod mdof_response;
 mod modal;
 mod openapi;
 mod process;
+mod random;
 mod rate_limit;
 mod reliability;
 mod sdof_forced;

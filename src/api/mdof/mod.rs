@@ -31,7 +31,7 @@ use crate::solver::sweep_quantity_power;
 use crate::solver::{Deadline, rad_s_to_hz};
 
 /// Maps solver parameter names to pointers of an MDOF request.
-fn mdof_pointer(param: &str) -> String {
+pub(crate) fn mdof_pointer(param: &str) -> String {
     match param {
         "frequency" | "the dynamic stiffness" => "/frequency".into(),
         "the mass matrix" => "/model/mass".into(),
@@ -62,7 +62,7 @@ fn checked_model_and_force(
 /// The DOFs an answer reports (`/outputs`): all by default, else each
 /// index below the model's DOF count ([`Rule::Indices`]), 1..=--max-dofs
 /// of them.
-fn checked_outputs(
+pub(crate) fn checked_outputs(
     outputs: Option<&[Count]>,
     model: Option<&Model>,
     check: &mut Check,
@@ -91,7 +91,11 @@ fn checked_outputs(
     o.iter().map(|d| d.0).collect()
 }
 
-fn checked_model(model: &ModelInput, check: &mut Check, limits: &Limits) -> Option<Model> {
+pub(crate) fn checked_model(
+    model: &ModelInput,
+    check: &mut Check,
+    limits: &Limits,
+) -> Option<Model> {
     let sizes = input::ModelSizes {
         dofs: limits.max_dofs,
         springs: limits.max_springs,

@@ -68,7 +68,7 @@ impl PeriodGrid {
                     limits.max_frequencies,
                 );
                 let values = domain::values(&list.values);
-                list_order(check, pointer, &values);
+                list_order(check, &format!("{pointer}/values"), &values);
                 values
             }
             PeriodGrid::Range(r) => {

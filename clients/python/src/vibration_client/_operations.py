@@ -169,6 +169,20 @@ class Operations:
         """Natural frequencies, mode shapes, and damped complex modes (`POST /v1/modal`)."""
         return self._post("/v1/modal", {"model": model, "modes": modes, "normalization": normalization, "shapes": shapes}, columnar=True)
 
+    def random_response(
+        self,
+        psd: Mapping[str, Any],
+        *,
+        system: Mapping[str, Any] | None = None,
+        model: Mapping[str, Any] | None = None,
+        input: str | None = None,
+        distribution: ArrayLike | None = None,
+        outputs: ArrayLike | None = None,
+        frequencies: Mapping[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """The response of a linear model to a stationary random input (`POST /v1/random/response`)."""
+        return self._post("/v1/random/response", {"psd": psd, "system": system, "model": model, "input": input, "distribution": distribution, "outputs": outputs, "frequencies": frequencies}, columnar=True)
+
     def sdof_forced_response(
         self,
         excitation: Mapping[str, Any],
