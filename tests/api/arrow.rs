@@ -441,7 +441,10 @@ async fn spectra_are_columns_over_the_oscillators() {
     assert_eq!(cols.json("maximax"), json["maximax"]);
     assert_eq!(cols.unit("pseudo_velocity"), Some("m/s"));
     let (json, cols) = both(&app, "/v1/random/response", &example("random_response")).await;
-    assert_eq!(cols.json("acceleration_psd_dof0"), json["acceleration_psd"][0]);
+    assert_eq!(
+        cols.json("acceleration_psd_dof0"),
+        json["acceleration_psd"][0]
+    );
     assert_eq!(cols.unit("displacement_psd_dof0"), Some("m²/Hz"));
 }
 

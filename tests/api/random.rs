@@ -98,12 +98,12 @@ async fn the_integral_of_the_response_psd_is_a_simulated_variance() {
         .powi(2);
     // G log-log between the breakpoints
     let g = |x: f64| {
-        let (f0, f1, g0, g1) = if x <= 10.0 {
+        let (f0, f1, g0, g1): (f64, f64, f64, f64) = if x <= 10.0 {
             (2.0, 10.0, 0.5, 1.0)
         } else {
             (10.0, 40.0, 1.0, 0.25)
         };
-        g0 * (x / f0).powf((g1 / g0 as f64).ln() / (f1 / f0 as f64).ln())
+        g0 * (x / f0).powf((g1 / g0).ln() / (f1 / f0).ln())
     };
     let (df, fs, settle) = (0.02, 400.0, 5.0);
     let tones: Vec<(f64, f64, f64)> = (1..)
