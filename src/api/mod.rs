@@ -12,6 +12,7 @@ pub mod dof;
 pub mod domain;
 pub mod energy;
 pub mod examples;
+pub mod figures;
 pub mod harmonic;
 pub mod identify;
 pub mod load;

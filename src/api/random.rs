@@ -246,14 +246,15 @@ impl Columnar for RandomResponse {
 /// RMS displacement, velocity and acceleration, 3σ, zero-crossing and peak
 /// rates, and the response's PSDs and cross-spectra from an input PSD;
 /// Miles' equation beside the exact value for one DOF under a base
-/// acceleration. JSON, or its spectra as CSV or an Arrow stream.
+/// acceleration. JSON, or its spectra as CSV, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/random/response", tag = "random",
     request_body = RandomResponseRequest,
     responses((status = 200, description = "The statistics and spectra",
         content(
             (RandomResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn response(
     State(app): State<AppState>,
     headers: HeaderMap,
@@ -262,7 +263,7 @@ pub async fn response(
     app.compute_negotiated(
         &headers,
         move |limits, deadline| respond(req, limits, deadline),
-        None,
+        Some(figure),
     )
     .await
 }
@@ -497,4 +498,24 @@ fn sdof_pointer(param: &str) -> String {
 /// a/b, 0 when b is 0.
 fn ratio(a: f64, b: f64) -> f64 {
     if b > 0.0 { a / b } else { 0.0 }
+}
+
+/// Each reported DOF's displacement and acceleration PSD.
+fn figure(r: &RandomResponse) -> super::render::Figure {
+    use super::figures::{by_dof, psd_figure};
+    let dofs: Vec<usize> = r.responses.iter().map(|s| s.dof).collect();
+    psd_figure(
+        format!("Response PSD (input RMS {:.4})", r.input_rms),
+        &r.frequency_hz,
+        vec![
+            (
+                "Displacement PSD [m²/Hz]",
+                by_dof(&dofs, &r.displacement_psd),
+            ),
+            (
+                "Acceleration PSD [(m/s²)²/Hz]",
+                by_dof(&dofs, &r.acceleration_psd),
+            ),
+        ],
+    )
 }

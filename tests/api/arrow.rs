@@ -324,7 +324,7 @@ async fn csv_comes_from_the_same_columns_and_406_lists_arrow() {
     let problem = refused.expect_problem(406, None);
     let detail = problem["detail"].as_str().unwrap();
     assert!(
-        detail.contains(ARROW) && !detail.contains("svg"),
+        detail.contains(ARROW) && detail.contains("image/svg+xml"),
         "{detail}"
     );
 }

@@ -195,3 +195,36 @@ async fn every_body_the_readme_posts_is_answered() {
         assert_eq!(a.status.as_u16(), expected, "README: POST {path}\n{a}");
     }
 }
+
+/// An operation draws an SVG plot exactly when its 200 answer declares
+/// `image/svg+xml`: its example is then a labelled SVG document; any other
+/// answers what it declares (JSON, or a 406 for the negotiated ones).
+#[tokio::test]
+async fn svg_is_answered_exactly_where_it_is_declared() {
+    let app = spawn_app().await;
+    let doc = document();
+    let mut drawn = 0;
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        let Some(op) = item.get("post") else { continue };
+        let example = &op["requestBody"]["content"]["application/json"]["example"];
+        let declared = op["responses"]["200"]["content"]
+            .get("image/svg+xml")
+            .is_some();
+        let a = app
+            .post_with(path, example, &[("accept", "image/svg+xml")])
+            .await;
+        if declared {
+            assert_eq!(a.status.as_u16(), 200, "POST {path} as SVG\n{a}");
+            assert_eq!(a.header("content-type"), "image/svg+xml", "POST {path}");
+            assert!(
+                a.text.starts_with("<svg") && a.text.contains('[') && a.text.contains("</svg>"),
+                "POST {path}: not a labelled SVG document\n{a}"
+            );
+            drawn += 1;
+        } else {
+            assert_ne!(a.header("content-type"), "image/svg+xml", "POST {path}");
+        }
+    }
+    // the sweeps, the spectra, the time responses, the modes, the PSDs
+    assert!(drawn >= 12, "only {drawn} operations draw SVG");
+}

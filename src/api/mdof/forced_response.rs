@@ -120,19 +120,47 @@ impl Columnar for MdofForcedResponse {
 
 /// Steady-state response to harmonic forces at one frequency.
 ///
-/// JSON, or (with `time`) its series as `text/csv` or an Arrow stream.
+/// JSON, or (with `time`) its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/mdof/forced-response", tag = "mdof",
     request_body = MdofForcedRequest,
     responses((status = 200, description = "Amplitudes and phases per DOF",
         content(
             (MdofForcedResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn forced_response(
     State(app): State<AppState>,
     headers: HeaderMap,
     ApiJson(req): ApiJson<MdofForcedRequest>,
 ) -> Result<Response, ApiError> {
-    app.compute_negotiated(&headers, move |limits, _| forced_of(req, limits), None)
-        .await
+    app.compute_negotiated(
+        &headers,
+        move |limits, _| forced_of(req, limits),
+        Some(figure),
+    )
+    .await
+}
+
+/// Each reported DOF's steady motion against time (with `time`), else the
+/// amplitudes and phases along the DOFs.
+fn figure(r: &MdofForcedResponse) -> crate::api::render::Figure {
+    use crate::api::figures::{by_dof, panel, time_figure};
+    let dofs: Vec<usize> = r.dofs.iter().map(|d| d.dof).collect();
+    let title = format!("Steady state at {:.4} Hz", r.frequency.hz);
+    if let (Some(t), Some(s)) = (&r.time_s, &r.displacement_series) {
+        return time_figure(title, t, vec![("Displacement [m]", by_dof(&dofs, s))]);
+    }
+    let x: Vec<f64> = dofs.iter().map(|&d| d as f64).collect();
+    let amplitude: Vec<f64> = r.dofs.iter().map(|d| d.amplitude).collect();
+    let phase: Vec<f64> = r.dofs.iter().map(|d| d.phase_rad).collect();
+    crate::api::render::Figure {
+        title,
+        x_label: "DOF".into(),
+        log_x: false,
+        panels: vec![
+            panel("Amplitude [m]", &x, &[("X".into(), &amplitude)]),
+            panel("Phase [rad]", &x, &[("φ".into(), &phase)]),
+        ],
+    }
 }

@@ -183,19 +183,35 @@ impl Columnar for MdofFreeResponse {
 
 /// Free vibration of a many-DOF model from initial conditions.
 ///
-/// JSON, or its series as `text/csv` or an Arrow stream.
+/// JSON, or its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/mdof/free-response", tag = "mdof",
     request_body = MdofFreeRequest,
     responses((status = 200, description = "The motion on the time grid",
         content(
             (MdofFreeResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn free_response(
     State(app): State<AppState>,
     headers: HeaderMap,
     ApiJson(req): ApiJson<MdofFreeRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| free_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&headers, job, Some(figure)).await
+}
+
+/// Each reported DOF's displacement and velocity against time.
+fn figure(r: &MdofFreeResponse) -> crate::api::render::Figure {
+    use crate::api::figures::{by_dof, time_figure};
+    let displacement = r.displacement.as_deref().map(|s| by_dof(&r.dofs, s));
+    let velocity = r.velocity.as_deref().map(|s| by_dof(&r.dofs, s));
+    time_figure(
+        "Free response".into(),
+        &r.time_s,
+        vec![
+            ("Displacement [m]", displacement.unwrap_or_default()),
+            ("Velocity [m/s]", velocity.unwrap_or_default()),
+        ],
+    )
 }

@@ -386,19 +386,50 @@ impl Columnar for ModalResponse {
 
 /// Natural frequencies, mode shapes, and damped complex modes.
 ///
-/// JSON, or its mode shapes as `text/csv` or an Arrow stream.
+/// JSON, or its mode shapes as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/modal", tag = "mdof",
     request_body = ModalRequest,
     responses((status = 200, description = "The modes",
         content(
             (ModalResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn modal(
     State(app): State<AppState>,
     headers: HeaderMap,
     ApiJson(req): ApiJson<ModalRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| modal_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&headers, job, Some(figure)).await
+}
+
+/// Modes drawn in the figure of mode shapes at most.
+const FIGURE_MODES: usize = 8;
+
+/// The lowest modes' shapes along the DOFs (none with `shapes: false`).
+fn figure(r: &ModalResponse) -> render::Figure {
+    let dofs: Vec<f64> = (0..r.dof_count).map(|d| d as f64).collect();
+    let curves: Vec<(String, &[f64])> = r
+        .modes
+        .iter()
+        .take(FIGURE_MODES)
+        .filter_map(|m| {
+            let shape = m.shape.as_deref()?;
+            let f = m.natural_frequency.as_ref().map_or(0.0, |f| f.hz);
+            Some((format!("mode {}: {:.4} Hz", m.index, f), shape))
+        })
+        .collect();
+    let mut panel = crate::api::figures::panel("Shape φ [as normalized]", &dofs, &curves);
+    panel.log_y = false;
+    render::Figure {
+        title: format!(
+            "Mode shapes, the {} lowest of {}",
+            curves.len(),
+            r.modes.len()
+        ),
+        x_label: "DOF".into(),
+        log_x: false,
+        panels: vec![panel],
+    }
 }

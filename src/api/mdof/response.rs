@@ -226,19 +226,42 @@ fn response_of(
 
 /// A many-DOF model under any load in time.
 ///
-/// JSON, or its series as `text/csv` or an Arrow stream.
+/// JSON, or its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/mdof/response", tag = "mdof",
     request_body = MdofResponseRequest,
     responses((status = 200, description = "The motion on the instants",
         content(
             (MdofResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn response(
     State(app): State<AppState>,
     headers: HeaderMap,
     ApiJson(req): ApiJson<MdofResponseRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| response_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&headers, job, Some(figure)).await
+}
+
+/// The load, and each reported DOF's displacement, velocity and
+/// acceleration (absolute for a base acceleration) against time.
+fn figure(r: &MdofResponse) -> crate::api::render::Figure {
+    use crate::api::figures::{by_dof, time_figure};
+    let acceleration = r.absolute_acceleration.as_ref().unwrap_or(&r.acceleration);
+    let label = if r.absolute_acceleration.is_some() {
+        "Absolute acceleration [m/s²]"
+    } else {
+        "Acceleration [m/s²]"
+    };
+    time_figure(
+        "Response to the load".into(),
+        &r.time_s,
+        vec![
+            ("Load [N or m/s²]", vec![("load".into(), r.load.as_slice())]),
+            ("Displacement [m]", by_dof(&r.dofs, &r.displacement)),
+            ("Velocity [m/s]", by_dof(&r.dofs, &r.velocity)),
+            (label, by_dof(&r.dofs, acceleration)),
+        ],
+    )
 }

@@ -133,14 +133,15 @@ impl Columnar for ForcedResponseResponse {
 
 /// Response to a harmonic force, base motion or rotating unbalance.
 ///
-/// JSON, or (with `time`) its series as `text/csv` or an Arrow stream.
+/// JSON, or (with `time`) its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/sdof/forced-response", tag = "sdof",
     request_body = ForcedResponseRequest,
     responses((status = 200, description = "Steady state (and full solution)",
         content(
             (ForcedResponseResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn forced_response(
     State(app): State<AppState>,
     headers: HeaderMap,
@@ -192,7 +193,53 @@ pub async fn forced_response(
             }
             Ok(out)
         },
-        None,
+        Some(figure),
     )
     .await
+}
+
+/// The full solution with its steady and transient parts, ẋ and ẍ, against
+/// time; without `time`, the answer's steady state X₀ sin(ωt + φ) about C
+/// over two periods.
+fn figure(r: &ForcedResponseResponse) -> crate::api::render::Figure {
+    if let (None, Some(s)) = (&r.time_s, &r.steady_state) {
+        let w = s.frequency_ratio * r.natural_frequency.rad_s;
+        let t: Vec<f64> = crate::solver::grid::linspace(0.0, 2.0 * crate::solver::TAU / w, 401);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|t| s.amplitude * (w * t + s.phase_rad).sin())
+            .collect();
+        return crate::api::figures::time_figure(
+            format!(
+                "Steady state: X₀ = {:.6} m, φ = {:.4} rad",
+                s.amplitude, s.phase_rad
+            ),
+            &t,
+            vec![("x − C [m]", vec![("X₀ sin(ωt + φ)".into(), x.as_slice())])],
+        );
+    }
+    let time = r.time_s.as_deref().unwrap_or_default();
+    use crate::api::figures::named;
+    crate::api::figures::time_figure(
+        format!(
+            "SDOF forced response: ωn = {:.4} Hz, ζ = {:.4}",
+            r.natural_frequency.hz, r.damping_ratio
+        ),
+        time,
+        vec![
+            (
+                "Displacement [m]",
+                named(vec![
+                    ("x", r.displacement.as_deref()),
+                    ("steady", r.steady_displacement.as_deref()),
+                    ("transient", r.transient_displacement.as_deref()),
+                ]),
+            ),
+            ("Velocity [m/s]", named(vec![("ẋ", r.velocity.as_deref())])),
+            (
+                "Acceleration [m/s²]",
+                named(vec![("ẍ", r.acceleration.as_deref())]),
+            ),
+        ],
+    )
 }

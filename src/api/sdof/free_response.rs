@@ -69,14 +69,15 @@ impl Columnar for FreeResponseResponse {
 
 /// Free vibration from initial conditions, in every damping regime.
 ///
-/// JSON, or its series as `text/csv` or an Arrow stream.
+/// JSON, or its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/sdof/free-response", tag = "sdof",
     request_body = FreeResponseRequest,
     responses((status = 200, description = "The motion on the time grid",
         content(
             (FreeResponseResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn free_response(
     State(app): State<AppState>,
     headers: HeaderMap,
@@ -119,7 +120,29 @@ pub async fn free_response(
                 acceleration,
             })
         },
-        None,
+        Some(figure),
     )
     .await
+}
+
+/// x, ẋ and ẍ against time.
+fn figure(r: &FreeResponseResponse) -> crate::api::render::Figure {
+    crate::api::figures::time_figure(
+        format!(
+            "SDOF free response: ωn = {:.4} Hz, ζ = {:.4}",
+            r.natural_frequency.hz, r.damping_ratio
+        ),
+        &r.time_s,
+        vec![
+            (
+                "Displacement [m]",
+                vec![("x".into(), r.displacement.as_slice())],
+            ),
+            ("Velocity [m/s]", vec![("ẋ".into(), r.velocity.as_slice())]),
+            (
+                "Acceleration [m/s²]",
+                vec![("ẍ".into(), r.acceleration.as_slice())],
+            ),
+        ],
+    )
 }

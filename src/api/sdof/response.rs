@@ -145,14 +145,15 @@ const STEADY: &str = "periodic steady state: the sum of each harmonic's answer";
 
 /// The response of a single DOF to any load in time.
 ///
-/// JSON, or its series as `text/csv` or an Arrow stream.
+/// JSON, or its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/sdof/response", tag = "sdof",
     request_body = TimeResponseRequest,
     responses((status = 200, description = "The motion on the instants",
         content(
             (TimeResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn response(
     State(app): State<AppState>,
     headers: HeaderMap,
@@ -245,7 +246,7 @@ pub async fn response(
                 .map(|k| transient::transmitted_force(&sys, k, &solved));
             Ok(answer(method, &sys, times, solved, transmitted))
         },
-        None,
+        Some(figure),
     )
     .await
 }
@@ -290,4 +291,45 @@ fn answer(
         transmitted_force: transmitted,
         peaks,
     }
+}
+
+/// Load, displacement, velocity and acceleration against time (absolute
+/// beside relative for a base acceleration), and the transmitted force.
+fn figure(r: &TimeResponse) -> crate::api::render::Figure {
+    use crate::api::figures::{named, time_figure};
+    time_figure(
+        format!(
+            "SDOF response: ωn = {:.4} Hz, ζ = {:.4}",
+            r.natural_frequency.hz, r.damping_ratio
+        ),
+        &r.time_s,
+        vec![
+            (
+                "Load [N or m/s²]",
+                named(vec![("load", Some(r.load.as_slice()))]),
+            ),
+            (
+                "Displacement [m]",
+                named(vec![
+                    ("x", Some(r.displacement.as_slice())),
+                    ("absolute", r.absolute_displacement.as_deref()),
+                ]),
+            ),
+            (
+                "Velocity [m/s]",
+                named(vec![("ẋ", Some(r.velocity.as_slice()))]),
+            ),
+            (
+                "Acceleration [m/s²]",
+                named(vec![
+                    ("ẍ", Some(r.acceleration.as_slice())),
+                    ("absolute", r.absolute_acceleration.as_deref()),
+                ]),
+            ),
+            (
+                "Transmitted force [N]",
+                named(vec![("k x + c ẋ", r.transmitted_force.as_deref())]),
+            ),
+        ],
+    )
 }
