@@ -119,8 +119,15 @@ impl Input {
 
     /// u(t) from the right, u(t⁺) (an impulse has no value).
     pub fn value(&self, t: f64, out: &mut [f64]) {
+        self.value_at(t, out, &mut 0);
+    }
+
+    /// [`Input::value`] with the cursor of [`Input::piece`]: O(1) a call
+    /// along a walk forward in time (from 0 every call, a record of 10⁵
+    /// samples took 3 s).
+    pub fn value_at(&self, t: f64, out: &mut [f64], cursor: &mut usize) {
         let mut c = Coefficients::zeros(out.len());
-        self.piece(t, &mut c, &mut 0);
+        self.piece(t, &mut c, cursor);
         out.copy_from_slice(&c.constant);
         for (o, v) in out.iter_mut().zip(&c.cosine) {
             *o += v;

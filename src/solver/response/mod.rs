@@ -146,7 +146,7 @@ pub fn respond(
     let impulse = input.impulse();
     let mut cache: HashMap<(u64, u64), Step> = HashMap::new();
     let mut coeffs = Coefficients::zeros(m);
-    let mut cursor = 0;
+    let (mut cursor, mut value_cursor) = (0, 0);
     let mut y = DVector::from_column_slice(y0);
     let mut t = t0;
     if let Some((at, p)) = impulse
@@ -179,7 +179,7 @@ pub fn respond(
             } else {
                 0.0
             };
-            let key = (h.to_bits(), om.to_bits());
+            let key = (step_key(h), om.to_bits());
             if cache.len() >= CACHE && !cache.contains_key(&key) {
                 cache.clear();
             }
@@ -200,12 +200,26 @@ pub fn respond(
         while next_out < order.len() && outputs[order[next_out]] == t {
             let col = order[next_out];
             states.set_column(col, &y);
-            input.value(t, &mut u);
+            input.value_at(t, &mut u, &mut value_cursor);
             inputs.set_column(col, &DVector::from_column_slice(&u));
             next_out += 1;
         }
     }
     Ok(Trajectory { states, inputs })
+}
+
+/// Low mantissa bits of a step that [`step_key`] drops: steps within 2⁻⁴⁰
+/// of each other (relative) share one exponential.
+const KEY_DROPS: u32 = 12;
+
+/// The cache key of a step h: h with its last 12 mantissa bits cleared.
+/// A record's steps t_{k+1} − t_k differ in their last bits, the rounding
+/// of the instants (a record of 10⁶ samples at 10 kHz had thousands of
+/// distinct ones, each an exponential); the step that first fills a key
+/// serves the others, which differ from it by less than their instants'
+/// own rounding.
+fn step_key(h: f64) -> u64 {
+    h.to_bits() & !((1u64 << KEY_DROPS) - 1)
 }
 
 /// Φ y + G₁ c₀ + G_σ c₁ (+ G_sin c_s + G_cos c_c).
