@@ -425,6 +425,36 @@ async fn arrow_request_bodies_answer_like_their_json_twins() {
         answer,
         app.post("/v1/spectrum/shock", &shock).await.expect(200)
     );
+
+    // a load record for a time response, on one DOF and on many
+    let values: Vec<f64> = (0..500).map(|k| (k as f64 * 0.05).sin()).collect();
+    for (path, rest) in [
+        (
+            "/v1/sdof/response",
+            json!({"system": {"mass": 1, "stiffness": 400, "damping": 2},
+                   "load": {"kind": "record", "sample_rate": {"hz": 100}}}),
+        ),
+        (
+            "/v1/mdof/response",
+            json!({"model": {"masses": [1, 2], "springs": [{"dofs": [0], "stiffness": 400, "damping": 1},
+                                                           {"dofs": [0, 1], "stiffness": 200}]},
+                   "distribution": [1, 0],
+                   "load": {"kind": "record", "sample_rate": {"hz": 100}}}),
+        ),
+    ] {
+        let mut whole = rest.clone();
+        whole["load"]["values"] = json!(values);
+        let column = floats(&json!(values));
+        let answer = app
+            .post_raw(
+                path,
+                ARROW,
+                arrow_body(vec![("/load/values", column)], &rest),
+            )
+            .await
+            .expect(200);
+        assert_eq!(answer, app.post(path, &whole).await.expect(200), "{path}");
+    }
 }
 
 #[tokio::test]

@@ -18,7 +18,7 @@ use crate::api::load::{Load, LoadInput, LoadPoint};
 use crate::api::render::{ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use crate::api::sdof::response::SeriesPeak;
-use crate::http::json::ApiJson;
+use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::Deadline;
@@ -228,7 +228,9 @@ fn response_of(
 ///
 /// JSON, or its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/mdof/response", tag = "mdof",
-    request_body = MdofResponseRequest,
+    request_body(content(
+        (MdofResponseRequest = "application/json"),
+        (ArrowStream = "application/vnd.apache.arrow.stream"))),
     responses((status = 200, description = "The motion on the instants",
         content(
             (MdofResponse = "application/json"),
@@ -238,7 +240,7 @@ fn response_of(
 pub async fn response(
     State(app): State<AppState>,
     headers: HeaderMap,
-    ApiJson(req): ApiJson<MdofResponseRequest>,
+    ApiRecords(req): ApiRecords<MdofResponseRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| response_of(req, limits, deadline);
     app.compute_negotiated(&headers, job, Some(figure)).await

@@ -15,7 +15,7 @@ use crate::api::common::{FrequencyOut, TimeGrid};
 use crate::api::load::{Load, LoadInput, LoadPoint, MAX_PERIODIC_WORK};
 use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
-use crate::http::json::ApiJson;
+use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::response::{Peak, peak};
@@ -147,7 +147,9 @@ const STEADY: &str = "periodic steady state: the sum of each harmonic's answer";
 ///
 /// JSON, or its series as `text/csv`, an Arrow stream or an SVG plot.
 #[utoipa::path(post, path = "/v1/sdof/response", tag = "sdof",
-    request_body = TimeResponseRequest,
+    request_body(content(
+        (TimeResponseRequest = "application/json"),
+        (ArrowStream = "application/vnd.apache.arrow.stream"))),
     responses((status = 200, description = "The motion on the instants",
         content(
             (TimeResponse = "application/json"),
@@ -157,7 +159,7 @@ const STEADY: &str = "periodic steady state: the sum of each harmonic's answer";
 pub async fn response(
     State(app): State<AppState>,
     headers: HeaderMap,
-    ApiJson(req): ApiJson<TimeResponseRequest>,
+    ApiRecords(req): ApiRecords<TimeResponseRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
         &headers,

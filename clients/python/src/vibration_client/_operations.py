@@ -143,7 +143,7 @@ class Operations:
         time: Any | None = None,
     ) -> dict[str, Any]:
         """A many-DOF model under any load in time (`POST /v1/mdof/response`)."""
-        return self._post("/v1/mdof/response", {"distribution": distribution, "initial": initial, "input": input, "load": load, "model": model, "outputs": outputs, "time": time}, columnar=True)
+        return self._post("/v1/mdof/response", {"distribution": distribution, "initial": initial, "input": input, "load": load, "model": model, "outputs": outputs, "time": time}, columnar=True, records=True)
 
     def mdof_sweep(
         self,
@@ -236,7 +236,7 @@ class Operations:
         time: Any | None = None,
     ) -> dict[str, Any]:
         """The response of a single DOF to any load in time (`POST /v1/sdof/response`)."""
-        return self._post("/v1/sdof/response", {"initial": initial, "input": input, "load": load, "system": system, "time": time}, columnar=True)
+        return self._post("/v1/sdof/response", {"initial": initial, "input": input, "load": load, "system": system, "time": time}, columnar=True, records=True)
 
     def sdof_sweep(
         self,
