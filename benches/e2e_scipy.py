@@ -13,7 +13,6 @@ stopped at the end; the models are those of benches/scipy_baseline.py.
 
 import http.client
 import json
-import socket
 import subprocess
 import sys
 import time
@@ -26,18 +25,16 @@ import scipy.sparse.linalg as spla
 from scipy_baseline import chain
 from vibration_client import Client
 
+import timing
+from timing import free_port
+
 BIN = sys.argv[1]
 REPEAT = int(sys.argv[2]) if len(sys.argv) > 2 else 7
 
 
+
 def median_ms(f, repeat=REPEAT):
-    f()
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        ts.append((time.perf_counter() - t) * 1e3)
-    return sorted(ts)[len(ts) // 2]
+    return timing.median_ms(f, repeat)
 
 
 def masses(n):
@@ -189,10 +186,6 @@ def json_share(port, extrema, repeat=REPEAT):
     return server, client, size
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def main():

@@ -12,7 +12,6 @@ Usage (a virtualenv with numpy, scipy and pyarrow):
 """
 
 import json
-import socket
 import subprocess
 import sys
 import time
@@ -22,25 +21,19 @@ import numpy as np
 import pyarrow as pa
 from scipy import signal
 
+import timing
+from timing import free_port
+
 BIN = sys.argv[1]
 REPEAT = int(sys.argv[2]) if len(sys.argv) > 2 else 5
 ARROW = "application/vnd.apache.arrow.stream"
 
 
+
 def median_ms(f, repeat=REPEAT):
-    f()
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        ts.append((time.perf_counter() - t) * 1e3)
-    return sorted(ts)[len(ts) // 2]
+    return timing.median_ms(f, repeat)
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def arrow_call(url, rest, values):

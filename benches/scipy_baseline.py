@@ -3,22 +3,13 @@
 Run in a virtualenv with numpy and scipy: `python benches/scipy_baseline.py`.
 Prints the median of repeated runs in milliseconds.
 """
-import time
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-
-def median_ms(f, repeat=7):
-    f()
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        ts.append((time.perf_counter() - t) * 1e3)
-    return sorted(ts)[len(ts) // 2]
+from timing import median_ms
 
 
 def chain(n, dashpot_on_first=0.0):

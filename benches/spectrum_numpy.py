@@ -13,7 +13,6 @@ Usage (a virtualenv with numpy, scipy and pyarrow):
 """
 
 import json
-import socket
 import subprocess
 import sys
 import time
@@ -23,19 +22,17 @@ import numpy as np
 import pyarrow as pa
 from scipy import signal
 
+import timing
+from timing import free_port
+
 BIN = sys.argv[1]
 REPEAT = int(sys.argv[2]) if len(sys.argv) > 2 else 7
 FS, N, FREQS, Q = 10_000.0, 100_000, 200, 10.0
 
 
+
 def median_ms(f, repeat=REPEAT):
-    f()
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        ts.append((time.perf_counter() - t) * 1e3)
-    return sorted(ts)[len(ts) // 2]
+    return timing.median_ms(f, repeat)
 
 
 def record():
@@ -84,10 +81,6 @@ def srs_vectorised(a, freqs):
     return hi
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def post(url, data, content_type):
