@@ -12,8 +12,8 @@ use super::AppState;
 use super::common::{Count, FrequencyGrid, FrequencyOut, Limits, list_order};
 use super::domain::{self, MagnitudeValue, PositiveFrequencyValue, SignedValue};
 use super::load::LoadPoint;
-use super::mdof::free_response::vector_or;
 use super::mdof::input::ModelInput;
+use super::mdof::response::distribution;
 use super::mdof::{checked_model, checked_outputs, mdof_pointer};
 use super::render::{ArrowStream, Column, Columnar, Table};
 use super::rules::Rule;
@@ -391,30 +391,12 @@ fn sdof_model(r: &SdofRandom, check: &mut Check) -> Option<ModelParts> {
 fn mdof_model(r: &MdofRandom, check: &mut Check, limits: &Limits) -> Option<ModelParts> {
     let model = checked_model(&r.model, check, limits);
     let n = model.as_ref().map_or(0, Model::dofs);
-    let distribution = match (r.input.unwrap_or_default(), &r.distribution) {
-        (LoadPoint::Force, None) => {
-            check.rule(
-                Rule::Load,
-                "/distribution",
-                "a force needs its factor on each DOF",
-            );
-            None
-        }
-        (LoadPoint::Force, d) => Some(Distribution::Force(vector_or(
-            check,
-            "/distribution",
-            d.as_ref(),
-            n,
-            0.0,
-        ))),
-        (LoadPoint::BaseAcceleration, d) => Some(Distribution::Base(vector_or(
-            check,
-            "/distribution",
-            d.as_ref(),
-            n,
-            1.0,
-        ))),
-    };
+    let distribution = distribution(
+        check,
+        r.input.unwrap_or_default(),
+        r.distribution.as_ref(),
+        n,
+    );
     let outputs = checked_outputs(r.outputs.as_deref(), model.as_ref(), check, limits);
     Some((model?, distribution?, outputs, None))
 }

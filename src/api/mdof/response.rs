@@ -123,30 +123,7 @@ fn response_of(
             "a periodic load on many DOFs is not answered here: use /v1/mdof/forced-response per harmonic",
         );
     }
-    let distribution = match (point, &req.distribution) {
-        (LoadPoint::Force, None) => {
-            check.rule(
-                Rule::Load,
-                "/distribution",
-                "a force needs its factor on each DOF",
-            );
-            None
-        }
-        (LoadPoint::Force, Some(_)) => Some(Distribution::Force(vector_or(
-            &mut check,
-            "/distribution",
-            req.distribution.as_ref(),
-            n,
-            0.0,
-        ))),
-        (LoadPoint::BaseAcceleration, d) => Some(Distribution::Base(vector_or(
-            &mut check,
-            "/distribution",
-            d.as_ref(),
-            n,
-            1.0,
-        ))),
-    };
+    let distribution = distribution(&mut check, point, req.distribution.as_ref(), n);
     let initial = req.initial.as_ref();
     let x0 = vector_or(
         &mut check,
@@ -266,4 +243,39 @@ fn figure(r: &MdofResponse) -> crate::api::render::Figure {
             (label, by_dof(&r.dofs, acceleration)),
         ],
     )
+}
+
+/// Where a load acts on `n` DOFs (`/distribution`): a force needs its
+/// factor on each DOF ([`Rule::Load`]); a base acceleration moves each DOF
+/// with the support by its factor, 1 by default.
+pub(crate) fn distribution(
+    check: &mut Check,
+    point: LoadPoint,
+    given: Option<&Vec<SignedValue>>,
+    n: usize,
+) -> Option<Distribution> {
+    match (point, given) {
+        (LoadPoint::Force, None) => {
+            check.rule(
+                Rule::Load,
+                "/distribution",
+                "a force needs its factor on each DOF",
+            );
+            None
+        }
+        (LoadPoint::Force, d) => Some(Distribution::Force(vector_or(
+            check,
+            "/distribution",
+            d,
+            n,
+            0.0,
+        ))),
+        (LoadPoint::BaseAcceleration, d) => Some(Distribution::Base(vector_or(
+            check,
+            "/distribution",
+            d,
+            n,
+            1.0,
+        ))),
+    }
 }
