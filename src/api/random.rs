@@ -348,10 +348,12 @@ fn respond(
     Ok(answer(parsed, r))
 }
 
-/// One DOF as a model of mass k/ωn² (1 without a stiffness, which only a
-/// force needs), stiffness k and damping 2ζ√(km).
+/// The model, where the load acts, the DOFs reported, and ωn and ζ of a
+/// single DOF under a base acceleration (for Miles' equation).
 type ModelParts = (Model, Distribution, Vec<usize>, Option<(f64, f64)>);
 
+/// One DOF as a model of mass k/ωn² (1 without a stiffness, which only a
+/// force needs), stiffness k and damping 2ζ√(km).
 fn sdof_model(r: &SdofRandom, check: &mut Check) -> Option<ModelParts> {
     let system = r.system.check(check, "/system")?;
     let (w, z) = (system.sdof.omega_n, system.sdof.zeta);
