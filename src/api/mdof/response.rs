@@ -177,24 +177,25 @@ fn response_of(
         start,
         (&x0, &v0),
         &times,
+        &dofs,
         deadline,
     )
     .map_err(solver_err)?;
-    let pick = |series: Vec<Vec<f64>>| -> Vec<Vec<f64>> {
-        dofs.iter().map(|&j| series[j].clone()).collect()
-    };
-    let displacement = pick(m.displacement);
+    let displacement = m.displacement;
     let peak_displacement = displacement
         .iter()
         .filter_map(|x| peak(&times, x).map(SeriesPeak::from))
         .collect();
     Ok(MdofResponse {
-        method: "exact for the load's pieces (a record linear between samples): matrix exponential of the state form and the load's generator".into(),
+        method: format!(
+            "{}: exact for the load's pieces (a record linear between samples) by matrix exponentials with the load's generator",
+            m.method.name()
+        ),
         load: m.load,
         displacement,
-        velocity: pick(m.velocity),
-        acceleration: pick(m.acceleration),
-        absolute_acceleration: m.absolute_acceleration.map(pick),
+        velocity: m.velocity,
+        acceleration: m.acceleration,
+        absolute_acceleration: m.absolute_acceleration,
         peak_displacement,
         dofs,
         time_s: times,

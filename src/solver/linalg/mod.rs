@@ -361,12 +361,17 @@ pub fn solve_complex(a: &DMatrix<C64>, b: &DMatrix<C64>) -> SolverResult<DMatrix
 
 /// A·B (real), by faer's sequential matrix product.
 pub fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    product(view(a), view(b))
+}
+
+/// A·B of faer views (transposed or sub-matrices, without copies).
+pub fn product(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> DMatrix<f64> {
     let mut out = DMatrix::zeros(a.nrows(), b.ncols());
     faer::linalg::matmul::matmul(
         view_mut(&mut out),
         faer::Accum::Replace,
-        view(a),
-        view(b),
+        a,
+        b,
         1.0,
         Par::Seq,
     );

@@ -11,10 +11,11 @@
 //! first-order hold is the w = 1, σ part), cached per distinct h.
 
 pub mod input;
+pub mod modal;
 
 use std::collections::HashMap;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, DVectorView};
 
 use self::input::{Coefficients, Input};
 use crate::solver::deadline::CHECK_EVERY;
@@ -113,17 +114,56 @@ pub fn respond(
     deadline: &Deadline,
 ) -> SolverResult<Trajectory> {
     let (n, m) = (plant.a.nrows(), plant.b.ncols());
-    if y0.len() != n || input.channels() != m {
-        return Err(SolverError::invalid(
-            "input",
-            Condition::Sizes,
-            format!(
-                "the system has {n} states and {m} inputs, the request {} and {}",
-                y0.len(),
-                input.channels()
-            ),
-        ));
+    sizes(n, m, y0.len(), input.channels())?;
+    let mut dense = Dense {
+        plant,
+        cache: HashMap::new(),
+        y: DVector::from_column_slice(y0),
+        next: DVector::zeros(n),
+        states: DMatrix::zeros(n, outputs.len()),
+    };
+    let inputs = walk(&mut dense, input, t0, outputs, deadline)?;
+    Ok(Trajectory {
+        states: dense.states,
+        inputs,
+    })
+}
+
+/// The sizes of a system of `n` states and `m` inputs against a request's
+/// initial state and input channels.
+fn sizes(n: usize, m: usize, y0: usize, channels: usize) -> SolverResult<()> {
+    if y0 == n && channels == m {
+        return Ok(());
     }
+    Err(SolverError::invalid(
+        "input",
+        Condition::Sizes,
+        format!("the system has {n} states and {m} inputs, the request {y0} and {channels}"),
+    ))
+}
+
+/// A system that [`walk`] advances from piece to piece.
+trait Stepper {
+    /// Advances the state over h on a piece of coefficients `c`, whose
+    /// sinusoid has angular frequency Ω (0: none on this piece).
+    fn step(&mut self, h: f64, omega: f64, c: &Coefficients);
+    /// y += B p (an impulse p δ(t − t₁) at the current instant).
+    fn kick(&mut self, p: &[f64]);
+    /// Keeps the current state as output `col`.
+    fn store(&mut self, col: usize);
+}
+
+/// The walk of [`respond`]: visits the input's breakpoints and the
+/// `outputs` in time order, one [`Stepper::step`] between each two, and
+/// returns u(t⁺) at the outputs (m × outputs).
+fn walk(
+    system: &mut impl Stepper,
+    input: &Input,
+    t0: f64,
+    outputs: &[f64],
+    deadline: &Deadline,
+) -> SolverResult<DMatrix<f64>> {
+    let m = input.channels();
     if let Some(&early) = outputs.iter().find(|&&t| t < t0) {
         return Err(SolverError::invalid(
             "time",
@@ -144,17 +184,14 @@ pub fn respond(
 
     let omega = input.omega();
     let impulse = input.impulse();
-    let mut cache: HashMap<(u64, u64), Step> = HashMap::new();
     let mut coeffs = Coefficients::zeros(m);
     let (mut cursor, mut value_cursor) = (0, 0);
-    let mut y = DVector::from_column_slice(y0);
     let mut t = t0;
     if let Some((at, p)) = impulse
         && at == t0
     {
-        y += &plant.b * DVector::from_column_slice(p);
+        system.kick(p);
     }
-    let mut states = DMatrix::zeros(n, outputs.len());
     let mut inputs = DMatrix::zeros(m, outputs.len());
     let mut u = vec![0.0; m];
     let (mut next_break, mut next_out) = (0, 0);
@@ -171,7 +208,6 @@ pub fn respond(
                 deadline.check()?;
             }
             input.piece(t, &mut coeffs, &mut cursor);
-            let h = target - t;
             // the sinusoid's generator only where the piece has one: off a
             // pulse, a long step would turn it by a huge angle for nothing
             let om = if coeffs.sine.iter().chain(&coeffs.cosine).any(|&v| v != 0.0) {
@@ -179,17 +215,12 @@ pub fn respond(
             } else {
                 0.0
             };
-            let key = (step_key(h), om.to_bits());
-            if cache.len() >= CACHE && !cache.contains_key(&key) {
-                cache.clear();
-            }
-            let step = cache.entry(key).or_insert_with(|| discretize(plant, h, om));
-            y = advance(step, &y, &coeffs);
+            system.step(target - t, om, &coeffs);
             t = target;
             if let Some((at, p)) = impulse
                 && at == t
             {
-                y += &plant.b * DVector::from_column_slice(p);
+                system.kick(p);
             }
         }
         if next_break < breaks.len() && breaks[next_break] <= t {
@@ -199,13 +230,52 @@ pub fn respond(
         // every output at this instant
         while next_out < order.len() && outputs[order[next_out]] == t {
             let col = order[next_out];
-            states.set_column(col, &y);
+            system.store(col);
             input.value_at(t, &mut u, &mut value_cursor);
-            inputs.set_column(col, &DVector::from_column_slice(&u));
+            inputs.column_mut(col).copy_from_slice(&u);
             next_out += 1;
         }
     }
-    Ok(Trajectory { states, inputs })
+    Ok(inputs)
+}
+
+/// Takes the cached value of `key`, computing it on a miss; the cache is
+/// emptied when it holds [`CACHE`] entries.
+fn cached<V>(cache: &mut HashMap<(u64, u64), V>, key: (u64, u64), make: impl FnOnce() -> V) -> &V {
+    if cache.len() >= CACHE && !cache.contains_key(&key) {
+        cache.clear();
+    }
+    cache.entry(key).or_insert_with(make)
+}
+
+/// The dense state y of a [`Plant`], stepped by Φ y + Σ G_w c_w.
+struct Dense<'a> {
+    plant: &'a Plant,
+    cache: HashMap<(u64, u64), Step>,
+    y: DVector<f64>,
+    /// Scratch for the next state.
+    next: DVector<f64>,
+    states: DMatrix<f64>,
+}
+
+impl Stepper for Dense<'_> {
+    fn step(&mut self, h: f64, omega: f64, c: &Coefficients) {
+        let plant = self.plant;
+        let step = cached(&mut self.cache, (step_key(h), omega.to_bits()), || {
+            discretize(plant, h, omega)
+        });
+        advance(step, &self.y, c, &mut self.next);
+        std::mem::swap(&mut self.y, &mut self.next);
+    }
+
+    fn kick(&mut self, p: &[f64]) {
+        let p = DVectorView::from_slice(p, p.len());
+        self.y.gemv(1.0, &self.plant.b, &p, 1.0);
+    }
+
+    fn store(&mut self, col: usize) {
+        self.states.set_column(col, &self.y);
+    }
 }
 
 /// Low mantissa bits of a step that [`step_key`] drops: steps within 2⁻⁴⁰
@@ -222,17 +292,17 @@ fn step_key(h: f64) -> u64 {
     h.to_bits() & !((1u64 << KEY_DROPS) - 1)
 }
 
-/// Φ y + G₁ c₀ + G_σ c₁ (+ G_sin c_s + G_cos c_c).
-fn advance(step: &Step, y: &DVector<f64>, c: &Coefficients) -> DVector<f64> {
-    let mut next = &step.phi * y;
+/// next = Φ y + G₁ c₀ + G_σ c₁ (+ G_sin c_s + G_cos c_c), without
+/// allocating.
+fn advance(step: &Step, y: &DVector<f64>, c: &Coefficients, next: &mut DVector<f64>) {
+    next.gemv(1.0, &step.phi, y, 0.0);
     let parts = [&c.constant, &c.slope, &c.sine, &c.cosine];
     for (g, part) in step.g.iter().zip(parts) {
         if g.ncols() == 0 || part.iter().all(|&v| v == 0.0) {
             continue;
         }
-        next.gemv(1.0, g, &DVector::from_column_slice(part), 1.0);
+        next.gemv(1.0, g, &DVectorView::from_slice(part, part.len()), 1.0);
     }
-    next
 }
 
 /// The largest and smallest sample of a series and their instants.

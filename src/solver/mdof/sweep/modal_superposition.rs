@@ -125,7 +125,11 @@ fn modes(lambda: &[f64], damping: Vec<f64>, gain: &[C64]) -> Coefficients {
 
 /// Whether the largest off-diagonal |c̃ᵢⱼ| is below [`classical`](SweepParams::classical)
 /// times the largest entry.
-fn off_diagonal_is_negligible(n: usize, diag: &[f64], c: impl Fn(usize, usize) -> f64) -> bool {
+pub(crate) fn off_diagonal_is_negligible(
+    n: usize,
+    diag: &[f64],
+    c: impl Fn(usize, usize) -> f64,
+) -> bool {
     let mut off = 0.0f64;
     let mut scale = diag.iter().fold(0.0f64, |a, d| a.max(d.abs()));
     for j in 0..n {
