@@ -285,13 +285,9 @@ pub fn respond<T: Columnar>(
     let finite = |value: &T| crate::http::finite::check(value).map_err(ApiError::not_finite);
     let body = match format {
         Format::Json => return json(&value, gzip, max_bytes).map(vary_on_accept),
-        Format::Csv => {
-            finite(&value)?;
-            value.take_columns().to_csv().into_bytes()
-        }
+        Format::Csv => finite_columns(&mut value)?.to_csv().into_bytes(),
         Format::Arrow => {
-            finite(&value)?;
-            let table = value.take_columns();
+            let table = finite_columns(&mut value)?;
             let rest =
                 serde_json::to_string(&value).map_err(|e| ApiError::internal(e.to_string()))?;
             arrow::encode(table, rest).map_err(|e| ApiError::internal(e.to_string()))?
@@ -317,6 +313,15 @@ pub fn respond<T: Columnar>(
         body,
         gzip,
     )))
+}
+
+/// The columns of `value`, with every number in them and in what is left
+/// of `value` checked finite.
+fn finite_columns<T: Columnar>(value: &mut T) -> Result<Table, ApiError> {
+    let table = value.take_columns();
+    table.check_finite().map_err(ApiError::not_finite)?;
+    crate::http::finite::check(&*value).map_err(ApiError::not_finite)?;
+    Ok(table)
 }
 
 /// Adds `Vary: accept`: the answer depends on `Accept`, so caches must

@@ -2,6 +2,8 @@
 //! as CSV ([`Table::to_csv`]) or as an Arrow IPC stream
 //! ([`super::arrow::encode`]).
 
+use super::finite::NotFinite;
+
 /// The values of one column.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
@@ -114,6 +116,25 @@ impl Table {
     /// A table from its columns.
     pub fn new(columns: Vec<Column>) -> Self {
         Self { columns }
+    }
+
+    /// `Ok(())` when every number is finite, else the first bad one's JSON
+    /// pointer (its column's, with the row): a tight pass over the
+    /// columns, where walking the answer through serde cost a tenth of a
+    /// large Arrow answer's time.
+    pub fn check_finite(&self) -> Result<(), NotFinite> {
+        for col in &self.columns {
+            let bad = match &col.values {
+                Values::Numbers(v) => v.iter().position(|x| !x.is_finite()),
+                Values::Gaps(v) => v.iter().position(|x| x.is_some_and(|x| !x.is_finite())),
+                _ => None,
+            };
+            if let Some(row) = bad {
+                let at = col.pointer.clone().unwrap_or_else(|| col.name.clone());
+                return Err(NotFinite(format!("{at}/{row}")));
+            }
+        }
+        Ok(())
     }
 
     /// The number of rows (of the longest column).
