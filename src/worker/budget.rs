@@ -70,7 +70,29 @@ pub fn enter(bytes: u64) -> std::io::Result<()> {
         return Err(std::io::Error::last_os_error());
     }
     IN_WORKER.store(true, Ordering::Relaxed);
+    keep_freed_memory();
     Ok(())
+}
+
+/// Blocks up to this size come from malloc's heap and are reused once
+/// freed; larger ones are mapped and unmapped each time.
+const MMAP_THRESHOLD: libc::c_int = 64 << 20;
+
+/// Free memory at the top of the heap kept for the next request, up to
+/// this much.
+const TRIM_THRESHOLD: libc::c_int = 128 << 20;
+
+/// Fixes glibc's mmap and trim thresholds. Left dynamic, they move with
+/// the largest block freed so far: after one large answer, a 100-DOF
+/// response's 8 MB matrices were mapped, faulted in page by page and
+/// unmapped on every request (70 ms a call became 110 ms). The kept
+/// memory still counts against the budget (`RLIMIT_DATA` covers the heap).
+fn keep_freed_memory() {
+    // SAFETY: mallopt only sets malloc's parameters.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_THRESHOLD);
+    }
 }
 
 /// The data segment of this process in bytes (`VmData`; 0 when unknown).
