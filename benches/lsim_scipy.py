@@ -103,6 +103,9 @@ def chain_case(base):
     return "100 DOFs, 10^4 samples", median_ms(service), median_ms(scipy), np.max(np.abs(x - y[:, 50])) / np.max(np.abs(y[:, 50]))
 
 
+CASES = (sdof_case, chain_case)
+
+
 def main():
     port = free_port()
     # the answer-size check counts an answer as JSON (25 bytes a number):
@@ -117,7 +120,7 @@ def main():
                 break
             except OSError:
                 time.sleep(0.1)
-        for case in (sdof_case, chain_case):
+        for case in CASES:
             name, ts, tl, diff = case(base)
             print(f"{name}: service {ts:.1f} ms, lsim {tl:.1f} ms, ratio {ts / tl:.2f}, largest difference {diff:.1e}")
     finally:
