@@ -178,6 +178,21 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_first_non_finite_number_is_named_by_its_pointer_and_row() {
+        let t = |b: Vec<Option<f64>>| {
+            Table::new(vec![
+                Column::numbers("a", "m", vec![1.0, 2.5, 0.0]),
+                Column::gaps("b", "", b).at("/b"),
+            ])
+        };
+        assert!(t(vec![None, Some(1.0), None]).check_finite().is_ok());
+        let bad = t(vec![None, Some(1.0), Some(f64::NAN)]).check_finite();
+        assert_eq!(bad.unwrap_err().0, "/b/2");
+        let inf = Table::new(vec![Column::numbers("a", "m", vec![f64::INFINITY])]);
+        assert_eq!(inf.check_finite().unwrap_err().0, "a/0");
+    }
+
+    #[test]
     fn csv_has_header_and_empty_cells() {
         let t = Table::new(vec![
             Column::numbers("a", "m", vec![1.0, 2.5]),
