@@ -36,8 +36,8 @@ pub enum LoadPoint {
 
 /// Most harmonics of a periodic load.
 pub const MAX_HARMONICS: usize = 10_000;
-/// Most harmonics × instants of a periodic load's answer (each a complex
-/// exponential).
+/// Most harmonics × instants × series (DOFs reported) of a periodic
+/// load's answer (each a complex exponential or product).
 pub const MAX_PERIODIC_WORK: usize = 100_000_000;
 
 /// One term aₙ cos nΩt + bₙ sin nΩt of a periodic load.
@@ -277,6 +277,57 @@ fn record(r: &RecordLoad, check: &mut Check, p: &str, limits: &Limits) -> Option
             values: vec![values],
         },
     })
+}
+
+/// The request pointer of a solver parameter that belongs to the load or
+/// its instants; `None` for the others (the system's or model's).
+pub fn load_pointer(param: &str) -> Option<String> {
+    Some(
+        match param {
+            "frequency" => "/load/fundamental",
+            "mean" => "/load/mean",
+            "time" => "/time",
+            "input" => "/load",
+            _ => return None,
+        }
+        .into(),
+    )
+}
+
+/// What a periodic load's answer allows: no `/initial` (the answer is the
+/// steady state) and at most [`MAX_PERIODIC_WORK`] terms × instants ×
+/// series (rule `cost`).
+pub fn periodic_rules(
+    check: &mut Check,
+    load: Option<&Load>,
+    initial: bool,
+    instants: usize,
+    series: usize,
+) {
+    let Some(Load::Periodic { harmonics, .. }) = load else {
+        return;
+    };
+    if initial {
+        check.rule(
+            Rule::Load,
+            "/initial",
+            "a periodic load's answer is its steady state: no initial conditions",
+        );
+    }
+    let work = harmonics
+        .len()
+        .saturating_mul(instants)
+        .saturating_mul(series);
+    if work > MAX_PERIODIC_WORK {
+        check.rule(
+            Rule::Cost,
+            "/load/terms",
+            format!(
+                "{} terms on {instants} instants for {series} series is {work} evaluations, over {MAX_PERIODIC_WORK}",
+                harmonics.len()
+            ),
+        );
+    }
 }
 
 fn periodic(s: &PeriodicLoad, check: &mut Check, p: &str, base: bool) -> Option<Load> {

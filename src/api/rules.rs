@@ -125,7 +125,9 @@ pub fn of(path: &str) -> &'static [Rule] {
         "/v1/sdof/response" => &[
             Load, Excitation, Sizes, Order, Cost, Resonance, Domain, Finite,
         ],
-        "/v1/mdof/response" => &[Load, Sizes, Indices, Order, Cost, Singular, Domain, Finite],
+        "/v1/mdof/response" => &[
+            Load, Sizes, Indices, Order, Cost, Resonance, Singular, Domain, Finite,
+        ],
         "/v1/sdof/linearize" => &[Expression, Order, Cost, Finite],
         "/v1/dof-count" => &[Constraints],
         "/v1/modal" => MODEL,

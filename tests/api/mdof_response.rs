@@ -147,6 +147,144 @@ async fn a_lone_dashpot_under_base_acceleration_agrees_with_rk4() {
     }
 }
 
+/// The complex displacement of every DOF under the unit force `p` at ω, by
+/// `/v1/mdof/forced-response` (a dense solve of the dynamic stiffness).
+async fn receptance(
+    app: &crate::helpers::TestApp,
+    model: &Value,
+    p: &[f64],
+    w: f64,
+) -> Vec<(f64, f64)> {
+    let r = app
+        .post(
+            "/v1/mdof/forced-response",
+            &json!({"model": model, "force": {"amplitude": p}, "frequency": {"rad_s": w}}),
+        )
+        .await
+        .expect(200);
+    let (re, im) = (
+        floats(&r["displacement"]["re"]),
+        floats(&r["displacement"]["im"]),
+    );
+    re.into_iter().zip(im).collect()
+}
+
+#[tokio::test]
+async fn a_periodic_force_is_the_sum_of_forced_response_answers() {
+    let app = spawn_app().await;
+    // a lone dashpot: non-classical damping
+    let mut model = chain(json!({}));
+    model["springs"][1]["damping"] = json!(3.0);
+    let p = [0.0, 1.0, 0.5];
+    let (fundamental, mean) = (5.0, 4.0); // rad/s, N
+    let terms = [(1u32, 10.0, 0.0), (2, 0.0, -6.0), (5, 3.0, 2.0)]; // n, aₙ, bₙ
+    let r = app
+        .post(
+            "/v1/mdof/response",
+            &json!({"model": model, "distribution": p, "outputs": [2, 0],
+                    "load": {"kind": "periodic", "fundamental": {"rad_s": fundamental}, "mean": mean,
+                             "terms": terms.iter().map(|&(n, a, b)| json!({"harmonic": n, "cosine": a, "sine": b})).collect::<Vec<_>>()},
+                    "time": {"start": 0.0, "end": 3.0, "samples": 61}}),
+        )
+        .await
+        .expect(200);
+    assert!(
+        r["method"].as_str().unwrap().starts_with("steady state"),
+        "{r}"
+    );
+    let t = floats(&r["time_s"]);
+    // the mean: K x = p f̄, K of the chain written out
+    let k = DMatrix::from_row_slice(
+        3,
+        3,
+        &[180.0, -80.0, 0.0, -80.0, 140.0, -60.0, 0.0, -60.0, 60.0],
+    );
+    let static_x = k
+        .lu()
+        .solve(&(DVector::from_column_slice(&p) * mean))
+        .unwrap();
+    let mut want_x = vec![vec![0.0; t.len()]; 3];
+    let mut want_v = vec![vec![0.0; t.len()]; 3];
+    for (j, row) in want_x.iter_mut().enumerate() {
+        row.iter_mut().for_each(|x| *x = static_x[j]);
+    }
+    for (n, a, b) in terms {
+        let w = n as f64 * fundamental;
+        let h = receptance(&app, &model, &p, w).await;
+        for (i, &ti) in t.iter().enumerate() {
+            // aₙ cos wt + bₙ sin wt = Re((aₙ − i bₙ) e^{iwt})
+            let (c, s) = ((w * ti).cos(), (w * ti).sin());
+            let (lr, li) = (a * c + b * s, a * s - b * c); // (aₙ − i bₙ) e^{iwt}
+            for j in 0..3 {
+                let (hr, hi) = h[j];
+                want_x[j][i] += hr * lr - hi * li;
+                want_v[j][i] -= w * (hr * li + hi * lr);
+            }
+        }
+    }
+    for (k, &j) in [2usize, 0].iter().enumerate() {
+        let (x, v) = (floats(&r["displacement"][k]), floats(&r["velocity"][k]));
+        let sx = want_x[j].iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        let sv = want_v[j].iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        for i in 0..t.len() {
+            near(
+                &format!("x of DOF {j} at {} s", t[i]),
+                x[i],
+                want_x[j][i],
+                sx,
+                1e-10,
+            );
+            near(
+                &format!("v of DOF {j} at {} s", t[i]),
+                v[i],
+                want_v[j][i],
+                sv,
+                1e-10,
+            );
+        }
+    }
+}
+
+#[tokio::test]
+async fn a_periodic_base_acceleration_has_relative_and_absolute_motion() {
+    let app = spawn_app().await;
+    let model = chain(json!({"rayleigh": {"alpha": 0.2, "beta": 0.001}}));
+    let w = 7.0;
+    let r = app
+        .post(
+            "/v1/mdof/response",
+            &json!({"model": model, "input": "base_acceleration",
+                    "load": {"kind": "periodic", "fundamental": {"rad_s": w}, "terms": [{"harmonic": 1, "sine": 2.0}]},
+                    "time": {"start": 0.0, "end": 1.0, "samples": 21}}),
+        )
+        .await
+        .expect(200);
+    // M z̈ + C ż + K z = −M 1 a: the force −mⱼ a on DOF j
+    let h = receptance(&app, &model, &[1.0, 2.0, 1.5], w).await;
+    let t = floats(&r["time_s"]);
+    for j in 0..3 {
+        let (z, abs, rel) = (
+            floats(&r["displacement"][j]),
+            floats(&r["absolute_acceleration"][j]),
+            floats(&r["acceleration"][j]),
+        );
+        let (hr, hi) = h[j];
+        for i in 0..t.len() {
+            // a = 2 sin wt = Re(−2i e^{iwt}), b = −M 1: z = Re(2i H e^{iwt})
+            let (c, s) = ((w * t[i]).cos(), (w * t[i]).sin());
+            let want = -2.0 * hi * c - 2.0 * hr * s;
+            near(
+                &format!("z of DOF {j} at {} s", t[i]),
+                z[i],
+                want,
+                hr.hypot(hi) * 2.0,
+                1e-10,
+            );
+            near("ẍ = z̈ + a", abs[i], rel[i] + 2.0 * s, 1.0, 1e-12);
+        }
+    }
+}
+
 #[tokio::test]
 async fn bad_requests_name_their_fields() {
     let app = spawn_app().await;
@@ -164,10 +302,35 @@ async fn bad_requests_name_their_fields() {
             "sizes",
         ),
         (
-            json!({"model": chain(json!({})), "input": "base_acceleration", "time": time,
+            json!({"model": chain(json!({})), "distribution": [1.0, 0.0, 0.0], "time": time,
+                   "initial": {"displacement": [0.0, 0.1, 0.0]},
                    "load": {"kind": "periodic", "fundamental": {"hz": 1.0}, "terms": [{"harmonic": 1, "sine": 1.0}]}}),
-            "/load/kind",
+            "/initial",
             "load",
+        ),
+        (
+            // free-free: the mean force drives the rigid-body mode
+            json!({"model": {"masses": [1.0, 2.0], "springs": [{"dofs": [0, 1], "stiffness": 50.0}]},
+                   "distribution": [1.0, 0.0], "time": time,
+                   "load": {"kind": "periodic", "fundamental": {"hz": 1.0}, "mean": 2.0, "terms": [{"harmonic": 1, "sine": 1.0}]}}),
+            "/load/mean",
+            "domain",
+        ),
+        (
+            // undamped, driven at its first natural frequency exactly
+            json!({"model": {"masses": [1.0], "springs": [{"dofs": [0], "stiffness": 4.0}]},
+                   "distribution": [1.0], "time": time,
+                   "load": {"kind": "periodic", "fundamental": {"rad_s": 1.0}, "terms": [{"harmonic": 2, "sine": 1.0}]}}),
+            "/load/fundamental",
+            "undamped-resonance",
+        ),
+        (
+            json!({"model": chain(json!({})), "distribution": [1.0, 0.0, 0.0],
+                   "time": {"start": 0.0, "end": 1.0, "samples": 100_000},
+                   "load": {"kind": "periodic", "fundamental": {"hz": 1.0},
+                            "terms": (1..=400).map(|n| json!({"harmonic": n, "sine": 1.0})).collect::<Vec<_>>()}}),
+            "/load/terms",
+            "cost",
         ),
         (
             json!({"model": chain(json!({})), "input": "base_acceleration", "load": step}),

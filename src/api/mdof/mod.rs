@@ -35,7 +35,7 @@ pub(crate) fn mdof_pointer(param: &str) -> String {
     match param {
         "frequency" | "the dynamic stiffness" => "/frequency".into(),
         "the mass matrix" => "/model/mass".into(),
-        "model" | "the matrix" => "/model".into(),
+        "model" | "the matrix" | "the stiffness matrix" => "/model".into(),
         other => format!("/model/{other}"),
     }
 }

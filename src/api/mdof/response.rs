@@ -14,7 +14,7 @@ use super::*;
 use crate::api::AppState;
 use crate::api::common::{Count, Limits, TimeGrid};
 use crate::api::domain::SignedValue;
-use crate::api::load::{Load, LoadInput, LoadPoint};
+use crate::api::load::{Load, LoadInput, LoadPoint, load_pointer, periodic_rules};
 use crate::api::render::{ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use crate::api::sdof::response::SeriesPeak;
@@ -23,6 +23,7 @@ use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::Deadline;
 use crate::solver::mdof::Model;
+use crate::solver::mdof::periodic::periodic;
 use crate::solver::mdof::transient::{self, Distribution};
 use crate::solver::response::peak;
 
@@ -33,7 +34,8 @@ pub struct MdofResponseRequest {
     pub model: ModelInput,
     /// What the load is; default `force`.
     pub input: Option<LoadPoint>,
-    /// The load's time history f(t) (a transient kind: not `periodic`).
+    /// The load's time history f(t); a `periodic` load's answer is its
+    /// steady state.
     pub load: LoadInput,
     /// One factor per DOF: the force on DOF j is pⱼ f(t) (needed for a
     /// force); for a base acceleration each DOF's displacement per unit of
@@ -116,13 +118,6 @@ fn response_of(
     let point = req.input.unwrap_or_default();
     let base = point == LoadPoint::BaseAcceleration;
     let load = req.load.check(&mut check, "/load", limits, base);
-    if matches!(load, Some(Load::Periodic { .. })) {
-        check.rule(
-            Rule::Load,
-            "/load/kind",
-            "a periodic load on many DOFs is not answered here: use /v1/mdof/forced-response per harmonic",
-        );
-    }
     let distribution = distribution(&mut check, point, req.distribution.as_ref(), n);
     let initial = req.initial.as_ref();
     let x0 = vector_or(
@@ -158,6 +153,13 @@ fn response_of(
         }
     };
     let dofs = checked_outputs(req.outputs.as_deref(), model.as_ref(), &mut check, limits);
+    periodic_rules(
+        &mut check,
+        load.as_ref(),
+        initial.is_some(),
+        times.len(),
+        dofs.len(),
+    );
     let values = dofs.len().saturating_mul(4).saturating_mul(times.len());
     dofs_by_samples(&mut check, n, times.len(), limits);
     check.answer_size("/outputs", values, limits.max_answer_bytes);
@@ -167,30 +169,40 @@ fn response_of(
             .zip(distribution)
             .map(|((m, l), d)| (m, l, d)),
     )?;
-    let Load::Transient { input, start, .. } = load else {
-        return Err(ApiError::internal("a periodic load passed the checks"));
-    };
-    let m = transient::transient(
-        &model,
-        &distribution,
-        &input,
-        start,
-        (&x0, &v0),
-        &times,
-        &dofs,
-        deadline,
-    )
-    .map_err(solver_err)?;
+    let m = match load {
+        Load::Transient { input, start, .. } => transient::transient(
+            &model,
+            &distribution,
+            &input,
+            start,
+            (&x0, &v0),
+            &times,
+            &dofs,
+            deadline,
+        ),
+        Load::Periodic {
+            omega,
+            mean,
+            harmonics,
+        } => periodic(
+            &model,
+            &distribution,
+            omega,
+            mean,
+            &harmonics,
+            &times,
+            &dofs,
+            deadline,
+        ),
+    }
+    .map_err(|e| ApiError::from_solver(e, pointer))?;
     let displacement = m.displacement;
     let peak_displacement = displacement
         .iter()
         .filter_map(|x| peak(&times, x).map(SeriesPeak::from))
         .collect();
     Ok(MdofResponse {
-        method: format!(
-            "{}: exact for the load's pieces (a record linear between samples) by matrix exponentials with the load's generator",
-            m.method.name()
-        ),
+        method: m.method.name(),
         load: m.load,
         displacement,
         velocity: m.velocity,
@@ -200,6 +212,11 @@ fn response_of(
         dofs,
         time_s: times,
     })
+}
+
+/// A solver parameter's place in the request.
+fn pointer(param: &str) -> String {
+    load_pointer(param).unwrap_or_else(|| mdof_pointer(param))
 }
 
 /// A many-DOF model under any load in time.

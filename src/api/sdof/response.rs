@@ -12,7 +12,7 @@ use super::input::SdofInput;
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, TimeGrid};
-use crate::api::load::{Load, LoadInput, LoadPoint, MAX_PERIODIC_WORK};
+use crate::api::load::{Load, LoadInput, LoadPoint, load_pointer, periodic_rules};
 use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiRecords;
@@ -196,27 +196,7 @@ pub async fn response(
                     Vec::new()
                 }
             };
-            if let Some(Load::Periodic { harmonics, .. }) = &load {
-                if req.initial.is_some() {
-                    check.rule(
-                        Rule::Load,
-                        "/initial",
-                        "a periodic load's answer is its steady state: no initial conditions",
-                    );
-                }
-                let work = harmonics.len().saturating_mul(times.len());
-                if work > MAX_PERIODIC_WORK {
-                    check.rule(
-                        Rule::Cost,
-                        "/load/terms",
-                        format!(
-                            "{} terms on {} instants is {work} evaluations, over {MAX_PERIODIC_WORK}",
-                            harmonics.len(),
-                            times.len()
-                        ),
-                    );
-                }
-            }
+            periodic_rules(&mut check, load.as_ref(), req.initial.is_some(), times.len(), 1);
             check.answer_size("/time", times.len().saturating_mul(9), limits.max_answer_bytes);
             let (system, load, support) = check.finish_with(
                 system.zip(load).zip(support).map(|((s, l), p)| (s, l, p)),
@@ -255,11 +235,7 @@ pub async fn response(
 
 /// A solver parameter's place in the request.
 fn pointer(param: &str) -> String {
-    match param {
-        "frequency" => "/load/fundamental".into(),
-        "time" => "/time".into(),
-        other => format!("/system/{other}"),
-    }
+    load_pointer(param).unwrap_or_else(|| format!("/system/{param}"))
 }
 
 fn answer(

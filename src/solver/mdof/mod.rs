@@ -4,6 +4,7 @@ pub mod forced;
 pub mod free;
 pub mod modal;
 pub mod model;
+pub mod periodic;
 pub mod sparse;
 pub mod state;
 pub mod sweep;

@@ -7,9 +7,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::Model;
 use super::state::state_form;
 use super::sweep::modal_superposition::off_diagonal_is_negligible;
+use super::{Model, sweep};
 use crate::solver::linalg::{self, product, view};
 use crate::solver::response::input::Input;
 use crate::solver::response::modal::{Modes, respond_modal};
@@ -33,14 +33,22 @@ pub enum Method {
     ModalCoordinates,
     /// Otherwise: the state form y = [x; ẋ] stepped whole.
     StateForm,
+    /// A periodic load's steady state, each harmonic's answer by the
+    /// sweeps' method ([`super::periodic`]).
+    SteadyState(sweep::Method),
 }
 
 impl Method {
     /// Name reported to clients.
-    pub fn name(self) -> &'static str {
+    pub fn name(self) -> String {
+        let exact = "exact for the load's pieces (a record linear between samples) by matrix exponentials with the load's generator";
         match self {
-            Method::ModalCoordinates => "modal coordinates",
-            Method::StateForm => "state form",
+            Method::ModalCoordinates => format!("modal coordinates: {exact}"),
+            Method::StateForm => format!("state form: {exact}"),
+            Method::SteadyState(m) => format!(
+                "steady state: the sum of each harmonic's answer ({})",
+                m.name()
+            ),
         }
     }
 }
