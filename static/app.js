@@ -343,6 +343,132 @@ async function forced() {
   );
 }
 
+// ------------------------------------------------------------ pulse (any load in time)
+
+/** The pulse of the controls, as the API's `load`. */
+function pulseLoad() {
+  const kind = $("p-kind").value;
+  $("p-duration-out").textContent = $("p-duration").value;
+  const impulse = kind === "impulse";
+  $("p-amplitude-label").textContent = impulse ? "Impulse I [N·s]" : "Amplitude F [N]";
+  $("p-duration").disabled = impulse || kind === "step";
+  if (impulse) return { kind, magnitude: num("p-amplitude") };
+  if (kind === "step") return { kind, amplitude: num("p-amplitude") };
+  return { kind, amplitude: num("p-amplitude"), duration_s: num("p-duration") };
+}
+
+/** Fills a results list with [label, value] pairs. */
+function results(id, pairs) {
+  $(id).innerHTML = "";
+  for (const [k, v] of pairs) {
+    const dt = document.createElement("dt");
+    dt.textContent = k;
+    const dd = document.createElement("dd");
+    dd.textContent = v;
+    $(id).append(dt, dd);
+  }
+}
+
+async function pulse() {
+  const signal = begin("pulse");
+  const body = {
+    system: { mass: num("p-mass"), stiffness: num("p-stiffness"), damping: num("p-damping") },
+    load: pulseLoad(),
+    time: { start: 0, end: num("p-end"), samples: 601 },
+  };
+  const r = await call("pulse", "/v1/sdof/response", body, signal);
+  const d = r.peaks.displacement;
+  const f = r.peaks.transmitted_force;
+  const at = (v, t) => `${Number(v).toPrecision(6)} at ${p4(t)} s`;
+  results("p-results", [
+    ["Natural frequency", `${p4(inUnit(r.natural_frequency.rad_s))} ${unitLabel()}`],
+    ["Damping ratio ζ", p4(r.damping_ratio)],
+    ["Largest x [m]", at(d.max, d.max_time_s)],
+    ["Smallest x [m]", at(d.min, d.min_time_s)],
+    ["Largest |force on the support| [N]", f ? Number(f.abs_max).toPrecision(6) : "–"],
+  ]);
+  playground.pulse = { peak: d, time: r.time_s, displacement: r.displacement };
+  // the peak as a dot on the sample the API names
+  const peakT = Math.abs(d.max) >= Math.abs(d.min) ? d.max_time_s : d.min_time_s;
+  const dot = r.time_s.map((t, i) => (t === peakT ? r.displacement[i] : null));
+  const span = `over ${p4(r.time_s.at(-1))} s`;
+  chart("p-load", { title: "Load F(t)", series: [{ label: "t [s]" }, { label: "F [N]", stroke: "#ef6c00", width: 2 }], scales: { x: { time: false } } },
+    [r.time_s, r.load], `the ${body.load.kind.replace("_", "-")} load ${span}, largest ${p4(Math.max(...r.load))} N.`);
+  chart("p-plot", {
+    title: "x(t)",
+    series: [{ label: "t [s]" }, { label: "x [m]", stroke: "#1565c0", width: 2 }, marker("peak |x|", "#c62828")],
+    scales: { x: { time: false } },
+  }, [r.time_s, r.displacement, dot], `the displacement ${span}: largest ${at(d.max, d.max_time_s)} m, smallest ${at(d.min, d.min_time_s)} m.`);
+}
+
+// ------------------------------------------------------------ spectra of a record
+
+/** A half-sine shock of 50 g for 11 ms at 10 kHz, as the record shown
+ * first. */
+function sampleRecord() {
+  const rate = 10000, n = 111;
+  const lines = [];
+  for (let i = 0; i < n; i++) lines.push(String(+(490.5 * Math.sin((Math.PI * i) / (n - 1))).toFixed(6)));
+  return lines.join("\n");
+}
+
+/** The pasted record as the API's `record`: one value a line (at the
+ * sample rate), or "time, value" lines (commas, semicolons, tabs or
+ * spaces; a header line is skipped). */
+function parseRecord(text) {
+  const rows = text
+    .split(/\r?\n/)
+    .map((l) => l.trim())
+    .filter((l) => l && !l.startsWith("#"))
+    .map((l) => l.split(/[\s,;]+/).map(Number));
+  const numeric = rows.filter((r) => r.every(Number.isFinite));
+  if (numeric.length > 0 && numeric[0].length >= 2) {
+    return { time_s: numeric.map((r) => r[0]), values: numeric.map((r) => r[1]) };
+  }
+  return { sample_rate_hz: num("s-rate"), values: numeric.map((r) => r[0]) };
+}
+
+async function spectrum() {
+  const signal = begin("spectrum");
+  const shock = $("s-kind").value === "shock";
+  $("s-damping-label").textContent = shock ? "Q" : "Damping ratio ζ";
+  const record = parseRecord($("s-record").value);
+  const frequencies = { unit: "hz", start: num("s-start"), end: num("s-end"), points: 60, spacing: "log" };
+  const body = shock
+    ? { record, frequencies, q: num("s-damping") }
+    : { record, periods: { start: 1 / num("s-end"), end: 1 / num("s-start"), points: 60, spacing: "log" }, damping_ratios: [num("s-damping")] };
+  const r = await call("spectrum", shock ? "/v1/spectrum/shock" : "/v1/spectrum/response", body, signal);
+  // the response spectrum is ordered by period: turn it to frequency
+  const order = r.frequency_hz.map((_, i) => i).sort((a, b) => r.frequency_hz[a] - r.frequency_hz[b]);
+  const pick = (a) => order.map((i) => a[i]);
+  const xs = pick(unit() === "hz" ? r.frequency_hz : r.frequency_hz.map((f) => f * TAU));
+  const ys = shock ? pick(r.maximax) : pick(r.spectra[0].pseudo_acceleration);
+  const label = shock ? "maximax |ẍ| [m/s²]" : "PSa [m/s²]";
+  const top = order[ys.indexOf(Math.max(...ys))];
+  const peakF = unit() === "hz" ? r.frequency_hz[top] : r.frequency_hz[top] * TAU;
+  playground.spectrum = { xs, ys, kind: shock ? "shock" : "response" };
+  const warnings = r.warnings.length ? ` Warnings: ${r.warnings.join(" ")}` : "";
+  $("s-summary").textContent = `${record.values.length} samples; largest ${label} ${p4(Math.max(...ys))} at ${p4(peakF)} ${unitLabel()}.${warnings}`;
+  chart("s-plot", {
+    title: shock ? `Shock response spectrum, Q = ${p4(r.q)}` : `Response spectrum, ζ = ${p4(r.spectra[0].damping_ratio)}`,
+    series: [{ label: `f [${unitLabel()}]` }, { label, stroke: "#6a1b9a", width: 2 }],
+    scales: { x: { time: false, distr: 3 }, y: { distr: 3 } },
+    axes: [{ label: `natural frequency [${unitLabel()}]` }, { label }],
+  }, [xs, ys], `${label} on ${xs.length} natural frequencies from ${p4(xs[0])} to ${p4(xs.at(-1))} ${unitLabel()}, largest ${p4(Math.max(...ys))} m/s² at ${p4(peakF)} ${unitLabel()}.`);
+}
+
+$("s-record").value = sampleRecord();
+// each spectrum's own damping measure: Q for the shock spectrum, ζ (below 1) for the other
+$("s-kind").addEventListener("change", () => {
+  $("s-damping").value = $("s-kind").value === "shock" ? "10" : "0.05";
+});
+$("s-file").addEventListener("change", async () => {
+  const file = $("s-file").files[0];
+  if (!file) return;
+  $("s-record").value = await file.text();
+  spectrum().catch(() => {});
+});
+
 // ------------------------------------------------------------ chain (5.6)
 
 const chainAnim = animation("chain", "c-pause");
@@ -496,11 +622,13 @@ $("f-reset").addEventListener("click", () => {
 });
 wire(["g-kind", "g-mass", "g-stiffness", "g-damping", "g-frequency", "g-transient"], forced, ["input", "change"]);
 wire(["c-count", "c-mass", "c-stiffness", "c-damping", "c-mode"], chain);
+wire(["p-kind", "p-amplitude", "p-duration", "p-mass", "p-stiffness", "p-damping", "p-end"], pulse, ["input", "change"]);
+wire(["s-kind", "s-record", "s-rate", "s-damping", "s-start", "s-end"], spectrum, ["input", "change"]);
 let shownUnit = unit();
 $("unit").addEventListener("change", () => {
   changeUnit(shownUnit);
   shownUnit = unit();
-  playground.ready = Promise.allSettled([harmonic(), forced(), chain()]);
+  playground.ready = Promise.allSettled([harmonic(), forced(), chain(), pulse(), spectrum()]);
 });
 
-playground.ready = Promise.allSettled([harmonic(), free(), forced(), chain()]);
+playground.ready = Promise.allSettled([harmonic(), free(), forced(), chain(), pulse(), spectrum()]);

@@ -144,7 +144,7 @@ test("the chain's sweep marks the API's resonances", async () => {
 
 test("each panel links to /docs and the page fits a phone's width", async () => {
   const { page } = await openPage();
-  assert.equal(await page.locator("section a[href='/docs/']").count(), 4);
+  assert.equal(await page.locator("section a[href='/docs/']").count(), 6);
   await page.setViewportSize({ width: 390, height: 800 });
   await page.waitForTimeout(100);
   const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
@@ -324,4 +324,61 @@ test("the playground and /docs run under their Content-Security-Policy", async (
     assert.deepEqual(violations, [], `${path}: ${violations.join("\n")}`);
     await page.close();
   }
+});
+
+test("a pulse's response and its peak are the API's", async () => {
+  const { page, errors } = await openPage();
+  const answer = page.waitForResponse((r) => r.url().endsWith("/v1/sdof/response"));
+  await page.selectOption("#p-kind", "haversine");
+  const r = await (await answer).json();
+  await page.waitForFunction(() => document.getElementById("p-results").textContent.includes("Largest x"));
+  assert.deepEqual(await plotData(page, "p-plot", 1), r.displacement, "the plotted curve is not the API's");
+  assert.deepEqual(await plotData(page, "p-load", 1), r.load);
+  const dots = await plotData(page, "p-plot", 2);
+  const i = dots.findIndex((v) => v !== null);
+  const d = r.peaks.displacement;
+  const top = Math.abs(d.max) >= Math.abs(d.min);
+  assert.equal(r.time_s[i], top ? d.max_time_s : d.min_time_s, "the dot is not at the API's peak time");
+  assert.equal(dots[i], top ? d.max : d.min);
+  assert.ok((await page.textContent("#p-results")).includes(d.max.toPrecision(6)));
+  // an impulse has a magnitude, not an amplitude and a duration
+  const impulse = page.waitForRequest((q) => q.url().endsWith("/v1/sdof/response"));
+  await page.selectOption("#p-kind", "impulse");
+  const sent = (await impulse).postDataJSON();
+  assert.deepEqual(Object.keys(sent.load).sort(), ["kind", "magnitude"]);
+  assert.ok(await page.isDisabled("#p-duration"));
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("a pasted or uploaded record's spectrum is the API's", async () => {
+  const { page, errors } = await openPage();
+  // "time, value" lines with a header: the record is sent with its instants
+  const lines = ["t,a"];
+  for (let i = 0; i <= 200; i++) lines.push(`${i / 20000},${i <= 100 ? 100 * Math.sin((Math.PI * i) / 100) : 0}`);
+  const request = page.waitForRequest((q) => q.url().endsWith("/v1/spectrum/shock"));
+  const answer = page.waitForResponse((r) => r.url().endsWith("/v1/spectrum/shock"));
+  await page.fill("#s-record", lines.join("\n"));
+  const sent = (await request).postDataJSON();
+  assert.equal(sent.record.time_s.length, 201);
+  assert.equal(sent.record.values[50], 100);
+  const r = await (await answer).json();
+  await page.waitForFunction((n) => window.playground.spectrum && window.playground.spectrum.ys.length === n, r.maximax.length);
+  assert.deepEqual(await plotData(page, "s-plot", 1), r.maximax, "the plotted spectrum is not the API's");
+  // a file: one value a line, at the sample rate; the response spectrum by period
+  await page.selectOption("#s-kind", "response");
+  const file = Array.from({ length: 40 }, (_, i) => (i < 20 ? 9.81 * Math.sin((Math.PI * i) / 19) : 0)).join("\n");
+  const upload = page.waitForResponse((r) => r.url().endsWith("/v1/spectrum/response") && r.request().postDataJSON().record.values.length === 40);
+  await page.setInputFiles("#s-file", { name: "record.txt", mimeType: "text/plain", buffer: Buffer.from(file) });
+  assert.equal((await upload).status(), 200);
+  assert.equal((await upload).status(), 200);
+  const rs = await (await upload).json();
+  const sentRs = (await upload).request().postDataJSON();
+  assert.equal(sentRs.damping_ratios[0], 0.05);
+  await page.waitForFunction(() => window.playground.spectrum.kind === "response" && window.playground.spectrum.ys.length > 0);
+  const plotted = await plotData(page, "s-plot", 1);
+  // plotted along frequency: the API's periods reversed
+  assert.deepEqual(plotted, [...rs.spectra[0].pseudo_acceleration].reverse());
+  assert.deepEqual(errors, []);
+  await page.close();
 });
