@@ -234,38 +234,13 @@ fn record(r: &RecordLoad, check: &mut Check, p: &str, limits: &Limits) -> Option
         limits.max_samples,
     );
     let values = domain::values(&r.values);
-    let times = match (&r.time_s, &r.sample_rate) {
-        (Some(t), None) => {
-            if t.len() != values.len() {
-                check.rule(
-                    Rule::Sizes,
-                    format!("{p}/time_s"),
-                    format!("has {} entries but `values` has {}", t.len(), values.len()),
-                );
-            }
-            let t = domain::values(t);
-            if let Some(i) = crate::solver::first_not_increasing(&t) {
-                check.rule(
-                    Rule::Order,
-                    format!("{p}/time_s/{i}"),
-                    format!("must be greater than the instant before it ({})", t[i - 1]),
-                );
-            }
-            t
-        }
-        (None, Some(rate)) => {
-            let dt = std::f64::consts::TAU / rate.rad_s();
-            (0..values.len()).map(|i| i as f64 * dt).collect()
-        }
-        _ => {
-            check.rule(
-                Rule::Load,
-                p,
-                "give exactly one of `time_s` and `sample_rate`",
-            );
-            return None;
-        }
-    };
+    let times = instants(
+        check,
+        p,
+        r.time_s.as_deref(),
+        r.sample_rate.as_ref(),
+        values.len(),
+    )?;
     if !check.is_ok() {
         return None;
     }
@@ -277,6 +252,50 @@ fn record(r: &RecordLoad, check: &mut Check, p: &str, limits: &Limits) -> Option
             values: vec![values],
         },
     })
+}
+
+/// The instants of a record of `samples` values at `p`: its `time_s` (as
+/// many, strictly increasing: rules `sizes`, `order`) or its
+/// `sample_rate` from t = 0; exactly one of them (rule `load`).
+pub fn instants(
+    check: &mut Check,
+    p: &str,
+    time_s: Option<&[TimeValue]>,
+    sample_rate: Option<&PositiveFrequency>,
+    samples: usize,
+) -> Option<Vec<f64>> {
+    match (time_s, sample_rate) {
+        (Some(t), None) => {
+            if t.len() != samples {
+                check.rule(
+                    Rule::Sizes,
+                    format!("{p}/time_s"),
+                    format!("has {} entries but `values` has {samples}", t.len()),
+                );
+            }
+            let t = domain::values(t);
+            if let Some(i) = crate::solver::first_not_increasing(&t) {
+                check.rule(
+                    Rule::Order,
+                    format!("{p}/time_s/{i}"),
+                    format!("must be greater than the instant before it ({})", t[i - 1]),
+                );
+            }
+            Some(t)
+        }
+        (None, Some(rate)) => {
+            let dt = std::f64::consts::TAU / rate.rad_s();
+            Some((0..samples).map(|i| i as f64 * dt).collect())
+        }
+        _ => {
+            check.rule(
+                Rule::Load,
+                p,
+                "give exactly one of `time_s` and `sample_rate`",
+            );
+            None
+        }
+    }
 }
 
 /// The request pointer of a solver parameter that belongs to the load or

@@ -540,3 +540,33 @@ async fn bad_arrow_bodies_are_refused_with_what_is_wrong() {
         "{big}"
     );
 }
+
+#[tokio::test]
+async fn forces_per_dof_come_as_one_column_each() {
+    let app = spawn_app().await;
+    let rest = json!({"model": {"masses": [1, 2], "springs": [{"dofs": [0], "stiffness": 400, "damping": 1},
+                                                               {"dofs": [0, 1], "stiffness": 200}]},
+                      "forces": {"sample_rate": {"hz": 100}, "dofs": [1, 0]}});
+    let a: Vec<f64> = (0..50).map(|k| (k as f64 * 0.3).sin()).collect();
+    let b: Vec<f64> = (0..50).map(|k| if k < 10 { 1.0 } else { 0.0 }).collect();
+    let mut whole = rest.clone();
+    whole["forces"]["values"] = json!([a.clone(), b.clone()]);
+    let answer = app
+        .post_raw(
+            "/v1/mdof/response",
+            ARROW,
+            arrow_body(
+                vec![
+                    ("/forces/values/0", floats(&json!(a))),
+                    ("/forces/values/1", floats(&json!(b))),
+                ],
+                &rest,
+            ),
+        )
+        .await
+        .expect(200);
+    assert_eq!(
+        answer,
+        app.post("/v1/mdof/response", &whole).await.expect(200)
+    );
+}

@@ -286,6 +286,57 @@ async fn a_periodic_base_acceleration_has_relative_and_absolute_motion() {
 }
 
 #[tokio::test]
+async fn forces_per_dof_are_the_sum_of_each_record_alone() {
+    let app = spawn_app().await;
+    // a lone dashpot (the state form); uneven instants
+    let mut model = chain(json!({}));
+    model["springs"][1]["damping"] = json!(3.0);
+    let t: Vec<f64> = (0..60)
+        .map(|k| 0.01 * k as f64 + 0.002 * (k % 3) as f64)
+        .collect();
+    let f2: Vec<f64> = t.iter().map(|t| 30.0 * (9.0 * t).sin()).collect();
+    let f0: Vec<f64> = t
+        .iter()
+        .map(|t| if *t < 0.2 { 50.0 * t } else { 0.0 })
+        .collect();
+    let time = json!({"values": [0.05, 0.3, 0.31, 0.55]});
+    let both = app
+        .post(
+            "/v1/mdof/response",
+            &json!({"model": model, "forces": {"time_s": t, "dofs": [2, 0], "values": [f2, f0]},
+                    "time": time}),
+        )
+        .await
+        .expect(200);
+    assert!(both["load"].is_null(), "{both}");
+    let mut want = vec![vec![0.0; 4]; 3];
+    for (dof, values) in [(2, &f2), (0, &f0)] {
+        let mut p = [0.0; 3];
+        p[dof] = 1.0;
+        let alone = app
+            .post(
+                "/v1/mdof/response",
+                &json!({"model": model, "distribution": p, "time": time,
+                        "load": {"kind": "record", "time_s": t, "values": values}}),
+            )
+            .await
+            .expect(200);
+        for (j, row) in want.iter_mut().enumerate() {
+            for (w, x) in row.iter_mut().zip(floats(&alone["displacement"][j])) {
+                *w += x;
+            }
+        }
+    }
+    for (j, row) in want.iter().enumerate() {
+        let got = floats(&both["displacement"][j]);
+        let scale = row.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        for i in 0..4 {
+            near(&format!("DOF {j} sample {i}"), got[i], row[i], scale, 1e-12);
+        }
+    }
+}
+
+#[tokio::test]
 async fn bad_requests_name_their_fields() {
     let app = spawn_app().await;
     let step = json!({"kind": "step", "amplitude": 1.0});
@@ -344,7 +395,73 @@ async fn bad_requests_name_their_fields() {
             "indices",
         ),
     ];
-    for (body, pointer, kind) in cases {
+    let forces = |extra: Value| {
+        let mut body = json!({"model": chain(json!({})), "time": time,
+                              "forces": {"sample_rate": {"hz": 10.0}, "dofs": [0, 2], "values": [[0.0, 1.0], [1.0, 0.0]]}});
+        if let Value::Object(extra) = extra {
+            for (k, v) in extra {
+                match k.as_str() {
+                    "forces" => body["forces"]
+                        .as_object_mut()
+                        .unwrap()
+                        .extend(v.as_object().unwrap().clone()),
+                    _ => {
+                        body[k] = v;
+                    }
+                }
+            }
+        }
+        body
+    };
+    let more = [
+        (
+            json!({"model": chain(json!({})), "time": time}),
+            "/load",
+            "load",
+        ),
+        (forces(json!({"load": step})), "/load", "load"),
+        (
+            forces(json!({"input": "base_acceleration"})),
+            "/input",
+            "load",
+        ),
+        (
+            forces(json!({"distribution": [1.0, 0.0, 0.0]})),
+            "/distribution",
+            "load",
+        ),
+        (
+            forces(json!({"forces": {"dofs": [2, 2]}})),
+            "/forces/dofs/1",
+            "indices",
+        ),
+        (
+            forces(json!({"forces": {"dofs": [0, 3]}})),
+            "/forces/dofs/1",
+            "indices",
+        ),
+        (
+            forces(json!({"forces": {"dofs": [0]}})),
+            "/forces/values",
+            "sizes",
+        ),
+        (
+            forces(json!({"forces": {"values": [[0.0, 1.0], [1.0, 0.0, 2.0]]}})),
+            "/forces/values/1",
+            "sizes",
+        ),
+        (
+            forces(json!({"forces": {"time_s": [0.0, 0.1]}})),
+            "/forces",
+            "load",
+        ),
+        (
+            forces(json!({"forces": {"dofs": [0, 1, 2], "values": vec![vec![0.0; 400_000]; 3]}})),
+            "/forces/values",
+            "cost",
+        ),
+    ];
+    for (body, pointer, kind) in cases.into_iter().chain(more) {
         let a = app.post("/v1/mdof/response", &body).await;
         let p = a.expect_problem(422, Some(pointer));
         assert_eq!(

@@ -123,6 +123,13 @@ assert Client._arrow_body({"signal": signal}) is not None, "not sent as Arrow"
 same(arrow.signal_features(signal=signal), plain.signal_features(signal=signal), "features")
 decay = {"signal": {"sample_rate_hz": 1000, "displacement": y}}
 same(arrow.identify_free_decay(**decay), plain.identify_free_decay(**decay), "decay")
+# records per DOF: each row its own column /forces/values/k
+chain = {"masses": [1.0, 2.0, 1.5], "springs": [{"dofs": [0], "stiffness": 100.0, "damping": 0.5},
+                                               {"dofs": [0, 1], "stiffness": 80.0}, {"dofs": [1, 2], "stiffness": 60.0}]}
+forces = {"sample_rate": {"hz": 1000}, "dofs": [2, 0], "values": np.vstack([np.sin(t[:5000]), np.cos(3 * t[:5000])])}
+sent = Client._arrow_body({"model": chain, "forces": forces})
+assert sent is not None and b"/forces/values/1" in sent, "records per DOF not sent as columns"
+same(arrow.mdof_response(model=chain, forces=forces, outputs=[1]), plain.mdof_response(model=chain, forces=forces, outputs=[1]), "forces")
 ok("Arrow request bodies answer like JSON ones")
 
 # the bearer token of an instance with authentication on

@@ -75,11 +75,18 @@ pub(crate) fn checked_outputs(
     let Some(o) = outputs else {
         return (0..n).collect();
     };
-    for (i, d) in o.iter().enumerate() {
+    check.len("/outputs", o.len(), 1, limits.max_dofs);
+    dof_indices(check, "/outputs", o, n)
+}
+
+/// The DOF indices of the list at `p`, each below the model's `n` DOFs
+/// ([`Rule::Indices`]).
+pub(crate) fn dof_indices(check: &mut Check, p: &str, list: &[Count], n: usize) -> Vec<usize> {
+    for (i, d) in list.iter().enumerate() {
         if d.0 >= n {
             check.rule(
                 Rule::Indices,
-                format!("/outputs/{i}"),
+                format!("{p}/{i}"),
                 format!(
                     "DOF {} is out of range: the model has {n} DOFs (0-based)",
                     d.0
@@ -87,8 +94,7 @@ pub(crate) fn checked_outputs(
             );
         }
     }
-    check.len("/outputs", o.len(), 1, limits.max_dofs);
-    o.iter().map(|d| d.0).collect()
+    list.iter().map(|d| d.0).collect()
 }
 
 pub(crate) fn checked_model(

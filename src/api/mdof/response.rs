@@ -12,9 +12,10 @@ use super::free_response::{InitialVectors, dofs_by_samples, vector_or};
 use super::input::ModelInput;
 use super::*;
 use crate::api::AppState;
+use crate::api::common::PositiveFrequency;
 use crate::api::common::{Count, Limits, TimeGrid};
-use crate::api::domain::SignedValue;
-use crate::api::load::{Load, LoadInput, LoadPoint, load_pointer, periodic_rules};
+use crate::api::domain::{SignedValue, TimeValue};
+use crate::api::load::{Load, LoadInput, LoadPoint, instants, load_pointer, periodic_rules};
 use crate::api::render::{ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use crate::api::sdof::response::SeriesPeak;
@@ -25,6 +26,7 @@ use crate::solver::Deadline;
 use crate::solver::mdof::Model;
 use crate::solver::mdof::periodic::periodic;
 use crate::solver::mdof::transient::{self, Distribution};
+use crate::solver::response::input::Input;
 use crate::solver::response::peak;
 
 /// `POST /v1/mdof/response` request.
@@ -34,9 +36,14 @@ pub struct MdofResponseRequest {
     pub model: ModelInput,
     /// What the load is; default `force`.
     pub input: Option<LoadPoint>,
-    /// The load's time history f(t); a `periodic` load's answer is its
-    /// steady state.
-    pub load: LoadInput,
+    /// The load's time history f(t), spread over the DOFs by
+    /// `distribution`; a `periodic` load's answer is its steady state. Or
+    /// give `forces` (rule `load`: exactly one of the two).
+    pub load: Option<LoadInput>,
+    /// A force record of its own on each of several DOFs, on shared
+    /// instants (forces only: not with a base acceleration or a
+    /// `distribution`, rule `load`).
+    pub forces: Option<ForceRecords>,
     /// One factor per DOF: the force on DOF j is pⱼ f(t) (needed for a
     /// force); for a base acceleration each DOF's displacement per unit of
     /// the support's (default 1 on every DOF).
@@ -53,6 +60,32 @@ pub struct MdofResponseRequest {
     pub outputs: Option<Vec<Count>>,
 }
 
+/// Force records, one per DOF of `dofs`, sampled together.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ForceRecords {
+    /// Instants [s], strictly increasing (rule `order`); or give
+    /// `sample_rate`.
+    #[schema(min_items = 2, max_items = 1_000_000)]
+    pub time_s: Option<Vec<TimeValue>>,
+    /// Samples per second, from t = 0; or give `time_s`.
+    pub sample_rate: Option<PositiveFrequency>,
+    /// The DOFs the records act on (0-based, each once, rule `indices`);
+    /// default every DOF, in order.
+    #[schema(value_type = Option<Vec<super::input::DenseDofIndexDoc>>, min_items = 1, max_items = 2000)]
+    pub dofs: Option<Vec<Count>>,
+    /// `values[k][sample]` [N]: the force on DOF `dofs[k]`, linear between
+    /// samples; one record per DOF, all as long as the instants (rule
+    /// `sizes`), at most --max-samples values in all (rule `cost`).
+    #[schema(value_type = Vec<ForceRecordDoc>, min_items = 1, max_items = 2000)]
+    pub values: Vec<Vec<SignedValue>>,
+}
+
+/// One DOF's force record [N] (at most --max-samples values).
+#[derive(Deserialize, ToSchema)]
+#[schema(as = ForceRecord, min_items = 2, max_items = 1_000_000)]
+pub struct ForceRecordDoc(pub Vec<SignedValue>);
+
 /// The response per reported DOF.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct MdofResponse {
@@ -60,8 +93,8 @@ pub struct MdofResponse {
     pub method: String,
     /// Instants [s].
     pub time_s: Vec<f64>,
-    /// f(t) at each instant.
-    pub load: Vec<f64>,
+    /// f(t) at each instant (`null` for `forces`, each its own record).
+    pub load: Option<Vec<f64>>,
     /// The DOFs reported, in the order of the series.
     pub dofs: Vec<usize>,
     /// `displacement[k][sample]` [m] of DOF `dofs[k]` (relative to the
@@ -80,10 +113,14 @@ pub struct MdofResponse {
 impl Columnar for MdofResponse {
     /// `time_s`, `load`, then `{quantity}_dof{j}` per DOF reported.
     fn take_columns(&mut self) -> Table {
-        let mut cols = vec![
-            Column::field("time_s", "s", std::mem::take(&mut self.time_s)),
-            Column::field("load", "N or m/s²", std::mem::take(&mut self.load)),
-        ];
+        let mut cols = vec![Column::field(
+            "time_s",
+            "s",
+            std::mem::take(&mut self.time_s),
+        )];
+        if let Some(load) = self.load.take() {
+            cols.push(Column::field("load", "N or m/s²", load));
+        }
         for (name, unit, series) in [
             ("displacement", "m", std::mem::take(&mut self.displacement)),
             ("velocity", "m/s", std::mem::take(&mut self.velocity)),
@@ -117,8 +154,24 @@ fn response_of(
     let n = model.as_ref().map_or(0, Model::dofs);
     let point = req.input.unwrap_or_default();
     let base = point == LoadPoint::BaseAcceleration;
-    let load = req.load.check(&mut check, "/load", limits, base);
-    let distribution = distribution(&mut check, point, req.distribution.as_ref(), n);
+    let (load, distribution) = match (&req.load, &req.forces) {
+        (Some(l), None) => (
+            l.check(&mut check, "/load", limits, base),
+            distribution(&mut check, point, req.distribution.as_ref(), n),
+        ),
+        (None, Some(f)) => {
+            let given = req.distribution.is_some();
+            forces(&mut check, f, point, given, model.as_ref(), limits)
+        }
+        _ => {
+            check.rule(
+                Rule::Load,
+                "/load",
+                "give exactly one of `load` and `forces`",
+            );
+            (None, None)
+        }
+    };
     let initial = req.initial.as_ref();
     let x0 = vector_or(
         &mut check,
@@ -203,7 +256,10 @@ fn response_of(
         .collect();
     Ok(MdofResponse {
         method: m.method.name(),
-        load: m.load,
+        load: match distribution {
+            Distribution::Forces(_) => None,
+            _ => m.load.into_iter().next(),
+        },
         displacement,
         velocity: m.velocity,
         acceleration: m.acceleration,
@@ -251,16 +307,111 @@ fn figure(r: &MdofResponse) -> crate::api::render::Figure {
     } else {
         "Acceleration [m/s²]"
     };
-    time_figure(
-        "Response to the load".into(),
-        &r.time_s,
-        vec![
-            ("Load [N or m/s²]", vec![("load".into(), r.load.as_slice())]),
-            ("Displacement [m]", by_dof(&r.dofs, &r.displacement)),
-            ("Velocity [m/s]", by_dof(&r.dofs, &r.velocity)),
-            (label, by_dof(&r.dofs, acceleration)),
-        ],
-    )
+    let mut panels = Vec::with_capacity(4);
+    if let Some(load) = &r.load {
+        panels.push(("Load [N or m/s²]", vec![("load".into(), load.as_slice())]));
+    }
+    panels.extend([
+        ("Displacement [m]", by_dof(&r.dofs, &r.displacement)),
+        ("Velocity [m/s]", by_dof(&r.dofs, &r.velocity)),
+        (label, by_dof(&r.dofs, acceleration)),
+    ]);
+    time_figure("Response to the load".into(), &r.time_s, panels)
+}
+
+/// Forces per DOF (`/forces`): a record on each of its `dofs` (default
+/// every DOF, in order), on shared instants; only as forces and without a
+/// `distribution` (rule `load`), at most --max-samples values in all (rule
+/// `cost`).
+fn forces(
+    check: &mut Check,
+    f: &ForceRecords,
+    point: LoadPoint,
+    distribution_given: bool,
+    model: Option<&Model>,
+    limits: &Limits,
+) -> (Option<Load>, Option<Distribution>) {
+    if point == LoadPoint::BaseAcceleration {
+        check.rule(
+            Rule::Load,
+            "/input",
+            "`forces` are forces: give a base acceleration as `load`",
+        );
+    }
+    if distribution_given {
+        check.rule(
+            Rule::Load,
+            "/distribution",
+            "`forces` act on their own DOFs (`forces.dofs`): no distribution",
+        );
+    }
+    let n = model.map_or(0, Model::dofs);
+    let dofs = match &f.dofs {
+        None => (0..n).collect(),
+        Some(d) if model.is_some() => dof_indices(check, "/forces/dofs", d, n),
+        Some(_) => Vec::new(),
+    };
+    let mut seen = std::collections::HashSet::new();
+    if let Some(i) = dofs.iter().position(|d| !seen.insert(*d)) {
+        check.rule(
+            Rule::Indices,
+            format!("/forces/dofs/{i}"),
+            format!("DOF {} has a record already", dofs[i]),
+        );
+    }
+    if model.is_some() && f.values.len() != dofs.len() {
+        check.rule(
+            Rule::Sizes,
+            "/forces/values",
+            format!("has {} records for {} DOFs", f.values.len(), dofs.len()),
+        );
+    }
+    let samples = f.values.first().map_or(0, Vec::len);
+    check.len("/forces/values/0", samples, 2, limits.max_samples);
+    for (k, v) in f.values.iter().enumerate().skip(1) {
+        if v.len() != samples {
+            check.rule(
+                Rule::Sizes,
+                format!("/forces/values/{k}"),
+                format!("has {} samples, the first record {samples}", v.len()),
+            );
+        }
+    }
+    let total = samples.saturating_mul(f.values.len());
+    if total > limits.max_samples {
+        check.rule(
+            Rule::Cost,
+            "/forces/values",
+            format!(
+                "{} records of {samples} samples are {total} values, over --max-samples ({})",
+                f.values.len(),
+                limits.max_samples
+            ),
+        );
+    }
+    let times = instants(
+        check,
+        "/forces",
+        f.time_s.as_deref(),
+        f.sample_rate.as_ref(),
+        samples,
+    );
+    let (Some(times), true) = (times, check.is_ok()) else {
+        return (None, None);
+    };
+    let load = Load::Transient {
+        start: times[0],
+        instants: Some(times.clone()),
+        input: Input::Sampled {
+            times,
+            values: f
+                .values
+                .iter()
+                .map(|v| crate::api::domain::values(v))
+                .collect(),
+        },
+    };
+    (Some(load), Some(Distribution::Forces(dofs)))
 }
 
 /// Where a load acts on `n` DOFs (`/distribution`): a force needs its

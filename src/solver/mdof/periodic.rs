@@ -12,7 +12,7 @@ use nalgebra::DVector;
 use super::Model;
 use super::modal::{self, Normalization};
 use super::sweep;
-use super::transient::{Distribution, Method, Transient};
+use super::transient::{Distribution, Method, Transient, absolute};
 use crate::solver::deadline::CHECK_EVERY;
 use crate::solver::linalg::C64;
 use crate::solver::sdof::transient::Harmonic;
@@ -31,10 +31,13 @@ pub fn periodic(
     outputs: &[usize],
     deadline: &Deadline,
 ) -> SolverResult<Transient> {
-    let b = match distribution {
-        Distribution::Force(p) => DVector::from_column_slice(p),
-        Distribution::Base(r) => -(&model.mass * DVector::from_column_slice(r)),
-    };
+    let b = distribution.load_vector(model).ok_or_else(|| {
+        SolverError::invalid(
+            "input",
+            Condition::Domain,
+            "a periodic load is one function of time: give it one distribution",
+        )
+    })?;
     let reduced = sweep::reduce(model, &b.map(|v| C64::new(v, 0.0)), outputs)?;
     let static_x = if mean == 0.0 {
         vec![0.0; outputs.len()]
@@ -56,38 +59,37 @@ pub fn periodic(
         terms.push((w, load, x.iter().map(|x| x * load).collect::<Vec<_>>()));
     }
     let (k, s) = (outputs.len(), times.len());
-    let mut out = Transient {
-        method: Method::SteadyState(reduced.method()),
-        load: vec![mean; s],
-        displacement: static_x.iter().map(|&x| vec![x; s]).collect(),
-        velocity: vec![vec![0.0; s]; k],
-        acceleration: vec![vec![0.0; s]; k],
-        absolute_acceleration: None,
-    };
+    let mut load = vec![mean; s];
+    let mut displacement: Vec<Vec<f64>> = static_x.iter().map(|&x| vec![x; s]).collect();
+    let mut velocity = vec![vec![0.0; s]; k];
+    let mut acceleration = vec![vec![0.0; s]; k];
     for (i, &t) in times.iter().enumerate() {
         if i % CHECK_EVERY == 0 {
             deadline.check()?;
         }
-        for (w, load, x) in &terms {
+        for (w, amplitude, x) in &terms {
             let e = C64::from_polar(1.0, w * t);
-            out.load[i] += (load * e).re;
+            load[i] += (amplitude * e).re;
             for (o, xo) in x.iter().enumerate() {
                 let z = xo * e;
-                out.displacement[o][i] += z.re;
-                out.velocity[o][i] -= w * z.im;
-                out.acceleration[o][i] -= w * w * z.re;
+                displacement[o][i] += z.re;
+                velocity[o][i] -= w * z.im;
+                acceleration[o][i] -= w * w * z.re;
             }
         }
     }
-    if let Distribution::Base(r) = distribution {
-        out.absolute_acceleration = Some(
-            out.acceleration
-                .iter()
-                .zip(outputs)
-                .map(|(a, &j)| a.iter().zip(&out.load).map(|(a, g)| a + r[j] * g).collect())
-                .collect(),
-        );
-    }
+    let absolute_acceleration = match distribution {
+        Distribution::Base(r) => Some(absolute(&acceleration, r, outputs, &load)),
+        _ => None,
+    };
+    let out = Transient {
+        method: Method::SteadyState(reduced.method()),
+        load: vec![load],
+        displacement,
+        velocity,
+        acceleration,
+        absolute_acceleration,
+    };
     for series in out
         .displacement
         .iter()

@@ -23,6 +23,31 @@ pub enum Distribution {
     Force(Vec<f64>),
     /// The support accelerates as a(t) [m/s²]; DOF j moves rⱼ with it.
     Base(Vec<f64>),
+    /// A force of its own on each of these DOFs: channel k of the input
+    /// is the force on DOF `dofs[k]` [N].
+    Forces(Vec<usize>),
+}
+
+impl Distribution {
+    /// The loads' matrix F (n × channels) of M ẍ + C ẋ + K x = F u(t):
+    /// p for a force, −M r for a base acceleration (the relative motion's
+    /// equation), the unit vectors of the DOFs for forces per DOF.
+    pub fn loads(&self, model: &Model) -> DMatrix<f64> {
+        let n = model.dofs();
+        match self {
+            Distribution::Force(p) => DMatrix::from_column_slice(n, 1, p),
+            Distribution::Base(r) => -(&model.mass * DMatrix::from_column_slice(n, 1, r)),
+            Distribution::Forces(dofs) => {
+                DMatrix::from_fn(n, dofs.len(), |i, k| if dofs[k] == i { 1.0 } else { 0.0 })
+            }
+        }
+    }
+
+    /// F of a single-channel load ([`Distribution::loads`]); `None` for
+    /// forces per DOF.
+    pub fn load_vector(&self, model: &Model) -> Option<DVector<f64>> {
+        (!matches!(self, Distribution::Forces(_))).then(|| self.loads(model).column(0).into_owned())
+    }
 }
 
 /// How a transient was computed.
@@ -59,7 +84,8 @@ impl Method {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Transient {
     pub method: Method,
-    pub load: Vec<f64>,
+    /// `load[channel][sample]`: u(t⁺) per channel of the input.
+    pub load: Vec<Vec<f64>>,
     pub displacement: Vec<Vec<f64>>,
     pub velocity: Vec<Vec<f64>>,
     pub acceleration: Vec<Vec<f64>>,
@@ -72,11 +98,12 @@ pub fn plant(model: &Model, distribution: &Distribution) -> SolverResult<Plant> 
     let n = model.dofs();
     let form = state_form(model)?;
     let lower = match distribution {
-        Distribution::Force(p) => &form.m_inv * DVector::from_column_slice(p),
-        Distribution::Base(r) => -DVector::from_column_slice(r),
+        // M⁻¹(−M r) = −r exactly
+        Distribution::Base(r) => -DMatrix::from_column_slice(n, 1, r),
+        _ => &form.m_inv * distribution.loads(model),
     };
-    let mut b = DMatrix::zeros(2 * n, 1);
-    b.view_mut((n, 0), (n, 1)).copy_from(&lower);
+    let mut b = DMatrix::zeros(2 * n, lower.ncols());
+    b.view_mut((n, 0), lower.shape()).copy_from(&lower);
     Ok(Plant { a: form.a, b })
 }
 
@@ -147,17 +174,13 @@ pub fn transient(
             )?,
         ),
     };
-    let load: Vec<f64> = load.iter().copied().collect();
+    let load: Vec<Vec<f64>> = (0..load.nrows())
+        .map(|c| load.row(c).iter().copied().collect())
+        .collect();
     let acceleration = series(&acceleration);
     let absolute_acceleration = match distribution {
-        Distribution::Force(_) => None,
-        Distribution::Base(r) => Some(
-            acceleration
-                .iter()
-                .zip(outputs)
-                .map(|(a, &j)| a.iter().zip(&load).map(|(a, g)| a + r[j] * g).collect())
-                .collect(),
-        ),
+        Distribution::Base(r) => Some(absolute(&acceleration, r, outputs, &load[0])),
+        _ => None,
     };
     let out = Transient {
         method,
@@ -179,6 +202,16 @@ pub fn transient(
     Ok(out)
 }
 
+/// z̈ⱼ + rⱼ a(t) per output DOF j: the absolute acceleration of a DOF that
+/// moves rⱼ with a support accelerating as a.
+pub fn absolute(relative: &[Vec<f64>], r: &[f64], outputs: &[usize], a: &[f64]) -> Vec<Vec<f64>> {
+    relative
+        .iter()
+        .zip(outputs)
+        .map(|(z, &j)| z.iter().zip(a).map(|(z, a)| z + r[j] * a).collect())
+        .collect()
+}
+
 /// Displacement, velocity and acceleration, one column per output DOF
 /// (samples × outputs: each series contiguous), and the load (one row).
 type Motion = ([DMatrix<f64>; 3], DMatrix<f64>);
@@ -191,9 +224,8 @@ fn series(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// M ẍ + C ẋ + K x = b f(t) with x = Φ q: q̈ᵣ + dᵣ q̇ᵣ + λᵣ qᵣ = (Φᵀb)ᵣ f,
-/// from q₀ = ΦᵀM x₀, q̇₀ = ΦᵀM v₀; b = p for a force, −M r for a base
-/// acceleration. The outputs are rows of Φ times Q, Q̇ and Q̈ (one matrix
+/// M ẍ + C ẋ + K x = F u(t) with x = Φ q: q̈ᵣ + dᵣ q̇ᵣ + λᵣ qᵣ = (ΦᵀF u)ᵣ,
+/// from q₀ = ΦᵀM x₀, q̇₀ = ΦᵀM v₀ (F of [`Distribution::loads`]). The outputs are rows of Φ times Q, Q̇ and Q̈ (one matrix
 /// product each).
 #[allow(clippy::too_many_arguments)]
 fn in_modal_coordinates(
@@ -208,10 +240,6 @@ fn in_modal_coordinates(
     deadline: &Deadline,
 ) -> SolverResult<Motion> {
     let n = model.dofs();
-    let b = match distribution {
-        Distribution::Force(p) => DVector::from_column_slice(p),
-        Distribution::Base(r) => -(&model.mass * DVector::from_column_slice(r)),
-    };
     let phi_t_m = phi.transpose() * &model.mass;
     let q0: Vec<f64> = (&phi_t_m * DVector::from_column_slice(x0))
         .iter()
@@ -219,16 +247,16 @@ fn in_modal_coordinates(
         .copied()
         .collect();
     let modes = Modes {
-        participation: DMatrix::from_column_slice(n, 1, (phi.transpose() * &b).as_slice()),
+        participation: product(view(&phi).transpose(), view(&distribution.loads(model))),
         lambda,
         damping,
     };
     let r = respond_modal(&modes, input, t0, &q0, times, deadline)?;
-    let qdd = DMatrix::from_fn(n, times.len(), |i, k| {
-        modes.participation[(i, 0)] * r.inputs[(0, k)]
-            - modes.damping[i] * r.states[(n + i, k)]
-            - modes.lambda[i] * r.states[(i, k)]
-    });
+    // Q̈ = P U − D Q̇ − Λ Q
+    let mut qdd = linalg::matmul(&modes.participation, &r.inputs);
+    for ((i, k), v) in qdd.iter_mut().enumerate().map(|(e, v)| ((e % n, e / n), v)) {
+        *v -= modes.damping[i] * r.states[(n + i, k)] + modes.lambda[i] * r.states[(i, k)];
+    }
     // (Φ_out Q)ᵀ = Qᵀ Φ_outᵀ: samples × outputs
     let phi_out = phi.select_rows(outputs);
     let phi_t = view(&phi_out).transpose();
@@ -382,6 +410,19 @@ mod tests {
             let (a, b) = both(&model, &d, &input, &times, &outputs);
             assert_same(&format!("{d:?}"), &a, &b);
         }
+        // a record of its own on DOFs 3 and 0
+        let Input::Sampled { values, .. } = &input else {
+            unreachable!()
+        };
+        let second: Vec<f64> = times.iter().map(|t| 2.0 * (53.0 * t).cos() - 1.0).collect();
+        let two = Input::Sampled {
+            times: times.clone(),
+            values: vec![values[0].clone(), second],
+        };
+        let d = Distribution::Forces(vec![3, 0]);
+        let (a, b) = both(&model, &d, &two, &times, &outputs);
+        assert_same("forces per DOF", &a, &b);
+        assert_eq!(a.1.nrows(), 2, "both records come back as inputs");
     }
 
     #[test]

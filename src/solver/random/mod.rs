@@ -20,7 +20,6 @@ use crate::solver::mdof::modal::{Normalization, undamped};
 use crate::solver::mdof::sweep::{Evaluator, reduce};
 use crate::solver::mdof::transient::Distribution;
 use crate::solver::{Condition, Deadline, SolverError, SolverResult, TAU};
-use nalgebra::DVector;
 
 /// How G is read between its breakpoints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -181,14 +180,18 @@ pub fn response(
             "an undamped model answers a PSD with an infinite variance: give it damping",
         ));
     }
-    let (force, base): (Vec<f64>, Option<&[f64]>) = match distribution {
-        Distribution::Force(p) => (p.clone(), None),
-        Distribution::Base(r) => {
-            let mr = &model.mass * DVector::from_column_slice(r);
-            (mr.iter().map(|v| -v).collect(), Some(r.as_slice()))
-        }
+    let force = distribution.load_vector(model).ok_or_else(|| {
+        SolverError::invalid(
+            "input",
+            Condition::Domain,
+            "one PSD drives one distribution of the load",
+        )
+    })?;
+    let base = match distribution {
+        Distribution::Base(r) => Some(r.as_slice()),
+        _ => None,
     };
-    let force = DVector::from_iterator(force.len(), force.iter().map(|&v| C64::new(v, 0.0)));
+    let force = force.map(|v| C64::new(v, 0.0));
     let frf = reduce(model, &force, outputs)?;
     let modes = undamped(model, None, Normalization::Mass)?;
     let natural: Vec<f64> = modes

@@ -181,8 +181,12 @@ def _take_long_arrays(value: Any, pointer: str, found: list) -> Any:
         for k, v in value.items():
             p = f"{pointer}/{_escape(str(k))}"
             arr = _long_numbers(v)
+            rows = None if arr is not None else _long_rows(v)
             if arr is not None:
                 found.append((p, arr))
+            elif rows is not None:
+                # every item goes, in order: the server appends them back
+                found.extend((f"{p}/{i}", r) for i, r in enumerate(rows))
             else:
                 out[k] = _take_long_arrays(v, p, found)
         return out
@@ -193,6 +197,20 @@ def _take_long_arrays(value: Any, pointer: str, found: list) -> Any:
             for i, v in enumerate(value)
         ]
     return value
+
+
+def _long_rows(v: Any) -> Optional[list]:
+    """The rows of a list of long numeric arrays, or of a 2-D numeric numpy
+    array (records per DOF, say), each to be a column; None otherwise."""
+    if isinstance(v, np.ndarray):
+        if v.ndim == 2 and v.shape[0] > 0 and v.dtype.kind in "iuf" and v.shape[1] >= ARROW_BODY_FROM:
+            return [row.astype(np.float64) for row in v]
+        return None
+    if isinstance(v, (list, tuple)) and v and not _is_numbers(v):
+        rows = [_long_numbers(x) for x in v]
+        if all(r is not None for r in rows):
+            return rows
+    return None
 
 
 def _is_numbers(v: Any) -> bool:

@@ -133,17 +133,18 @@ class Operations:
 
     def mdof_response(
         self,
-        load: Mapping[str, Any],
         model: Mapping[str, Any],
         *,
         distribution: ArrayLike | None = None,
+        forces: Mapping[str, Any] | None = None,
         initial: Mapping[str, Any] | None = None,
         input: str | None = None,
+        load: Mapping[str, Any] | None = None,
         outputs: ArrayLike | None = None,
         time: Any | None = None,
     ) -> dict[str, Any]:
         """A many-DOF model under any load in time (`POST /v1/mdof/response`)."""
-        return self._post("/v1/mdof/response", {"distribution": distribution, "initial": initial, "input": input, "load": load, "model": model, "outputs": outputs, "time": time}, columnar=True, records=True)
+        return self._post("/v1/mdof/response", {"distribution": distribution, "forces": forces, "initial": initial, "input": input, "load": load, "model": model, "outputs": outputs, "time": time}, columnar=True, records=True)
 
     def mdof_sweep(
         self,
