@@ -79,6 +79,30 @@ async fn rayleigh_damping_is_the_sum_of_its_modes_sdof_responses() {
             near(&format!("DOF {j} sample {i}"), got[i], row[i], scale, 1e-9);
         }
     }
+    // on the ground: the spring of DOF 0 and C = αM + βK's share, 1ᵀC ẋ =
+    // α Σ mⱼ ẋⱼ + β (1ᵀK) ẋ with 1ᵀK = [100, 0, 0]
+    let f = floats(&r["transmitted_force"]);
+    let (x0, v) = (
+        floats(&r["displacement"][0]),
+        [0, 1, 2].map(|j| floats(&r["velocity"][j])),
+    );
+    let scale = f.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    for i in 0..81 {
+        let momentum = v[0][i] + 2.0 * v[1][i] + 1.5 * v[2][i];
+        let want = 100.0 * x0[i] + alpha * momentum + beta * 100.0 * v[0][i];
+        near(
+            &format!("force on the ground at sample {i}"),
+            f[i],
+            want,
+            scale,
+            1e-9,
+        );
+    }
+    assert_eq!(
+        r["peak_transmitted_force"]["abs_max"].as_f64().unwrap(),
+        scale,
+        "{r}"
+    );
 }
 
 #[tokio::test]
@@ -136,6 +160,9 @@ async fn a_lone_dashpot_under_base_acceleration_agrees_with_rk4() {
             y += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
         }
         near(&format!("z₂ at sample {i}"), z2[i], y[2], scale, 1e-8);
+        // the dashpot is inside the chain: only the ground spring pushes
+        let f = r["transmitted_force"][i].as_f64().unwrap();
+        near("force on the support", f, 100.0 * y[0], 100.0 * scale, 1e-8);
         let t = i as f64 * 0.1;
         near(
             "absolute = relative + a",

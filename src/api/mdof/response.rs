@@ -108,10 +108,19 @@ pub struct MdofResponse {
     pub absolute_acceleration: Option<Vec<Vec<f64>>>,
     /// The extreme samples of each reported DOF's displacement.
     pub peak_displacement: Vec<SeriesPeak>,
+    /// rᵀ(K x + C ẋ) [N], the force the model puts on its support, r each
+    /// DOF's motion with the support (`distribution` for a base
+    /// acceleration, 1 each for a force: DOFs along one direction, for
+    /// which it is the force in the springs and dashpots to the ground);
+    /// `null` for a periodic load.
+    pub transmitted_force: Option<Vec<f64>>,
+    /// The extreme samples of `transmitted_force`.
+    pub peak_transmitted_force: Option<SeriesPeak>,
 }
 
 impl Columnar for MdofResponse {
-    /// `time_s`, `load`, then `{quantity}_dof{j}` per DOF reported.
+    /// `time_s`, `load` and `transmitted_force` (when there are), then
+    /// `{quantity}_dof{j}` per DOF reported.
     fn take_columns(&mut self) -> Table {
         let mut cols = vec![Column::field(
             "time_s",
@@ -120,6 +129,9 @@ impl Columnar for MdofResponse {
         )];
         if let Some(load) = self.load.take() {
             cols.push(Column::field("load", "N or m/s²", load));
+        }
+        if let Some(force) = self.transmitted_force.take() {
+            cols.push(Column::field("transmitted_force", "N", force));
         }
         for (name, unit, series) in [
             ("displacement", "m", std::mem::take(&mut self.displacement)),
@@ -264,6 +276,11 @@ fn response_of(
         velocity: m.velocity,
         acceleration: m.acceleration,
         absolute_acceleration: m.absolute_acceleration,
+        peak_transmitted_force: m
+            .transmitted_force
+            .as_ref()
+            .and_then(|f| peak(&times, f).map(SeriesPeak::from)),
+        transmitted_force: m.transmitted_force,
         peak_displacement,
         dofs,
         time_s: times,

@@ -89,6 +89,7 @@ pub fn periodic(
         velocity,
         acceleration,
         absolute_acceleration,
+        transmitted_force: None,
     };
     for series in out
         .displacement

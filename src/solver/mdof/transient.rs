@@ -90,6 +90,10 @@ pub struct Transient {
     pub velocity: Vec<Vec<f64>>,
     pub acceleration: Vec<Vec<f64>>,
     pub absolute_acceleration: Option<Vec<Vec<f64>>>,
+    /// rᵀ(K x + C ẋ), the force on the support (r: each DOF's motion with
+    /// it, the distribution of a base acceleration, else 1 each); `None`
+    /// for a periodic load's steady state.
+    pub transmitted_force: Option<Vec<f64>>,
 }
 
 /// ẏ = A y + B f with A of [`state_form`] and B = [0; M⁻¹ p] (force) or
@@ -145,35 +149,36 @@ pub fn transient(
     outputs: &[usize],
     deadline: &Deadline,
 ) -> SolverResult<Transient> {
-    let (method, ([displacement, velocity, acceleration], load)) = match classical_modes(model)? {
-        Some(modes) => (
-            Method::ModalCoordinates,
-            in_modal_coordinates(
-                model,
-                modes,
-                distribution,
-                input,
-                t0,
-                (x0, v0),
-                times,
-                outputs,
-                deadline,
-            )?,
-        ),
-        None => (
-            Method::StateForm,
-            in_state_form(
-                model,
-                distribution,
-                input,
-                t0,
-                (x0, v0),
-                times,
-                outputs,
-                deadline,
-            )?,
-        ),
-    };
+    let (method, ([displacement, velocity, acceleration, transmitted], load)) =
+        match classical_modes(model)? {
+            Some(modes) => (
+                Method::ModalCoordinates,
+                in_modal_coordinates(
+                    model,
+                    modes,
+                    distribution,
+                    input,
+                    t0,
+                    (x0, v0),
+                    times,
+                    outputs,
+                    deadline,
+                )?,
+            ),
+            None => (
+                Method::StateForm,
+                in_state_form(
+                    model,
+                    distribution,
+                    input,
+                    t0,
+                    (x0, v0),
+                    times,
+                    outputs,
+                    deadline,
+                )?,
+            ),
+        };
     let load: Vec<Vec<f64>> = (0..load.nrows())
         .map(|c| load.row(c).iter().copied().collect())
         .collect();
@@ -188,6 +193,7 @@ pub fn transient(
         velocity: series(&velocity),
         acceleration,
         absolute_acceleration,
+        transmitted_force: Some(transmitted.as_slice().to_vec()),
         load,
     };
     for s in out
@@ -196,6 +202,7 @@ pub fn transient(
         .chain(&out.velocity)
         .chain(&out.acceleration)
         .chain(out.absolute_acceleration.iter().flatten())
+        .chain(&out.transmitted_force)
     {
         all_finite("displacement", s)?;
     }
@@ -213,8 +220,32 @@ pub fn absolute(relative: &[Vec<f64>], r: &[f64], outputs: &[usize], a: &[f64]) 
 }
 
 /// Displacement, velocity and acceleration, one column per output DOF
-/// (samples × outputs: each series contiguous), and the load (one row).
-type Motion = ([DMatrix<f64>; 3], DMatrix<f64>);
+/// (samples × outputs: each series contiguous), the force on the support
+/// (samples × 1), and the load (a row per channel).
+type Motion = ([DMatrix<f64>; 4], DMatrix<f64>);
+
+/// r: how far each DOF moves with the support: the distribution of a base
+/// acceleration, 1 each otherwise.
+fn support(model: &Model, distribution: &Distribution) -> DVector<f64> {
+    match distribution {
+        Distribution::Base(r) => DVector::from_column_slice(r),
+        _ => DVector::from_element(model.dofs(), 1.0),
+    }
+}
+
+/// g = [rᵀK, rᵀC] (1 × 2n): g y = rᵀ(K x + C ẋ) is the force the model
+/// puts on its support (with K r = −k_s, the springs to the support: the
+/// reaction of a support that moves the DOFs by r).
+fn support_row(model: &Model, r: &DVector<f64>) -> DMatrix<f64> {
+    let n = model.dofs();
+    let mut g = DMatrix::zeros(1, 2 * n);
+    g.view_mut((0, 0), (1, n))
+        .copy_from(&(r.transpose() * &model.stiffness));
+    if let Some(c) = &model.damping {
+        g.view_mut((0, n), (1, n)).copy_from(&(r.transpose() * c));
+    }
+    g
+}
 
 /// The columns of `m`, each a series.
 fn series(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -261,11 +292,21 @@ fn in_modal_coordinates(
     let phi_out = phi.select_rows(outputs);
     let phi_t = view(&phi_out).transpose();
     let states = view(&r.states);
+    // g y = g [Φ 0; 0 Φ] [q; q̇]
+    let g = support_row(model, &support(model, distribution));
+    let mut g_modal = DMatrix::zeros(1, 2 * n);
+    g_modal
+        .view_mut((0, 0), (1, n))
+        .copy_from(&(g.columns(0, n) * &phi));
+    g_modal
+        .view_mut((0, n), (1, n))
+        .copy_from(&(g.columns(n, n) * &phi));
     Ok((
         [
             product(states.subrows(0, n).transpose(), phi_t),
             product(states.subrows(n, n).transpose(), phi_t),
             product(view(&qdd).transpose(), phi_t),
+            product(states.transpose(), view(&g_modal).transpose()),
         ],
         r.inputs,
     ))
@@ -296,11 +337,13 @@ fn in_state_form(
     );
     let mut acceleration = product(view(&r.states).transpose(), view(&a_out).transpose());
     acceleration += product(view(&r.inputs).transpose(), view(&b_out).transpose());
+    let g = support_row(model, &support(model, distribution));
     Ok((
         [
             r.states.select_rows(outputs).transpose(),
             r.states.select_rows(&velocity_rows).transpose(),
             acceleration,
+            product(view(&r.states).transpose(), view(&g).transpose()),
         ],
         r.inputs,
     ))
@@ -371,9 +414,14 @@ mod tests {
     }
 
     fn assert_same(what: &str, (a, _): &Motion, (b, _): &Motion) {
-        for (q, (x, y)) in ["displacement", "velocity", "acceleration"]
-            .iter()
-            .zip(a.iter().zip(b))
+        for (q, (x, y)) in [
+            "displacement",
+            "velocity",
+            "acceleration",
+            "transmitted force",
+        ]
+        .iter()
+        .zip(a.iter().zip(b))
         {
             assert_eq!(x.shape(), y.shape(), "{what} {q}");
             let scale = y.amax();
