@@ -149,35 +149,24 @@ pub fn transient(
     outputs: &[usize],
     deadline: &Deadline,
 ) -> SolverResult<Transient> {
+    let problem = Problem {
+        model,
+        distribution,
+        input,
+        t0,
+        x0,
+        v0,
+        times,
+        outputs,
+        deadline,
+    };
     let (method, ([displacement, velocity, acceleration, transmitted], load)) =
         match classical_modes(model)? {
             Some(modes) => (
                 Method::ModalCoordinates,
-                in_modal_coordinates(
-                    model,
-                    modes,
-                    distribution,
-                    input,
-                    t0,
-                    (x0, v0),
-                    times,
-                    outputs,
-                    deadline,
-                )?,
+                in_modal_coordinates(&problem, modes)?,
             ),
-            None => (
-                Method::StateForm,
-                in_state_form(
-                    model,
-                    distribution,
-                    input,
-                    t0,
-                    (x0, v0),
-                    times,
-                    outputs,
-                    deadline,
-                )?,
-            ),
+            None => (Method::StateForm, in_state_form(&problem)?),
         };
     let load: Vec<Vec<f64>> = (0..load.nrows())
         .map(|c| load.row(c).iter().copied().collect())
@@ -219,6 +208,20 @@ pub fn absolute(relative: &[Vec<f64>], r: &[f64], outputs: &[usize], a: &[f64]) 
         .collect()
 }
 
+/// What [`transient`] was asked, for either of its paths.
+#[derive(Clone, Copy)]
+struct Problem<'a> {
+    model: &'a Model,
+    distribution: &'a Distribution,
+    input: &'a Input,
+    t0: f64,
+    x0: &'a [f64],
+    v0: &'a [f64],
+    times: &'a [f64],
+    outputs: &'a [usize],
+    deadline: &'a Deadline,
+}
+
 /// Displacement, velocity and acceleration, one column per output DOF
 /// (samples × outputs: each series contiguous), the force on the support
 /// (samples × 1), and the load (a row per channel).
@@ -258,42 +261,34 @@ fn series(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 /// M ẍ + C ẋ + K x = F u(t) with x = Φ q: q̈ᵣ + dᵣ q̇ᵣ + λᵣ qᵣ = (ΦᵀF u)ᵣ,
 /// from q₀ = ΦᵀM x₀, q̇₀ = ΦᵀM v₀ (F of [`Distribution::loads`]). The outputs are rows of Φ times Q, Q̇ and Q̈ (one matrix
 /// product each).
-#[allow(clippy::too_many_arguments)]
 fn in_modal_coordinates(
-    model: &Model,
+    p: &Problem,
     (lambda, phi, damping): ClassicalModes,
-    distribution: &Distribution,
-    input: &Input,
-    t0: f64,
-    (x0, v0): (&[f64], &[f64]),
-    times: &[f64],
-    outputs: &[usize],
-    deadline: &Deadline,
 ) -> SolverResult<Motion> {
-    let n = model.dofs();
-    let phi_t_m = phi.transpose() * &model.mass;
-    let q0: Vec<f64> = (&phi_t_m * DVector::from_column_slice(x0))
+    let n = p.model.dofs();
+    let phi_t_m = phi.transpose() * &p.model.mass;
+    let q0: Vec<f64> = (&phi_t_m * DVector::from_column_slice(p.x0))
         .iter()
-        .chain((&phi_t_m * DVector::from_column_slice(v0)).iter())
+        .chain((&phi_t_m * DVector::from_column_slice(p.v0)).iter())
         .copied()
         .collect();
     let modes = Modes {
-        participation: product(view(&phi).transpose(), view(&distribution.loads(model))),
+        participation: product(view(&phi).transpose(), view(&p.distribution.loads(p.model))),
         lambda,
         damping,
     };
-    let r = respond_modal(&modes, input, t0, &q0, times, deadline)?;
+    let r = respond_modal(&modes, p.input, p.t0, &q0, p.times, p.deadline)?;
     // Q̈ = P U − D Q̇ − Λ Q
     let mut qdd = linalg::matmul(&modes.participation, &r.inputs);
     for ((i, k), v) in qdd.iter_mut().enumerate().map(|(e, v)| ((e % n, e / n), v)) {
         *v -= modes.damping[i] * r.states[(n + i, k)] + modes.lambda[i] * r.states[(i, k)];
     }
     // (Φ_out Q)ᵀ = Qᵀ Φ_outᵀ: samples × outputs
-    let phi_out = phi.select_rows(outputs);
+    let phi_out = phi.select_rows(p.outputs);
     let phi_t = view(&phi_out).transpose();
     let states = view(&r.states);
     // g y = g [Φ 0; 0 Φ] [q; q̇]
-    let g = support_row(model, &support(model, distribution));
+    let g = support_row(p.model, &support(p.model, p.distribution));
     let mut g_modal = DMatrix::zeros(1, 2 * n);
     g_modal
         .view_mut((0, 0), (1, n))
@@ -314,22 +309,19 @@ fn in_modal_coordinates(
 
 /// The state form ẏ = A y + B f stepped whole; the acceleration is the
 /// lower half of A y + B f.
-#[allow(clippy::too_many_arguments)]
-fn in_state_form(
-    model: &Model,
-    distribution: &Distribution,
-    input: &Input,
-    t0: f64,
-    (x0, v0): (&[f64], &[f64]),
-    times: &[f64],
-    outputs: &[usize],
-    deadline: &Deadline,
-) -> SolverResult<Motion> {
-    let n = model.dofs();
-    let p = plant(model, distribution)?;
-    let y0: Vec<f64> = x0.iter().chain(v0).copied().collect();
-    let r = response::respond(&p, input, t0, &y0, times, deadline)?;
-    let velocity_rows: Vec<usize> = outputs.iter().map(|&j| n + j).collect();
+fn in_state_form(problem: &Problem) -> SolverResult<Motion> {
+    let n = problem.model.dofs();
+    let p = plant(problem.model, problem.distribution)?;
+    let y0: Vec<f64> = problem.x0.iter().chain(problem.v0).copied().collect();
+    let r = response::respond(
+        &p,
+        problem.input,
+        problem.t0,
+        &y0,
+        problem.times,
+        problem.deadline,
+    )?;
+    let velocity_rows: Vec<usize> = problem.outputs.iter().map(|&j| n + j).collect();
     // (A_out Y + B_out U)ᵀ: samples × outputs
     let (a_out, b_out) = (
         p.a.select_rows(&velocity_rows),
@@ -337,10 +329,10 @@ fn in_state_form(
     );
     let mut acceleration = product(view(&r.states).transpose(), view(&a_out).transpose());
     acceleration += product(view(&r.inputs).transpose(), view(&b_out).transpose());
-    let g = support_row(model, &support(model, distribution));
+    let g = support_row(problem.model, &support(problem.model, problem.distribution));
     Ok((
         [
-            r.states.select_rows(outputs).transpose(),
+            r.states.select_rows(problem.outputs).transpose(),
             r.states.select_rows(&velocity_rows).transpose(),
             acceleration,
             product(view(&r.states).transpose(), view(&g).transpose()),
@@ -386,30 +378,20 @@ mod tests {
         let deadline = Deadline::none();
         let x0 = [0.01, 0.0, -0.02, 0.0, 0.005];
         let v0 = [0.0, 0.3, 0.0, -0.1, 0.0];
+        let problem = Problem {
+            model,
+            distribution,
+            input,
+            t0: 0.0,
+            x0: &x0,
+            v0: &v0,
+            times,
+            outputs,
+            deadline: &deadline,
+        };
         let modes = classical_modes(model).unwrap().expect("classical");
-        let a = in_modal_coordinates(
-            model,
-            modes,
-            distribution,
-            input,
-            0.0,
-            (&x0, &v0),
-            times,
-            outputs,
-            &deadline,
-        )
-        .unwrap();
-        let b = in_state_form(
-            model,
-            distribution,
-            input,
-            0.0,
-            (&x0, &v0),
-            times,
-            outputs,
-            &deadline,
-        )
-        .unwrap();
+        let a = in_modal_coordinates(&problem, modes).unwrap();
+        let b = in_state_form(&problem).unwrap();
         (a, b)
     }
 
