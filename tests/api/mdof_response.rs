@@ -127,6 +127,30 @@ async fn a_lone_dashpot_under_base_acceleration_agrees_with_rk4() {
         .await
         .expect(200);
     assert_eq!(r["dofs"], json!([2, 0]), "{r}");
+    // each series' extreme samples, with their instants
+    let t = floats(&r["time_s"]);
+    for (series, peaks) in [
+        ("velocity", "peak_velocity"),
+        ("acceleration", "peak_acceleration"),
+        ("absolute_acceleration", "peak_absolute_acceleration"),
+    ] {
+        for k in 0..2 {
+            let x = floats(&r[series][k]);
+            let (i, &max) = x
+                .iter()
+                .enumerate()
+                .fold((0, &f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+            let (j, &min) = x
+                .iter()
+                .enumerate()
+                .fold((0, &f64::MAX), |a, b| if b.1 < a.1 { b } else { a });
+            let p = &r[peaks][k];
+            assert_eq!(p["max"].as_f64().unwrap(), max, "{peaks} {k}: {p}");
+            assert_eq!(p["max_time_s"].as_f64().unwrap(), t[i], "{peaks} {k}: {p}");
+            assert_eq!(p["min"].as_f64().unwrap(), min, "{peaks} {k}: {p}");
+            assert_eq!(p["min_time_s"].as_f64().unwrap(), t[j], "{peaks} {k}: {p}");
+        }
+    }
     // the state form, written out: M z̈ + C ż + K z = −M 1 a(t)
     let m = DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 2.0, 1.5]));
     let k = DMatrix::from_row_slice(

@@ -108,6 +108,13 @@ pub struct MdofResponse {
     pub absolute_acceleration: Option<Vec<Vec<f64>>>,
     /// The extreme samples of each reported DOF's displacement.
     pub peak_displacement: Vec<SeriesPeak>,
+    /// … of its velocity.
+    pub peak_velocity: Vec<SeriesPeak>,
+    /// … of its acceleration (relative to the support for a base
+    /// acceleration).
+    pub peak_acceleration: Vec<SeriesPeak>,
+    /// … of its absolute acceleration (base acceleration only).
+    pub peak_absolute_acceleration: Option<Vec<SeriesPeak>>,
     /// rᵀ(K x + C ẋ) [N], the force the model puts on its support, r each
     /// DOF's motion with the support (`distribution` for a base
     /// acceleration, 1 each for a force: DOFs along one direction, for
@@ -261,18 +268,24 @@ fn response_of(
         ),
     }
     .map_err(|e| ApiError::from_solver(e, pointer))?;
-    let displacement = m.displacement;
-    let peak_displacement = displacement
-        .iter()
-        .filter_map(|x| peak(&times, x).map(SeriesPeak::from))
-        .collect();
+    // the extreme samples of each series
+    let peaks = |series: &[Vec<f64>]| -> Vec<SeriesPeak> {
+        series
+            .iter()
+            .filter_map(|x| peak(&times, x).map(SeriesPeak::from))
+            .collect()
+    };
     Ok(MdofResponse {
+        peak_displacement: peaks(&m.displacement),
+        peak_velocity: peaks(&m.velocity),
+        peak_acceleration: peaks(&m.acceleration),
+        peak_absolute_acceleration: m.absolute_acceleration.as_deref().map(peaks),
         method: m.method.name(),
         load: match distribution {
             Distribution::Forces(_) => None,
             _ => m.load.into_iter().next(),
         },
-        displacement,
+        displacement: m.displacement,
         velocity: m.velocity,
         acceleration: m.acceleration,
         absolute_acceleration: m.absolute_acceleration,
@@ -281,7 +294,6 @@ fn response_of(
             .as_ref()
             .and_then(|f| peak(&times, f).map(SeriesPeak::from)),
         transmitted_force: m.transmitted_force,
-        peak_displacement,
         dofs,
         time_s: times,
     })
