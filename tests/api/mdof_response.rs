@@ -294,6 +294,18 @@ async fn a_periodic_force_is_the_sum_of_forced_response_answers() {
             );
         }
     }
+    // the support holds only the 100 N/m spring of DOF 0 (no dashpot)
+    let force = floats(&r["transmitted_force"]);
+    let scale = 100.0 * want_x[0].iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    for i in 0..t.len() {
+        near(
+            &format!("force on the support at {} s", t[i]),
+            force[i],
+            100.0 * want_x[0][i],
+            scale,
+            1e-10,
+        );
+    }
 }
 
 #[tokio::test]
@@ -333,6 +345,21 @@ async fn a_periodic_base_acceleration_has_relative_and_absolute_motion() {
             );
             near("ẍ = z̈ + a", abs[i], rel[i] + 2.0 * s, 1.0, 1e-12);
         }
+    }
+    // Newton for the whole model: the support's force is −Σ mⱼ ẍⱼ
+    let force = floats(&r["transmitted_force"]);
+    let abs: Vec<Vec<f64>> = (0..3)
+        .map(|j| floats(&r["absolute_acceleration"][j]))
+        .collect();
+    for i in 0..t.len() {
+        let want = -(abs[0][i] + 2.0 * abs[1][i] + 1.5 * abs[2][i]);
+        near(
+            &format!("force on the support at {} s", t[i]),
+            force[i],
+            want,
+            4.5 * 2.0,
+            1e-10,
+        );
     }
 }
 

@@ -118,15 +118,14 @@ pub struct MdofResponse {
     /// rᵀ(K x + C ẋ) [N], the force the model puts on its support, r each
     /// DOF's motion with the support (`distribution` for a base
     /// acceleration, 1 each for a force: DOFs along one direction, for
-    /// which it is the force in the springs and dashpots to the ground);
-    /// `null` for a periodic load.
-    pub transmitted_force: Option<Vec<f64>>,
+    /// which it is the force in the springs and dashpots to the ground).
+    pub transmitted_force: Vec<f64>,
     /// The extreme samples of `transmitted_force`.
-    pub peak_transmitted_force: Option<SeriesPeak>,
+    pub peak_transmitted_force: SeriesPeak,
 }
 
 impl Columnar for MdofResponse {
-    /// `time_s`, `load` and `transmitted_force` (when there are), then
+    /// `time_s`, `load` (when there is one) and `transmitted_force`, then
     /// `{quantity}_dof{j}` per DOF reported.
     fn take_columns(&mut self) -> Table {
         let mut cols = vec![Column::field(
@@ -137,9 +136,11 @@ impl Columnar for MdofResponse {
         if let Some(load) = self.load.take() {
             cols.push(Column::field("load", "N or m/s²", load));
         }
-        if let Some(force) = self.transmitted_force.take() {
-            cols.push(Column::field("transmitted_force", "N", force));
-        }
+        cols.push(Column::field(
+            "transmitted_force",
+            "N",
+            std::mem::take(&mut self.transmitted_force),
+        ));
         for (name, unit, series) in [
             ("displacement", "m", std::mem::take(&mut self.displacement)),
             ("velocity", "m/s", std::mem::take(&mut self.velocity)),
@@ -289,10 +290,9 @@ fn response_of(
         velocity: m.velocity,
         acceleration: m.acceleration,
         absolute_acceleration: m.absolute_acceleration,
-        peak_transmitted_force: m
-            .transmitted_force
-            .as_ref()
-            .and_then(|f| peak(&times, f).map(SeriesPeak::from)),
+        peak_transmitted_force: peak(&times, &m.transmitted_force)
+            .map(SeriesPeak::from)
+            .ok_or_else(|| ApiError::internal("a response without samples"))?,
         transmitted_force: m.transmitted_force,
         dofs,
         time_s: times,

@@ -5,14 +5,16 @@
 //! the model for b ([`sweep::reduce`]), as the sweeps do; ẋ and ẍ are iω
 //! and −ω² times each term. b = p for a force, −M r for a base
 //! acceleration (which needs no mean: a mean acceleration carries the
-//! support away).
+//! support away). The force on the support is rᵀ(K x + C ẋ), as in the
+//! transient ([`support_row`]): per harmonic rᵀ(K + inΩC) Xₙ
+//! from the whole Xₙ, so the reduction keeps every DOF.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use super::Model;
 use super::modal::{self, Normalization};
 use super::sweep;
-use super::transient::{Distribution, Method, Transient, absolute};
+use super::transient::{Distribution, Method, Transient, absolute, support, support_row};
 use crate::solver::deadline::CHECK_EVERY;
 use crate::solver::linalg::C64;
 use crate::solver::sdof::transient::Harmonic;
@@ -38,38 +40,53 @@ pub fn periodic(
             "a periodic load is one function of time: give it one distribution",
         )
     })?;
-    let reduced = sweep::reduce(model, &b.map(|v| C64::new(v, 0.0)), outputs)?;
+    let every: Vec<usize> = (0..model.dofs()).collect();
+    let reduced = sweep::reduce(model, &b.map(|v| C64::new(v, 0.0)), &every)?;
+    let g = support_row(model, &support(model, distribution));
     let static_x = if mean == 0.0 {
-        vec![0.0; outputs.len()]
+        vec![0.0; every.len()]
     } else {
-        static_deflection(model, &b, &reduced, outputs)?
+        static_deflection(model, &b, &reduced, &every)?
             .iter()
             .map(|x| x * mean)
             .collect()
     };
-    // per harmonic: nΩ, the load's amplitude aₙ − i bₙ and Xₙ at the outputs
+    // per harmonic: nΩ, the load's amplitude aₙ − i bₙ, Xₙ at the outputs
+    // and the force on the support
     let mut terms = Vec::with_capacity(harmonics.len());
     for h in harmonics {
         deadline.check()?;
         let w = h.order as f64 * omega;
         let load = C64::new(h.cosine, -h.sine);
-        let x = reduced
+        let x: Vec<C64> = reduced
             .at(w)
-            .ok_or(SolverError::Resonance { omega_rad_s: w })?;
-        terms.push((w, load, x.iter().map(|x| x * load).collect::<Vec<_>>()));
+            .ok_or(SolverError::Resonance { omega_rad_s: w })?
+            .iter()
+            .map(|x| x * load)
+            .collect();
+        let force = support_force(&g, w, &x);
+        terms.push((
+            w,
+            load,
+            outputs.iter().map(|&j| x[j]).collect::<Vec<_>>(),
+            force,
+        ));
     }
     let (k, s) = (outputs.len(), times.len());
     let mut load = vec![mean; s];
-    let mut displacement: Vec<Vec<f64>> = static_x.iter().map(|&x| vec![x; s]).collect();
+    let mut displacement: Vec<Vec<f64>> = outputs.iter().map(|&j| vec![static_x[j]; s]).collect();
+    let static_x: Vec<C64> = static_x.iter().map(|&x| C64::new(x, 0.0)).collect();
+    let mut transmitted = vec![support_force(&g, 0.0, &static_x).re; s];
     let mut velocity = vec![vec![0.0; s]; k];
     let mut acceleration = vec![vec![0.0; s]; k];
     for (i, &t) in times.iter().enumerate() {
         if i % CHECK_EVERY == 0 {
             deadline.check()?;
         }
-        for (w, amplitude, x) in &terms {
+        for (w, amplitude, x, force) in &terms {
             let e = C64::from_polar(1.0, w * t);
             load[i] += (amplitude * e).re;
+            transmitted[i] += (force * e).re;
             for (o, xo) in x.iter().enumerate() {
                 let z = xo * e;
                 displacement[o][i] += z.re;
@@ -89,17 +106,31 @@ pub fn periodic(
         velocity,
         acceleration,
         absolute_acceleration,
-        transmitted_force: None,
+        transmitted_force: transmitted,
     };
     for series in out
         .displacement
         .iter()
         .chain(&out.velocity)
         .chain(&out.acceleration)
+        .chain(std::iter::once(&out.transmitted_force))
     {
         all_finite("displacement", series)?;
     }
     Ok(out)
+}
+
+/// rᵀ(K + iωC) X, the force on the support of the motion X e^{iωt}, from
+/// g = [rᵀK, rᵀC] ([`support_row`]).
+fn support_force(g: &DMatrix<f64>, omega: f64, x: &[C64]) -> C64 {
+    let n = x.len();
+    let dot = |from: usize| -> C64 {
+        x.iter()
+            .enumerate()
+            .map(|(j, x)| x * g[(0, from + j)])
+            .sum()
+    };
+    dot(0) + C64::new(0.0, omega) * dot(n)
 }
 
 /// x = K⁻¹ b at the outputs: the reduction at ω = 0 when no mode is

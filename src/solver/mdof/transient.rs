@@ -93,7 +93,7 @@ pub struct Transient {
     /// rᵀ(K x + C ẋ), the force on the support (r: each DOF's motion with
     /// it, the distribution of a base acceleration, else 1 each); `None`
     /// for a periodic load's steady state.
-    pub transmitted_force: Option<Vec<f64>>,
+    pub transmitted_force: Vec<f64>,
 }
 
 /// ẏ = A y + B f with A of [`state_form`] and B = [0; M⁻¹ p] (force) or
@@ -182,7 +182,7 @@ pub fn transient(
         velocity: series(&velocity),
         acceleration,
         absolute_acceleration,
-        transmitted_force: Some(transmitted.as_slice().to_vec()),
+        transmitted_force: transmitted.as_slice().to_vec(),
         load,
     };
     for s in out
@@ -191,7 +191,7 @@ pub fn transient(
         .chain(&out.velocity)
         .chain(&out.acceleration)
         .chain(out.absolute_acceleration.iter().flatten())
-        .chain(&out.transmitted_force)
+        .chain(std::iter::once(&out.transmitted_force))
     {
         all_finite("displacement", s)?;
     }
@@ -229,7 +229,7 @@ type Motion = ([DMatrix<f64>; 4], DMatrix<f64>);
 
 /// r: how far each DOF moves with the support: the distribution of a base
 /// acceleration, 1 each otherwise.
-fn support(model: &Model, distribution: &Distribution) -> DVector<f64> {
+pub(super) fn support(model: &Model, distribution: &Distribution) -> DVector<f64> {
     match distribution {
         Distribution::Base(r) => DVector::from_column_slice(r),
         _ => DVector::from_element(model.dofs(), 1.0),
@@ -239,7 +239,7 @@ fn support(model: &Model, distribution: &Distribution) -> DVector<f64> {
 /// g = [rᵀK, rᵀC] (1 × 2n): g y = rᵀ(K x + C ẋ) is the force the model
 /// puts on its support (with K r = −k_s, the springs to the support: the
 /// reaction of a support that moves the DOFs by r).
-fn support_row(model: &Model, r: &DVector<f64>) -> DMatrix<f64> {
+pub(super) fn support_row(model: &Model, r: &DVector<f64>) -> DMatrix<f64> {
     let n = model.dofs();
     let mut g = DMatrix::zeros(1, 2 * n);
     g.view_mut((0, 0), (1, n))
