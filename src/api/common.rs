@@ -211,7 +211,7 @@ impl FrequencyOut {
 }
 
 /// Unit of the numbers of a frequency grid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum FrequencyUnit {
     Hz,

@@ -234,6 +234,16 @@ bounded! {
     PeakMagnification above [1.0, 1e6]
 }
 
+bounded! {
+    /// A fraction greater than 0 and at most 1 (dimensionless).
+    UnitFraction above [0.0, 1.0]
+}
+
+bounded! {
+    /// A fraction from 0 up to (not including) 1 (dimensionless).
+    OverlapFraction below [0.0, 1.0]
+}
+
 /// A count outside its type's closed range.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CountOutOfRange {
@@ -321,6 +331,11 @@ bounded_count! {
 bounded_count! {
     /// The order n of a harmonic nΩ of a periodic load.
     HarmonicOrder in [1, 1_000_000]
+}
+
+bounded_count! {
+    /// Samples per segment of a spectral estimate.
+    SegmentLength in [8, 1_048_576]
 }
 
 bounded_count! {

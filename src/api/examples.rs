@@ -24,6 +24,7 @@ examples!(
     "harmonic",
     "identify_free_decay",
     "identify_frf",
+    "identify_frf_estimate",
     "identify_half_power",
     "mdof_forced_response",
     "mdof_free_response",

@@ -11,6 +11,7 @@ mod design;
 mod energy;
 mod errors;
 mod examples;
+mod frf_estimate;
 mod fuzz;
 mod harmonic;
 mod identify;

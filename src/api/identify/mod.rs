@@ -3,6 +3,7 @@
 
 pub mod free_decay;
 pub mod frf;
+pub mod frf_estimate;
 pub mod half_power;
 
 use serde::Deserialize;

@@ -187,7 +187,7 @@ pub fn estimate(
     let n = settings.segment;
     let sums = accumulate(inputs, outputs, settings, k, deadline)?;
     let density = |w: &[f64], b: usize| {
-        let edge = b == 0 || (n % 2 == 0 && b == n / 2);
+        let edge = b == 0 || (n.is_multiple_of(2) && b == n / 2);
         let one_sided = if edge { 1.0 } else { 2.0 };
         one_sided / (k as f64 * fs * w.iter().map(|v| v * v).sum::<f64>())
     };
@@ -215,8 +215,8 @@ pub fn estimate(
                 series.push(h[(i, j)]);
             }
         }
-        for i in 0..q {
-            out.coherence[i].push(gamma[i]);
+        for (i, g) in gamma.into_iter().enumerate() {
+            out.coherence[i].push(g);
             out.output_psd[i].push(sums.yy[b * q + i] * density(&wy, b));
         }
         for j in 0..p {

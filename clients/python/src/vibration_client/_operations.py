@@ -98,6 +98,24 @@ class Operations:
         """Experimental modal analysis of measured FRFs (`POST /v1/identify/frf`)."""
         return self._post("/v1/identify/frf", {"frf": frf, "max_order": max_order, "modes": modes, "range": range, "reconstruct": reconstruct}, columnar=True, records=True)
 
+    def identify_frf_estimate(
+        self,
+        inputs: Any,
+        outputs: Any,
+        *,
+        detrend: bool | None = None,
+        estimator: str | None = None,
+        input_window: Mapping[str, Any] | None = None,
+        overlap: float | None = None,
+        quantity: str | None = None,
+        sample_rate: Mapping[str, Any] | None = None,
+        segment: int | None = None,
+        time_s: ArrayLike | None = None,
+        window: Mapping[str, Any] | None = None,
+    ) -> dict[str, Any]:
+        """FRFs from measured force and response records (`POST /v1/identify/frf-estimate`)."""
+        return self._post("/v1/identify/frf-estimate", {"detrend": detrend, "estimator": estimator, "input_window": input_window, "inputs": inputs, "outputs": outputs, "overlap": overlap, "quantity": quantity, "sample_rate": sample_rate, "segment": segment, "time_s": time_s, "window": window}, columnar=True, records=True)
+
     def identify_half_power(
         self,
         response: Mapping[str, Any],

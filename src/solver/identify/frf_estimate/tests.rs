@@ -176,8 +176,8 @@ fn white_noise_has_the_density_two_sigma_squared_over_the_rate() {
     let x = noise(&mut rng, 200 * N, sigma);
     for window in [Window::Rectangular, Window::Hann, Window::FlatTop] {
         let e = estimate(
-            &[x.clone()],
-            &[x.clone()],
+            std::slice::from_ref(&x),
+            std::slice::from_ref(&x),
             FS,
             &settings(Estimator::H1, window, N / 2),
             &Deadline::none(),
