@@ -155,7 +155,9 @@ struct Sums {
     yy: Vec<f64>,
 }
 
-/// |pivot| / trace below which the inputs' spectral matrix is singular.
+/// A Cholesky pivot of the inputs' spectral matrix below this fraction of
+/// the matrix's mean trace over the bins makes it singular (a bin with no
+/// input power but rounding, such as DC of a detrended record).
 const SINGULAR: f64 = 1e-12;
 
 /// The FRFs from `inputs[j][sample]` (forces) to `outputs[i][sample]`
@@ -204,8 +206,9 @@ pub fn estimate(
         averages: k,
         dropped: 0,
     };
+    let scale = sums.mean_trace();
     for b in 0..=n / 2 {
-        let Some((h, gamma)) = sums.at(b, settings.estimator) else {
+        let Some((h, gamma)) = sums.at(b, settings.estimator, scale) else {
             out.dropped += 1;
             continue;
         };
@@ -293,17 +296,28 @@ fn windowed(x: &[f64], w: &[f64], detrend: bool, buf: &mut [C64]) {
 }
 
 impl Sums {
+    /// The mean over the bins of tr G_xx.
+    fn mean_trace(&self) -> f64 {
+        let p = self.p;
+        let bins = self.yy.len() / self.q;
+        let total: f64 = (0..bins)
+            .flat_map(|b| (0..p).map(move |j| b * p * p + j * p + j))
+            .map(|k| self.xx[k].re)
+            .sum();
+        total / bins as f64
+    }
+
     /// H (q × p) and the coherence per output at bin `b`; `None` where
-    /// G_xx is singular or the estimator divides by zero.
-    fn at(&self, b: usize, estimator: Estimator) -> Option<(DMatrix<C64>, Vec<f64>)> {
+    /// G_xx is singular (a pivot under [`SINGULAR`] × `scale`) or the
+    /// estimator divides by zero.
+    fn at(&self, b: usize, estimator: Estimator, scale: f64) -> Option<(DMatrix<C64>, Vec<f64>)> {
         let (p, q) = (self.p, self.q);
         let gxx = DMatrix::from_row_slice(p, p, &self.xx[b * p * p..(b + 1) * p * p]);
         let gyx = DMatrix::from_row_slice(q, p, &self.yx[b * q * p..(b + 1) * q * p]);
         let yy = &self.yy[b * q..(b + 1) * q];
-        let trace: f64 = (0..p).map(|j| gxx[(j, j)].re).sum();
         let chol = gxx.clone().cholesky()?;
         let l = chol.l_dirty();
-        if trace <= 0.0 || (0..p).any(|j| l[(j, j)].re.powi(2) <= SINGULAR * trace) {
+        if (0..p).any(|j| l[(j, j)].re.powi(2) <= SINGULAR * scale) {
             return None;
         }
         // G_xx hᵢ = gᵢ: the rows of H1 from the columns of G_yxᵀ

@@ -247,3 +247,22 @@ fn too_short_records_and_multi_input_h2_are_refused() {
         })
     ));
 }
+
+#[test]
+fn a_detrended_rectangular_segment_has_no_dc_bin() {
+    let mut rng = StdRng::seed_from_u64(13);
+    let x: Vec<f64> = noise(&mut rng, 8 * N, 1.0)
+        .iter()
+        .map(|v| v + 3.0)
+        .collect();
+    let y = linear(&x, &H_A);
+    let mut s = settings(Estimator::H1, Window::Rectangular, 0);
+    s.detrend = true;
+    let e = estimate(&[x], &[y], FS, &s, &Deadline::none()).unwrap();
+    assert_eq!(
+        (e.dropped, e.frequency_hz[0]),
+        (1, FS / N as f64),
+        "{:?}",
+        &e.frequency_hz[..3]
+    );
+}
