@@ -13,7 +13,6 @@ stopped at the end; the models are those of benches/scipy_baseline.py.
 
 import http.client
 import json
-import subprocess
 import sys
 import time
 
@@ -26,7 +25,6 @@ from scipy_baseline import chain
 from vibration_client import Client
 
 import timing
-from timing import free_port
 
 BIN = sys.argv[1]
 REPEAT = int(sys.argv[2]) if len(sys.argv) > 2 else 7
@@ -189,16 +187,8 @@ def json_share(port, extrema, repeat=REPEAT):
 
 
 def main():
-    port = free_port()
-    server = subprocess.Popen([BIN, "--bind", f"127.0.0.1:{port}", "--log", "warn"])
-    try:
-        url = f"http://127.0.0.1:{port}"
-        for _ in range(100):
-            try:
-                Client(url).health()
-                break
-            except OSError:
-                time.sleep(0.1)
+    with timing.serve(BIN) as url:
+        port = int(url.rsplit(":", 1)[1])
         arrow, plain = Client(url, arrow=True), Client(url, arrow=False)
         print("| case | service, Arrow | service, JSON | scipy in-process | Arrow / scipy | JSON / scipy |")
         print("| --- | --- | --- | --- | --- | --- |")
@@ -214,9 +204,6 @@ def main():
             print(f"JSON sweep answer, {what} ({size / 1e6:.1f} MB): request to last byte "
                   f"{server_ms:.1f} ms, json.loads {client_ms:.1f} ms; the server's part "
                   f"{server_ms / (server_ms + client_ms):.0%} of the total", flush=True)
-    finally:
-        server.terminate()
-        server.wait()
 
 
 if __name__ == "__main__":

@@ -12,9 +12,7 @@ Usage (a virtualenv with numpy, scipy and pyarrow):
 """
 
 import json
-import subprocess
 import sys
-import time
 import urllib.request
 
 import numpy as np
@@ -22,7 +20,6 @@ import pyarrow as pa
 from scipy import signal
 
 import timing
-from timing import free_port
 
 BIN = sys.argv[1]
 REPEAT = int(sys.argv[2]) if len(sys.argv) > 2 else 5
@@ -107,25 +104,12 @@ CASES = (sdof_case, chain_case)
 
 
 def main():
-    port = free_port()
     # the answer-size check counts an answer as JSON (25 bytes a number):
     # the SDOF case's 9·10^6 numbers need more than the default 128 MiB
-    server = subprocess.Popen([BIN, "--bind", f"127.0.0.1:{port}", "--log", "warn",
-                               "--max-answer-bytes", "300000000"])
-    base = f"http://127.0.0.1:{port}"
-    try:
-        for _ in range(100):
-            try:
-                urllib.request.urlopen(base + "/health")
-                break
-            except OSError:
-                time.sleep(0.1)
+    with timing.serve(BIN, "--max-answer-bytes", "300000000") as base:
         for case in CASES:
             name, ts, tl, diff = case(base)
             print(f"{name}: service {ts:.1f} ms, lsim {tl:.1f} ms, ratio {ts / tl:.2f}, largest difference {diff:.1e}")
-    finally:
-        server.terminate()
-        server.wait()
 
 
 if __name__ == "__main__":

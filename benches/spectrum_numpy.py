@@ -13,9 +13,7 @@ Usage (a virtualenv with numpy, scipy and pyarrow):
 """
 
 import json
-import subprocess
 import sys
-import time
 import urllib.request
 
 import numpy as np
@@ -23,7 +21,6 @@ import pyarrow as pa
 from scipy import signal
 
 import timing
-from timing import free_port
 
 BIN = sys.argv[1]
 REPEAT = int(sys.argv[2]) if len(sys.argv) > 2 else 7
@@ -89,16 +86,8 @@ def post(url, data, content_type):
 
 
 def main():
-    port = free_port()
-    server = subprocess.Popen([BIN, "--bind", f"127.0.0.1:{port}", "--log", "warn"])
-    url = f"http://127.0.0.1:{port}/v1/spectrum/shock"
-    try:
-        for _ in range(100):
-            try:
-                urllib.request.urlopen(f"http://127.0.0.1:{port}/health")
-                break
-            except OSError:
-                time.sleep(0.1)
+    with timing.serve(BIN) as base:
+        url = base + "/v1/spectrum/shock"
         a = record()
         grid = {"unit": "hz", "start": 1, "end": 1000, "points": FREQS, "spacing": "log"}
         freqs = np.geomspace(1, 1000, FREQS)
@@ -134,9 +123,6 @@ def main():
             f" service (Arrow) / numpy vectorised {t_arrow / t_vector:.3f}"
         )
         print(f"largest relative difference of the maximax: {diff:.2e}")
-    finally:
-        server.terminate()
-        server.wait()
 
 
 if __name__ == "__main__":

@@ -1,9 +1,12 @@
-"""What the Python benchmarks share: a median of timed runs, and a free
-loopback port for the server they start."""
+"""What the Python benchmarks share: a median of timed runs, a free
+loopback port, and the server they start on it."""
 
+import contextlib
 import gc
 import socket
+import subprocess
 import time
+import urllib.request
 
 
 def median_ms(f, repeat=7):
@@ -30,3 +33,23 @@ def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def serve(binary, *args):
+    """The service `binary` (with `args`) on a free loopback port, up
+    (its /health answers) for the block; yields the base URL."""
+    port = free_port()
+    server = subprocess.Popen([binary, "--bind", f"127.0.0.1:{port}", "--log", "warn", *args])
+    base = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(100):
+            try:
+                urllib.request.urlopen(base + "/health")
+                break
+            except OSError:
+                time.sleep(0.1)
+        yield base
+    finally:
+        server.terminate()
+        server.wait()

@@ -160,8 +160,12 @@ pub fn parse<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
 }
 
 /// Deserializes an assembled JSON value as the request type `T`, with the
-/// 422s of [`parse`].
+/// 422s of [`parse`]: like it, one pass that tracks nothing for a valid
+/// value, and serde's path only to say why one is refused.
 pub fn parse_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
+    if let Ok(v) = T::deserialize(Objects(&value)) {
+        return Ok(v);
+    }
     serde_path_to_error::deserialize(Objects(value)).map_err(|err| {
         let pointer = pointer_of(err.path());
         classify(&err.into_inner(), pointer)

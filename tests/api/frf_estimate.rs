@@ -47,6 +47,19 @@ async fn simulated(app: &TestApp, samples: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
     (force, x)
 }
 
+/// The default (H1, Hann, half overlap) estimate of 16 segments of the
+/// simulated test.
+async fn estimated(app: &TestApp) -> Value {
+    let (force, x) = simulated(app, 16 * SEGMENT).await;
+    app.post(
+        "/v1/identify/frf-estimate",
+        &json!({"sample_rate": {"hz": FS}, "inputs": [force], "outputs": x,
+                "segment": SEGMENT}),
+    )
+    .await
+    .expect(200)
+}
+
 /// H(ω) of every DOF under a unit force on DOF 0.
 async fn receptance(app: &TestApp, f_hz: f64) -> Vec<(f64, f64)> {
     let r = app
@@ -65,15 +78,7 @@ async fn receptance(app: &TestApp, f_hz: f64) -> Vec<(f64, f64)> {
 #[tokio::test]
 async fn h1_of_a_simulated_random_test_is_the_chains_receptance() {
     let app = spawn_app().await;
-    let (force, x) = simulated(&app, 16 * SEGMENT).await;
-    let r = app
-        .post(
-            "/v1/identify/frf-estimate",
-            &json!({"sample_rate": {"hz": FS}, "inputs": [force], "outputs": x,
-                    "segment": SEGMENT}),
-        )
-        .await
-        .expect(200);
+    let r = estimated(&app).await;
     assert_eq!(r["averages"], 31, "{}", r["method"]);
     let f = floats(&r["frequency_hz"]);
     let mut worst = [0.0f64; 3];
@@ -117,15 +122,7 @@ async fn h1_of_a_simulated_random_test_is_the_chains_receptance() {
 #[tokio::test]
 async fn the_estimate_posts_on_to_identify_frf_and_finds_the_chains_modes() {
     let app = spawn_app().await;
-    let (force, x) = simulated(&app, 16 * SEGMENT).await;
-    let r = app
-        .post(
-            "/v1/identify/frf-estimate",
-            &json!({"sample_rate": {"hz": FS}, "inputs": [force], "outputs": x,
-                    "segment": SEGMENT}),
-        )
-        .await
-        .expect(200);
+    let r = estimated(&app).await;
     let id = app
         .post(
             "/v1/identify/frf",
