@@ -31,6 +31,7 @@ examples!(
     "mdof_response",
     "mdof_sweep",
     "modal",
+    "modal_mac",
     "random_response",
     "sdof_forced_response",
     "sdof_free_response",

@@ -153,6 +153,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(sdof::sweep::sweep))
         .routes(routes!(harmonic::harmonic))
         .routes(routes!(mdof::modal::modal))
+        .routes(routes!(mdof::mac::mac))
         .routes(routes!(mdof::free_response::free_response))
         .routes(routes!(mdof::forced_response::forced_response))
         .routes(routes!(mdof::response::response))

@@ -131,6 +131,7 @@ pub fn of(path: &str) -> &'static [Rule] {
         "/v1/sdof/linearize" => &[Expression, Order, Cost, Finite],
         "/v1/dof-count" => &[Constraints],
         "/v1/modal" => MODEL,
+        "/v1/modal/mac" => &[Sizes, Data],
         "/v1/mdof/free-response" | "/v1/mdof/forced-response" | "/v1/mdof/sweep" => MDOF,
         "/v1/identify/free-decay"
         | "/v1/identify/half-power"

@@ -3,8 +3,8 @@
 //! (exact for the force linear between samples); the H1 estimate against
 //! the chain's receptance by `/v1/mdof/forced-response` (times the
 //! first-order hold's sinc², which the sampled force goes through), the
-//! estimate posted on to `/v1/identify/frf` against `/v1/modal`, then the
-//! 422s naming their fields.
+//! estimate posted on to `/v1/identify/frf` against `/v1/modal` (its
+//! shapes by `/v1/modal/mac`), then the 422s naming their fields.
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -143,6 +143,26 @@ async fn the_estimate_posts_on_to_identify_frf_and_finds_the_chains_modes() {
             (got / want - 1.0).abs() < 0.005,
             "mode {k}: {got} Hz against {want} Hz\n{id:#}"
         );
+        // Rayleigh damping: normal modes, whose phases are collinear
+        let (mpc, mpd) = (
+            id["modes"][k]["mpc"].as_f64().unwrap(),
+            id["modes"][k]["mpd_degrees"].as_f64().unwrap(),
+        );
+        assert!(mpc > 0.99 && mpd < 3.0, "mode {k}: MPC {mpc}, MPD {mpd}°");
+    }
+    // the identified shapes against the model's, by /v1/modal/mac
+    let a: Vec<Value> = (0..3).map(|k| id["modes"][k]["shape"].clone()).collect();
+    let b: Vec<Value> = (0..3)
+        .map(|k| json!({"re": modal["modes"][k]["shape"]}))
+        .collect();
+    let mac = app
+        .post("/v1/modal/mac", &json!({"a": a, "b": b}))
+        .await
+        .expect(200);
+    for k in 0..3 {
+        let diagonal = mac["mac"][k][k].as_f64().unwrap();
+        assert!(diagonal > 0.99, "MAC of mode {k}: {diagonal}\n{mac:#}");
+        assert_eq!(mac["best"][k]["index"], k, "{mac:#}");
     }
 }
 

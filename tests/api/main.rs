@@ -15,6 +15,7 @@ mod frf_estimate;
 mod fuzz;
 mod harmonic;
 mod identify;
+mod mac;
 mod mdof;
 mod mdof_response;
 mod modal;

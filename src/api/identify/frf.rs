@@ -82,6 +82,13 @@ pub struct FrfMode {
     pub residues: crate::api::common::ComplexVector,
     /// Model orders at which the pole was stable.
     pub stable_orders: usize,
+    /// Modal phase collinearity of `shape`, in [0, 1]: 1 when every
+    /// component has one phase (mod 180°), as in a normal mode
+    /// (classical damping); lower for a complex mode or a noisy one.
+    pub mpc: f64,
+    /// Mean phase deviation [°] of `shape`'s components from its principal
+    /// direction, weighted by their magnitudes: 0 for a normal mode.
+    pub mpd_degrees: f64,
 }
 
 /// Quality of the fit.
@@ -111,7 +118,7 @@ fn frf_of(
     limits: &Limits,
     deadline: &crate::solver::Deadline,
 ) -> Result<FrfResponse, ApiError> {
-    use crate::solver::identify::{frf, measured};
+    use crate::solver::identify::{frf, indicators, measured};
     use crate::solver::linalg::C64;
     let mut check = Check::new();
     let d = &req.frf;
@@ -217,6 +224,8 @@ fn frf_of(
                     m.mode.residues.iter().copied(),
                 ),
                 stable_orders: m.mode.stable_orders,
+                mpc: indicators::modal_phase_collinearity(m.shape.as_slice()),
+                mpd_degrees: indicators::mean_phase_deviation(m.shape.as_slice()).to_degrees(),
             })
             .collect(),
         fit: FrfFit {

@@ -5,6 +5,7 @@ pub mod forced_response;
 pub mod free_response;
 pub mod frequency_sweep;
 pub mod input;
+pub mod mac;
 pub mod modal;
 pub mod response;
 pub mod warnings;

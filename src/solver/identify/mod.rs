@@ -5,6 +5,7 @@ pub mod free_decay;
 pub mod frf;
 pub mod frf_estimate;
 pub mod half_power;
+pub mod indicators;
 pub mod measured;
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};

@@ -188,6 +188,15 @@ class Operations:
         """Natural frequencies, mode shapes, and damped complex modes (`POST /v1/modal`)."""
         return self._post("/v1/modal", {"model": model, "modes": modes, "normalization": normalization, "shapes": shapes}, columnar=True)
 
+    def modal_mac(
+        self,
+        a: Any,
+        *,
+        b: Any | None = None,
+    ) -> dict[str, Any]:
+        """The modal assurance criterion of two sets of mode shapes (`POST /v1/modal/mac`)."""
+        return self._post("/v1/modal/mac", {"a": a, "b": b}, columnar=True)
+
     def random_response(
         self,
         psd: Mapping[str, Any],
