@@ -175,12 +175,7 @@ async fn sigterm_ends_within_the_grace_period_whatever_clients_do() {
         .env("VIBRATION_LOG", "warn")
         .spawn()
         .unwrap();
-    for _ in 0..200 {
-        if healthcheck(&addr) {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(25));
-    }
+    wait_until_healthy(&addr);
     let workers = children(child.id());
     assert_eq!(workers.len(), 2, "workers {workers:?}");
     // one socket with half-sent headers, one computation that never ends
@@ -287,12 +282,7 @@ async fn with_a_drain_time_sigterm_keeps_serving_while_ready_says_draining() {
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
-    for _ in 0..200 {
-        if healthcheck(&addr) {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(25));
-    }
+    wait_until_healthy(&addr);
     let started = std::time::Instant::now();
     assert!(
         Command::new("kill")
@@ -336,4 +326,17 @@ async fn with_a_drain_time_sigterm_keeps_serving_while_ready_says_draining() {
         "exited after {took:?} with a drain of 3 s"
     );
     assert!(!healthcheck(&addr), "still listening after the drain");
+}
+
+/// Waits (up to 20 s: the whole suite may be starting servers on two
+/// cores) until the child at `addr` answers its healthcheck; fails if it
+/// never does, rather than testing a server that is not up.
+fn wait_until_healthy(addr: &str) {
+    for _ in 0..800 {
+        if healthcheck(addr) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(25));
+    }
+    panic!("the server at {addr} did not come up within 20 s");
 }
