@@ -126,7 +126,7 @@ async fn the_estimate_posts_on_to_identify_frf_and_finds_the_chains_modes() {
     let id = app
         .post(
             "/v1/identify/frf",
-            &json!({"frf": r["frf"][0], "modes": 3, "range": [0.2, 3.0]}),
+            &json!({"frf": r["frf"][0], "modes": 3, "range": [0.2, 3.0], "diagram": true}),
         )
         .await
         .expect(200);
@@ -150,6 +150,38 @@ async fn the_estimate_posts_on_to_identify_frf_and_finds_the_chains_modes() {
         );
         assert!(mpc > 0.99 && mpd < 3.0, "mode {k}: MPC {mpc}, MPD {mpd}°");
     }
+    // the diagram: the orders tried, and each mode's stable poles in it
+    let diagram = id["diagram"].as_array().unwrap();
+    let max_order = id["fit"]["max_order"].as_u64().unwrap();
+    let orders: std::collections::BTreeSet<u64> = diagram
+        .iter()
+        .map(|p| p["order"].as_u64().unwrap())
+        .collect();
+    // (an order may give no oscillating pole at all: the lowest here)
+    assert!(
+        orders.iter().all(|o| (2..=max_order).contains(o)) && orders.contains(&max_order),
+        "orders of the diagram: {orders:?}"
+    );
+    for k in 0..3 {
+        let wn = id["modes"][k]["natural_frequency"]["rad_s"]
+            .as_f64()
+            .unwrap();
+        let stable = diagram
+            .iter()
+            .filter(|p| p["stable"] == true)
+            .filter(|p| (p["natural_frequency"]["rad_s"].as_f64().unwrap() / wn - 1.0).abs() < 0.01)
+            .count() as u64;
+        let wanted = id["modes"][k]["stable_orders"].as_u64().unwrap();
+        assert!(
+            stable >= wanted,
+            "mode {k}: {stable} stable poles in the diagram, {wanted} orders"
+        );
+    }
+    assert!(
+        diagram
+            .iter()
+            .all(|p| p["stable"] == false || p["frequency_stable"] == true)
+    );
     // the identified shapes against the model's, by /v1/modal/mac
     let a: Vec<Value> = (0..3).map(|k| id["modes"][k]["shape"].clone()).collect();
     let b: Vec<Value> = (0..3)

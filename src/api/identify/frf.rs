@@ -65,6 +65,24 @@ pub struct FrfRequest {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false)]
     pub reconstruct: Option<bool>,
+    /// Also return the stabilisation diagram: every pole of every model
+    /// order with its stability flags (default false).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false)]
+    pub diagram: Option<bool>,
+}
+
+/// One pole of the stabilisation diagram.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DiagramPoleOut {
+    /// The model order it was found at.
+    pub order: usize,
+    pub natural_frequency: FrequencyOut,
+    pub damping_ratio: f64,
+    /// The order before has a pole within 1 % in frequency.
+    pub frequency_stable: bool,
+    /// … and within 5 % in damping: the poles `modes` are grouped from.
+    pub stable: bool,
 }
 
 /// One identified mode.
@@ -110,6 +128,9 @@ pub struct FrfFit {
 pub struct FrfResponse {
     pub modes: Vec<FrfMode>,
     pub fit: FrfFit,
+    /// With `diagram`: every pole of orders 2 … `fit.max_order`, by order
+    /// then frequency.
+    pub diagram: Option<Vec<DiagramPoleOut>>,
     pub warnings: Vec<String>,
 }
 
@@ -207,7 +228,20 @@ fn frf_of(
         ));
     }
     let reconstruct = req.reconstruct.unwrap_or(false);
+    let diagram = req.diagram.unwrap_or(false).then(|| {
+        id.diagram
+            .iter()
+            .map(|p| DiagramPoleOut {
+                order: p.order,
+                natural_frequency: FrequencyOut::from_rad_s(p.omega_n),
+                damping_ratio: p.zeta,
+                frequency_stable: p.frequency_stable,
+                stable: p.stable,
+            })
+            .collect()
+    });
     Ok(FrfResponse {
+        diagram,
         modes: id
             .modes
             .iter()

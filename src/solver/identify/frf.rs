@@ -55,6 +55,20 @@ pub struct Identified {
     pub relative_residual: f64,
     /// Largest model order used.
     pub max_order: usize,
+    /// Every physical pole of every model order: the stabilisation diagram.
+    pub diagram: Vec<DiagramPole>,
+}
+
+/// One pole of the stabilisation diagram.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiagramPole {
+    pub order: usize,
+    pub omega_n: f64,
+    pub zeta: f64,
+    /// The order before has a pole within 1 % in frequency.
+    pub frequency_stable: bool,
+    /// … and within 5 % in damping too (the poles modes are made of).
+    pub stable: bool,
 }
 
 fn invalid(parameter: &'static str, message: impl Into<String>) -> SolverError {
@@ -178,6 +192,7 @@ pub fn identify(
     // stabilisation diagram
     let mut previous: Vec<(f64, f64)> = Vec::new();
     let mut stable: Vec<(usize, f64, f64)> = Vec::new(); // (order, ωn, ζ)
+    let mut diagram = Vec::new();
     let first = 2;
     for order in first..=pmax {
         deadline.check()?;
@@ -186,16 +201,26 @@ pub fn identify(
             .map(modal)
             .collect();
         for &(wn, zeta) in &now {
-            let recurs = previous.iter().any(|&(w0, z0)| {
-                (wn - w0).abs() <= FREQUENCY_TOLERANCE * w0
-                    && (zeta - z0).abs() <= DAMPING_TOLERANCE * z0
-            });
+            let near = |&&(w0, _): &&(f64, f64)| (wn - w0).abs() <= FREQUENCY_TOLERANCE * w0;
+            let frequency_stable = previous.iter().any(|p| near(&p));
+            let recurs = previous
+                .iter()
+                .filter(near)
+                .any(|&(_, z0)| (zeta - z0).abs() <= DAMPING_TOLERANCE * z0);
             if recurs {
                 stable.push((order, wn, zeta));
             }
+            diagram.push(DiagramPole {
+                order,
+                omega_n: wn,
+                zeta,
+                frequency_stable,
+                stable: recurs,
+            });
         }
         previous = now;
     }
+    diagram.sort_by(|a, b| a.order.cmp(&b.order).then(a.omega_n.total_cmp(&b.omega_n)));
     let wmin = w.iter().copied().fold(f64::INFINITY, f64::min);
     let groups = group(&mut stable, pmax, (wmin, wmax), modes);
     if groups.is_empty() {
@@ -239,6 +264,7 @@ pub fn identify(
         residual_rms: (err / count).sqrt(),
         relative_residual: if size > 0.0 { (err / size).sqrt() } else { 0.0 },
         max_order: pmax,
+        diagram,
     })
 }
 

@@ -45,6 +45,8 @@ pub struct MeasuredFit {
     pub relative_residual: f64,
     /// Largest model order used.
     pub max_order: usize,
+    /// The stabilisation diagram ([`frf::Identified::diagram`]).
+    pub diagram: Vec<frf::DiagramPole>,
 }
 
 /// The frequencies of `w` that carry information on `quantity`.
@@ -95,6 +97,7 @@ pub fn identify(
         residual_rms: (err / count).sqrt(),
         relative_residual: if size > 0.0 { (err / size).sqrt() } else { 0.0 },
         max_order: id.max_order,
+        diagram: id.diagram,
     })
 }
 
