@@ -112,7 +112,7 @@ fn frf_rows(rows: &mut Vec<Row>) {
             .collect();
         let truth = synthetic::chain_modes(n, 0.01, 0.01);
         let case = |i: usize| format!("FRF, {n}-DOF chain, Rayleigh damping, mode {i}");
-        match frf::identify(&w, &h, None, None, &Deadline::none()) {
+        match frf::identify(&w, &h, &frf::Choice::Auto, None, &Deadline::none()) {
             Ok(id) if id.modes.len() == n => {
                 for (i, (m, &(wn, z))) in id.modes.iter().zip(&truth).enumerate() {
                     rows.push(Row {

@@ -182,6 +182,47 @@ async fn the_estimate_posts_on_to_identify_frf_and_finds_the_chains_modes() {
             .iter()
             .all(|p| p["stable"] == false || p["frequency_stable"] == true)
     );
+    // chosen by hand near modes 0 and 2 (3 % off): those two modes
+    let hz = |k: usize| {
+        modal["modes"][k]["natural_frequency"]["hz"]
+            .as_f64()
+            .unwrap()
+    };
+    let chosen = app
+        .post(
+            "/v1/identify/frf",
+            &json!({"frf": r["frf"][0], "range": [0.2, 3.0], "poles": [hz(0) * 1.03, hz(2) * 0.97]}),
+        )
+        .await
+        .expect(200);
+    for (i, k) in [(0, 0), (1, 2)] {
+        let got = chosen["modes"][i]["natural_frequency"]["hz"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            (got / hz(k) - 1.0).abs() < 0.005,
+            "pick {i}: {got} Hz, mode {k} {} Hz",
+            hz(k)
+        );
+    }
+    assert_eq!(chosen["modes"].as_array().unwrap().len(), 2, "{chosen:#}");
+    for (extra, pointer, kind) in [
+        (json!({"poles": [2.9]}), "/poles", "data"),
+        (json!({"poles": [hz(1), hz(1) * 1.01]}), "/poles", "data"),
+        (json!({"poles": [hz(1)], "modes": 1}), "/poles", "domain"),
+    ] {
+        let mut body = json!({"frf": r["frf"][0], "range": [0.2, 3.0]});
+        body.as_object_mut()
+            .unwrap()
+            .extend(extra.as_object().unwrap().clone());
+        let a = app.post("/v1/identify/frf", &body).await;
+        let p = a.expect_problem(422, Some(pointer));
+        assert_eq!(
+            p["type"],
+            format!("urn:vibration-service:problem:{kind}"),
+            "{a}"
+        );
+    }
     // the identified shapes against the model's, by /v1/modal/mac
     let a: Vec<Value> = (0..3).map(|k| id["modes"][k]["shape"].clone()).collect();
     let b: Vec<Value> = (0..3)

@@ -52,6 +52,13 @@ pub struct FrfRequest {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false)]
     pub modes: Option<ModeCount>,
+    /// Or choose the modes by hand (from the `diagram`), by approximate
+    /// natural frequencies in `frf.unit`: for each, the mode within 10 % of
+    /// it seen at the most orders (rule `data` when there is none, or two
+    /// choose one mode); not with `modes` (rule `domain`).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false, min_items = 1, max_items = 50)]
+    pub poles: Option<Vec<FrequencyValue>>,
     /// Largest model order of the stabilisation diagram (default 40, or
     /// 4 × modes).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
@@ -173,6 +180,23 @@ fn frf_of(
         }
     }
     let modes = req.modes.map(|k| k.get() as usize);
+    let choice = match (&req.poles, modes) {
+        (Some(_), Some(_)) => {
+            check.rule(Rule::Domain, "/poles", "give `modes` or `poles`, not both");
+            frf::Choice::Auto
+        }
+        (Some(p), None) => {
+            check.len(
+                "/poles",
+                p.len(),
+                1,
+                crate::api::domain::ModeCount::MAX as usize,
+            );
+            frf::Choice::Near(p.iter().map(|f| d.unit.rad_s(f.get())).collect())
+        }
+        (None, Some(k)) => frf::Choice::Count(k),
+        (None, None) => frf::Choice::Auto,
+    };
     let max_order = req.max_order.map(|p| p.get() as usize);
     let (lo, hi) = match req.range.as_deref() {
         None => (f64::NEG_INFINITY, f64::INFINITY),
@@ -214,9 +238,10 @@ fn frf_of(
     }
     let pointer = |p: &str| match p {
         "frequency" => "/frf/frequency".to_string(),
+        "poles" => "/poles".to_string(),
         _ => "/frf/responses".to_string(),
     };
-    let id = measured::identify(&w, &h, quantity, modes, max_order, deadline)
+    let id = measured::identify(&w, &h, quantity, &choice, max_order, deadline)
         .map_err(|e| ApiError::from_solver(e, pointer))?;
     let mut warnings = Vec::new();
     if let Some(k) = modes

@@ -59,6 +59,33 @@ pub struct Identified {
     pub diagram: Vec<DiagramPole>,
 }
 
+/// Which modes to report.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Choice {
+    /// Every group of stable poles seen at 3 orders or more and at least
+    /// half as often as the most frequent one ([`group`]).
+    Auto,
+    /// The k groups seen at the most orders.
+    Count(usize),
+    /// For each of these frequencies [rad/s], the group within 10 % of it
+    /// seen at the most orders (a manual choice from the diagram).
+    Near(Vec<f64>),
+}
+
+impl Choice {
+    /// How many modes it asks for, when it says.
+    fn count(&self) -> Option<usize> {
+        match self {
+            Choice::Auto => None,
+            Choice::Count(k) => Some(*k),
+            Choice::Near(picks) => Some(picks.len()),
+        }
+    }
+}
+
+/// Relative distance within which a chosen frequency picks a mode.
+const PICK_TOLERANCE: f64 = 0.1;
+
 /// One pole of the stabilisation diagram.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiagramPole {
@@ -157,15 +184,16 @@ fn moments(z: &[C64], weight: impl Fn(usize) -> C64, p: usize) -> Vec<C64> {
 }
 
 /// Identifies the modes of receptance FRFs `h[o][k]` at `w[k]` (rad/s).
-/// `modes`: how many to report (the most stable); otherwise see [`group`].
+/// `choice`: which modes to report ([`Choice`]).
 /// `max_order`: the largest order of the diagram.
 pub fn identify(
     w: &[f64],
     h: &[Vec<C64>],
-    modes: Option<usize>,
+    choice: &Choice,
     max_order: Option<usize>,
     deadline: &Deadline,
 ) -> SolverResult<Identified> {
+    let modes = choice.count();
     let nf = w.len();
     let default_order = modes.map_or(40, |k| (4 * k).max(2 * k + 20));
     let pmax = max_order.unwrap_or(default_order.min((nf / 2).saturating_sub(1)).max(2));
@@ -222,7 +250,7 @@ pub fn identify(
     }
     diagram.sort_by(|a, b| a.order.cmp(&b.order).then(a.omega_n.total_cmp(&b.omega_n)));
     let wmin = w.iter().copied().fold(f64::INFINITY, f64::min);
-    let groups = group(&mut stable, pmax, (wmin, wmax), modes);
+    let groups = group(&mut stable, pmax, (wmin, wmax), choice)?;
     if groups.is_empty() {
         return Err(invalid(
             "responses",
@@ -271,16 +299,16 @@ pub fn identify(
 /// Groups stable poles whose frequencies lie within 1 % of the group's
 /// first member (ascending), scores each group by the number of distinct
 /// orders it appears at, drops groups outside the measured `band`, and
-/// keeps the `modes` best (or every group seen at 3 orders or more and at
-/// least half as many as the best group: physical poles recur at nearly
-/// every order once resolved, noise poles at a few). Each group is
-/// represented by the medians of ωn and ζ. Ascending ωn.
+/// keeps those `choice` asks for (by default every group seen at 3 orders
+/// or more and at least half as many as the best group: physical poles
+/// recur at nearly every order once resolved, noise poles at a few). Each
+/// group is represented by the medians of ωn and ζ. Ascending ωn.
 fn group(
     stable: &mut [(usize, f64, f64)],
     pmax: usize,
     band: (f64, f64),
-    modes: Option<usize>,
-) -> Vec<(f64, f64, usize)> {
+    choice: &Choice,
+) -> SolverResult<Vec<(f64, f64, usize)>> {
     stable.sort_by(|a, b| a.1.total_cmp(&b.1));
     let mut groups: Vec<Vec<(usize, f64, f64)>> = Vec::new();
     for &p in stable.iter() {
@@ -316,23 +344,56 @@ fn group(
     // a mode lies inside the measured band
     scored.retain(|g| g.0 >= band.0 && g.0 <= band.1);
     let best = scored.iter().map(|g| g.2).max().unwrap_or(0);
-    let mut kept: Vec<(f64, f64, usize)> = match modes {
-        Some(k) => {
+    let mut kept: Vec<(f64, f64, usize)> = match choice {
+        Choice::Near(picks) => picked(&scored, picks)?,
+        Choice::Count(k) => {
             scored.sort_by(|a, b| b.2.cmp(&a.2).then(a.1.total_cmp(&b.1)));
             scored
                 .into_iter()
-                .take(k)
+                .take(*k)
                 .map(|g| (g.0, g.1, g.2))
                 .collect()
         }
-        None => scored
+        Choice::Auto => scored
             .into_iter()
             .filter(|g| g.2 >= 3 && 2 * g.2 >= best)
             .map(|g| (g.0, g.1, g.2))
             .collect(),
     };
     kept.sort_by(|a, b| a.0.total_cmp(&b.0));
-    kept
+    Ok(kept)
+}
+
+/// For each pick [rad/s], the group (ωn, ζ, orders, …) within
+/// [`PICK_TOLERANCE`] of it seen at the most orders (the nearer of a tie);
+/// a pick with none, or two picks of one group, is refused.
+fn picked(
+    scored: &[(f64, f64, usize, usize)],
+    picks: &[f64],
+) -> SolverResult<Vec<(f64, f64, usize)>> {
+    let mut chosen: Vec<(usize, (f64, f64, usize))> = Vec::new();
+    for (i, &w) in picks.iter().enumerate() {
+        let off = |g: &(f64, f64, usize, usize)| (g.0 - w).abs();
+        let Some((k, g)) = scored
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| off(g) <= PICK_TOLERANCE * w)
+            .max_by(|(_, a), (_, b)| a.2.cmp(&b.2).then(off(b).total_cmp(&off(a))))
+        else {
+            return Err(invalid(
+                "poles",
+                format!("pick {i}: no stable pole lies within 10 % of it"),
+            ));
+        };
+        if let Some(j) = chosen.iter().position(|(c, _)| *c == k) {
+            return Err(invalid(
+                "poles",
+                format!("picks {j} and {i} choose the same mode"),
+            ));
+        }
+        chosen.push((k, (g.0, g.1, g.2)));
+    }
+    Ok(chosen.into_iter().map(|(_, g)| g).collect())
 }
 
 /// Residues by linear least squares with the poles fixed (see the module),

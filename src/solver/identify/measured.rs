@@ -57,12 +57,12 @@ pub fn usable(w: &[f64], quantity: Quantity) -> Vec<usize> {
 }
 
 /// Identifies the modes of FRFs `h[o][k]` of `quantity` at `w[k]` (rad/s);
-/// `modes` and `max_order` as in [`frf::identify`].
+/// `choice` and `max_order` as in [`frf::identify`].
 pub fn identify(
     w: &[f64],
     h: &[Vec<C64>],
     quantity: Quantity,
-    modes: Option<usize>,
+    choice: &frf::Choice,
     max_order: Option<usize>,
     deadline: &Deadline,
 ) -> SolverResult<MeasuredFit> {
@@ -76,7 +76,7 @@ pub fn identify(
         .iter()
         .map(|ho| used.iter().zip(&factors).map(|(&k, f)| ho[k] / f).collect())
         .collect();
-    let id = frf::identify(&wu, &receptance, modes, max_order, deadline)?;
+    let id = frf::identify(&wu, &receptance, choice, max_order, deadline)?;
     let reconstructed: Vec<Vec<C64>> = id
         .reconstructed
         .iter()
@@ -145,7 +145,15 @@ mod tests {
         let w: Vec<f64> = (0..400).map(|k| 0.1 * k as f64).collect();
         let x = receptances(&w);
         let deadline = Deadline::after(std::time::Duration::from_secs(10));
-        let from_x = identify(&w, &x, Quantity::Displacement, Some(2), None, &deadline).unwrap();
+        let from_x = identify(
+            &w,
+            &x,
+            Quantity::Displacement,
+            &frf::Choice::Count(2),
+            None,
+            &deadline,
+        )
+        .unwrap();
         let v: Vec<Vec<C64>> = x
             .iter()
             .map(|xo| {
@@ -155,7 +163,15 @@ mod tests {
                     .collect()
             })
             .collect();
-        let from_v = identify(&w, &v, Quantity::Velocity, Some(2), None, &deadline).unwrap();
+        let from_v = identify(
+            &w,
+            &v,
+            Quantity::Velocity,
+            &frf::Choice::Count(2),
+            None,
+            &deadline,
+        )
+        .unwrap();
         assert_eq!(
             from_v.used.len(),
             w.len() - 1,

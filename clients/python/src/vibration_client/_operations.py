@@ -93,11 +93,12 @@ class Operations:
         diagram: bool | None = None,
         max_order: int | None = None,
         modes: int | None = None,
+        poles: ArrayLike | None = None,
         range: ArrayLike | None = None,
         reconstruct: bool | None = None,
     ) -> dict[str, Any]:
         """Experimental modal analysis of measured FRFs (`POST /v1/identify/frf`)."""
-        return self._post("/v1/identify/frf", {"diagram": diagram, "frf": frf, "max_order": max_order, "modes": modes, "range": range, "reconstruct": reconstruct}, columnar=True, records=True)
+        return self._post("/v1/identify/frf", {"diagram": diagram, "frf": frf, "max_order": max_order, "modes": modes, "poles": poles, "range": range, "reconstruct": reconstruct}, columnar=True, records=True)
 
     def identify_frf_estimate(
         self,
