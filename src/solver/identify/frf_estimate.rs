@@ -188,15 +188,14 @@ pub fn estimate(
     }
     let n = settings.segment;
     let sums = accumulate(inputs, outputs, settings, k, deadline)?;
-    let density = |w: &[f64], b: usize| {
+    // Σwₙ² of each window, once: 2/(K f_s Σwₙ²) per bin (1/… at DC, Nyquist)
+    let power = |w: Window| w.samples(n).iter().map(|v| v * v).sum::<f64>();
+    let (px, py) = (power(settings.input_window), power(settings.output_window));
+    let density = |power: f64, b: usize| {
         let edge = b == 0 || (n.is_multiple_of(2) && b == n / 2);
         let one_sided = if edge { 1.0 } else { 2.0 };
-        one_sided / (k as f64 * fs * w.iter().map(|v| v * v).sum::<f64>())
+        one_sided / (k as f64 * fs * power)
     };
-    let (wx, wy) = (
-        settings.input_window.samples(n),
-        settings.output_window.samples(n),
-    );
     let mut out = Estimate {
         frequency_hz: Vec::new(),
         frf: vec![vec![Vec::new(); q]; p],
@@ -220,10 +219,10 @@ pub fn estimate(
         }
         for (i, g) in gamma.into_iter().enumerate() {
             out.coherence[i].push(g);
-            out.output_psd[i].push(sums.yy[b * q + i] * density(&wy, b));
+            out.output_psd[i].push(sums.yy[b * q + i] * density(py, b));
         }
         for j in 0..p {
-            out.input_psd[j].push(sums.xx[b * p * p + j * p + j].re * density(&wx, b));
+            out.input_psd[j].push(sums.xx[b * p * p + j * p + j].re * density(px, b));
         }
     }
     Ok(out)
