@@ -112,7 +112,7 @@ fn frf_rows(rows: &mut Vec<Row>) {
             .collect();
         let truth = synthetic::chain_modes(n, 0.01, 0.01);
         let case = |i: usize| format!("FRF, {n}-DOF chain, Rayleigh damping, mode {i}");
-        match frf::identify(&w, &h, &frf::Choice::Auto, None, &Deadline::none()) {
+        match frf::identify(&w, &h, &frf::Settings::default(), &Deadline::none()) {
             Ok(id) if id.modes.len() == n => {
                 for (i, (m, &(wn, z))) in id.modes.iter().zip(&truth).enumerate() {
                     rows.push(Row {
@@ -183,4 +183,61 @@ fn the_readme_accuracy_table_is_what_the_solver_finds() {
         stale.join("\n"),
         table.join("\n")
     );
+}
+
+/// Issue 23's goal for the refined poles: on 3- and 5-DOF chains with 2 %
+/// complex noise, ζ within 5 % and ωn within 0.1 % for every seed; never
+/// worse overall than the diagram's poles; and each error within 4 of the
+/// fit's own standard deviations.
+#[test]
+fn refined_poles_meet_the_goal_and_their_uncertainty_covers_the_error() {
+    let w: Vec<f64> = (1..=400).map(|i| i as f64 * 0.006).collect();
+    for n in [3, 5] {
+        let truth = synthetic::chain_modes(n, 0.01, 0.01);
+        let mut worst = [0.0f64; 2]; // ζ error: diagram, refined
+        let mut chi2 = (0.0, 0.0); // Σ (error/sd)² over ωn and ζ, and the count
+        for seed in 0..8u64 {
+            let data = synthetic::chain_frf(n, 0.01, 0.01, &w, 0.02, seed);
+            let h: Vec<Vec<C64>> = data
+                .iter()
+                .map(|(re, im)| re.iter().zip(im).map(|(&a, &b)| C64::new(a, b)).collect())
+                .collect();
+            for (j, refine) in [false, true].into_iter().enumerate() {
+                let settings = frf::Settings {
+                    choice: frf::Choice::Count(n),
+                    refine,
+                    ..Default::default()
+                };
+                let id = frf::identify(&w, &h, &settings, &Deadline::none()).unwrap();
+                assert_eq!(id.modes.len(), n, "{n}-DOF chain, seed {seed}");
+                for (i, (m, &(wn, z))) in id.modes.iter().zip(&truth).enumerate() {
+                    let case = format!("{n}-DOF chain, seed {seed}, mode {i}, refine {refine}");
+                    let (ew, ez) = ((m.omega_n - wn).abs(), (m.zeta - z).abs());
+                    worst[j] = worst[j].max(ez / z);
+                    if !refine {
+                        assert_eq!((m.omega_n_sd, m.zeta_sd), (None, None), "{case}");
+                        continue;
+                    }
+                    assert!(ew < 1e-3 * wn, "{case}: ωn {} vs {wn}", m.omega_n);
+                    assert!(ez < 0.05 * z, "{case}: ζ {} vs {z}", m.zeta);
+                    let (sw, sz) = (m.omega_n_sd.unwrap(), m.zeta_sd.unwrap());
+                    assert!(ew < 4.0 * sw && ez < 4.0 * sz, "{case}: {m:?}");
+                    chi2.0 += (ew / sw).powi(2) + (ez / sz).powi(2);
+                    chi2.1 += 2.0;
+                }
+            }
+        }
+        // the standard deviations are the errors' scale, not just a bound
+        let mean = chi2.0 / chi2.1;
+        assert!(
+            (0.25..4.0).contains(&mean),
+            "{n}-DOF: mean (error/sd)² {mean}"
+        );
+        assert!(
+            worst[1] <= worst[0],
+            "{n}-DOF: worst ζ error refined {} against the diagram's {}",
+            worst[1],
+            worst[0]
+        );
+    }
 }

@@ -3,7 +3,7 @@
 
 use serde_json::{Value, json};
 
-use crate::helpers::{close, spawn_app};
+use crate::helpers::{close, spawn_app, spawn_with};
 use crate::synthetic;
 
 fn f(v: &Value) -> f64 {
@@ -390,11 +390,32 @@ async fn frf_options_and_422s() {
         kept,
         w.iter().filter(|&&x| (0.2..=1.5).contains(&x)).count()
     );
+    // refined, the modal model stands for the mode above the range by
+    // LSCF's poles out there and the residual terms, which is close but
+    // not exact on noise-free data; the diagram's own pole is exact
     within(
-        "ωn in range",
+        "ωn in range, refined",
         f(&r["modes"][1]["natural_frequency"]["rad_s"]),
         synthetic::chain_modes(3, 0.01, 0.01)[1].0,
+        1e-5,
+    );
+    b["refine"] = json!(false);
+    let unrefined = app.post("/v1/identify/frf", &b).await.expect(200);
+    within(
+        "ωn in range, not refined",
+        f(&unrefined["modes"][1]["natural_frequency"]["rad_s"]),
+        synthetic::chain_modes(3, 0.01, 0.01)[1].0,
         1e-6,
+    );
+    assert!(
+        unrefined["modes"][1]["damping_ratio_sd"].is_null(),
+        "{:#}",
+        unrefined["modes"][1]
+    );
+    assert!(
+        f(&r["modes"][1]["damping_ratio_sd"]) > 0.0,
+        "{:#}",
+        r["modes"][1]
     );
     // the reconstruction of noise-free data matches it
     let mut b = body.clone();
@@ -434,4 +455,29 @@ async fn frf_options_and_422s() {
     app.post("/v1/identify/frf", &b)
         .await
         .expect_problem(422, Some("/frf/responses/1/im"));
+}
+
+/// The refinement's design matrix is bounded before the work: over 16 ×
+/// --max-samples numbers it is a 422 `cost` at /refine, which a `range`
+/// or `"refine": false` avoids.
+#[tokio::test]
+async fn a_refinement_over_its_budget_is_refused_before_it_starts() {
+    let app = spawn_with(|c| c.max_samples = 5_000).await;
+    let (_, body) = frf_body(3, 0.0, 1, "displacement");
+    // 1500 frequencies × 2 × (2 × 40 + 2) = 246 000 > 16 × 5 000
+    let r = app.post("/v1/identify/frf", &body).await;
+    let problem = r.expect_problem(422, Some("/refine"));
+    assert!(problem["type"].as_str().unwrap().ends_with("cost"), "{r}");
+    let mut b = body.clone();
+    b["refine"] = json!(false);
+    let plain = app.post("/v1/identify/frf", &b).await.expect(200);
+    assert!(plain["modes"][0]["damping_ratio_sd"].is_null(), "{plain:#}");
+    // 400 frequencies in range: 400 × 2 × 82 = 65 600 ≤ 80 000
+    let mut b = body.clone();
+    b["range"] = json!([0.0016, 0.64]);
+    let ranged = app.post("/v1/identify/frf", &b).await.expect(200);
+    assert!(
+        ranged["modes"][0]["damping_ratio_sd"].as_f64().unwrap() > 0.0,
+        "{ranged:#}"
+    );
 }

@@ -43,6 +43,10 @@ pub struct FrfData {
     pub responses: Vec<ComplexSeries>,
 }
 
+/// How many times --max-samples numbers the refinement's design matrix may
+/// hold ([`frf::refinement_size`]).
+pub const REFINEMENT_SAMPLES: usize = 16;
+
 /// `POST /v1/identify/frf` request.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -72,6 +76,13 @@ pub struct FrfRequest {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false)]
     pub reconstruct: Option<bool>,
+    /// Refine the chosen poles and residues together by nonlinear least
+    /// squares on the FRFs (default true); false keeps the poles of the
+    /// stabilisation diagram. Refining needs frequencies × 2 × (2 × model
+    /// order + 2) ≤ 16 × --max-samples (rule `cost`).
+    #[serde(default, deserialize_with = "crate::api::common::non_null")]
+    #[schema(nullable = false)]
+    pub refine: Option<bool>,
     /// Also return the stabilisation diagram: every pole of every model
     /// order with its stability flags (default false).
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
@@ -97,6 +108,11 @@ pub struct DiagramPoleOut {
 pub struct FrfMode {
     pub natural_frequency: FrequencyOut,
     pub damping_ratio: f64,
+    /// One standard deviation of `natural_frequency`, from the covariance
+    /// of the refined fit (null when the poles were not refined).
+    pub natural_frequency_sd: Option<FrequencyOut>,
+    /// One standard deviation of `damping_ratio`, likewise.
+    pub damping_ratio_sd: Option<f64>,
     /// Damped natural frequency ωd = Im λ.
     pub damped_natural_frequency: FrequencyOut,
     /// λ = −ζωn + iωd.
@@ -197,7 +213,11 @@ fn frf_of(
         (None, Some(k)) => frf::Choice::Count(k),
         (None, None) => frf::Choice::Auto,
     };
-    let max_order = req.max_order.map(|p| p.get() as usize);
+    let settings = frf::Settings {
+        choice,
+        max_order: req.max_order.map(|p| p.get() as usize),
+        refine: req.refine.unwrap_or(true),
+    };
     let (lo, hi) = match req.range.as_deref() {
         None => (f64::NEG_INFINITY, f64::INFINITY),
         Some(&[lo, hi]) if lo < hi => (lo.get(), hi.get()),
@@ -236,12 +256,26 @@ fn frf_of(
             ),
         ));
     }
+    // the refinement's design matrix, per output, at the order to be used
+    if settings.refine
+        && frf::refinement_size(usable, frf::order(&settings, usable))
+            > REFINEMENT_SAMPLES * limits.max_samples
+    {
+        return Err(ApiError::rule(
+            Rule::Cost,
+            "/refine",
+            format!(
+                "{usable} frequencies × 2 × (2 × model order + 2) exceed {REFINEMENT_SAMPLES} × the sample limit: \
+                 fit fewer frequencies (`range`), lower `max_order`, or set `refine` to false"
+            ),
+        ));
+    }
     let pointer = |p: &str| match p {
         "frequency" => "/frf/frequency".to_string(),
         "poles" => "/poles".to_string(),
         _ => "/frf/responses".to_string(),
     };
-    let id = measured::identify(&w, &h, quantity, &choice, max_order, deadline)
+    let id = measured::identify(&w, &h, quantity, &settings, deadline)
         .map_err(|e| ApiError::from_solver(e, pointer))?;
     let mut warnings = Vec::new();
     if let Some(k) = modes
@@ -273,6 +307,8 @@ fn frf_of(
             .map(|m| FrfMode {
                 natural_frequency: FrequencyOut::from_rad_s(m.mode.omega_n),
                 damping_ratio: m.mode.zeta,
+                natural_frequency_sd: m.mode.omega_n_sd.map(FrequencyOut::from_rad_s),
+                damping_ratio_sd: m.mode.zeta_sd,
                 damped_natural_frequency: FrequencyOut::from_rad_s(m.mode.pole.im),
                 pole: crate::api::common::ComplexNumber {
                     re: m.mode.pole.re,

@@ -15,12 +15,16 @@
 //! seen at enough orders is a mode. Mode shapes are the residues of a
 //! least-squares frequency-domain (LSFD) fit with the poles fixed:
 //! Hₒ(ω) = Σᵣ [Rₒᵣ/(iω − λᵣ) + R̄ₒᵣ/(iω − λ̄ᵣ)] + Uₒ − Lₒ/ω² (upper and
-//! lower residual terms for modes outside the band).
+//! lower residual terms for modes outside the band). The chosen poles are
+//! then refined with the residues by weighted nonlinear least squares
+//! ([`refine`]), which also gives their uncertainties.
 
 use nalgebra::{DMatrix, DVector};
 
 use crate::solver::linalg::{C64, eigen};
 use crate::solver::{Deadline, SolverError, SolverResult};
+
+mod refine;
 
 /// Relative frequency change allowed for a pole to count as stable.
 pub const FREQUENCY_TOLERANCE: f64 = 0.01;
@@ -41,6 +45,10 @@ pub struct Mode {
     pub residues: Vec<C64>,
     /// Model orders at which the mode was found stable.
     pub stable_orders: usize,
+    /// Standard deviations of ωn [rad/s] and ζ from the refinement's
+    /// covariance (None when the poles could not be refined).
+    pub omega_n_sd: Option<f64>,
+    pub zeta_sd: Option<f64>,
 }
 
 /// The identification.
@@ -83,6 +91,28 @@ impl Choice {
     }
 }
 
+/// How to identify.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Which modes to report.
+    pub choice: Choice,
+    /// The largest order of the diagram (default 40, or 4 × the modes
+    /// asked for, at most what the frequencies allow).
+    pub max_order: Option<usize>,
+    /// Refine the chosen poles by nonlinear least squares ([`refine`]).
+    pub refine: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            choice: Choice::Auto,
+            max_order: None,
+            refine: true,
+        }
+    }
+}
+
 /// Relative distance within which a chosen frequency picks a mode.
 const PICK_TOLERANCE: f64 = 0.1;
 
@@ -100,6 +130,27 @@ pub struct DiagramPole {
 
 fn invalid(parameter: &'static str, message: impl Into<String>) -> SolverError {
     SolverError::invalid(parameter, crate::solver::Condition::Data, message)
+}
+
+/// The largest model order of the diagram: `settings.max_order`, or 40
+/// (4k, at least 2k + 20, for k modes asked for), at most what `nf`
+/// frequencies allow.
+pub fn order(settings: &Settings, nf: usize) -> usize {
+    let default_order = settings
+        .choice
+        .count()
+        .map_or(40, |k| (4 * k).max(2 * k + 20));
+    settings
+        .max_order
+        .unwrap_or(default_order.min((nf / 2).saturating_sub(1)).max(2))
+}
+
+/// Numbers in the refinement's design matrix for `nf` frequencies at
+/// model order p: 2nf rows (re and im) by at most 2p + 2 columns (every
+/// pole of the highest order, in the band or out of it, and the residual
+/// terms).
+pub fn refinement_size(nf: usize, order: usize) -> usize {
+    nf.saturating_mul(2).saturating_mul(2 * order + 2)
 }
 
 /// The least number of frequencies an order-p fit needs: 2(p + 1)
@@ -184,19 +235,16 @@ fn moments(z: &[C64], weight: impl Fn(usize) -> C64, p: usize) -> Vec<C64> {
 }
 
 /// Identifies the modes of receptance FRFs `h[o][k]` at `w[k]` (rad/s).
-/// `choice`: which modes to report ([`Choice`]).
-/// `max_order`: the largest order of the diagram.
 pub fn identify(
     w: &[f64],
     h: &[Vec<C64>],
-    choice: &Choice,
-    max_order: Option<usize>,
+    settings: &Settings,
     deadline: &Deadline,
 ) -> SolverResult<Identified> {
+    let choice = &settings.choice;
     let modes = choice.count();
     let nf = w.len();
-    let default_order = modes.map_or(40, |k| (4 * k).max(2 * k + 20));
-    let pmax = max_order.unwrap_or(default_order.min((nf / 2).saturating_sub(1)).max(2));
+    let pmax = order(settings, nf);
     let needed = modes.map_or(2, |k| 2 * k);
     if pmax < needed || nf < points_needed(pmax) {
         return Err(invalid(
@@ -257,15 +305,44 @@ pub fn identify(
             "no stable pole was found: the FRFs show no resonance the model orders tried can resolve",
         ));
     }
-    let poles: Vec<C64> = groups
-        .iter()
-        .map(|g| {
-            let wn = g.0;
-            let zeta = g.1;
-            C64::new(-zeta * wn, wn * (1.0 - zeta * zeta).sqrt())
-        })
-        .collect();
-    let (residues, reconstructed) = lsfd(w, h, &poles)?;
+    let as_pole = |wn: f64, zeta: f64| C64::new(-zeta * wn, wn * (1.0 - zeta * zeta).sqrt());
+    let start: Vec<C64> = groups.iter().map(|g| as_pole(g.0, g.1)).collect();
+    let nm = start.len();
+    let (residues, reconstructed, refined) = if settings.refine {
+        // the modes not chosen, in the band and out of it, stay in the model
+        let mut model = start.clone();
+        if *choice != Choice::Auto {
+            let near = |wn: f64| {
+                start
+                    .iter()
+                    .any(|c| (wn - c.norm()).abs() <= 0.02 * c.norm())
+            };
+            model.extend(
+                group(&mut stable, pmax, (wmin, wmax), &Choice::Auto)?
+                    .into_iter()
+                    .filter(|g| !near(g.0))
+                    .map(|g| as_pole(g.0, g.1)),
+            );
+        }
+        let fixed = outside(&diagram, pmax, (wmin, wmax));
+        match refine::refine(w, h, &model, &fixed, deadline)?
+            .filter(|r| r.poles.iter().all(|l| l.norm() >= wmin && l.norm() <= wmax))
+        {
+            Some(r) => {
+                let all: Vec<C64> = r.poles.iter().chain(&fixed).copied().collect();
+                let (residues, rebuilt) = from_coefficients(&basis(w, &all), &r.coefficients, nm);
+                (residues, rebuilt, Some(r))
+            }
+            None => {
+                let (residues, rebuilt) = lsfd(w, h, &start)?;
+                (residues, rebuilt, None)
+            }
+        }
+    } else {
+        let (residues, rebuilt) = lsfd(w, h, &start)?;
+        (residues, rebuilt, None)
+    };
+    let poles: Vec<C64> = refined.as_ref().map_or(start, |r| r.poles[..nm].to_vec());
     let (mut err, mut size) = (0.0, 0.0);
     for (ho, fo) in h.iter().zip(&reconstructed) {
         for (a, b) in ho.iter().zip(fo) {
@@ -278,12 +355,23 @@ pub fn identify(
         .iter()
         .zip(&poles)
         .enumerate()
-        .map(|(i, (g, &pole))| Mode {
-            omega_n: g.0,
-            zeta: g.1,
-            pole,
-            residues: residues.iter().map(|ro| ro[i]).collect(),
-            stable_orders: g.2,
+        .map(|(i, (g, &pole))| {
+            let (omega_n, zeta) = modal(pole);
+            Mode {
+                omega_n,
+                zeta,
+                pole,
+                residues: residues.iter().map(|ro| ro[i]).collect(),
+                stable_orders: g.2,
+                omega_n_sd: refined
+                    .as_ref()
+                    .map(|r| r.omega_n_sd[i])
+                    .filter(|v| v.is_finite()),
+                zeta_sd: refined
+                    .as_ref()
+                    .map(|r| r.zeta_sd[i])
+                    .filter(|v| v.is_finite()),
+            }
         })
         .collect();
     Ok(Identified {
@@ -294,6 +382,22 @@ pub fn identify(
         max_order: pmax,
         diagram,
     })
+}
+
+/// The poles of the diagram's highest order outside the band: in the
+/// refinement they stand, with the residual terms, for the modes outside
+/// it, as they do in LSCF's own model.
+fn outside(diagram: &[DiagramPole], order: usize, band: (f64, f64)) -> Vec<C64> {
+    diagram
+        .iter()
+        .filter(|p| p.order == order && (p.omega_n < band.0 || p.omega_n > band.1))
+        .map(|p| {
+            C64::new(
+                -p.zeta * p.omega_n,
+                p.omega_n * (1.0 - p.zeta * p.zeta).sqrt(),
+            )
+        })
+        .collect()
 }
 
 /// Groups stable poles whose frequencies lie within 1 % of the group's
@@ -396,40 +500,41 @@ fn picked(
     Ok(chosen.into_iter().map(|(_, g)| g).collect())
 }
 
+/// The LSFD basis at each frequency: per pole λ, p + q and i(p − q) with
+/// p = 1/(iω − λ), q = 1/(iω − λ̄) (multiplying Re R and Im R), then the
+/// upper residual 1 and the lower residual −1/ω² (0 at ω = 0).
+fn basis(w: &[f64], poles: &[C64]) -> Vec<Vec<C64>> {
+    let cols = 2 * poles.len() + 2;
+    w.iter()
+        .map(|&wk| {
+            let s = C64::new(0.0, wk);
+            let mut b = Vec::with_capacity(cols);
+            for &l in poles {
+                let (p, q) = (1.0 / (s - l), 1.0 / (s - l.conj()));
+                b.push(p + q);
+                b.push(C64::new(0.0, 1.0) * (p - q));
+            }
+            b.push(C64::new(1.0, 0.0));
+            let lower = if wk > 0.0 { -1.0 / (wk * wk) } else { 0.0 };
+            b.push(C64::new(lower, 0.0));
+            b
+        })
+        .collect()
+}
+
 /// Residues by linear least squares with the poles fixed (see the module),
 /// per output; returns them and the reconstructed FRFs.
 fn lsfd(w: &[f64], h: &[Vec<C64>], poles: &[C64]) -> SolverResult<(Series, Series)> {
     let nf = w.len();
     let nm = poles.len();
     let cols = 2 * nm + 2;
-    // basis functions at each frequency (complex), shared by the outputs
-    let basis = |k: usize| {
-        let s = C64::new(0.0, w[k]);
-        let mut b = Vec::with_capacity(cols);
-        for &l in poles {
-            let (p, q) = (1.0 / (s - l), 1.0 / (s - l.conj()));
-            b.push(p + q); // multiplies Re R
-            b.push(C64::new(0.0, 1.0) * (p - q)); // multiplies Im R
-        }
-        b.push(C64::new(1.0, 0.0)); // upper residual
-        b.push(C64::new(
-            if w[k] > 0.0 {
-                -1.0 / (w[k] * w[k])
-            } else {
-                0.0
-            },
-            0.0,
-        )); // lower residual
-        b
-    };
-    let rows: Vec<Vec<C64>> = (0..nf).map(basis).collect();
+    let rows = basis(w, poles);
     let a = DMatrix::from_fn(2 * nf, cols, |i, j| {
         let c = rows[i / 2][j];
         if i % 2 == 0 { c.re } else { c.im }
     });
     let svd = a.clone().svd(true, true);
-    let mut residues = Vec::with_capacity(h.len());
-    let mut rebuilt = Vec::with_capacity(h.len());
+    let mut xs = Vec::with_capacity(h.len());
     for ho in h {
         let b = DVector::from_fn(2 * nf, |i, _| {
             if i % 2 == 0 {
@@ -443,12 +548,25 @@ fn lsfd(w: &[f64], h: &[Vec<C64>], poles: &[C64]) -> SolverResult<(Series, Serie
             .map_err(|_| SolverError::Singular {
                 what: "residue system",
             })?;
-        residues.push((0..nm).map(|r| C64::new(x[2 * r], x[2 * r + 1])).collect());
-        rebuilt.push(
+        xs.push(x);
+    }
+    Ok(from_coefficients(&rows, &xs, nm))
+}
+
+/// Residues (the first 2·`nm` coefficients as complex pairs) and the
+/// model Σⱼ rowⱼ xⱼ at each frequency, per output.
+fn from_coefficients(rows: &[Vec<C64>], xs: &[DVector<f64>], nm: usize) -> (Series, Series) {
+    let residues = xs
+        .iter()
+        .map(|x| (0..nm).map(|r| C64::new(x[2 * r], x[2 * r + 1])).collect())
+        .collect();
+    let rebuilt = xs
+        .iter()
+        .map(|x| {
             rows.iter()
                 .map(|row| row.iter().zip(x.iter()).map(|(c, &v)| c * v).sum())
-                .collect(),
-        );
-    }
-    Ok((residues, rebuilt))
+                .collect()
+        })
+        .collect();
+    (residues, rebuilt)
 }

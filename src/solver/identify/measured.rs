@@ -57,13 +57,12 @@ pub fn usable(w: &[f64], quantity: Quantity) -> Vec<usize> {
 }
 
 /// Identifies the modes of FRFs `h[o][k]` of `quantity` at `w[k]` (rad/s);
-/// `choice` and `max_order` as in [`frf::identify`].
+/// `settings` as in [`frf::identify`].
 pub fn identify(
     w: &[f64],
     h: &[Vec<C64>],
     quantity: Quantity,
-    choice: &frf::Choice,
-    max_order: Option<usize>,
+    settings: &frf::Settings,
     deadline: &Deadline,
 ) -> SolverResult<MeasuredFit> {
     let used = usable(w, quantity);
@@ -76,7 +75,7 @@ pub fn identify(
         .iter()
         .map(|ho| used.iter().zip(&factors).map(|(&k, f)| ho[k] / f).collect())
         .collect();
-    let id = frf::identify(&wu, &receptance, choice, max_order, deadline)?;
+    let id = frf::identify(&wu, &receptance, settings, deadline)?;
     let reconstructed: Vec<Vec<C64>> = id
         .reconstructed
         .iter()
@@ -149,8 +148,10 @@ mod tests {
             &w,
             &x,
             Quantity::Displacement,
-            &frf::Choice::Count(2),
-            None,
+            &frf::Settings {
+                choice: frf::Choice::Count(2),
+                ..Default::default()
+            },
             &deadline,
         )
         .unwrap();
@@ -167,8 +168,10 @@ mod tests {
             &w,
             &v,
             Quantity::Velocity,
-            &frf::Choice::Count(2),
-            None,
+            &frf::Settings {
+                choice: frf::Choice::Count(2),
+                ..Default::default()
+            },
             &deadline,
         )
         .unwrap();

@@ -96,9 +96,10 @@ class Operations:
         poles: ArrayLike | None = None,
         range: ArrayLike | None = None,
         reconstruct: bool | None = None,
+        refine: bool | None = None,
     ) -> dict[str, Any]:
         """Experimental modal analysis of measured FRFs (`POST /v1/identify/frf`)."""
-        return self._post("/v1/identify/frf", {"diagram": diagram, "frf": frf, "max_order": max_order, "modes": modes, "poles": poles, "range": range, "reconstruct": reconstruct}, columnar=True, records=True)
+        return self._post("/v1/identify/frf", {"diagram": diagram, "frf": frf, "max_order": max_order, "modes": modes, "poles": poles, "range": range, "reconstruct": reconstruct, "refine": refine}, columnar=True, records=True)
 
     def identify_frf_estimate(
         self,
