@@ -210,6 +210,11 @@ fn poles_at(
         .collect()
 }
 
+/// The pole λ = −ζωn + iωn√(1 − ζ²) of ωn and ζ.
+fn pole_of(wn: f64, zeta: f64) -> C64 {
+    C64::new(-zeta * wn, wn * (1.0 - zeta * zeta).sqrt())
+}
+
 /// ωn and ζ of a pole.
 fn modal(l: C64) -> (f64, f64) {
     let w = l.norm();
@@ -305,8 +310,7 @@ pub fn identify(
             "no stable pole was found: the FRFs show no resonance the model orders tried can resolve",
         ));
     }
-    let as_pole = |wn: f64, zeta: f64| C64::new(-zeta * wn, wn * (1.0 - zeta * zeta).sqrt());
-    let start: Vec<C64> = groups.iter().map(|g| as_pole(g.0, g.1)).collect();
+    let start: Vec<C64> = groups.iter().map(|g| pole_of(g.0, g.1)).collect();
     let nm = start.len();
     let (residues, reconstructed, refined) = if settings.refine {
         // the modes not chosen, in the band and out of it, stay in the model
@@ -321,7 +325,7 @@ pub fn identify(
                 group(&mut stable, pmax, (wmin, wmax), &Choice::Auto)?
                     .into_iter()
                     .filter(|g| !near(g.0))
-                    .map(|g| as_pole(g.0, g.1)),
+                    .map(|g| pole_of(g.0, g.1)),
             );
         }
         let fixed = outside(&diagram, pmax, (wmin, wmax));
@@ -391,12 +395,7 @@ fn outside(diagram: &[DiagramPole], order: usize, band: (f64, f64)) -> Vec<C64> 
     diagram
         .iter()
         .filter(|p| p.order == order && (p.omega_n < band.0 || p.omega_n > band.1))
-        .map(|p| {
-            C64::new(
-                -p.zeta * p.omega_n,
-                p.omega_n * (1.0 - p.zeta * p.zeta).sqrt(),
-            )
-        })
+        .map(|p| pole_of(p.omega_n, p.zeta))
         .collect()
 }
 
@@ -522,17 +521,22 @@ fn basis(w: &[f64], poles: &[C64]) -> Vec<Vec<C64>> {
         .collect()
 }
 
+/// Complex rows to the real matrix with re and im rows interleaved.
+fn real(rows: &[Vec<C64>]) -> DMatrix<f64> {
+    let cols = rows.first().map_or(0, Vec::len);
+    DMatrix::from_fn(2 * rows.len(), cols, |i, j| {
+        let c = rows[i / 2][j];
+        if i % 2 == 0 { c.re } else { c.im }
+    })
+}
+
 /// Residues by linear least squares with the poles fixed (see the module),
 /// per output; returns them and the reconstructed FRFs.
 fn lsfd(w: &[f64], h: &[Vec<C64>], poles: &[C64]) -> SolverResult<(Series, Series)> {
     let nf = w.len();
     let nm = poles.len();
-    let cols = 2 * nm + 2;
     let rows = basis(w, poles);
-    let a = DMatrix::from_fn(2 * nf, cols, |i, j| {
-        let c = rows[i / 2][j];
-        if i % 2 == 0 { c.re } else { c.im }
-    });
+    let a = real(&rows);
     let svd = a.clone().svd(true, true);
     let mut xs = Vec::with_capacity(h.len());
     for ho in h {

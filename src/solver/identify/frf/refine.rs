@@ -14,7 +14,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::basis;
+use super::{basis, real};
 use crate::solver::linalg::C64;
 use crate::solver::{Deadline, SolverResult};
 
@@ -121,15 +121,6 @@ fn evaluate(w: &[f64], data: &[Output], theta: &[f64], fixed: &[C64]) -> Option<
         jtj,
         jtr,
         x: residues,
-    })
-}
-
-/// Complex rows to the real matrix [Re; Im] interleaved.
-fn real(rows: &[Vec<C64>]) -> DMatrix<f64> {
-    let cols = rows.first().map_or(0, Vec::len);
-    DMatrix::from_fn(2 * rows.len(), cols, |i, j| {
-        let c = rows[i / 2][j];
-        if i % 2 == 0 { c.re } else { c.im }
     })
 }
 
