@@ -150,7 +150,15 @@ pub fn order(settings: &Settings, nf: usize) -> usize {
 /// pole of the highest order, in the band or out of it, and the residual
 /// terms).
 pub fn refinement_size(nf: usize, order: usize) -> usize {
-    nf.saturating_mul(2).saturating_mul(2 * order + 2)
+    nf.saturating_mul(2)
+        .saturating_mul(refinement_columns(order))
+}
+
+/// The most columns the refinement's basis may have at model order p:
+/// 2p + 2 (p poles, two columns each, and the two residual terms); a
+/// model with more is not refined, so that [`refinement_size`] holds.
+fn refinement_columns(order: usize) -> usize {
+    2 * order + 2
 }
 
 /// The least number of frequencies an order-p fit needs: 2(p + 1)
@@ -329,9 +337,13 @@ pub fn identify(
             );
         }
         let fixed = outside(&diagram, pmax, (wmin, wmax));
-        match refine::refine(w, h, &model, &fixed, deadline)?
-            .filter(|r| r.poles.iter().all(|l| l.norm() >= wmin && l.norm() <= wmax))
-        {
+        let columns = 2 * (model.len() + fixed.len()) + 2;
+        let refined = if columns <= refinement_columns(pmax) {
+            refine::refine(w, h, &model, &fixed, deadline)?
+        } else {
+            None
+        };
+        match refined.filter(|r| r.poles.iter().all(|l| l.norm() >= wmin && l.norm() <= wmax)) {
             Some(r) => {
                 let all: Vec<C64> = r.poles.iter().chain(&fixed).copied().collect();
                 let (residues, rebuilt) = from_coefficients(&basis(w, &all), &r.coefficients, nm);

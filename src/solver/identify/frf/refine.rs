@@ -34,7 +34,8 @@ pub struct Refined {
     /// Σ‖r‖² (weighted) before and after.
     pub cost: (f64, f64),
     /// Per output the weighted least-squares coefficients of the basis at
-    /// the refined poles: Re R, Im R per mode, then the two residual terms.
+    /// the refined poles: Re R, Im R per pole, then per fixed pole, then
+    /// the two residual terms.
     pub coefficients: Vec<DVector<f64>>,
 }
 
@@ -149,8 +150,8 @@ fn derivatives(w: &[f64], l: C64, xr: f64, xi: f64) -> (DVector<f64>, DVector<f6
 
 /// Refines `poles` of the receptances `h[o][k]` at `w[k]` [rad/s], with
 /// the `fixed` poles also in the model (their residues fitted, the poles
-/// not: the other poles of the diagram, which stand for modes not chosen
-/// and out of the band); returns None when the start is degenerate (two
+/// not: the diagram's poles outside the band, which stand for the modes
+/// beyond it); returns None when the start is degenerate (two
 /// poles alike). Poles that would leave the upper half plane's stable
 /// quarter are never accepted. The coefficients are ordered as the poles,
 /// then the fixed ones, then the two residual terms.
