@@ -21,15 +21,12 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::stabilisation::{Diagram, modal, pole_of};
+pub use super::stabilisation::{Choice, DiagramPole};
 use crate::solver::linalg::{C64, eigen};
 use crate::solver::{Deadline, SolverError, SolverResult};
 
 mod refine;
-
-/// Relative frequency change allowed for a pole to count as stable.
-pub const FREQUENCY_TOLERANCE: f64 = 0.01;
-/// Relative damping change allowed for a pole to count as stable.
-pub const DAMPING_TOLERANCE: f64 = 0.05;
 
 /// Complex values per output, per frequency (or per mode).
 pub type Series = Vec<Vec<C64>>;
@@ -67,30 +64,6 @@ pub struct Identified {
     pub diagram: Vec<DiagramPole>,
 }
 
-/// Which modes to report.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Choice {
-    /// Every group of stable poles seen at 3 orders or more and at least
-    /// half as often as the most frequent one ([`group`]).
-    Auto,
-    /// The k groups seen at the most orders.
-    Count(usize),
-    /// For each of these frequencies [rad/s], the group within 10 % of it
-    /// seen at the most orders (a manual choice from the diagram).
-    Near(Vec<f64>),
-}
-
-impl Choice {
-    /// How many modes it asks for, when it says.
-    fn count(&self) -> Option<usize> {
-        match self {
-            Choice::Auto => None,
-            Choice::Count(k) => Some(*k),
-            Choice::Near(picks) => Some(picks.len()),
-        }
-    }
-}
-
 /// How to identify.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
@@ -111,21 +84,6 @@ impl Default for Settings {
             refine: true,
         }
     }
-}
-
-/// Relative distance within which a chosen frequency picks a mode.
-const PICK_TOLERANCE: f64 = 0.1;
-
-/// One pole of the stabilisation diagram.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DiagramPole {
-    pub order: usize,
-    pub omega_n: f64,
-    pub zeta: f64,
-    /// The order before has a pole within 1 % in frequency.
-    pub frequency_stable: bool,
-    /// … and within 5 % in damping too (the poles modes are made of).
-    pub stable: bool,
 }
 
 fn invalid(parameter: &'static str, message: impl Into<String>) -> SolverError {
@@ -218,17 +176,6 @@ fn poles_at(
         .collect()
 }
 
-/// The pole λ = −ζωn + iωn√(1 − ζ²) of ωn and ζ.
-fn pole_of(wn: f64, zeta: f64) -> C64 {
-    C64::new(-zeta * wn, wn * (1.0 - zeta * zeta).sqrt())
-}
-
-/// ωn and ζ of a pole.
-fn modal(l: C64) -> (f64, f64) {
-    let w = l.norm();
-    (w, -l.re / w)
-}
-
 /// Moment tables Σₖ wₖ zₖᵐ for m = −p..p.
 fn moments(z: &[C64], weight: impl Fn(usize) -> C64, p: usize) -> Vec<C64> {
     let mut out = vec![C64::new(0.0, 0.0); 2 * p + 1];
@@ -278,47 +225,24 @@ pub fn identify(
         .iter()
         .map(|ho| moments(&z, |k| C64::new(ho[k].norm_sqr(), 0.0), pmax))
         .collect();
-    // stabilisation diagram
-    let mut previous: Vec<(f64, f64)> = Vec::new();
-    let mut stable: Vec<(usize, f64, f64)> = Vec::new(); // (order, ωn, ζ)
-    let mut diagram = Vec::new();
-    let first = 2;
-    for order in first..=pmax {
+    let mut diagram = Diagram::default();
+    for order in 2..=pmax {
         deadline.check()?;
         let now: Vec<(f64, f64)> = poles_at(order, pmax, &r, &s, &t, dt)
             .into_iter()
             .map(modal)
             .collect();
-        for &(wn, zeta) in &now {
-            let near = |&&(w0, _): &&(f64, f64)| (wn - w0).abs() <= FREQUENCY_TOLERANCE * w0;
-            let frequency_stable = previous.iter().any(|p| near(&p));
-            let recurs = previous
-                .iter()
-                .filter(near)
-                .any(|&(_, z0)| (zeta - z0).abs() <= DAMPING_TOLERANCE * z0);
-            if recurs {
-                stable.push((order, wn, zeta));
-            }
-            diagram.push(DiagramPole {
-                order,
-                omega_n: wn,
-                zeta,
-                frequency_stable,
-                stable: recurs,
-            });
-        }
-        previous = now;
+        diagram.add(order, &now);
     }
-    diagram.sort_by(|a, b| a.order.cmp(&b.order).then(a.omega_n.total_cmp(&b.omega_n)));
     let wmin = w.iter().copied().fold(f64::INFINITY, f64::min);
-    let groups = group(&mut stable, pmax, (wmin, wmax), choice)?;
+    let groups = diagram.modes((wmin, wmax), choice)?;
     if groups.is_empty() {
         return Err(invalid(
             "responses",
             "no stable pole was found: the FRFs show no resonance the model orders tried can resolve",
         ));
     }
-    let start: Vec<C64> = groups.iter().map(|g| pole_of(g.0, g.1)).collect();
+    let start: Vec<C64> = groups.iter().map(|g| pole_of(g.omega_n, g.zeta)).collect();
     let nm = start.len();
     let (residues, reconstructed, refined) = if settings.refine {
         // the modes not chosen, in the band and out of it, stay in the model
@@ -330,13 +254,14 @@ pub fn identify(
                     .any(|c| (wn - c.norm()).abs() <= 0.02 * c.norm())
             };
             model.extend(
-                group(&mut stable, pmax, (wmin, wmax), &Choice::Auto)?
+                diagram
+                    .modes((wmin, wmax), &Choice::Auto)?
                     .into_iter()
-                    .filter(|g| !near(g.0))
-                    .map(|g| pole_of(g.0, g.1)),
+                    .filter(|g| !near(g.omega_n))
+                    .map(|g| pole_of(g.omega_n, g.zeta)),
             );
         }
-        let fixed = outside(&diagram, pmax, (wmin, wmax));
+        let fixed = outside(&diagram.poles, pmax, (wmin, wmax));
         let columns = 2 * (model.len() + fixed.len()) + 2;
         let refined = if columns <= refinement_columns(pmax) {
             refine::refine(w, h, &model, &fixed, deadline)?
@@ -378,7 +303,7 @@ pub fn identify(
                 zeta,
                 pole,
                 residues: residues.iter().map(|ro| ro[i]).collect(),
-                stable_orders: g.2,
+                stable_orders: g.orders,
                 omega_n_sd: refined
                     .as_ref()
                     .map(|r| r.omega_n_sd[i])
@@ -396,7 +321,7 @@ pub fn identify(
         residual_rms: (err / count).sqrt(),
         relative_residual: if size > 0.0 { (err / size).sqrt() } else { 0.0 },
         max_order: pmax,
-        diagram,
+        diagram: diagram.sorted(),
     })
 }
 
@@ -409,106 +334,6 @@ fn outside(diagram: &[DiagramPole], order: usize, band: (f64, f64)) -> Vec<C64> 
         .filter(|p| p.order == order && (p.omega_n < band.0 || p.omega_n > band.1))
         .map(|p| pole_of(p.omega_n, p.zeta))
         .collect()
-}
-
-/// Groups stable poles whose frequencies lie within 1 % of the group's
-/// first member (ascending), scores each group by the number of distinct
-/// orders it appears at, drops groups outside the measured `band`, and
-/// keeps those `choice` asks for (by default every group seen at 3 orders
-/// or more and at least half as many as the best group: physical poles
-/// recur at nearly every order once resolved, noise poles at a few). Each
-/// group is represented by the medians of ωn and ζ. Ascending ωn.
-fn group(
-    stable: &mut [(usize, f64, f64)],
-    pmax: usize,
-    band: (f64, f64),
-    choice: &Choice,
-) -> SolverResult<Vec<(f64, f64, usize)>> {
-    stable.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let mut groups: Vec<Vec<(usize, f64, f64)>> = Vec::new();
-    for &p in stable.iter() {
-        match groups.last_mut() {
-            Some(g) if (p.1 - g[0].1).abs() <= FREQUENCY_TOLERANCE * g[0].1 => g.push(p),
-            _ => groups.push(vec![p]),
-        }
-    }
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        }
-    };
-    let mut scored: Vec<(f64, f64, usize, usize)> = groups
-        .into_iter()
-        .map(|g| {
-            let mut orders: Vec<usize> = g.iter().map(|p| p.0).collect();
-            orders.sort_unstable();
-            orders.dedup();
-            let first = orders[0];
-            (
-                median(g.iter().map(|p| p.1).collect()),
-                median(g.iter().map(|p| p.2).collect()),
-                orders.len(),
-                pmax + 1 - first,
-            )
-        })
-        .collect();
-    // a mode lies inside the measured band
-    scored.retain(|g| g.0 >= band.0 && g.0 <= band.1);
-    let best = scored.iter().map(|g| g.2).max().unwrap_or(0);
-    let mut kept: Vec<(f64, f64, usize)> = match choice {
-        Choice::Near(picks) => picked(&scored, picks)?,
-        Choice::Count(k) => {
-            scored.sort_by(|a, b| b.2.cmp(&a.2).then(a.1.total_cmp(&b.1)));
-            scored
-                .into_iter()
-                .take(*k)
-                .map(|g| (g.0, g.1, g.2))
-                .collect()
-        }
-        Choice::Auto => scored
-            .into_iter()
-            .filter(|g| g.2 >= 3 && 2 * g.2 >= best)
-            .map(|g| (g.0, g.1, g.2))
-            .collect(),
-    };
-    kept.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Ok(kept)
-}
-
-/// For each pick [rad/s], the group (ωn, ζ, orders, …) within
-/// [`PICK_TOLERANCE`] of it seen at the most orders (the nearer of a tie);
-/// a pick with none, or two picks of one group, is refused.
-fn picked(
-    scored: &[(f64, f64, usize, usize)],
-    picks: &[f64],
-) -> SolverResult<Vec<(f64, f64, usize)>> {
-    let mut chosen: Vec<(usize, (f64, f64, usize))> = Vec::new();
-    for (i, &w) in picks.iter().enumerate() {
-        let off = |g: &(f64, f64, usize, usize)| (g.0 - w).abs();
-        let Some((k, g)) = scored
-            .iter()
-            .enumerate()
-            .filter(|(_, g)| off(g) <= PICK_TOLERANCE * w)
-            .max_by(|(_, a), (_, b)| a.2.cmp(&b.2).then(off(b).total_cmp(&off(a))))
-        else {
-            return Err(invalid(
-                "poles",
-                format!("pick {i}: no stable pole lies within 10 % of it"),
-            ));
-        };
-        if let Some(j) = chosen.iter().position(|(c, _)| *c == k) {
-            return Err(invalid(
-                "poles",
-                format!("picks {j} and {i} choose the same mode"),
-            ));
-        }
-        chosen.push((k, (g.0, g.1, g.2)));
-    }
-    Ok(chosen.into_iter().map(|(_, g)| g).collect())
 }
 
 /// The LSFD basis at each frequency: per pole λ, p + q and i(p − q) with

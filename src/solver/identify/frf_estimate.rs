@@ -80,6 +80,11 @@ impl Window {
             .collect()
     }
 
+    /// Σwₙ² over N samples.
+    pub fn power(self, n: usize) -> f64 {
+        self.samples(n).iter().map(|v| v * v).sum()
+    }
+
     /// σ [1/s] that an exponential window over N samples at f_s adds to
     /// each pole's decay rate: σ = f_s ln(1/end) / (N − 1); 0 otherwise.
     pub fn decay_rate(self, n: usize, fs: f64) -> f64 {
@@ -188,14 +193,11 @@ pub fn estimate(
     }
     let n = settings.segment;
     let sums = accumulate(inputs, outputs, settings, k, deadline)?;
-    // Σwₙ² of each window, once: 2/(K f_s Σwₙ²) per bin (1/… at DC, Nyquist)
-    let power = |w: Window| w.samples(n).iter().map(|v| v * v).sum::<f64>();
-    let (px, py) = (power(settings.input_window), power(settings.output_window));
-    let density = |power: f64, b: usize| {
-        let edge = b == 0 || (n.is_multiple_of(2) && b == n / 2);
-        let one_sided = if edge { 1.0 } else { 2.0 };
-        one_sided / (k as f64 * fs * power)
-    };
+    let (px, py) = (
+        settings.input_window.power(n),
+        settings.output_window.power(n),
+    );
+    let density = |power: f64, b: usize| density(n, k, fs, power, b);
     let mut out = Estimate {
         frequency_hz: Vec::new(),
         frf: vec![vec![Vec::new(); q]; p],
@@ -226,6 +228,43 @@ pub fn estimate(
         }
     }
     Ok(out)
+}
+
+/// The factor from Σ|X|² over K segments of N samples to a one-sided
+/// density at bin b: 2/(K f_s Σwₙ²), 1/(K f_s Σwₙ²) at DC and Nyquist.
+fn density(n: usize, k: usize, fs: f64, power: f64, b: usize) -> f64 {
+    let edge = b == 0 || (n.is_multiple_of(2) && b == n / 2);
+    let one_sided = if edge { 1.0 } else { 2.0 };
+    one_sided / (k as f64 * fs * power)
+}
+
+/// The one-sided cross-spectral density matrices of `records` at bins
+/// 0 … N/2, G[b][i][j] = c_b Σ conj(Xᵢ) Xⱼ (row-major q × q per bin, c_b
+/// the [`density`] factor), each record windowed by `settings.input_window`
+/// (the outputs' settings are not used), and the segments averaged.
+pub fn cross_spectra(
+    records: &[Vec<f64>],
+    fs: f64,
+    settings: &Settings,
+    deadline: &Deadline,
+) -> SolverResult<Vec<C64>> {
+    let len = records.first().map_or(0, Vec::len);
+    let k = settings.segments(len);
+    if records.is_empty() || k == 0 {
+        return Err(SolverError::invalid(
+            "segment",
+            Condition::Domain,
+            "no whole segment fits in the records",
+        ));
+    }
+    let (n, q) = (settings.segment, records.len());
+    let mut g = accumulate(records, &[], settings, k, deadline)?.xx;
+    let power = settings.input_window.power(n);
+    for (b, block) in g.chunks_mut(q * q).enumerate() {
+        let c = density(n, k, fs, power, b);
+        block.iter_mut().for_each(|v| *v *= c);
+    }
+    Ok(g)
 }
 
 /// Σ over the K segments of the windowed spectra's products, bins 0 … N/2.

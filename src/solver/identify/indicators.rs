@@ -15,6 +15,18 @@ pub fn mac(a: &[C64], b: &[C64]) -> f64 {
     (dot.norm_sqr() / (norm(a) * norm(b))).min(1.0)
 }
 
+/// The shape over its largest component, so that component is 1 (the
+/// shape as it is when every component vanishes).
+pub fn unit_scaled(shape: &[C64]) -> Vec<C64> {
+    let largest = shape
+        .iter()
+        .copied()
+        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+        .filter(|r| r.norm() > 0.0)
+        .unwrap_or(C64::new(1.0, 0.0));
+    shape.iter().map(|r| r / largest).collect()
+}
+
 /// MAC(aᵢ, bⱼ) for every pair: rows `a`, columns `b`.
 pub fn mac_matrix(
     a: &[Vec<C64>],

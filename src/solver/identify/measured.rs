@@ -103,14 +103,7 @@ pub fn identify(
 /// The mode with its shape: residues over the largest residue (or as they
 /// are when all vanish).
 fn with_shape(mode: Mode) -> MeasuredMode {
-    let largest = mode
-        .residues
-        .iter()
-        .copied()
-        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
-        .filter(|r| r.norm() > 0.0)
-        .unwrap_or(C64::new(1.0, 0.0));
-    let shape = mode.residues.iter().map(|r| r / largest).collect();
+    let shape = super::indicators::unit_scaled(&mode.residues);
     MeasuredMode { mode, shape }
 }
 

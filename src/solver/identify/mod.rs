@@ -7,6 +7,8 @@ pub mod frf_estimate;
 pub mod half_power;
 pub mod indicators;
 pub mod measured;
+pub mod operational;
+pub mod stabilisation;
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;

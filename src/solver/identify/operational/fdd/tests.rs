@@ -1,0 +1,99 @@
+//! FDD against the exact model of [`two_modes`], and EFDD's parts against
+//! closed forms.
+
+use super::*;
+use crate::solver::identify::frf_estimate::Window;
+use crate::solver::identify::operational::{TWO_MODES, two_modes};
+
+fn settings(segment: usize, choice: Choice) -> Settings {
+    Settings {
+        spectra: frf_estimate::Settings {
+            segment,
+            overlap: segment / 2,
+            input_window: Window::Hann,
+            output_window: Window::Hann,
+            estimator: frf_estimate::Estimator::H1,
+            detrend: true,
+        },
+        choice,
+        band: (0.0, f64::INFINITY),
+        bell_mac: 0.8,
+    }
+}
+
+#[test]
+fn finds_two_modes_and_their_damping() {
+    let fs = 20.0;
+    let y = two_modes(200_000, fs);
+    let id = identify(&y, fs, &settings(8192, Choice::Auto), &Deadline::none()).unwrap();
+    assert_eq!(id.modes.len(), 2, "{:?}", id.modes);
+    for (m, &(w, z, phi)) in id.modes.iter().zip(&TWO_MODES) {
+        assert!((m.omega_n - w).abs() < 0.01 * w, "{m:?}");
+        assert!((m.zeta - z).abs() < 0.2 * z, "{m:?}");
+        assert!(m.bell.unwrap().extrema >= 2, "{m:?}");
+        let phi: Vec<C64> = phi.iter().map(|&v| C64::new(v, 0.0)).collect();
+        assert!(mac(&m.shape, &phi) > 0.99, "{m:?}");
+    }
+    assert_eq!(id.singular_values.len(), 2);
+    assert_eq!(id.frequency_hz.len(), 4097);
+    assert!(
+        id.singular_values[0]
+            .iter()
+            .zip(&id.singular_values[1])
+            .all(|(a, b)| a >= b)
+    );
+    // a pick 5 % off the second mode chooses it alone
+    let near = identify(
+        &y,
+        fs,
+        &settings(8192, Choice::Near(vec![17.0 * 1.05])),
+        &Deadline::none(),
+    )
+    .unwrap();
+    assert_eq!(near.modes.len(), 1);
+    assert!((near.modes[0].omega_n - 17.0).abs() < 0.17);
+    let far = settings(8192, Choice::Near(vec![11.0]));
+    assert!(identify(&y, fs, &far, &Deadline::none()).is_err());
+}
+
+/// The spectrum of one mode, |1/(ωn² − ω² + 2iζωnω)|², at k f_s/N.
+fn sdof(wn: f64, zeta: f64, n: usize, fs: f64) -> Vec<f64> {
+    (0..=n / 2)
+        .map(|b| {
+            let w = std::f64::consts::TAU * b as f64 * fs / n as f64;
+            1.0 / ((wn * wn - w * w).powi(2) + (2.0 * zeta * wn * w).powi(2))
+        })
+        .collect()
+}
+
+#[test]
+fn efdd_reads_one_modes_damping_off_its_exact_bell() {
+    let (fs, n) = (20.0, 8192);
+    for (wn, zeta) in [(6.0, 0.02), (17.0, 0.05)] {
+        let s = sdof(wn, zeta, n, fs);
+        let b0 = (0..s.len()).max_by(|&a, &b| s[a].total_cmp(&s[b])).unwrap();
+        // the whole positive half: the correlation function of the mode
+        let (w, z, used) = efdd(&s, 1, s.len() - 1, n, fs).unwrap();
+        assert!(used >= 5, "{used}");
+        assert!((w - wn).abs() < 2e-3 * wn, "{w} {wn}");
+        assert!((z - zeta).abs() < 0.02 * zeta, "{z} {zeta}");
+        let (w, z, _) = half_power(&s, b0, 1, s.len() - 1, &|b| {
+            std::f64::consts::TAU * b as f64 * fs / n as f64
+        });
+        assert!(
+            (w - wn).abs() < 4e-3 * wn && (z - zeta).abs() < 0.05 * zeta,
+            "{w} {z}"
+        );
+    }
+}
+
+#[test]
+fn prominence_is_over_the_higher_valley() {
+    let s = [1.0, 5.0, 2.0, 8.0, 4.0, 4.5, 0.5];
+    assert_eq!(prominence(&s, 3, 0, 6), 8.0);
+    // 5 is parted from 8 by the valley 2, and from the edge by 1
+    assert_eq!(prominence(&s, 1, 0, 6), 2.5);
+    assert_eq!(prominence(&s, 5, 0, 6), 4.5 / 4.0);
+    let peaks = chosen(&s, 0, 6, &Choice::Count(2), &|b| b as f64).unwrap();
+    assert_eq!(peaks, [1, 3]);
+}
