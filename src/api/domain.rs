@@ -324,6 +324,11 @@ bounded_count! {
 }
 
 bounded_count! {
+    /// Block rows i of a stochastic subspace identification.
+    BlockRows in [2, 500]
+}
+
+bounded_count! {
     /// A count of bodies, particles, constraints or joints.
     Tally in [0, 1_000_000_000]
 }

@@ -26,6 +26,7 @@ examples!(
     "identify_frf",
     "identify_frf_estimate",
     "identify_half_power",
+    "identify_operational",
     "mdof_forced_response",
     "mdof_free_response",
     "mdof_response",

@@ -167,6 +167,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(identify::half_power::half_power))
         .routes(routes!(identify::frf::frf))
         .routes(routes!(identify::frf_estimate::frf_estimate))
+        .routes(routes!(identify::operational::operational))
         .routes(routes!(spectrum::shock::shock))
         .routes(routes!(spectrum::response::response))
         .routes(routes!(random::response))

@@ -138,6 +138,9 @@ pub fn of(path: &str) -> &'static [Rule] {
         | "/v1/identify/frf"
         | "/v1/signal/features" => MEASURED,
         "/v1/identify/frf-estimate" => &[Load, Sizes, Order, Cost, Data, Domain, Finite],
+        "/v1/identify/operational" => {
+            &[Load, Sizes, Order, Cost, Data, Domain, Convergence, Finite]
+        }
         "/v1/spectrum/shock" | "/v1/spectrum/response" => &[Sizes, Order, Cost, Domain, Finite],
         "/v1/random/response" => &[
             Excitation,

@@ -20,6 +20,7 @@ mod mdof;
 mod mdof_response;
 mod modal;
 mod openapi;
+mod operational;
 mod process;
 mod random;
 mod rate_limit;

@@ -196,40 +196,13 @@ fn frf_of(
         }
     }
     let modes = req.modes.map(|k| k.get() as usize);
-    let choice = match (&req.poles, modes) {
-        (Some(_), Some(_)) => {
-            check.rule(Rule::Domain, "/poles", "give `modes` or `poles`, not both");
-            frf::Choice::Auto
-        }
-        (Some(p), None) => {
-            check.len(
-                "/poles",
-                p.len(),
-                1,
-                crate::api::domain::ModeCount::MAX as usize,
-            );
-            frf::Choice::Near(p.iter().map(|f| d.unit.rad_s(f.get())).collect())
-        }
-        (None, Some(k)) => frf::Choice::Count(k),
-        (None, None) => frf::Choice::Auto,
-    };
+    let choice = super::choice(&mut check, req.modes, req.poles.as_deref(), d.unit);
     let settings = frf::Settings {
         choice,
         max_order: req.max_order.map(|p| p.get() as usize),
         refine: req.refine.unwrap_or(true),
     };
-    let (lo, hi) = match req.range.as_deref() {
-        None => (f64::NEG_INFINITY, f64::INFINITY),
-        Some(&[lo, hi]) if lo < hi => (lo.get(), hi.get()),
-        Some(&[_, _]) => {
-            check.rule(Rule::Order, "/range", "must be [lo, hi] with lo < hi");
-            (0.0, 0.0)
-        }
-        Some(_) => {
-            check.fail("/range", "must be [lo, hi]");
-            (0.0, 0.0)
-        }
-    };
+    let (lo, hi) = super::range(&mut check, req.range.as_deref());
     check.finish()?;
     let keep: Vec<usize> = (0..nf)
         .filter(|&k| frequency[k] >= lo && frequency[k] <= hi)

@@ -70,7 +70,7 @@ crate::api::shapes::one_of! {
 }
 
 impl WindowInput {
-    fn window(&self) -> Window {
+    pub(super) fn window(&self) -> Window {
         match self {
             WindowInput::Rectangular(_) => Window::Rectangular,
             WindowInput::Hann(_) => Window::Hann,
@@ -228,15 +228,15 @@ impl Columnar for FrfEstimate {
     }
 }
 
-/// The records' sample rate [Hz]: `sample_rate`, or uniform `time_s`.
-fn sample_rate(check: &mut Check, req: &FrfEstimateRequest, samples: usize) -> Option<f64> {
-    let t = crate::api::load::instants(
-        check,
-        "",
-        req.time_s.as_deref(),
-        req.sample_rate.as_ref(),
-        samples,
-    )?;
+/// The records' sample rate [Hz]: `sample_rate`, or uniform `time_s`
+/// (rule `data`).
+pub(super) fn sample_rate(
+    check: &mut Check,
+    time_s: Option<&[TimeValue]>,
+    rate: Option<&PositiveFrequency>,
+    samples: usize,
+) -> Option<f64> {
+    let t = crate::api::load::instants(check, "", time_s, rate, samples)?;
     if !check.is_ok() || t.len() < 2 {
         return None;
     }
@@ -245,36 +245,48 @@ fn sample_rate(check: &mut Check, req: &FrfEstimateRequest, samples: usize) -> O
         check.rule(
             Rule::Data,
             format!("/time_s/{i}"),
-            "FRF estimation needs uniform sampling: this step differs from the mean step (resample the records first, or give `sample_rate`)",
+            "spectral estimation needs uniform sampling: this step differs from the mean step (resample the records first, or give `sample_rate`)",
         );
         return None;
     }
     Some(1.0 / dt)
 }
 
-/// The records' lengths (rules `sizes`, `cost`); their common length.
-fn record_sizes(check: &mut Check, req: &FrfEstimateRequest, limits: &Limits) -> usize {
-    let len = req.inputs.first().map_or(0, Vec::len);
-    check.len("/inputs/0", len, MIN_SAMPLES, limits.max_samples);
-    check.len("/inputs", req.inputs.len(), 1, MAX_INPUTS);
-    check.len("/outputs", req.outputs.len(), 1, limits.max_dofs);
-    let records = [("inputs", &req.inputs), ("outputs", &req.outputs)];
-    for (key, list) in records {
+/// The lengths of the records `lists` (named by their keys), which must
+/// all be as long as the first (rule `sizes`), of 8 to --max-samples
+/// samples, with records × samples at most 8 × --max-samples (rule
+/// `cost`); their common length.
+pub(super) fn record_sizes(
+    check: &mut Check,
+    lists: &[(&str, &[Vec<SignedValue>])],
+    limits: &Limits,
+) -> usize {
+    let (first, len) = lists
+        .iter()
+        .find_map(|(key, list)| list.first().map(|r| (*key, r.len())))
+        .unwrap_or(("", 0));
+    if !first.is_empty() {
+        check.len(&format!("/{first}/0"), len, MIN_SAMPLES, limits.max_samples);
+    }
+    let mut records = 0usize;
+    for (key, list) in lists {
+        records += list.len();
         for (k, r) in list.iter().enumerate() {
             if r.len() != len {
                 check.rule(
                     Rule::Sizes,
                     format!("/{key}/{k}"),
-                    format!("has {} samples, the first input {len}", r.len()),
+                    format!("has {} samples, /{first}/0 {len}", r.len()),
                 );
             }
         }
     }
-    let total = len.saturating_mul(req.inputs.len() + req.outputs.len());
+    let total = len.saturating_mul(records);
     if total > RECORD_VALUES_PER_LIMIT.saturating_mul(limits.max_samples) {
+        let last = lists.last().map_or("", |l| l.0);
         check.rule(
             Rule::Cost,
-            "/outputs",
+            format!("/{last}"),
             format!(
                 "records × samples is {total}, over {RECORD_VALUES_PER_LIMIT} × --max-samples ({})",
                 limits.max_samples
@@ -284,44 +296,55 @@ fn record_sizes(check: &mut Check, req: &FrfEstimateRequest, limits: &Limits) ->
     len
 }
 
-/// N and L from the request and the records' length (rules `domain`,
-/// `data`, `cost`).
-fn segmentation(
+/// The spectral sums and answer numbers per bin of a spectral estimate.
+pub(super) struct PerBin {
+    /// Complex sums accumulated (rule `cost`).
+    pub sums: usize,
+    /// Numbers in the answer.
+    pub answer: usize,
+}
+
+/// N and L from `segment`, `overlap` and the records' length (rules
+/// `domain`, `data`, `cost`): N by default the largest power of two at
+/// most a quarter of the records, at least 8; L = ⌊overlap·N⌋, overlap by
+/// default ½.
+pub(super) fn segmentation(
     check: &mut Check,
-    req: &FrfEstimateRequest,
+    at: &str,
+    segment: Option<SegmentLength>,
+    overlap: Option<OverlapFraction>,
     len: usize,
+    per_bin: PerBin,
     limits: &Limits,
 ) -> (usize, usize) {
-    // the largest power of two at most a quarter of the records, at least 8
-    let n = req.segment.map_or_else(
+    let n = segment.map_or_else(
         || 1 << (len / 4).max(MIN_SAMPLES).ilog2(),
         |s| s.get() as usize,
     );
-    let overlap = req.overlap.map_or(0.5, |o| o.get());
+    let overlap = overlap.map_or(0.5, |o| o.get());
     let l = ((overlap * n as f64).floor() as usize).min(n - 1);
     if n > len && check.is_ok() {
         check.rule(
             Rule::Domain,
-            "/segment",
+            format!("{at}/segment"),
             format!("a segment of {n} samples is longer than the records ({len})"),
         );
     }
-    let (p, q) = (req.inputs.len(), req.outputs.len());
     let bins = n / 2 + 1;
-    let spectra = bins.saturating_mul(p * p + p * q + q);
+    let spectra = bins.saturating_mul(per_bin.sums);
     if spectra > SPECTRA_PER_LIMIT.saturating_mul(limits.max_samples) {
         check.rule(
             Rule::Cost,
-            "/segment",
+            format!("{at}/segment"),
             format!(
-                "{bins} bins × (inputs² + inputs × outputs + outputs) is {spectra} spectral sums, over {SPECTRA_PER_LIMIT} × --max-samples ({}): use shorter segments or fewer records",
-                limits.max_samples
+                "{bins} bins × {} is {spectra} spectral sums, over {SPECTRA_PER_LIMIT} × --max-samples ({}): use shorter segments or fewer records",
+                per_bin.sums, limits.max_samples
             ),
         );
     }
     check.answer_size(
-        "/segment",
-        bins.saturating_mul(2 * p * q + p + 2 * q + 1),
+        &format!("{at}/segment"),
+        bins.saturating_mul(per_bin.answer),
         limits.max_answer_bytes,
     );
     (n, l)
@@ -333,9 +356,30 @@ fn estimate_of(
     deadline: &Deadline,
 ) -> Result<FrfEstimate, ApiError> {
     let mut check = Check::new();
-    let len = record_sizes(&mut check, &req, limits);
-    let fs = sample_rate(&mut check, &req, len);
-    let (n, overlap) = segmentation(&mut check, &req, len, limits);
+    check.len("/inputs", req.inputs.len(), 1, MAX_INPUTS);
+    check.len("/outputs", req.outputs.len(), 1, limits.max_dofs);
+    let lists = [("inputs", &req.inputs[..]), ("outputs", &req.outputs[..])];
+    let len = record_sizes(&mut check, &lists, limits);
+    let fs = sample_rate(
+        &mut check,
+        req.time_s.as_deref(),
+        req.sample_rate.as_ref(),
+        len,
+    );
+    let (p, q) = (req.inputs.len(), req.outputs.len());
+    let per_bin = PerBin {
+        sums: p * p + p * q + q,
+        answer: 2 * p * q + p + 2 * q + 1,
+    };
+    let (n, overlap) = segmentation(
+        &mut check,
+        "",
+        req.segment,
+        req.overlap,
+        len,
+        per_bin,
+        limits,
+    );
     let estimator = req.estimator.unwrap_or_default();
     if req.inputs.len() > 1 && estimator != EstimatorInput::H1 {
         check.rule(

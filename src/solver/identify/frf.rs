@@ -21,8 +21,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::stabilisation::{Diagram, modal, pole_of};
 pub use super::stabilisation::{Choice, DiagramPole};
+use super::stabilisation::{Diagram, modal, pole_of};
 use crate::solver::linalg::{C64, eigen};
 use crate::solver::{Deadline, SolverError, SolverResult};
 
@@ -90,14 +90,11 @@ fn invalid(parameter: &'static str, message: impl Into<String>) -> SolverError {
     SolverError::invalid(parameter, crate::solver::Condition::Data, message)
 }
 
-/// The largest model order of the diagram: `settings.max_order`, or 40
-/// (4k, at least 2k + 20, for k modes asked for), at most what `nf`
-/// frequencies allow.
+/// The largest model order of the diagram: `settings.max_order`, or the
+/// [`default_order`](super::stabilisation::default_order) at most what
+/// `nf` frequencies allow.
 pub fn order(settings: &Settings, nf: usize) -> usize {
-    let default_order = settings
-        .choice
-        .count()
-        .map_or(40, |k| (4 * k).max(2 * k + 20));
+    let default_order = super::stabilisation::default_order(&settings.choice);
     settings
         .max_order
         .unwrap_or(default_order.min((nf / 2).saturating_sub(1)).max(2))

@@ -37,6 +37,12 @@ impl Choice {
     }
 }
 
+/// The default largest order of a diagram: 40, or for k modes asked for
+/// 4k and at least 2k + 20 (room for the noise poles beside them).
+pub fn default_order(choice: &Choice) -> usize {
+    choice.count().map_or(40, |k| (4 * k).max(2 * k + 20))
+}
+
 /// One pole of the stabilisation diagram.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiagramPole {
@@ -143,7 +149,10 @@ impl Diagram {
         for &k in &stable {
             let w = self.poles[k].omega_n;
             match members.last_mut() {
-                Some(g) if (w - self.poles[g[0]].omega_n).abs() <= FREQUENCY_TOLERANCE * self.poles[g[0]].omega_n => {
+                Some(g)
+                    if (w - self.poles[g[0]].omega_n).abs()
+                        <= FREQUENCY_TOLERANCE * self.poles[g[0]].omega_n =>
+                {
                     g.push(k)
                 }
                 _ => members.push(vec![k]),

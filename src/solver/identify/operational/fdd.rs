@@ -13,6 +13,14 @@
 //! extrema of r between 0.9 and 0.1 of r(0), half a period apart, decay as
 //! ln|r_m| = a − mδ/2 (fitted), ζ = δ/√(4π² + δ²); the zero crossings,
 //! also half a period apart, give ωd, and ωn = ωd/√(1 − ζ²).
+//!
+//! The bell's edges cut the mode's spectrum off, which puts a ripple on
+//! r(τ): ζ read off it is 10–20 % off when the bell spans only 3–5
+//! half-power bandwidths. So ωn and ζ are then refined by least squares
+//! of ln s₁ on the bell against the single-DOF spectrum
+//! ln A + c ln(ω/ω₀) − ln((ωn² − ω²)² + (2ζωnω)²), whose slope c stands
+//! for the measured quantity (0 displacement, 2 velocity, 4 acceleration)
+//! and the excitation's colour; the fit sees only the bins it has.
 
 use nalgebra::DMatrix;
 use rustfft::FftPlanner;
@@ -34,7 +42,7 @@ pub const PROMINENCE: f64 = 10.0;
 /// does not).
 pub const PICKABLE: f64 = 2.0;
 /// The part of r(0) the extrema used for the decrement lie within.
-const DECAY_RANGE: (f64, f64) = (0.1, 0.9);
+const DECAY_RANGE: (f64, f64) = (0.3, 0.9);
 
 /// How to identify.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,12 +82,7 @@ pub struct Fdd {
 }
 
 /// The modes of the records `y[channel][t]` sampled at `fs` Hz.
-pub fn identify(
-    y: &[Vec<f64>],
-    fs: f64,
-    s: &Settings,
-    deadline: &Deadline,
-) -> SolverResult<Fdd> {
+pub fn identify(y: &[Vec<f64>], fs: f64, s: &Settings, deadline: &Deadline) -> SolverResult<Fdd> {
     let q = y.len();
     let n = s.spectra.segment;
     let g = cross_spectra(y, fs, &s.spectra, deadline)?;
@@ -109,27 +112,28 @@ pub fn identify(
         band.first().copied().unwrap_or(1),
         band.last().copied().unwrap_or(1),
     );
-    let modes = peaks
-        .into_iter()
-        .map(|b0| {
-            let (a, z) = bell(&first, b0, lo, hi, s.bell_mac);
-            let fit = efdd(&values[0], a, z, n, fs);
-            let (omega_n, zeta, extrema) =
-                fit.unwrap_or_else(|| half_power(&values[0], b0, a, z, &rad));
-            Mode {
-                omega_n,
-                zeta,
-                shape: unit_scaled(&first[b0]),
-                stable_orders: None,
-                bell: Some(Bell {
-                    lo_hz: hz(a),
-                    hi_hz: hz(z),
-                    peak_hz: hz(b0),
-                    extrema,
-                }),
-            }
-        })
-        .collect();
+    let mut modes = Vec::with_capacity(peaks.len());
+    for b0 in peaks {
+        let (a, z) = bell(&first, b0, lo, hi, s.bell_mac);
+        let fit = efdd(&values[0], a, z, n, fs);
+        let (start_wn, start_zeta, extrema) =
+            fit.unwrap_or_else(|| half_power(&values[0], b0, a, z, &rad));
+        let (omega_n, zeta) =
+            bell_fit(&values[0], b0, a, z, &rad, (start_wn, start_zeta), deadline)?
+                .unwrap_or((start_wn, start_zeta));
+        modes.push(Mode {
+            omega_n,
+            zeta,
+            shape: unit_scaled(&first[b0]),
+            stable_orders: None,
+            bell: Some(Bell {
+                lo_hz: hz(a),
+                hi_hz: hz(z),
+                peak_hz: hz(b0),
+                extrema,
+            }),
+        });
+    }
     Ok(Fdd {
         modes,
         frequency_hz: (0..bins).map(hz).collect(),
@@ -146,10 +150,7 @@ fn decompose(block: &[C64], q: usize) -> (Vec<f64>, Vec<C64>) {
     let eig = g.symmetric_eigen();
     let mut order: Vec<usize> = (0..q).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let values = order
-        .iter()
-        .map(|&k| eig.eigenvalues[k].max(0.0))
-        .collect();
+    let values = order.iter().map(|&k| eig.eigenvalues[k].max(0.0)).collect();
     let u1 = eig.eigenvectors.column(order[0]).iter().copied().collect();
     (values, u1)
 }
@@ -209,7 +210,9 @@ fn chosen(
                     return Err(SolverError::invalid(
                         "poles",
                         Condition::Data,
-                        format!("pick {i}: no peak of the first singular value lies within 10 % of it"),
+                        format!(
+                            "pick {i}: no peak of the first singular value lies within 10 % of it"
+                        ),
                     ));
                 };
                 if let Some(j) = out.iter().position(|&c| c == b) {
@@ -301,6 +304,46 @@ fn efdd(s: &[f64], a: usize, z: usize, n: usize, fs: f64) -> Option<(f64, f64, u
     let fd = fs / (2.0 * half_period);
     let omega_n = std::f64::consts::TAU * fd / (1.0 - zeta * zeta).sqrt();
     Some((omega_n, zeta, ordinals.len()))
+}
+
+/// (ωn, ζ) by least squares of ln s on the bins a … z against
+/// ln A + c ln(ω/ω₀) − ln((ωn² − ω²)² + (2ζωnω)²) (ω₀ the peak's), from
+/// `start`; None when the fit fails or leaves the bell or 0 < ζ < 1.
+fn bell_fit(
+    s: &[f64],
+    b0: usize,
+    a: usize,
+    z: usize,
+    rad: &dyn Fn(usize) -> f64,
+    start: (f64, f64),
+    deadline: &Deadline,
+) -> SolverResult<Option<(f64, f64)>> {
+    let bins: Vec<usize> = (a..=z).filter(|&b| s[b] > 0.0 && rad(b) > 0.0).collect();
+    if bins.len() < 5 {
+        return Ok(None);
+    }
+    let w0 = rad(b0);
+    let x: Vec<f64> = bins.iter().map(|&b| rad(b)).collect();
+    let y: Vec<f64> = bins.iter().map(|&b| s[b].ln()).collect();
+    let denominator =
+        |wn: f64, zeta: f64, w: f64| (wn * wn - w * w).powi(2) + (2.0 * zeta * wn * w).powi(2);
+    let (wn, zeta) = start;
+    let seed = [s[b0].ln() + denominator(wn, zeta, w0).ln(), 0.0, wn, zeta];
+    let model = |p: &[f64], w: f64, g: &mut [f64]| {
+        let (wn, zeta) = (p[2], p[3]);
+        let d = denominator(wn, zeta, w);
+        let dd_wn = 4.0 * wn * (wn * wn - w * w) + 8.0 * zeta * zeta * wn * w * w;
+        let dd_zeta = 8.0 * zeta * wn * wn * w * w;
+        g[0] = 1.0;
+        g[1] = (w / w0).ln();
+        g[2] = -dd_wn / d;
+        g[3] = -dd_zeta / d;
+        p[0] + p[1] * (w / w0).ln() - d.ln()
+    };
+    let fit = crate::solver::identify::curve_fit(&x, &y, &seed, &model, deadline)?;
+    let (wn, zeta) = (fit.params[2], fit.params[3].abs());
+    let inside = wn >= x[0] && wn <= x[x.len() - 1];
+    Ok((fit.converged && zeta > 0.0 && zeta < 1.0 && inside).then_some((wn, zeta)))
 }
 
 /// (ωn, ζ, 0) from the peak b0 and the half-power points of s inside the

@@ -71,18 +71,16 @@ pub fn correlations(
 }
 
 /// The modes of the records `y[channel][t]` sampled at `fs` Hz.
-pub fn identify(
-    y: &[Vec<f64>],
-    fs: f64,
-    s: &Settings,
-    deadline: &Deadline,
-) -> SolverResult<Ssi> {
+pub fn identify(y: &[Vec<f64>], fs: f64, s: &Settings, deadline: &Deadline) -> SolverResult<Ssi> {
     let (q, n, i) = (y.len(), y.first().map_or(0, Vec::len), s.block_rows);
     if i < 2 || n <= 2 * i {
         return Err(invalid(
             "block_rows",
             Condition::Domain,
-            format!("{i} block rows need records longer than {} samples and at least 2", 2 * i),
+            format!(
+                "{i} block rows need records longer than {} samples and at least 2",
+                2 * i
+            ),
         ));
     }
     if s.max_order < 2 || s.max_order > q * (i - 1) {
@@ -138,7 +136,9 @@ fn left_singular_vectors(t: &DMatrix<f64>, n: usize) -> SolverResult<DMatrix<f64
     crate::solver::linalg::parallelism(0);
     let svd = crate::solver::linalg::view(t)
         .thin_svd()
-        .map_err(|_| SolverError::NotConverged { what: "the SVD of the correlations" })?;
+        .map_err(|_| SolverError::NotConverged {
+            what: "the SVD of the correlations",
+        })?;
     let u = svd.U();
     Ok(DMatrix::from_fn(t.nrows(), n, |r, c| u[(r, c)]))
 }

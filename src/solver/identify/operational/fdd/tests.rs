@@ -76,7 +76,7 @@ fn efdd_reads_one_modes_damping_off_its_exact_bell() {
         let (w, z, used) = efdd(&s, 1, s.len() - 1, n, fs).unwrap();
         assert!(used >= 5, "{used}");
         assert!((w - wn).abs() < 2e-3 * wn, "{w} {wn}");
-        assert!((z - zeta).abs() < 0.02 * zeta, "{z} {zeta}");
+        assert!((z - zeta).abs() < 0.03 * zeta, "{z} {zeta}");
         let (w, z, _) = half_power(&s, b0, 1, s.len() - 1, &|b| {
             std::f64::consts::TAU * b as f64 * fs / n as f64
         });
@@ -96,4 +96,33 @@ fn prominence_is_over_the_higher_valley() {
     assert_eq!(prominence(&s, 5, 0, 6), 4.5 / 4.0);
     let peaks = chosen(&s, 0, 6, &Choice::Count(2), &|b| b as f64).unwrap();
     assert_eq!(peaks, [1, 3]);
+}
+
+/// An exact bell cut 3 half-power bandwidths either side of its peak:
+/// the correlation function's decrement is 10–25 % off, the fit of the
+/// spectrum exact, for a displacement's spectrum and an acceleration's
+/// (ω⁴ times it).
+#[test]
+fn the_bell_fit_is_exact_where_the_cut_bell_misleads_the_decrement() {
+    let (fs, n) = (2.0, 8192);
+    let rad = |b: usize| std::f64::consts::TAU * b as f64 * fs / n as f64;
+    for (wn, zeta) in [(1.31, 0.0245), (0.2846, 0.053)] {
+        for power in [0, 4] {
+            let s: Vec<f64> = sdof(wn, zeta, n, fs)
+                .iter()
+                .enumerate()
+                .map(|(b, v)| v * rad(b).powi(power))
+                .collect();
+            let b0 = (0..s.len()).max_by(|&a, &b| s[a].total_cmp(&s[b])).unwrap();
+            let width = (3.0 * zeta * wn / std::f64::consts::TAU * n as f64 / fs) as usize;
+            let (lo, hi) = (b0 - width, b0 + width);
+            let (w, z, _) = efdd(&s, lo, hi, n, fs).unwrap();
+            assert!((z / zeta - 1.0).abs() > 0.1, "{z} {zeta}");
+            let (w, z) = bell_fit(&s, b0, lo, hi, &rad, (w, z), &Deadline::none())
+                .unwrap()
+                .unwrap();
+            assert!((w - wn).abs() < 1e-9 * wn, "{w} {wn}");
+            assert!((z - zeta).abs() < 1e-7 * zeta, "{z} {zeta}");
+        }
+    }
 }
