@@ -128,6 +128,21 @@ class Operations:
         """Natural frequency and damping from a measured resonance curve (`POST /v1/identify/half-power`)."""
         return self._post("/v1/identify/half-power", {"response": response, "static_test": static_test}, records=True)
 
+    def identify_operational(
+        self,
+        outputs: Any,
+        *,
+        method: Mapping[str, Any] | None = None,
+        modes: int | None = None,
+        poles: ArrayLike | None = None,
+        range: ArrayLike | None = None,
+        sample_rate: Mapping[str, Any] | None = None,
+        time_s: ArrayLike | None = None,
+        unit: str | None = None,
+    ) -> dict[str, Any]:
+        """Modes from response records alone: SSI or FDD (`POST /v1/identify/operational`)."""
+        return self._post("/v1/identify/operational", {"method": method, "modes": modes, "outputs": outputs, "poles": poles, "range": range, "sample_rate": sample_rate, "time_s": time_s, "unit": unit}, columnar=True, records=True)
+
     def mdof_forced_response(
         self,
         force: Mapping[str, Any],
