@@ -120,7 +120,7 @@ pub struct OperationalRequest {
     /// How many modes to report (SSI: the most stable; FDD: the most
     /// prominent peaks of s₁). By default every mode: SSI's groups seen at
     /// 3 orders or more and half as many as the best; FDD's peaks standing
-    /// 10 times over their valleys.
+    /// 10 times over their valleys (the 50 most prominent).
     pub modes: Option<ModeCount>,
     /// Or choose the modes by approximate natural frequencies in `unit`:
     /// for each, the mode within 10 % of it (SSI: seen at the most

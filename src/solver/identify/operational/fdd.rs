@@ -37,6 +37,8 @@ use crate::solver::{Condition, Deadline, SolverError, SolverResult};
 /// valleys that part it from higher peaks (its topographic prominence) is
 /// a mode when the modes are not chosen.
 pub const PROMINENCE: f64 = 10.0;
+/// The most modes found without a choice (the most prominent peaks).
+pub const MOST_MODES: usize = 50;
 /// Peaks a choice of modes by count or frequency takes from stand at least
 /// this many times above their valleys (the ripple of a Welch estimate
 /// does not).
@@ -174,7 +176,8 @@ fn prominence(s: &[f64], b: usize, lo: usize, hi: usize) -> f64 {
 }
 
 /// The peaks of s₁ in bins `lo` … `hi` that `choice` asks for, ascending:
-/// by default every one at least [`PROMINENCE`] times its valleys; else
+/// by default every one at least [`PROMINENCE`] times its valleys (the
+/// [`MOST_MODES`] most prominent of them); else
 /// among those at least [`PICKABLE`] times, the k most prominent, or for
 /// each frequency [rad/s] the highest peak within 10 % of it.
 fn chosen(
@@ -190,11 +193,15 @@ fn chosen(
         .filter(|p| p.1 >= PICKABLE)
         .collect();
     let mut kept: Vec<usize> = match choice {
-        Choice::Auto => peaks
-            .iter()
-            .filter(|p| p.1 >= PROMINENCE)
-            .map(|p| p.0)
-            .collect(),
+        Choice::Auto => {
+            peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+            peaks
+                .iter()
+                .filter(|p| p.1 >= PROMINENCE)
+                .take(MOST_MODES)
+                .map(|p| p.0)
+                .collect()
+        }
         Choice::Count(k) => {
             peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
             peaks.iter().take(*k).map(|p| p.0).collect()

@@ -126,3 +126,14 @@ fn the_bell_fit_is_exact_where_the_cut_bell_misleads_the_decrement() {
         }
     }
 }
+
+#[test]
+fn a_comb_of_peaks_gives_at_most_the_most_modes() {
+    // 80 peaks of 100 over valleys of 1
+    let s: Vec<f64> = (0..240)
+        .map(|b| if b % 3 == 1 { 100.0 } else { 1.0 })
+        .collect();
+    let all = chosen(&s, 0, 239, &Choice::Auto, &|b| b as f64).unwrap();
+    assert_eq!(all.len(), MOST_MODES);
+    assert!(all.windows(2).all(|w| w[0] < w[1]));
+}
