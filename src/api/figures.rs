@@ -1,5 +1,6 @@
 //! The SVG figures of the answers that are series: time responses, mode
-//! shapes, response PSDs (the sweeps and spectra draw their own).
+//! shapes, response PSDs (the sweeps and spectra draw their own), and the
+//! identification's stabilisation diagrams, mode maps and MAC matrices.
 
 use super::render::{self, Curve, Figure, Panel};
 
@@ -57,6 +58,7 @@ pub fn panel(y_label: &str, x: &[f64], series: &[(String, &[f64])]) -> Panel {
             .collect(),
         markers: Vec::new(),
         log_y: false,
+        ..Default::default()
     }
 }
 
@@ -104,6 +106,64 @@ pub fn psd_figure(title: String, frequency_hz: &[f64], panels: Vec<(&str, Series
                 p
             })
             .collect(),
+    }
+}
+
+/// The stabilisation diagram: every pole at (natural frequency [Hz],
+/// model order), in three dot series by its flags, and the modes chosen
+/// marked above the highest order.
+pub fn stabilisation(poles: &[crate::api::identify::frf::DiagramPoleOut], modes: &[f64]) -> Panel {
+    let series =
+        |name: &str, keep: &dyn Fn(&crate::api::identify::frf::DiagramPoleOut) -> bool| Curve {
+            name: name.into(),
+            points: poles
+                .iter()
+                .filter(|p| keep(p))
+                .map(|p| (p.natural_frequency.hz, p.order as f64))
+                .collect(),
+        };
+    let top = poles.iter().map(|p| p.order).max().unwrap_or(0) as f64 + 1.0;
+    Panel {
+        y_label: "Model order".into(),
+        dots: vec![
+            series("stable in frequency and damping", &|p| p.stable),
+            series("stable in frequency", &|p| p.frequency_stable && !p.stable),
+            series("new", &|p| !p.frequency_stable),
+        ],
+        markers: modes
+            .iter()
+            .enumerate()
+            .map(|(k, &hz)| render::Marker {
+                label: format!("mode {k}"),
+                x: hz,
+                y: top,
+            })
+            .collect(),
+        ..Default::default()
+    }
+}
+
+/// The modes at (natural frequency [Hz], damping ratio).
+pub fn mode_map(modes: &[(f64, f64)]) -> Panel {
+    Panel {
+        y_label: "Damping ratio ζ".into(),
+        dots: vec![Curve {
+            name: "modes".into(),
+            points: modes.to_vec(),
+        }],
+        ..Default::default()
+    }
+}
+
+/// A MAC matrix, row i of `a` against column j of `b`, as shaded cells.
+pub fn mac_cells(mac: &[Vec<f64>], rows: &str, columns: &str) -> Panel {
+    Panel {
+        y_label: rows.into(),
+        cells: Some(render::Cells {
+            values: mac.to_vec(),
+            column_label: columns.into(),
+        }),
+        ..Default::default()
     }
 }
 

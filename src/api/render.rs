@@ -124,12 +124,26 @@ pub struct Marker {
 }
 
 /// One panel: a y axis, its curves and markers.
+#[derive(Default)]
 pub struct Panel {
     pub y_label: String,
     pub curves: Vec<Curve>,
     pub markers: Vec<Marker>,
     /// Logarithmic y axis (used when all values are > 0 and span decades).
     pub log_y: bool,
+    /// Series drawn as dots, not joined (a stabilisation diagram's poles).
+    pub dots: Vec<Curve>,
+    /// A matrix drawn as shaded cells instead of curves (a MAC matrix).
+    pub cells: Option<Cells>,
+}
+
+/// A matrix of values in [0, 1], row i from the top, column j from the
+/// left, shaded white (0) to dark blue (1) with the value written in
+/// each cell when it fits.
+pub struct Cells {
+    pub values: Vec<Vec<f64>>,
+    /// The columns' label (the x axis's is the rows').
+    pub column_label: String,
 }
 
 /// A figure of stacked panels sharing the x axis.
@@ -201,18 +215,12 @@ impl Figure {
         panel: &Panel,
         area: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        let xs = || {
-            panel
-                .curves
-                .iter()
-                .flat_map(|c| c.points.iter().map(|p| p.0))
-        };
-        let ys = || {
-            panel
-                .curves
-                .iter()
-                .flat_map(|c| c.points.iter().map(|p| p.1))
-        };
+        if let Some(cells) = &panel.cells {
+            return self.draw_cells(panel, cells, area);
+        }
+        let series = || panel.curves.iter().chain(&panel.dots);
+        let xs = || series().flat_map(|c| c.points.iter().map(|p| p.0));
+        let ys = || series().flat_map(|c| c.points.iter().map(|p| p.1));
         let (x0, x1) = bounds(xs()).unwrap_or((0.0, 1.0));
         let (y0, y1) = bounds(ys()).unwrap_or((0.0, 1.0));
         let log_x = self.log_x && x0 > 0.0;
@@ -243,6 +251,18 @@ impl Figure {
                         .label(c.name.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
                 }
+                for (i, c) in panel.dots.iter().enumerate() {
+                    let color = PALETTE[(panel.curves.len() + i) % PALETTE.len()];
+                    let pts = c
+                        .points
+                        .iter()
+                        .copied()
+                        .filter(|p| p.0.is_finite() && p.1.is_finite());
+                    chart
+                        .draw_series(pts.map(|p| Circle::new(p, 3, color.filled())))?
+                        .label(c.name.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+                }
                 for m in &panel.markers {
                     chart.draw_series(std::iter::once(Circle::new((m.x, m.y), 5, RED.filled())))?;
                     chart.draw_series(std::iter::once(Text::new(
@@ -251,7 +271,7 @@ impl Figure {
                         ("sans-serif", 14).into_font().color(&RED),
                     )))?;
                 }
-                if panel.curves.len() > 1 {
+                if panel.curves.len() + panel.dots.len() > 1 {
                     chart
                         .configure_series_labels()
                         .background_style(WHITE.mix(0.8))
@@ -266,6 +286,78 @@ impl Figure {
             (false, true) => draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
             (true, true) => {
                 draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Figure {
+    /// A matrix as shaded cells: row i at the top of the x axis's label,
+    /// column j along the columns' label; values written in when the
+    /// matrix is at most 12 × 12.
+    fn draw_cells<DB: DrawingBackend>(
+        &self,
+        panel: &Panel,
+        cells: &Cells,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        use plotters::coord::ranged1d::{IntoSegmentedCoord, SegmentValue};
+        let rows = cells.values.len().max(1);
+        let cols = cells.values.iter().map(Vec::len).max().unwrap_or(0).max(1);
+        let mut chart = ChartBuilder::on(area)
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d((0..cols).into_segmented(), (0..rows).into_segmented())?;
+        // row 0 at the top: row i is drawn at y = rows − 1 − i
+        let row_of = |v: &SegmentValue<usize>| match v {
+            SegmentValue::CenterOf(y) if *y < rows => (rows - 1 - y).to_string(),
+            _ => String::new(),
+        };
+        let column_of = |v: &SegmentValue<usize>| match v {
+            SegmentValue::CenterOf(x) if *x < cols => x.to_string(),
+            _ => String::new(),
+        };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(cols.min(40))
+            .y_labels(rows.min(40))
+            .x_label_formatter(&column_of)
+            .y_label_formatter(&row_of)
+            .x_desc(cells.column_label.as_str())
+            .y_desc(panel.y_label.as_str())
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        let shade = |v: f64| {
+            let t = if v.is_finite() {
+                v.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mix = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * t).round() as u8;
+            RGBColor(mix(255, 8), mix(255, 48), mix(255, 107))
+        };
+        let written = rows <= 12 && cols <= 12;
+        for (i, row) in cells.values.iter().enumerate() {
+            let y = rows - 1 - i;
+            for (x, &v) in row.iter().enumerate() {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [
+                        (SegmentValue::Exact(x), SegmentValue::Exact(y)),
+                        (SegmentValue::Exact(x + 1), SegmentValue::Exact(y + 1)),
+                    ],
+                    shade(v).filled(),
+                )))?;
+                if written {
+                    let color = if v > 0.5 { WHITE } else { BLACK };
+                    chart.draw_series(std::iter::once(Text::new(
+                        format!("{v:.2}"),
+                        (SegmentValue::CenterOf(x), SegmentValue::CenterOf(y)),
+                        ("sans-serif", 14).into_font().color(&color),
+                    )))?;
+                }
             }
         }
         Ok(())
@@ -448,6 +540,7 @@ mod tests {
                     y: 2.0,
                 }],
                 log_y: false,
+                ..Default::default()
             }],
         };
         let svg = f.to_svg().unwrap();

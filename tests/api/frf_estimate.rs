@@ -130,6 +130,23 @@ async fn the_estimate_posts_on_to_identify_frf_and_finds_the_chains_modes() {
         )
         .await
         .expect(200);
+    // the same as a figure: the diagram's three kinds of pole, the modes
+    let svg = app
+        .post_with(
+            "/v1/identify/frf",
+            &json!({"frf": r["frf"][0], "modes": 3, "range": [0.2, 3.0], "diagram": true}),
+            &[("accept", "image/svg+xml")],
+        )
+        .await;
+    assert_eq!(svg.header("content-type"), "image/svg+xml", "{svg}");
+    for text in [
+        "stable in frequency and damping",
+        "stable in frequency",
+        "new",
+        "mode 2",
+    ] {
+        assert!(svg.text.contains(text), "no {text:?} in the diagram's SVG");
+    }
     let modal = app
         .post("/v1/modal", &json!({"model": chain()}))
         .await

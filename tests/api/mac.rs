@@ -97,3 +97,19 @@ async fn bad_requests_name_their_fields() {
         .await
         .expect_problem(422, Some("/a"));
 }
+
+#[tokio::test]
+async fn the_svg_is_a_heat_map_with_the_values_written_in() {
+    let app = spawn_app().await;
+    let body = json!({"a": [{"re": [1.0, 0.0]}, {"re": [1.0, 1.0]}]});
+    let a = app
+        .post_with("/v1/modal/mac", &body, &[("accept", "image/svg+xml")])
+        .await;
+    assert_eq!(a.status, 200, "{a}");
+    assert_eq!(a.header("content-type"), "image/svg+xml");
+    // the AutoMAC: 1 on the diagonal, ½ off it, two rectangles a cell
+    for text in ["AutoMAC", "1.00", "0.50", "shape of a [index]"] {
+        assert!(a.text.contains(text), "no {text:?} in\n{}", a.text);
+    }
+    assert!(a.text.matches("<rect").count() >= 4, "{}", a.text);
+}

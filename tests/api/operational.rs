@@ -208,6 +208,31 @@ async fn picks_range_and_arrow_answers() {
             .expect(200);
         assert_eq!(ranged["modes"].as_array().unwrap().len(), 1, "{ranged:#}");
     }
+    // the figures: SSI's diagram, FDD's singular values, marked modes
+    for (method, texts) in [
+        (
+            json!({"kind": "ssi", "diagram": true}),
+            ["stable in frequency and damping", "mode 2"],
+        ),
+        (
+            json!({"kind": "fdd", "singular_values": true}),
+            ["s1", "mode 2"],
+        ),
+        (json!({"kind": "ssi"}), ["Damping ratio", "3 modes"]),
+    ] {
+        let a = app
+            .post_with(
+                "/v1/identify/operational",
+                &json!({"sample_rate": {"hz": FS}, "outputs": y, "method": method}),
+                &[("accept", "image/svg+xml")],
+            )
+            .await;
+        assert_eq!(a.status, 200, "{a}");
+        assert_eq!(a.header("content-type"), "image/svg+xml");
+        for text in texts {
+            assert!(a.text.contains(text), "{method}: no {text:?} in the SVG");
+        }
+    }
     // the singular values as Arrow columns, the same as in JSON
     let body = json!({"sample_rate": {"hz": FS}, "outputs": y,
                       "method": {"kind": "fdd", "segment": 1024, "singular_values": true}});

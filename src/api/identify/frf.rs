@@ -327,7 +327,8 @@ fn frf_of(
         content(
             (FrfResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn frf(
     State(app): State<AppState>,
     headers: HeaderMap,
@@ -335,7 +336,7 @@ pub async fn frf(
 ) -> Result<Response, ApiError> {
     let job =
         move |limits: &Limits, deadline: &crate::solver::Deadline| frf_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&headers, job, Some(figure)).await
 }
 
 impl Columnar for FrfResponse {
@@ -360,5 +361,26 @@ impl Columnar for FrfResponse {
             cols.push(im.at(format!("/fit/responses/{j}/im")));
         }
         Table::new(cols)
+    }
+}
+
+/// The stabilisation diagram with the modes chosen (with `diagram`), or
+/// the modes' frequencies and damping ratios.
+fn figure(r: &FrfResponse) -> crate::api::render::Figure {
+    let hz: Vec<f64> = r.modes.iter().map(|m| m.natural_frequency.hz).collect();
+    let panel = match &r.diagram {
+        Some(poles) => crate::api::figures::stabilisation(poles, &hz),
+        None => crate::api::figures::mode_map(
+            &r.modes
+                .iter()
+                .map(|m| (m.natural_frequency.hz, m.damping_ratio))
+                .collect::<Vec<_>>(),
+        ),
+    };
+    crate::api::render::Figure {
+        title: format!("{} modes from FRFs (LSCF)", r.modes.len()),
+        x_label: "Natural frequency [Hz]".into(),
+        log_x: false,
+        panels: vec![panel],
     }
 }

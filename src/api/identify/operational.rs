@@ -446,12 +446,62 @@ fn pole_out(p: &DiagramPole) -> DiagramPoleOut {
         content(
             (OperationalResponse = "application/json"),
             (String = "text/csv"),
-            (ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn operational(
     State(app): State<AppState>,
     headers: HeaderMap,
     ApiRecords(req): ApiRecords<OperationalRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| operational_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&headers, job, Some(figure)).await
+}
+
+/// SSI's stabilisation diagram (with `diagram`), FDD's singular values
+/// with the modes' peaks marked (with `singular_values`), or the modes'
+/// frequencies and damping ratios.
+fn figure(r: &OperationalResponse) -> crate::api::render::Figure {
+    use crate::api::figures;
+    let hz: Vec<f64> = r.modes.iter().map(|m| m.natural_frequency.hz).collect();
+    let panel = match (&r.diagram, &r.frequency_hz, &r.singular_values) {
+        (Some(poles), _, _) => figures::stabilisation(poles, &hz),
+        (None, Some(f), Some(values)) => {
+            let named: Vec<(String, &[f64])> = values
+                .iter()
+                .enumerate()
+                .map(|(k, v)| (format!("s{}", k + 1), &v[1.min(v.len())..]))
+                .collect();
+            // without the DC bin, which detrending empties
+            let f = &f[1.min(f.len())..];
+            let mut panel = figures::panel("Singular value [unit²/Hz]", f, &named);
+            panel.log_y = crate::api::render::wants_log(named[0].1.iter().copied());
+            panel.markers = r
+                .modes
+                .iter()
+                .enumerate()
+                .filter_map(|(k, m)| {
+                    let peak = m.bell.as_ref()?.peak.hz;
+                    let b = f.iter().position(|&x| x >= peak)?;
+                    Some(crate::api::render::Marker {
+                        label: format!("mode {k}"),
+                        x: peak,
+                        y: named[0].1[b],
+                    })
+                })
+                .collect();
+            panel
+        }
+        _ => figures::mode_map(
+            &r.modes
+                .iter()
+                .map(|m| (m.natural_frequency.hz, m.damping_ratio))
+                .collect::<Vec<_>>(),
+        ),
+    };
+    crate::api::render::Figure {
+        title: format!("{} modes from responses alone", r.modes.len()),
+        x_label: "Frequency [Hz]".into(),
+        log_x: false,
+        panels: vec![panel],
+    }
 }

@@ -243,12 +243,14 @@ fn sweep_figure(s: &MdofSweepResponse) -> Figure {
                         .iter()
                         .flat_map(|r| r.amplitude.iter().flatten().copied()),
                 ),
+                ..Default::default()
             },
             Panel {
                 y_label: "Phase [rad]".into(),
                 curves: curves(false),
                 markers: Vec::new(),
                 log_y: false,
+                ..Default::default()
             },
         ],
     }

@@ -158,12 +158,28 @@ fn mac_of(req: MacRequest, limits: &Limits, deadline: &Deadline) -> Result<MacRe
         content(
             (MacResponse = "application/json"),
             (String = "text/csv"),
-            (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream")))))]
+            (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
+            (String = "image/svg+xml")))))]
 pub async fn mac(
     State(app): State<AppState>,
     headers: HeaderMap,
     ApiJson(req): ApiJson<MacRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| mac_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&headers, job, Some(figure)).await
+}
+
+/// The MAC matrix as a heat map, `a` down, `b` across.
+fn figure(r: &MacResponse) -> crate::api::render::Figure {
+    let (rows, columns) = if r.auto {
+        ("shape of a [index]", "shape of a [index]")
+    } else {
+        ("shape of a [index]", "shape of b [index]")
+    };
+    crate::api::render::Figure {
+        title: if r.auto { "AutoMAC" } else { "MAC" }.into(),
+        x_label: columns.into(),
+        log_x: false,
+        panels: vec![crate::api::figures::mac_cells(&r.mac, rows, columns)],
+    }
 }

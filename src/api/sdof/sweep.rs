@@ -192,6 +192,7 @@ fn sweep_figure(s: &SweepResponse) -> Figure {
                 }],
                 markers,
                 log_y: render::wants_log(s.magnification.iter().flatten().copied()),
+                ..Default::default()
             },
             Panel {
                 y_label: "Phase [rad]".into(),
@@ -201,6 +202,7 @@ fn sweep_figure(s: &SweepResponse) -> Figure {
                 }],
                 markers: Vec::new(),
                 log_y: false,
+                ..Default::default()
             },
         ],
     }

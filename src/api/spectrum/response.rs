@@ -218,6 +218,7 @@ fn figure(s: &ResponseSpectrum) -> Figure {
             .collect(),
         markers: Vec::new(),
         log_y: render::wants_log(s.spectra.iter().flat_map(|d| pick(d).iter().copied())),
+        ..Default::default()
     };
     Figure {
         title: format!(

@@ -210,6 +210,7 @@ fn figure(s: &ShockSpectrum) -> Figure {
             ],
             markers: Vec::new(),
             log_y: render::wants_log(s.maximax.iter().copied()),
+            ..Default::default()
         }],
     }
 }
