@@ -166,6 +166,9 @@ async fn the_estimate_posts_on_to_identify_frf_and_finds_the_chains_modes() {
             id["modes"][k]["mpd_degrees"].as_f64().unwrap(),
         );
         assert!(mpc > 0.99 && mpd < 3.0, "mode {k}: MPC {mpc}, MPD {mpd}°");
+        // and whose quadrature part is small: √(1 − MPC) bounds it here
+        let complexity = id["modes"][k]["complexity"].as_f64().unwrap();
+        assert!(complexity < 0.1, "mode {k}: complexity {complexity}");
     }
     // the diagram: the orders tried, and each mode's stable poles in it
     let diagram = id["diagram"].as_array().unwrap();

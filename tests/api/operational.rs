@@ -129,6 +129,7 @@ async fn ssi_finds_the_modes_of_chains_under_white_noise() {
                 .count() as u64;
             assert!(stable >= m["stable_orders"].as_u64().unwrap(), "{m:#}");
             assert!(m["bell"].is_null() && m["mpc"].as_f64().unwrap() > 0.95);
+            assert!(m["complexity"].as_f64().unwrap() < 0.2, "{m:#}");
         }
         assert!(
             diagram

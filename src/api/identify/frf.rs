@@ -130,6 +130,10 @@ pub struct FrfMode {
     /// Mean phase deviation [°] of `shape`'s components from its principal
     /// direction, weighted by their magnitudes: 0 for a normal mode.
     pub mpd_degrees: f64,
+    /// Complexity of `shape`, in [0, 1]: the RMS of its part in quadrature
+    /// with its principal direction over that of its part along it (0 for
+    /// a normal mode, 1 for a travelling wave).
+    pub complexity: f64,
 }
 
 /// Quality of the fit.
@@ -294,6 +298,7 @@ fn frf_of(
                 stable_orders: m.mode.stable_orders,
                 mpc: indicators::modal_phase_collinearity(m.shape.as_slice()),
                 mpd_degrees: indicators::mean_phase_deviation(m.shape.as_slice()).to_degrees(),
+                complexity: indicators::complexity(m.shape.as_slice()),
             })
             .collect(),
         fit: FrfFit {

@@ -159,6 +159,10 @@ pub struct OperationalMode {
     pub mpc: f64,
     /// Mean phase deviation [°] of `shape` (0 for a normal mode).
     pub mpd_degrees: f64,
+    /// Complexity of `shape` in [0, 1]: its part in quadrature with its
+    /// principal direction over its part along it, RMS (0 for a normal
+    /// mode, 1 for a travelling wave).
+    pub complexity: f64,
     /// SSI: the model orders the pole was stable at (null for FDD).
     pub stable_orders: Option<usize>,
     /// FDD: the bell of s₁ (null for SSI).
@@ -409,6 +413,7 @@ fn mode_out(m: operational::Mode) -> OperationalMode {
         damping_ratio: m.zeta,
         mpc: indicators::modal_phase_collinearity(&m.shape),
         mpd_degrees: indicators::mean_phase_deviation(&m.shape).to_degrees(),
+        complexity: indicators::complexity(&m.shape),
         shape: ComplexVector::collect(m.shape.iter().copied()),
         stable_orders: m.stable_orders,
         bell: m.bell.map(|b| BellOut {

@@ -62,6 +62,23 @@ pub fn modal_phase_collinearity(shape: &[C64]) -> f64 {
     (((xx - yy).powi(2) + 4.0 * xy * xy) / (total * total)).min(1.0)
 }
 
+/// The complexity √(λ₂/λ₁) ∈ [0, 1], λ₁ ≥ λ₂ the eigenvalues of
+/// [[S_xx, S_xy], [S_xy, S_yy]]: the RMS of the shape's part in
+/// quadrature with its principal direction over that of its part along
+/// it. 0 for a normal mode, 1 when no direction dominates (a travelling
+/// wave); independent of the shape's scaling.
+pub fn complexity(shape: &[C64]) -> f64 {
+    let (xx, yy, xy) = moments(shape);
+    let total = xx + yy;
+    let spread = ((xx - yy).powi(2) + 4.0 * xy * xy).sqrt();
+    let (major, minor) = (0.5 * (total + spread), 0.5 * (total - spread).max(0.0));
+    if major <= 0.0 {
+        0.0
+    } else {
+        (minor / major).sqrt().min(1.0)
+    }
+}
+
 /// MPD [rad] = Σ|φⱼ| δⱼ / Σ|φⱼ|, δⱼ ∈ [0, π/2] the angle between the line
 /// through φⱼ and the principal axis of the points (Re φⱼ, Im φⱼ), at
 /// θ = ½ atan2(2S_xy, S_xx − S_yy): 0 for a normal mode.
@@ -114,15 +131,19 @@ mod tests {
             .collect();
         assert!((modal_phase_collinearity(&rotated) - 1.0).abs() < 1e-14);
         assert!(mean_phase_deviation(&rotated) < 1e-7);
+        assert!(complexity(&rotated) < 1e-7);
         // equal magnitudes at phases 0, 90°: the points span a circle's
         // axes, no principal direction; MPC 0, every component 45° off
         let wave = [c(1.0, 0.0), c(0.0, 1.0), c(-1.0, 0.0), c(0.0, -1.0)];
         assert!(modal_phase_collinearity(&wave).abs() < 1e-15);
+        assert!((complexity(&wave) - 1.0).abs() < 1e-15);
         // two components 60° apart, equal magnitudes: axis halfway, 30° each
         let pair = [
             C64::from_polar(1.0, 0.0),
             C64::from_polar(1.0, std::f64::consts::PI / 3.0),
         ];
+        // λ = (2 ± 1)/2: √(0.5/1.5)
+        assert!((complexity(&pair) - (1.0f64 / 3.0).sqrt()).abs() < 1e-15);
         let mpd = mean_phase_deviation(&pair);
         assert!((mpd - std::f64::consts::PI / 6.0).abs() < 1e-12, "{mpd}");
         // MPC of the pair: S_xx = 1.25, S_yy = 0.75, S_xy = √3/4
