@@ -38,13 +38,16 @@ def rejections_of_valid_data_name_a_documented_rule(ctx, response, case):
 
 
 ARROW = "application/vnd.apache.arrow.stream"
+CSV = "text/csv"
 
 
 @schemathesis.hook
 def filter_case(ctx, case):
-    """Leaves out Arrow IPC request bodies: an Arrow stream is binary with a
-    layout (flatbuffer messages, columns named by JSON pointers) that no
-    JSON Schema can state, so a generated string is never one and its 400
-    says nothing about the service. tests/api/arrow.rs tests those bodies;
-    the JSON form of every such operation is still generated here."""
-    return case.media_type != ARROW
+    """Leaves out Arrow IPC and CSV request bodies: an Arrow stream is binary
+    with a layout (flatbuffer messages, columns named by JSON pointers), a
+    CSV body a header of JSON pointers over rows of numbers, and no JSON
+    Schema can state either, so a generated string is never one and its
+    400 says nothing about the service. tests/api/arrow.rs and
+    src/http/csv.rs (with tests/api/operational.rs) test those bodies; the
+    JSON form of every such operation is still generated here."""
+    return case.media_type not in (ARROW, CSV)

@@ -61,6 +61,31 @@ impl utoipa::PartialSchema for ArrowStream {
 
 impl utoipa::ToSchema for ArrowStream {}
 
+/// The schema of a CSV request body (its layout is in the description).
+pub struct CsvRecords;
+
+impl utoipa::PartialSchema for CsvRecords {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, Type};
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .content_media_type(crate::http::csv::MEDIA_TYPE)
+            .max_length(Some(crate::config::DEFAULT_MAX_BODY_BYTES))
+            .description(Some(CSV_LAYOUT))
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for CsvRecords {}
+
+/// The CSV request layout, as the OpenAPI document states it.
+const CSV_LAYOUT: &str = "CSV text (text/csv), up to --max-body-bytes: a header row names \
+each column by the JSON pointer of the array it fills (`/outputs/0`, `/time_s`), each \
+row after it gives one sample of every column (numbers; a column ends at its last \
+non-empty cell, an empty cell before that is null). A line `# request: {...}` before \
+the header holds the rest of the JSON body as a JSON object; other lines starting with \
+`#` are comments. The body so assembled is checked like a JSON body.";
+
 /// The Arrow layouts, as the OpenAPI document states them.
 const ARROW_LAYOUT: &str = "An Arrow IPC stream (application/vnd.apache.arrow.stream). \
 As an answer: one record batch whose columns are the answer's arrays that run along \

@@ -141,7 +141,8 @@ fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse
 #[utoipa::path(post, path = "/v1/signal/features", tag = "identify",
     request_body(content(
         (FeaturesRequest = "application/json"),
-        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The features", body = FeaturesResponse)))]
 pub async fn features(
     State(app): State<AppState>,

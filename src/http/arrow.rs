@@ -176,7 +176,7 @@ fn not_numeric(t: &DataType) -> String {
 /// Puts `value` at the JSON pointer `pointer` of `body`, making the objects
 /// (or, before an index, the arrays) on the way; an index may be one past
 /// the end of its array, which appends.
-fn place(body: &mut Value, pointer: &str, value: Value) -> Result<(), ApiError> {
+pub(crate) fn place(body: &mut Value, pointer: &str, value: Value) -> Result<(), ApiError> {
     let bad = |why: &str| ApiError::field(pointer, format!("this column cannot be placed: {why}"));
     let Some(rest) = pointer.strip_prefix('/') else {
         return Err(bad(

@@ -90,8 +90,9 @@ impl Parsed {
 }
 
 /// Like [`ApiJson`], but the body may also be an Arrow IPC stream
-/// (`Content-Type: application/vnd.apache.arrow.stream`), whose columns
-/// stand for the JSON body's large arrays ([`super::arrow::decode_request`]);
+/// (`Content-Type: application/vnd.apache.arrow.stream`) or CSV
+/// (`text/csv`), whose columns stand for the JSON body's large arrays
+/// ([`super::arrow::decode_request`], [`super::csv::decode_request`]);
 /// the body so assembled is parsed as a JSON one, with the same 422s. For
 /// the endpoints that take measured records.
 #[derive(Debug, Clone)]
@@ -101,11 +102,17 @@ impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for Ap
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
-        if media_type(&req) != super::arrow::MEDIA_TYPE {
-            return ApiJson::from_request(req, state)
-                .await
-                .map(|ApiJson(v)| ApiRecords(v));
-        }
+        let media = media_type(&req);
+        let decode: fn(&[u8]) -> Result<serde_json::Value, ApiError> =
+            if media == super::arrow::MEDIA_TYPE {
+                super::arrow::decode_request
+            } else if media == super::csv::MEDIA_TYPE {
+                super::csv::decode_request
+            } else {
+                return ApiJson::from_request(req, state)
+                    .await
+                    .map(|ApiJson(v)| ApiRecords(v));
+            };
         let bytes = Bytes::from_request(req, state).await.map_err(|rej| {
             ApiError::new(
                 rej.status(),
@@ -114,12 +121,10 @@ impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for Ap
                 rej.body_text(),
             )
         })?;
-        tokio::task::spawn_blocking(move || {
-            super::arrow::decode_request(&bytes).and_then(parse_value)
-        })
-        .await
-        .map_err(|_| ApiError::internal("parsing the request failed unexpectedly"))?
-        .map(ApiRecords)
+        tokio::task::spawn_blocking(move || decode(&bytes).and_then(parse_value))
+            .await
+            .map_err(|_| ApiError::internal("parsing the request failed unexpectedly"))?
+            .map(ApiRecords)
     }
 }
 

@@ -274,6 +274,56 @@ async fn picks_range_and_arrow_answers() {
     assert_eq!(column, floats(&json_answer["singular_values"][0]));
 }
 
+/// The records as a CSV body, the rest in its `# request:` line: the
+/// same answer as JSON; a cell that is not a number is named.
+#[tokio::test]
+async fn csv_bodies_answer_like_json_ones() {
+    let app = spawn_app().await;
+    let y = simulated(&app, 3, 13).await;
+    let rest = json!({"sample_rate": {"hz": FS}, "method": {"kind": "ssi"}});
+    let mut body = json!({"outputs": y});
+    body.as_object_mut()
+        .unwrap()
+        .extend(rest.as_object().unwrap().clone());
+    let want = app
+        .post("/v1/identify/operational", &body)
+        .await
+        .expect(200);
+    let mut csv = format!(
+        "# ambient test, three sensors\n# request: {rest}\n/outputs/0,/outputs/1,/outputs/2\n"
+    );
+    // shortest round-trip text of each f64, so the numbers are the same
+    for ((a, b), c) in y[0].iter().zip(&y[1]).zip(&y[2]) {
+        csv.push_str(&format!("{a:?},{b:?},{c:?}\n"));
+    }
+    let got = app
+        .post_raw(
+            "/v1/identify/operational",
+            "text/csv",
+            csv.clone().into_bytes(),
+        )
+        .await
+        .expect(200);
+    assert_eq!(got, want);
+    let bad = csv.replacen(
+        "\n/outputs/0,/outputs/1,/outputs/2\n",
+        "\n/outputs/0,/outputs/1,/outputs/2\n1,x,2\n",
+        1,
+    );
+    app.post_raw("/v1/identify/operational", "text/csv", bad.into_bytes())
+        .await
+        .expect_problem(422, Some("/outputs/1/0"));
+    let no_header = app
+        .post_raw(
+            "/v1/identify/operational",
+            "text/csv",
+            b"# nothing\n".to_vec(),
+        )
+        .await;
+    assert_eq!(no_header.status, 400, "{no_header}");
+    assert!(no_header.text.contains("malformed-csv"), "{no_header}");
+}
+
 #[tokio::test]
 async fn bad_requests_name_their_fields() {
     let app = spawn_app().await;

@@ -244,7 +244,8 @@ fn decay_of(
 #[utoipa::path(post, path = "/v1/identify/free-decay", tag = "identify",
     request_body(content(
         (FreeDecayRequest = "application/json"),
-        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The identified decay",
         content(
             (FreeDecayResponse = "application/json"),

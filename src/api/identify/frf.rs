@@ -327,7 +327,8 @@ fn frf_of(
 #[utoipa::path(post, path = "/v1/identify/frf", tag = "identify",
     request_body(content(
         (FrfRequest = "application/json"),
-        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The identified modes",
         content(
             (FrfResponse = "application/json"),

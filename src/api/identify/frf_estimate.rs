@@ -512,7 +512,8 @@ fn answer(
 #[utoipa::path(post, path = "/v1/identify/frf-estimate", tag = "identify",
     request_body(content(
         (FrfEstimateRequest = "application/json"),
-        (ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The estimated FRFs",
         content(
             (FrfEstimate = "application/json"),

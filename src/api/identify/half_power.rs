@@ -159,7 +159,8 @@ fn half_power_of(
 #[utoipa::path(post, path = "/v1/identify/half-power", tag = "identify",
     request_body(content(
         (HalfPowerRequest = "application/json"),
-        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The analysis", body = HalfPowerResponse)))]
 pub async fn half_power(
     State(app): State<AppState>,

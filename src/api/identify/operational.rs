@@ -446,7 +446,8 @@ fn pole_out(p: &DiagramPole) -> DiagramPoleOut {
 #[utoipa::path(post, path = "/v1/identify/operational", tag = "identify",
     request_body(content(
         (OperationalRequest = "application/json"),
-        (ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The identified modes",
         content(
             (OperationalResponse = "application/json"),

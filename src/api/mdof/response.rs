@@ -310,7 +310,8 @@ fn pointer(param: &str) -> String {
 #[utoipa::path(post, path = "/v1/mdof/response", tag = "mdof",
     request_body(content(
         (MdofResponseRequest = "application/json"),
-        (ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The motion on the instants",
         content(
             (MdofResponse = "application/json"),

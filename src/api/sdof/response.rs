@@ -149,7 +149,8 @@ const STEADY: &str = "periodic steady state: the sum of each harmonic's answer";
 #[utoipa::path(post, path = "/v1/sdof/response", tag = "sdof",
     request_body(content(
         (TimeResponseRequest = "application/json"),
-        (ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The motion on the instants",
         content(
             (TimeResponse = "application/json"),

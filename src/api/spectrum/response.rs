@@ -111,7 +111,8 @@ impl Columnar for ResponseSpectrum {
 #[utoipa::path(post, path = "/v1/spectrum/response", tag = "spectrum",
     request_body(content(
         (ResponseSpectrumRequest = "application/json"),
-        (ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The spectra",
         content(
             (ResponseSpectrum = "application/json"),

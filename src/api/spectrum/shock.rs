@@ -99,7 +99,8 @@ impl Columnar for ShockSpectrum {
 #[utoipa::path(post, path = "/v1/spectrum/shock", tag = "spectrum",
     request_body(content(
         (ShockSpectrumRequest = "application/json"),
-        (ArrowStream = "application/vnd.apache.arrow.stream"))),
+        (ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The spectrum",
         content(
             (ShockSpectrum = "application/json"),
