@@ -141,6 +141,16 @@ pub struct Curve {
     pub points: Vec<(f64, f64)>,
 }
 
+impl Curve {
+    /// The points whose coordinates are both finite (the ones drawn).
+    fn finite(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+    }
+}
+
 /// A marked point (a peak, a resonance).
 pub struct Marker {
     pub label: String,
@@ -266,25 +276,15 @@ impl Figure {
                     .draw()?;
                 for (i, c) in panel.curves.iter().enumerate() {
                     let color = PALETTE[i % PALETTE.len()];
-                    let pts = c
-                        .points
-                        .iter()
-                        .copied()
-                        .filter(|p| p.0.is_finite() && p.1.is_finite());
                     chart
-                        .draw_series(LineSeries::new(pts, color.stroke_width(2)))?
+                        .draw_series(LineSeries::new(c.finite(), color.stroke_width(2)))?
                         .label(c.name.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
                 }
                 for (i, c) in panel.dots.iter().enumerate() {
                     let color = PALETTE[(panel.curves.len() + i) % PALETTE.len()];
-                    let pts = c
-                        .points
-                        .iter()
-                        .copied()
-                        .filter(|p| p.0.is_finite() && p.1.is_finite());
                     chart
-                        .draw_series(pts.map(|p| Circle::new(p, 3, color.filled())))?
+                        .draw_series(c.finite().map(|p| Circle::new(p, 3, color.filled())))?
                         .label(c.name.as_str())
                         .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
                 }
