@@ -249,26 +249,9 @@ fn ssi_settings(
             ),
         );
     }
-    if len <= 2 * i && check.is_ok() {
-        check.rule(
-            Rule::Domain,
-            "/method/block_rows",
-            format!("{i} block rows need records longer than {} samples", 2 * i),
-        );
-    }
-    let most = q * (i - 1);
-    let max_order = match asked {
-        Some(n) if n > most => {
-            check.rule(
-                Rule::Domain,
-                "/method/max_order",
-                format!("{n} is over channels × (block rows − 1) = {most}"),
-            );
-            n
-        }
-        Some(n) => n,
-        None => order.min(most),
-    };
+    // an order over channels × (i − 1), or records of 2i samples or
+    // fewer, are refused by ssi::identify before its work
+    let max_order = asked.unwrap_or_else(|| order.min(q * (i - 1)));
     ssi::Settings {
         block_rows: i,
         max_order: (max_order & !1).max(2),
