@@ -39,15 +39,19 @@ def rejections_of_valid_data_name_a_documented_rule(ctx, response, case):
 
 ARROW = "application/vnd.apache.arrow.stream"
 CSV = "text/csv"
+UFF = "text/x-uff"
 
 
 @schemathesis.hook
 def filter_case(ctx, case):
-    """Leaves out Arrow IPC and CSV request bodies: an Arrow stream is binary
-    with a layout (flatbuffer messages, columns named by JSON pointers), a
-    CSV body a header of JSON pointers over rows of numbers, and no JSON
-    Schema can state either, so a generated string is never one and its
-    400 says nothing about the service. tests/api/arrow.rs and
-    src/http/csv.rs (with tests/api/operational.rs) test those bodies; the
-    JSON form of every such operation is still generated here."""
-    return case.media_type not in (ARROW, CSV)
+    """Leaves out Arrow IPC, CSV and universal-file request bodies: an Arrow
+    stream is binary with a layout (flatbuffer messages, columns named by
+    JSON pointers), a CSV body a header of JSON pointers over rows of
+    numbers, a universal file fixed-format datasets 58 between `-1` lines,
+    and no JSON Schema can state any of them, so a generated string is never
+    one and its 400 says nothing about the service. tests/api/arrow.rs,
+    src/http/csv.rs, src/http/uff (with tests/api/operational.rs and
+    tests/api/uff.rs) and tests/clients/uff_files.py (files written by
+    pyuff) test those bodies; the JSON form of every such operation is
+    still generated here."""
+    return case.media_type not in (ARROW, CSV, UFF)

@@ -78,6 +78,37 @@ impl utoipa::PartialSchema for CsvRecords {
 
 impl utoipa::ToSchema for CsvRecords {}
 
+/// The schema of a universal-file request body (its layout is in the
+/// description).
+pub struct UffRecords;
+
+impl utoipa::PartialSchema for UffRecords {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, Type};
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .content_media_type(crate::http::uff::MEDIA_TYPE)
+            .max_length(Some(crate::config::DEFAULT_MAX_BODY_BYTES))
+            .description(Some(UFF_LAYOUT))
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for UffRecords {}
+
+/// The universal-file request layout, as the OpenAPI document states it.
+const UFF_LAYOUT: &str = "Universal file format datasets 58 in ASCII (text/x-uff), up to \
+--max-body-bytes, as measurement systems and pyuff write them; other datasets are skipped, \
+binary 58b is refused. Each dataset 58 is one function, taken in file order, its values in \
+SI units. Time records (function type 1) fill `outputs` (and forces, ordinate type 9 or 13, \
+fill `inputs` where the operation takes them); their shared even abscissa increment gives \
+`sample_rate` (1/increment, in hz) and an uneven abscissa `time_s`; their ordinate type \
+gives `quantity` (8 displacement, 11 velocity, 12 acceleration). FRFs (function type 4, \
+complex) of one reference DOF fill `frf`: `frequency` (the abscissa, in hz), `quantity` and \
+`responses`. Lines starting with `#` before the first dataset are comments, and a line \
+`# request: {...}` holds the rest of the JSON body, whose `sample_rate`, `quantity` and \
+`unit` take precedence over the file's. The body so assembled is checked like a JSON body.";
+
 /// The CSV request layout, as the OpenAPI document states it.
 const CSV_LAYOUT: &str = "CSV text (text/csv), up to --max-body-bytes: a header row names \
 each column by the JSON pointer of the array it fills (`/outputs/0`, `/time_s`), each \

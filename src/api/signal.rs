@@ -65,6 +65,8 @@ pub struct FeaturesRequest {
     pub signal: SignalIn,
 }
 
+impl crate::http::json::Records for FeaturesRequest {}
+
 /// Features of a signal (5.1.3).
 #[derive(Debug, Serialize, ToSchema)]
 pub struct FeaturesResponse {

@@ -33,6 +33,22 @@ fn cells(line: &str) -> Vec<&str> {
         .collect()
 }
 
+/// The object of a `# request: {…}` comment (given its text after `#`),
+/// `None` for another comment: 400 when it is not JSON, 422 when not an
+/// object. Shared with [`super::uff`].
+pub(super) fn request_line(comment: &str) -> Result<Option<Value>, ApiError> {
+    let Some(json) = comment.trim_start().strip_prefix(REQUEST_LINE) else {
+        return Ok(None);
+    };
+    match serde_json::from_str::<Value>(json) {
+        Ok(v @ Value::Object(_)) => Ok(Some(v)),
+        Ok(_) => Err(ApiError::field("", "`# request:` must be a JSON object")),
+        Err(e) => Err(ApiError::malformed(format!(
+            "`# request:` is not JSON: {e}"
+        ))),
+    }
+}
+
 /// The JSON body a CSV request body stands for: the `# request:` object
 /// (`{}` when absent) with each column's numbers at the JSON pointer that
 /// is its name. 400 for text that is not UTF-8 or has no header, 422
@@ -52,12 +68,8 @@ pub fn decode_request(bytes: &[u8]) -> Result<Value, ApiError> {
         let Some(comment) = line.trim_start().strip_prefix('#') else {
             break cells(line);
         };
-        if let Some(json) = comment.trim_start().strip_prefix(REQUEST_LINE) {
-            body = match serde_json::from_str::<Value>(json) {
-                Ok(v @ Value::Object(_)) => v,
-                Ok(_) => return Err(ApiError::field("", "`# request:` must be a JSON object")),
-                Err(e) => return Err(unreadable(&format!("`# request:` is not JSON: {e}"))),
-            };
+        if let Some(request) = request_line(comment)? {
+            body = request;
         }
     };
     let mut columns: Vec<Vec<Value>> = vec![Vec::new(); header.len()];

@@ -90,29 +90,58 @@ impl Parsed {
 }
 
 /// Like [`ApiJson`], but the body may also be an Arrow IPC stream
-/// (`Content-Type: application/vnd.apache.arrow.stream`) or CSV
-/// (`text/csv`), whose columns stand for the JSON body's large arrays
-/// ([`super::arrow::decode_request`], [`super::csv::decode_request`]);
-/// the body so assembled is parsed as a JSON one, with the same 422s. For
-/// the endpoints that take measured records.
+/// (`Content-Type: application/vnd.apache.arrow.stream`), CSV
+/// (`text/csv`) or, where the request type has a [`Records::UFF`] layout,
+/// a universal file (`text/x-uff`), whose columns or datasets stand for the
+/// JSON body's large arrays ([`super::arrow::decode_request`],
+/// [`super::csv::decode_request`], [`super::uff::decode_request`]); the
+/// body so assembled is parsed as a JSON one, with the same 422s. For the
+/// endpoints that take measured records.
 #[derive(Debug, Clone)]
 pub struct ApiRecords<T>(pub T);
 
-impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for ApiRecords<T> {
+/// A request type that takes measured records ([`ApiRecords`]).
+pub trait Records {
+    /// Where the datasets 58 of a universal file go; `None` (the default):
+    /// the endpoint does not take one (415).
+    const UFF: Option<super::uff::Layout> = None;
+}
+
+/// The decoders of the record bodies.
+enum Form {
+    Arrow,
+    Csv,
+    Uff(super::uff::Layout),
+}
+
+impl Form {
+    fn decode(&self, bytes: &[u8]) -> Result<serde_json::Value, ApiError> {
+        match self {
+            Self::Arrow => super::arrow::decode_request(bytes),
+            Self::Csv => super::csv::decode_request(bytes),
+            Self::Uff(layout) => super::uff::decode_request(bytes, *layout),
+        }
+    }
+}
+
+impl<S: Send + Sync, T: DeserializeOwned + Records + Send + 'static> FromRequest<S>
+    for ApiRecords<T>
+{
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
         let media = media_type(&req);
-        let decode: fn(&[u8]) -> Result<serde_json::Value, ApiError> =
-            if media == super::arrow::MEDIA_TYPE {
-                super::arrow::decode_request
-            } else if media == super::csv::MEDIA_TYPE {
-                super::csv::decode_request
-            } else {
-                return ApiJson::from_request(req, state)
-                    .await
-                    .map(|ApiJson(v)| ApiRecords(v));
-            };
+        let form = if media == super::arrow::MEDIA_TYPE {
+            Form::Arrow
+        } else if media == super::csv::MEDIA_TYPE {
+            Form::Csv
+        } else if let (true, Some(layout)) = (media == super::uff::MEDIA_TYPE, T::UFF) {
+            Form::Uff(layout)
+        } else {
+            return ApiJson::from_request(req, state)
+                .await
+                .map(|ApiJson(v)| ApiRecords(v));
+        };
         let bytes = Bytes::from_request(req, state).await.map_err(|rej| {
             ApiError::new(
                 rej.status(),
@@ -121,7 +150,7 @@ impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for Ap
                 rej.body_text(),
             )
         })?;
-        tokio::task::spawn_blocking(move || decode(&bytes).and_then(parse_value))
+        tokio::task::spawn_blocking(move || form.decode(&bytes).and_then(parse_value))
             .await
             .map_err(|_| ApiError::internal("parsing the request failed unexpectedly"))?
             .map(ApiRecords)

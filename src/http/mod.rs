@@ -20,4 +20,5 @@ pub mod problem;
 pub mod rate_limit;
 pub mod request_id;
 pub mod table;
+pub mod uff;
 pub mod validate;

@@ -32,3 +32,4 @@ mod sdof_sweep;
 mod service;
 mod spectrum;
 mod synthetic;
+mod uff;

@@ -115,6 +115,8 @@ crate::api::shapes::one_of! {
     }
 }
 
+impl crate::http::json::Records for FreeDecayRequest {}
+
 impl FreeDecayRequest {
     /// The static test, if any.
     fn static_test(&self) -> Option<StaticTest> {

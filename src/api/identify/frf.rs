@@ -13,6 +13,7 @@ use crate::api::domain::{self, FrequencyValue, ModeCount, ModelOrder, SignedValu
 use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
+use crate::http::uff::Layout;
 use crate::http::validate::Check;
 
 /// One measured FRF `{re, im}`.
@@ -88,6 +89,10 @@ pub struct FrfRequest {
     #[serde(default, deserialize_with = "crate::api::common::non_null")]
     #[schema(nullable = false)]
     pub diagram: Option<bool>,
+}
+
+impl crate::http::json::Records for FrfRequest {
+    const UFF: Option<Layout> = Some(Layout::Frf { at: "/frf" });
 }
 
 /// One pole of the stabilisation diagram.
@@ -328,7 +333,8 @@ fn frf_of(
     request_body(content(
         (FrfRequest = "application/json"),
         (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
-        (crate::api::render::CsvRecords = "text/csv"))),
+        (crate::api::render::CsvRecords = "text/csv"),
+        (crate::api::render::UffRecords = "text/x-uff"))),
     responses((status = 200, description = "The identified modes",
         content(
             (FrfResponse = "application/json"),

@@ -16,6 +16,7 @@ use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
+use crate::http::uff::Layout;
 use crate::http::validate::Check;
 use crate::solver::identify::frf_estimate::{self, Estimate, Estimator, Settings, Window};
 use crate::solver::{Deadline, hz_to_rad_s};
@@ -137,6 +138,14 @@ pub struct FrfEstimateRequest {
     pub estimator: Option<EstimatorInput>,
     /// Subtract each segment's mean before windowing (default false).
     pub detrend: Option<bool>,
+}
+
+impl crate::http::json::Records for FrfEstimateRequest {
+    const UFF: Option<Layout> = Some(Layout::Records {
+        inputs: Some("/inputs"),
+        outputs: "/outputs",
+        quantity: Some("quantity"),
+    });
 }
 
 /// One record [N, or the unit of `quantity`] (at most --max-samples
@@ -513,7 +522,8 @@ fn answer(
     request_body(content(
         (FrfEstimateRequest = "application/json"),
         (ArrowStream = "application/vnd.apache.arrow.stream"),
-        (crate::api::render::CsvRecords = "text/csv"))),
+        (crate::api::render::CsvRecords = "text/csv"),
+        (crate::api::render::UffRecords = "text/x-uff"))),
     responses((status = 200, description = "The estimated FRFs",
         content(
             (FrfEstimate = "application/json"),

@@ -39,6 +39,8 @@ pub struct HalfPowerRequest {
     pub static_test: Option<StaticTest>,
 }
 
+impl crate::http::json::Records for HalfPowerRequest {}
+
 /// A point of the curve.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct CurvePoint {

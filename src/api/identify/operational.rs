@@ -20,6 +20,7 @@ use crate::api::render::{ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
+use crate::http::uff::Layout;
 use crate::http::validate::Check;
 use crate::solver::identify::operational::{self, fdd, ssi};
 use crate::solver::identify::stabilisation::{Choice, DiagramPole, default_order};
@@ -132,6 +133,14 @@ pub struct OperationalRequest {
     /// [lo, hi] in `unit`: the modes' frequencies lie in it.
     #[schema(min_items = 2, max_items = 2)]
     pub range: Option<Vec<FrequencyValue>>,
+}
+
+impl crate::http::json::Records for OperationalRequest {
+    const UFF: Option<Layout> = Some(Layout::Records {
+        inputs: None,
+        outputs: "/outputs",
+        quantity: None,
+    });
 }
 
 /// The bell of s₁ EFDD read a mode's damping from.
@@ -430,7 +439,8 @@ fn pole_out(p: &DiagramPole) -> DiagramPoleOut {
     request_body(content(
         (OperationalRequest = "application/json"),
         (ArrowStream = "application/vnd.apache.arrow.stream"),
-        (crate::api::render::CsvRecords = "text/csv"))),
+        (crate::api::render::CsvRecords = "text/csv"),
+        (crate::api::render::UffRecords = "text/x-uff"))),
     responses((status = 200, description = "The identified modes",
         content(
             (OperationalResponse = "application/json"),

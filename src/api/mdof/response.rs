@@ -60,6 +60,8 @@ pub struct MdofResponseRequest {
     pub outputs: Option<Vec<Count>>,
 }
 
+impl crate::http::json::Records for MdofResponseRequest {}
+
 /// Force records, one per DOF of `dofs`, sampled together.
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]

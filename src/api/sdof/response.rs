@@ -37,6 +37,8 @@ pub struct TimeResponseRequest {
     pub time: Option<TimeGrid>,
 }
 
+impl crate::http::json::Records for TimeResponseRequest {}
+
 /// The extreme samples of a series.
 #[derive(Debug, Clone, Copy, Serialize, ToSchema)]
 pub struct SeriesPeak {

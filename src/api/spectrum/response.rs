@@ -41,6 +41,8 @@ pub struct ResponseSpectrumRequest {
     pub damping_ratios: Option<Vec<UnderdampedRatio>>,
 }
 
+impl crate::http::json::Records for ResponseSpectrumRequest {}
+
 /// The spectra of one damping ratio, over the periods: each the largest
 /// magnitude at any time, during the record or after it.
 #[derive(Debug, Serialize, ToSchema)]

@@ -37,6 +37,8 @@ pub struct ShockSpectrumRequest {
     pub q: Option<QualityFactor>,
 }
 
+impl crate::http::json::Records for ShockSpectrumRequest {}
+
 /// The shock response spectrum: for each natural frequency the extremes of
 /// the oscillator's absolute acceleration ẍ, during the record (primary)
 /// and after it (residual); negative extremes as magnitudes.
