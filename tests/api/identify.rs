@@ -46,6 +46,9 @@ async fn free_decay_with_noise_meets_the_bounds() {
                 wn_tol,
             );
             close("offset", f(&r["offset"]), 0.3, 3.0 * noise);
+            // the fitted curve: unit amplitude, zero phase
+            close("A", f(&r["amplitude"]), 1.0, 3.0 * noise);
+            close("φ", f(&r["phase_rad"]), 0.0, 3.0 * noise);
             assert_eq!(r["method"], "least_squares");
             assert!(r["peaks_used"].as_u64().unwrap() >= 3, "{case}");
             // δ and T consistent with ζ, ωn (5.3.2)

@@ -152,6 +152,11 @@ pub struct FreeDecayResponse {
     pub method: DecayMethod,
     /// The fitted equilibrium C (signal only).
     pub offset: Option<f64>,
+    /// A of the fitted curve x(t) = C + A e^{−ζωn (t − t₀)} cos(ωd (t − t₀)
+    /// + φ), t₀ the first instant, ωd = 2π/`damped_period_s` (signal only).
+    pub amplitude: Option<f64>,
+    /// φ of that curve [rad] (signal only).
+    pub phase_rad: Option<f64>,
     /// RMS of the fit's residuals (signal only).
     pub residual_rms: Option<f64>,
     /// δ by regression over the detected peaks alone (signal only).
@@ -220,6 +225,8 @@ fn decay_of(
         peaks_used: decay.peaks_used,
         method,
         offset: decay.offset,
+        amplitude: decay.amplitude,
+        phase_rad: decay.phase,
         residual_rms: decay.residual_rms,
         peak_log_decrement: decay.peak_log_decrement,
         peaks: decay

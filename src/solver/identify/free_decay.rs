@@ -21,6 +21,10 @@ pub struct Decay {
     pub peaks_used: usize,
     /// Equilibrium C (from a signal).
     pub offset: Option<f64>,
+    /// A and φ of the fit C + A e^{−σt} cos(ωd t + φ), t from the first
+    /// sample (from a signal).
+    pub amplitude: Option<f64>,
+    pub phase: Option<f64>,
     /// √(mean squared residual) of the fit (from a signal).
     pub residual_rms: Option<f64>,
     /// δ from the peak regression alone (from a signal).
@@ -43,6 +47,8 @@ pub fn from_log_decrement(period: f64, delta: f64) -> Decay {
         log_decrement: delta,
         peaks_used: 0,
         offset: None,
+        amplitude: None,
+        phase: None,
         residual_rms: None,
         peak_log_decrement: None,
         peaks: Vec::new(),
@@ -297,6 +303,9 @@ pub fn from_signal(s: &Signal, deadline: &Deadline) -> SolverResult<Decay> {
     }
     let omega_n = sigma.hypot(wd);
     let period = TAU / wd;
+    // a cos ωt + b sin ωt = A cos(ωt + φ), A = √(a² + b²), φ = atan2(−b, a),
+    // with ω = |ωd| (b changes sign with ωd)
+    let (a, b) = (p[1], if p[4] < 0.0 { -p[2] } else { p[2] });
     Ok(Decay {
         omega_n,
         zeta: sigma / omega_n,
@@ -304,6 +313,8 @@ pub fn from_signal(s: &Signal, deadline: &Deadline) -> SolverResult<Decay> {
         log_decrement: sigma * period,
         peaks_used: peaks.len(),
         offset: Some(p[0]),
+        amplitude: Some(a.hypot(b)),
+        phase: Some((-b).atan2(a)),
         residual_rms: Some(fit.residual_rms),
         peak_log_decrement: Some(peak_delta),
         peaks: peaks.iter().map(|p| (p.0, p.1)).collect(),
@@ -379,6 +390,8 @@ mod tests {
         assert!((d.zeta / z - 1.0).abs() < 1e-8, "{d:?}");
         assert!((d.omega_n / wn - 1.0).abs() < 1e-10, "{d:?}");
         assert!((d.offset.unwrap() - c).abs() < 1e-10, "{d:?}");
+        assert!((d.amplitude.unwrap() - 1.0).abs() < 1e-9, "{d:?}");
+        assert!((d.phase.unwrap() - 0.4).abs() < 1e-9, "{d:?}");
         // the peak regression alone is close too
         assert!(
             (d.peak_log_decrement.unwrap() / d.log_decrement - 1.0).abs() < 0.01,
