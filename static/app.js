@@ -56,20 +56,21 @@ function begin(panel) {
   return runs[panel].signal;
 }
 
-/** POSTs `body` to `path` for a panel's run: shows every request of the
- * run, and the API's problem detail in the panel's error line when one
- * fails. */
-async function call(panel, path, body, signal) {
+/** POSTs `body` to `path` for a panel's run (or, given `file` = {type,
+ * text, name}, that file's text as a body of its media type): shows every
+ * request of the run, and the API's problem detail in the panel's error
+ * line when one fails. */
+async function call(panel, path, body, signal, file) {
   const requests = playground.requests[panel];
-  requests.set(path, curl(path, body));
+  requests.set(path, file ? `curl -s ${location.origin}${path} -H 'content-type: ${file.type}' --data-binary @'${file.name}'` : curl(path, body));
   $(`${panel}-request`).textContent = [...requests.values()].join("\n\n");
   const error = $(`${panel}-error`);
   let answer;
   try {
     const r = await fetch(path, {
       method: "POST",
-      headers: { "content-type": "application/json" },
-      body: JSON.stringify(body),
+      headers: { "content-type": file ? file.type : "application/json" },
+      body: file ? file.text : JSON.stringify(body),
       signal,
     });
     answer = await r.json();
@@ -414,8 +415,8 @@ function sampleRecord() {
 
 /** The pasted record as the API's `record`: one value a line (at the
  * sample rate), or "time, value" lines (commas, semicolons, tabs or
- * spaces; a header line is skipped). */
-function parseRecord(text) {
+ * spaces; a header line is skipped), `rate` samples a second. */
+function parseRecord(text, rate) {
   const rows = text
     .split(/\r?\n/)
     .map((l) => l.trim())
@@ -425,14 +426,14 @@ function parseRecord(text) {
   if (numeric.length > 0 && numeric[0].length >= 2) {
     return { time_s: numeric.map((r) => r[0]), values: numeric.map((r) => r[1]) };
   }
-  return { sample_rate_hz: num("s-rate"), values: numeric.map((r) => r[0]) };
+  return { sample_rate_hz: rate, values: numeric.map((r) => r[0]) };
 }
 
 async function spectrum() {
   const signal = begin("spectrum");
   const shock = $("s-kind").value === "shock";
   $("s-damping-label").textContent = shock ? "Q" : "Damping ratio ζ";
-  const record = parseRecord($("s-record").value);
+  const record = parseRecord($("s-record").value, num("s-rate"));
   const frequencies = { unit: "hz", start: num("s-start"), end: num("s-end"), points: 60, spacing: "log" };
   const body = shock
     ? { record, frequencies, q: num("s-damping") }

@@ -7,7 +7,7 @@ import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
 import { createServer } from "node:net";
-import { mkdirSync, mkdtempSync } from "node:fs";
+import { mkdirSync, mkdtempSync, readFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, resolve } from "node:path";
 import { chromium } from "playwright-core";
@@ -144,7 +144,9 @@ test("the chain's sweep marks the API's resonances", async () => {
 
 test("each panel links to /docs and the page fits a phone's width", async () => {
   const { page } = await openPage();
-  assert.equal(await page.locator("section a[href='/docs/']").count(), 6);
+  const sections = await page.locator("section").count();
+  assert.equal(sections, 8);
+  assert.equal(await page.locator("section a[href='/docs/']").count(), sections);
   await page.setViewportSize({ width: 390, height: 800 });
   await page.waitForTimeout(100);
   const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
@@ -379,6 +381,88 @@ test("a pasted or uploaded record's spectrum is the API's", async () => {
   const plotted = await plotData(page, "s-plot", 1);
   // plotted along frequency: the API's periods reversed
   assert.deepEqual(plotted, [...rs.spectra[0].pseudo_acceleration].reverse());
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("a free decay's ωn and ζ are the record's, with the API's fitted curve over it", async () => {
+  const { page, errors } = await openPage();
+  await page.waitForFunction(() => window.playground.decay);
+  const { answer: r, time, fit } = await page.evaluate(() => window.playground.decay);
+  // the sample record: ωn = 2π · 1.5 rad/s, ζ = 0.02 under ±0.005 m of noise
+  assert.ok(Math.abs(r.natural_frequency.rad_s / (2 * Math.PI * 1.5) - 1) < 2e-3, JSON.stringify(r));
+  assert.ok(Math.abs(r.damping_ratio / 0.02 - 1) < 0.05, JSON.stringify(r));
+  // the plotted fit is C + A e^{−σt} cos(ωd t + φ) of the answer, and stays within the noise of the record
+  const plotted = await plotData(page, "d-plot", 2);
+  assert.deepEqual(plotted, fit);
+  const record = await plotData(page, "d-plot", 1);
+  const worst = Math.max(...record.map((x, i) => Math.abs(x - fit[i])));
+  assert.ok(worst < 0.012, `the fit strays ${worst} m from the record`);
+  const sigma = r.damping_ratio * r.natural_frequency.rad_s;
+  const at = 250;
+  const expected = r.offset + r.amplitude * Math.exp(-sigma * time[at]) * Math.cos((2 * Math.PI / r.damped_period_s) * time[at] + r.phase_rad);
+  assert.ok(Math.abs(plotted[at] - expected) < 1e-12);
+  // a file: "time, value" lines with a header
+  const lines = ["t,x"];
+  for (let i = 0; i < 600; i++) lines.push(`${i / 50},${Math.exp(-0.05 * 2 * Math.PI * (i / 50)) * Math.cos(2 * Math.PI * Math.sqrt(1 - 0.0025) * (i / 50))}`);
+  const upload = page.waitForResponse((q) => q.url().endsWith("/v1/identify/free-decay") && q.request().postDataJSON().signal.time_s?.length === 600);
+  await page.setInputFiles("#d-file", { name: "decay.csv", mimeType: "text/csv", buffer: Buffer.from(lines.join("\n")) });
+  const fromFile = await (await upload).json();
+  assert.ok(Math.abs(fromFile.damping_ratio / 0.05 - 1) < 1e-6, JSON.stringify(fromFile));
+  assert.ok(Math.abs(fromFile.natural_frequency.hz - 1) < 1e-6, JSON.stringify(fromFile));
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test("FRFs give the chain's modes, a clicked pole chooses a mode, a universal file is posted as it is", async () => {
+  const { page, errors } = await openPage();
+  await page.waitForFunction(() => window.playground.modes.answer);
+  const first = await page.evaluate(() => window.playground.modes.answer);
+  // the sample is /v1/mdof/sweep of a 3-mass chain: its modes are /v1/modal's
+  const spring = (dofs) => ({ dofs, stiffness: 4000, damping: 4 });
+  const modal = await (await fetch(`${base}/v1/modal`, {
+    method: "POST",
+    headers: { "content-type": "application/json" },
+    body: JSON.stringify({ model: { masses: [1, 1, 1], springs: [spring([0]), spring([0, 1]), spring([1, 2])] } }),
+  })).json();
+  assert.equal(first.modes.length, 3);
+  first.modes.forEach((m, k) => {
+    const truth = modal.modes[k];
+    assert.ok(Math.abs(m.natural_frequency.rad_s / truth.natural_frequency.rad_s - 1) < 1e-4, JSON.stringify([m, truth]));
+  });
+  const listed = await page.textContent("#m-results");
+  assert.ok(listed.includes("Mode 3"), listed);
+  // click the highest stable pole of the second mode: it alone is chosen
+  const target = first.diagram.filter((p) => p.stable && Math.abs(p.natural_frequency.hz / first.modes[1].natural_frequency.hz - 1) < 0.01).at(-1);
+  await page.locator("#m-diagram").scrollIntoViewIfNeeded();
+  const box = await page.evaluate(([hz, order]) => {
+    const u = window.playground.plots["m-diagram"];
+    const r = u.over.getBoundingClientRect();
+    const x = u.valToPos(unit() === "hz" ? hz : hz * 2 * Math.PI, "x");
+    return { x: r.left + x, y: r.top + u.valToPos(order, "y") };
+  }, [target.natural_frequency.hz, target.order]);
+  const picked = page.waitForResponse((q) => q.url().endsWith("/v1/identify/frf") && q.request().postDataJSON().poles);
+  await page.mouse.click(box.x, box.y);
+  const sent = (await picked).request().postDataJSON();
+  assert.deepEqual(sent.poles, [+target.natural_frequency.hz.toPrecision(6)]);
+  assert.equal(sent.modes, undefined);
+  const one = await (await picked).json();
+  assert.equal(one.modes.length, 1);
+  assert.ok(Math.abs(one.modes[0].natural_frequency.rad_s / first.modes[1].natural_frequency.rad_s - 1) < 1e-6);
+  await page.waitForFunction(() => window.playground.modes.answer.modes.length === 1);
+  assert.ok((await page.textContent("#m-picks")).includes("Modes picked near"));
+  // a universal file written by pyuff goes out as text/x-uff, its answer as the API's
+  const file = readFileSync(join(root, "tests/api/fixtures/chain3.uff"));
+  const uff = page.waitForResponse((q) => q.url().endsWith("/v1/identify/frf") && q.request().headers()["content-type"] === "text/x-uff");
+  await page.setInputFiles("#m-file", { name: "chain3.uff", mimeType: "text/plain", buffer: file });
+  const fromFile = await (await uff).json();
+  const direct = await (await fetch(`${base}/v1/identify/frf`, {
+    method: "POST",
+    headers: { "content-type": "text/x-uff" },
+    body: `# request: {"modes": 3, "diagram": true, "reconstruct": true}\n${file}`,
+  })).json();
+  assert.deepEqual(fromFile.modes, direct.modes);
+  assert.ok((await page.textContent("#modes-request")).includes("--data-binary @'chain3.uff'"));
   assert.deepEqual(errors, []);
   await page.close();
 });
