@@ -61,18 +61,27 @@ impl utoipa::PartialSchema for ArrowStream {
 
 impl utoipa::ToSchema for ArrowStream {}
 
+/// The schema of a text request body of `media_type`, up to
+/// --max-body-bytes, whose layout `layout` describes.
+fn text_body(
+    media_type: &str,
+    layout: &str,
+) -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+    use utoipa::openapi::schema::{ObjectBuilder, Type};
+    ObjectBuilder::new()
+        .schema_type(Type::String)
+        .content_media_type(media_type)
+        .max_length(Some(crate::config::DEFAULT_MAX_BODY_BYTES))
+        .description(Some(layout))
+        .into()
+}
+
 /// The schema of a CSV request body (its layout is in the description).
 pub struct CsvRecords;
 
 impl utoipa::PartialSchema for CsvRecords {
     fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        use utoipa::openapi::schema::{ObjectBuilder, Type};
-        ObjectBuilder::new()
-            .schema_type(Type::String)
-            .content_media_type(crate::http::csv::MEDIA_TYPE)
-            .max_length(Some(crate::config::DEFAULT_MAX_BODY_BYTES))
-            .description(Some(CSV_LAYOUT))
-            .into()
+        text_body(crate::http::csv::MEDIA_TYPE, CSV_LAYOUT)
     }
 }
 
@@ -84,13 +93,7 @@ pub struct UffRecords;
 
 impl utoipa::PartialSchema for UffRecords {
     fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        use utoipa::openapi::schema::{ObjectBuilder, Type};
-        ObjectBuilder::new()
-            .schema_type(Type::String)
-            .content_media_type(crate::http::uff::MEDIA_TYPE)
-            .max_length(Some(crate::config::DEFAULT_MAX_BODY_BYTES))
-            .description(Some(UFF_LAYOUT))
-            .into()
+        text_body(crate::http::uff::MEDIA_TYPE, UFF_LAYOUT)
     }
 }
 
