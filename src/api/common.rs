@@ -98,6 +98,10 @@ impl<'de> Deserialize<'de> for Count {
     }
 }
 
+fn text_number_bytes() -> usize {
+    crate::http::validate::JSON_BYTES_PER_NUMBER
+}
+
 /// Limits on the size of computations, from the configuration.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Limits {
@@ -109,6 +113,10 @@ pub struct Limits {
     pub max_springs: usize,
     /// Largest answer body in bytes.
     pub max_answer_bytes: usize,
+    /// Bytes a number of the answer takes in the representation
+    /// negotiated (JSON's unless an Arrow answer was asked for).
+    #[serde(default = "text_number_bytes")]
+    pub answer_number_bytes: usize,
     /// Memory one computation may use, in bytes.
     pub memory_budget_bytes: u64,
 }
@@ -123,7 +131,16 @@ impl Limits {
             max_sparse_dofs: config.max_sparse_dofs,
             max_springs: config.max_springs,
             max_answer_bytes: config.max_answer_bytes,
+            answer_number_bytes: text_number_bytes(),
             memory_budget_bytes: config.memory_budget_bytes,
+        }
+    }
+
+    /// What the answer may take, for [`crate::http::validate::Check::answer_size`].
+    pub fn answer_budget(&self) -> crate::http::validate::AnswerBudget {
+        crate::http::validate::AnswerBudget {
+            max_bytes: self.max_answer_bytes,
+            number_bytes: self.answer_number_bytes,
         }
     }
 

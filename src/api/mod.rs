@@ -103,7 +103,11 @@ impl AppState {
         let format = render::negotiate(headers, figure.is_some())?;
         let gzip = encoding::accepted();
         self.compute(move |limits, deadline| {
-            let value = job(limits, deadline)?;
+            let limits = Limits {
+                answer_number_bytes: format.number_bytes(),
+                ..*limits
+            };
+            let value = job(&limits, deadline)?;
             render::respond(format, value, figure, gzip, limits.max_answer_bytes)
         })
         .await

@@ -325,7 +325,7 @@ fn respond(
             .len()
             .saturating_mul(outputs.len() + 2)
             .saturating_mul(grid_hz.len());
-        check.answer_size("/frequencies", values, limits.max_answer_bytes);
+        check.answer_size("/frequencies", values, limits.answer_budget());
     }
     let (psd, (model, distribution, outputs, miles)) = check.finish_with(psd.zip(parsed))?;
     let parsed = Parsed {

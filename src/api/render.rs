@@ -20,6 +20,15 @@ pub enum Format {
 }
 
 impl Format {
+    /// Bytes one number of an answer takes: 8 in Arrow, JSON's in the text
+    /// forms (an SVG's numbers are text too).
+    pub fn number_bytes(self) -> usize {
+        match self {
+            Self::Arrow => 8,
+            Self::Json | Self::Csv | Self::Svg => crate::http::validate::JSON_BYTES_PER_NUMBER,
+        }
+    }
+
     /// The media type answered.
     fn media_type(self) -> &'static str {
         match self {

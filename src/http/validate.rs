@@ -23,6 +23,14 @@ pub const MAX_DAMPING_RATIO: f64 = 1e3;
 /// (`-1.2345678901234567e-123,`).
 pub const JSON_BYTES_PER_NUMBER: usize = 25;
 
+/// The bytes an answer may take (--max-answer-bytes) and the bytes one of
+/// its numbers takes in the representation negotiated.
+#[derive(Debug, Clone, Copy)]
+pub struct AnswerBudget {
+    pub max_bytes: usize,
+    pub number_bytes: usize,
+}
+
 /// Most field errors listed in one answer; the rest are counted.
 pub const MAX_LISTED_ERRORS: usize = 100;
 
@@ -73,16 +81,17 @@ impl Check {
     }
 
     /// Cost before work: fails `pointer` when an answer of `numbers`
-    /// numbers could be longer than `max_bytes` of JSON (at
-    /// [`JSON_BYTES_PER_NUMBER`] each).
-    pub fn answer_size(&mut self, pointer: &str, numbers: usize, max_bytes: usize) {
-        let bytes = numbers.saturating_mul(JSON_BYTES_PER_NUMBER);
-        if bytes > max_bytes {
+    /// numbers could be longer than the budget's bytes (at its bytes a
+    /// number: [`JSON_BYTES_PER_NUMBER`] for text, 8 for Arrow).
+    pub fn answer_size(&mut self, pointer: &str, numbers: usize, budget: AnswerBudget) {
+        let bytes = numbers.saturating_mul(budget.number_bytes);
+        if bytes > budget.max_bytes {
             self.rule(
                 Rule::Cost,
                 pointer,
                 format!(
-                    "asks for an answer of {numbers} numbers (up to {bytes} bytes of JSON), over the limit of {max_bytes} bytes (--max-answer-bytes)"
+                    "asks for an answer of {numbers} numbers (up to {bytes} bytes at {} a number in the representation asked for), over the limit of {} bytes (--max-answer-bytes)",
+                    budget.number_bytes, budget.max_bytes
                 ),
             );
         }

@@ -180,6 +180,30 @@ async fn an_answer_over_its_limit_is_refused() {
 }
 
 #[tokio::test]
+async fn the_answer_size_check_counts_the_representation_asked_for() {
+    // 3 DOFs × 4 series × 2000 instants = 24 000 numbers: up to 600 kB of
+    // JSON, 192 kB of Arrow, against a limit of 300 kB
+    let app = spawn_with(|c| c.max_answer_bytes = 300_000).await;
+    let three = |dofs: Value| json!({"dofs": dofs, "stiffness": 100});
+    let body = json!({"model": {"masses": [1, 1, 1],
+            "springs": [three(json!([0])), three(json!([0, 1])), three(json!([1, 2]))]},
+        "load": {"kind": "half_sine", "amplitude": 9.81, "duration_s": 0.1},
+        "input": "base_acceleration", "time": {"start": 0, "end": 1, "samples": 2000}});
+    let refused = app.post("/v1/mdof/response", &body).await;
+    let p = refused.expect_problem(422, Some("/outputs"));
+    assert!(p.to_string().contains("25 a number"), "{refused}");
+    let arrow = app
+        .post_with(
+            "/v1/mdof/response",
+            &body,
+            &[("accept", "application/vnd.apache.arrow.stream")],
+        )
+        .await;
+    assert_eq!(arrow.status, 200, "{arrow}");
+    assert!(arrow.bytes.len() <= 300_000, "{} bytes", arrow.bytes.len());
+}
+
+#[tokio::test]
 async fn error_lists_are_capped() {
     let app = spawn_with(|_| {}).await;
     let body = json!({"model": {"masses": [1, 1], "springs": [{"dofs": [0, 1], "stiffness": 1}]},

@@ -354,7 +354,7 @@ pub(super) fn segmentation(
     check.answer_size(
         &format!("{at}/segment"),
         bins.saturating_mul(per_bin.answer),
-        limits.max_answer_bytes,
+        limits.answer_budget(),
     );
     (n, l)
 }

@@ -161,7 +161,7 @@ fn sparse_modal(
     }
     if let Some((m, _)) = &parts {
         let shape = if req.with_shapes() { m.len() } else { 0 };
-        check.answer_size("/modes", k.saturating_mul(shape), limits.max_answer_bytes);
+        check.answer_size("/modes", k.saturating_mul(shape), limits.answer_budget());
     }
     let (masses, springs) = check.finish_with(parts)?;
     let lumped = sparse::Lumped {
@@ -296,7 +296,7 @@ fn modal_of(
         check.answer_size(
             pointer,
             k.saturating_mul(shape).saturating_add(damped),
-            limits.max_answer_bytes,
+            limits.answer_budget(),
         );
     }
     let model = check.finish_with(model)?;

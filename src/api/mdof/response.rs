@@ -237,7 +237,7 @@ fn response_of(
     );
     let values = dofs.len().saturating_mul(4).saturating_mul(times.len());
     dofs_by_samples(&mut check, n, times.len(), limits);
-    check.answer_size("/outputs", values, limits.max_answer_bytes);
+    check.answer_size("/outputs", values, limits.answer_budget());
     let (model, load, distribution) = check.finish_with(
         model
             .zip(load)

@@ -200,7 +200,7 @@ pub async fn response(
                 }
             };
             periodic_rules(&mut check, load.as_ref(), req.initial.is_some(), times.len(), 1);
-            check.answer_size("/time", times.len().saturating_mul(9), limits.max_answer_bytes);
+            check.answer_size("/time", times.len().saturating_mul(9), limits.answer_budget());
             let (system, load, support) = check.finish_with(
                 system.zip(load).zip(support).map(|((s, l), p)| (s, l, p)),
             )?;

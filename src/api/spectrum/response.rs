@@ -141,7 +141,7 @@ pub async fn response(
             let count = periods.len().saturating_mul(zetas.len());
             let top = periods.first().map(|t| TAU / t);
             let parsed = record(&mut check, &req.record, count, top, limits);
-            check.answer_size("/periods", count.saturating_mul(5), limits.max_answer_bytes);
+            check.answer_size("/periods", count.saturating_mul(5), limits.answer_budget());
             let (signal, warnings) = check.finish_with(parsed)?;
             let oscillators = oscillators(&periods, &zetas)
                 .map_err(|e| ApiError::from_solver(e, |_| "/periods".into()))?;

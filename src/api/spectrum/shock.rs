@@ -142,7 +142,7 @@ pub async fn shock(
             check.answer_size(
                 "/frequencies",
                 omegas.len().saturating_mul(9),
-                limits.max_answer_bytes,
+                limits.answer_budget(),
             );
             let (signal, warnings) = check.finish_with(parsed)?;
             let oscillators = oscillators(&omegas, zeta)
