@@ -132,6 +132,25 @@ assert sent is not None and b"/forces/values/1" in sent, "records per DOF not se
 same(arrow.mdof_response(model=chain, forces=forces, outputs=[1]), plain.mdof_response(model=chain, forces=forces, outputs=[1]), "forces")
 ok("Arrow request bodies answer like JSON ones")
 
+# a universal file (tests/api/fixtures/chain3.uff, written by pyuff) with
+# the rest of the request as keywords: the answer of the same file posted
+# by hand, and the chain's three modes
+uff = ROOT / "tests" / "api" / "fixtures" / "chain3.uff"
+by_hand = urllib.request.urlopen(urllib.request.Request(
+    BASE + "/v1/identify/frf", data=b'# request: {"modes": 3}\n' + uff.read_bytes(),
+    headers={"content-type": "text/x-uff"}))
+truth = json.load(by_hand)
+for client in (arrow, plain):
+    same(client.post_uff("/v1/identify/frf", uff, modes=3), truth, "post_uff")
+    same(client.post_uff("/v1/identify/frf", uff.read_text(), modes=3), truth, "post_uff text")
+assert len(truth["modes"]) == 3, truth
+try:
+    plain.post_uff("/v1/identify/operational", uff)
+    raise AssertionError("no ProblemError")
+except ProblemError as e:
+    assert e.status == 422 and "function type 4" in e.detail, e.problem
+ok("a universal file is posted with the request's other fields")
+
 # the bearer token of an instance with authentication on
 if len(sys.argv) > 2:
     AUTH = sys.argv[2]

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import http.client
 import json
-from typing import Any, Optional
+import os
+from typing import Any, Optional, Union
 from urllib.parse import urlsplit
 
 import numpy as np
@@ -19,6 +20,7 @@ except ImportError:  # pragma: no cover - exercised where pyarrow is absent
     pyarrow = None
 
 ARROW = "application/vnd.apache.arrow.stream"
+UFF = "text/x-uff"
 # arrays at least this long go into an Arrow request body as columns
 ARROW_BODY_FROM = 1024
 
@@ -134,6 +136,24 @@ class Client(Operations):
         else:
             body = json.dumps(request, default=_plain).encode()
             headers["content-type"] = "application/json"
+        ctype, answer = self._request("POST", path, body, headers)
+        if ctype == ARROW:
+            return _from_arrow(answer)
+        return _arrays(answer)
+
+    def post_uff(self, path: str, uff: Union[str, bytes, os.PathLike], **request: Any) -> dict[str, Any]:
+        """POSTs a universal file of datasets 58 (ASCII; a path, or its text
+        or bytes) to an operation that takes one (`/v1/identify/frf`,
+        `/v1/identify/frf-estimate`, `/v1/identify/operational`), the rest
+        of the request as keywords (sent on its `# request:` line); returns
+        the answer as the operation's method does."""
+        if isinstance(uff, os.PathLike) or (isinstance(uff, str) and "\n" not in uff):
+            with open(uff, "rb") as f:
+                uff = f.read()
+        text = uff.encode() if isinstance(uff, str) else uff
+        fields = {k: v for k, v in request.items() if v is not None}
+        body = f"# request: {json.dumps(fields, default=_plain)}\n".encode() + text
+        headers = {"content-type": UFF, "accept": ARROW if self.arrow else "application/json"}
         ctype, answer = self._request("POST", path, body, headers)
         if ctype == ARROW:
             return _from_arrow(answer)
