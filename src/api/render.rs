@@ -115,7 +115,8 @@ binary 58b is refused. Each dataset 58 is one function, taken in file order, its
 SI units. Time records (function type 1) fill `outputs` (and forces, ordinate type 9 or 13, \
 fill `inputs` where the operation takes them); their shared even abscissa increment gives \
 `sample_rate` (1/increment, in hz) and an uneven abscissa `time_s`; their ordinate type \
-gives `quantity` (8 displacement, 11 velocity, 12 acceleration). FRFs (function type 4, \
+gives `quantity` (8 displacement, 11 velocity, 12 acceleration). The operations that take \
+one record (`signal`, `record`) take one time record, its rate as `sample_rate_hz`. FRFs (function type 4, \
 complex) of one reference DOF fill `frf`: `frequency` (the abscissa, in hz), `quantity` and \
 `responses`. Lines starting with `#` before the first dataset are comments, and a line \
 `# request: {...}` holds the rest of the JSON body, whose `sample_rate`, `quantity` and \

@@ -65,7 +65,12 @@ pub struct FeaturesRequest {
     pub signal: SignalIn,
 }
 
-impl crate::http::json::Records for FeaturesRequest {}
+impl crate::http::json::Records for FeaturesRequest {
+    const UFF: Option<crate::http::uff::Layout> = Some(crate::http::uff::Layout::Record {
+        at: "/signal",
+        values: "values",
+    });
+}
 
 /// Features of a signal (5.1.3).
 #[derive(Debug, Serialize, ToSchema)]
@@ -144,7 +149,8 @@ fn features_of(req: FeaturesRequest, limits: &Limits) -> Result<FeaturesResponse
     request_body(content(
         (FeaturesRequest = "application/json"),
         (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
-        (crate::api::render::CsvRecords = "text/csv"))),
+        (crate::api::render::CsvRecords = "text/csv"),
+        (crate::api::render::UffRecords = "text/x-uff"))),
     responses((status = 200, description = "The features", body = FeaturesResponse)))]
 pub async fn features(
     State(app): State<AppState>,

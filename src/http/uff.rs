@@ -41,6 +41,13 @@ pub enum Layout {
     /// `/v1/identify/frf`'s `frf` at `at`: `unit` hz, `frequency`, their
     /// common `quantity` and `responses/{k}/re`, `im`.
     Frf { at: &'static str },
+    /// One time record (function type 0 or 1) at `{at}/{values}`, its even
+    /// abscissa as `{at}/sample_rate_hz` (1/increment) or its uneven one as
+    /// `{at}/time_s`.
+    Record {
+        at: &'static str,
+        values: &'static str,
+    },
 }
 
 /// The ordinate types of forces: reaction force, excitation force.
@@ -271,6 +278,7 @@ pub fn decode_request(bytes: &[u8], layout: Layout) -> Result<Value, ApiError> {
             quantity,
         } => records(&mut body, &functions, (inputs, outputs), quantity)?,
         Layout::Frf { at } => frfs(&mut body, &functions, at)?,
+        Layout::Record { at, values } => record(&mut body, &functions, at, values)?,
     }
     Ok(body)
 }
@@ -336,6 +344,73 @@ fn default_at(body: &mut Value, key: &str, value: Value) {
     }
 }
 
+/// The values of a time record (function type 0 or 1, real).
+fn time_record(f: &Function) -> Result<&[f64], ApiError> {
+    if f.kind > 1 {
+        return Err(misfit(
+            f,
+            format!(
+                "function type {}: this endpoint takes time records (type 1)",
+                f.kind
+            ),
+        ));
+    }
+    match &f.values {
+        Values::Real(values) => Ok(values),
+        Values::Complex(..) => Err(misfit(f, "a time record must be real")),
+    }
+}
+
+/// The records' shared `abscissa` (that of `f`) in `body`: an even
+/// increment as the rate at the pointer `rate` (`as_rate` of 1/increment),
+/// unless the `# request:` line gave a rate or instants; an uneven one as
+/// the instants at the pointer `time`.
+fn timing(
+    body: &mut Value,
+    f: &Function,
+    abscissa: &Abscissa,
+    (rate, time): (&str, &str),
+    as_rate: fn(f64) -> Value,
+) -> Result<(), ApiError> {
+    match abscissa {
+        Abscissa::Even { step, .. } if *step > 0.0 => {
+            if body.pointer(rate).is_none() && body.pointer(time).is_none() {
+                super::arrow::place(body, rate, as_rate(1.0 / step))?;
+            }
+            Ok(())
+        }
+        Abscissa::Even { step, .. } => Err(misfit(
+            f,
+            format!("abscissa increment {step}: it must be positive"),
+        )),
+        Abscissa::Uneven(t) => super::arrow::place(body, time, numbers_value(t)),
+    }
+}
+
+/// One time record at `{at}/{key}`, its rate at `{at}/sample_rate_hz` or
+/// its instants at `{at}/time_s`.
+fn record(body: &mut Value, functions: &[Function], at: &str, key: &str) -> Result<(), ApiError> {
+    let [f] = functions else {
+        return Err(ApiError::field(
+            "",
+            format!(
+                "this endpoint takes one time record; the file has {} datasets 58",
+                functions.len()
+            ),
+        ));
+    };
+    let values = time_record(f)?;
+    super::arrow::place(body, &format!("{at}/{key}"), numbers_value(values))?;
+    let pointers = (format!("{at}/sample_rate_hz"), format!("{at}/time_s"));
+    timing(
+        body,
+        f,
+        &f.abscissa,
+        (&pointers.0, &pointers.1),
+        Value::from,
+    )
+}
+
 fn records(
     body: &mut Value,
     functions: &[Function],
@@ -344,18 +419,7 @@ fn records(
 ) -> Result<(), ApiError> {
     let (mut forces, mut responses) = (Vec::new(), Vec::new());
     for f in functions {
-        if f.kind > 1 {
-            return Err(misfit(
-                f,
-                format!(
-                    "function type {}: this endpoint takes time records (type 1)",
-                    f.kind
-                ),
-            ));
-        }
-        let Values::Real(values) = &f.values else {
-            return Err(misfit(f, "a time record must be real"));
-        };
+        let values = time_record(f)?;
         match (FORCES.contains(&f.ordinate), inputs) {
             (true, Some(_)) => forces.push((f, values)),
             (true, None) => {
@@ -380,21 +444,13 @@ fn records(
     } else {
         shared(&quantities)?.1
     };
-    match abscissa {
-        Abscissa::Even { step, .. } if *step > 0.0 => {
-            let has_time = body.get("time_s").is_some();
-            if !has_time {
-                default_at(body, "sample_rate", serde_json::json!({ "hz": 1.0 / step }));
-            }
-        }
-        Abscissa::Even { step, .. } => {
-            return Err(misfit(
-                &functions[0],
-                format!("abscissa increment {step}: it must be positive"),
-            ));
-        }
-        Abscissa::Uneven(t) => super::arrow::place(body, "/time_s", numbers_value(t))?,
-    }
+    timing(
+        body,
+        &functions[0],
+        abscissa,
+        ("/sample_rate", "/time_s"),
+        |rate| serde_json::json!({ "hz": rate }),
+    )?;
     if let (Some(key), Some(q)) = (quantity_key, quantity) {
         default_at(body, key, Value::from(q));
     }

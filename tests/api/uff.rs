@@ -153,6 +153,42 @@ async fn time_records_answer_as_the_same_records_in_json() {
 }
 
 #[tokio::test]
+async fn one_record_answers_as_the_same_record_in_json() {
+    let app = spawn_app().await;
+    let (fs, x) = crate::synthetic::decay(10.0, 0.02, 0.3, 0.01, 3);
+    let file = records_file(&[(8, &x)], 1.0 / fs);
+    let cases = [
+        (
+            "/v1/identify/free-decay",
+            json!({"signal": {"sample_rate_hz": fs, "displacement": x}}),
+        ),
+        (
+            "/v1/signal/features",
+            json!({"signal": {"sample_rate_hz": fs, "values": x}}),
+        ),
+        (
+            "/v1/spectrum/shock",
+            json!({"record": {"sample_rate_hz": fs, "values": x},
+            "frequencies": {"unit": "hz", "start": 0.5, "end": 10, "points": 20}}),
+        ),
+    ];
+    for (path, json) in cases {
+        let mut rest = json.clone();
+        rest.as_object_mut()
+            .unwrap()
+            .retain(|k, _| k == "frequencies");
+        let got = post_uff(&app, path, &rest, &file).await.expect(200);
+        let want = app.post(path, &json).await.expect(200);
+        assert_eq!(got, want, "{path}");
+    }
+    let two = records_file(&[(8, &x), (8, &x)], 1.0 / fs);
+    let refused = post_uff(&app, "/v1/signal/features", &json!({}), &two)
+        .await
+        .expect_problem(422, Some(""));
+    assert!(refused.to_string().contains("one time record"), "{refused}");
+}
+
+#[tokio::test]
 async fn the_media_type_is_taken_exactly_where_the_document_declares_it() {
     let app = spawn_app().await;
     let doc = app.get("/openapi.json").await.expect(200);
@@ -174,9 +210,13 @@ async fn the_media_type_is_taken_exactly_where_the_document_declares_it() {
     assert_eq!(
         declared,
         [
+            "/v1/identify/free-decay",
             "/v1/identify/frf",
             "/v1/identify/frf-estimate",
-            "/v1/identify/operational"
+            "/v1/identify/operational",
+            "/v1/signal/features",
+            "/v1/spectrum/response",
+            "/v1/spectrum/shock"
         ]
     );
 }

@@ -12,7 +12,8 @@
   `/v1/identify/frf-estimate` (forces as inputs, accelerations as
   outputs, quantity acceleration) and `/v1/identify/operational` (the
   responses alone) must answer each file exactly as the same records in
-  JSON; a force record sent to `/v1/identify/operational` is a 422.
+  JSON; a force record sent to `/v1/identify/operational` is a 422; one
+  of the responses alone answers `/v1/signal/features` as in JSON.
 
 `--fixture PATH` writes the FRF file only (tests/api/fixtures/chain3.uff,
 which tests/api/uff.rs posts).
@@ -154,6 +155,16 @@ def records_case(base, tmp):
     assert status == 200, from_json
     same(from_file, from_json, "/v1/identify/operational")
     print(f"operational: {len(from_file['modes'])} modes as in JSON")
+
+    one = os.path.join(tmp, "one.uff")
+    write(one, [dataset(1, 10, 12, responses[0], 1, 1 / FS)])
+    status, from_file = post_file(base, "/v1/signal/features", one, {})
+    assert status == 200, from_file
+    status, from_json = post(base, "/v1/signal/features",
+                             {"signal": {"sample_rate_hz": rate["hz"], "values": outputs[0]}})
+    assert status == 200, from_json
+    same(from_file, from_json, "/v1/signal/features")
+    print("signal features: one record as in JSON")
 
 
 def main():

@@ -115,7 +115,12 @@ crate::api::shapes::one_of! {
     }
 }
 
-impl crate::http::json::Records for FreeDecayRequest {}
+impl crate::http::json::Records for FreeDecayRequest {
+    const UFF: Option<crate::http::uff::Layout> = Some(crate::http::uff::Layout::Record {
+        at: "/signal",
+        values: "displacement",
+    });
+}
 
 impl FreeDecayRequest {
     /// The static test, if any.
@@ -254,7 +259,8 @@ fn decay_of(
     request_body(content(
         (FreeDecayRequest = "application/json"),
         (crate::api::render::ArrowStream = "application/vnd.apache.arrow.stream"),
-        (crate::api::render::CsvRecords = "text/csv"))),
+        (crate::api::render::CsvRecords = "text/csv"),
+        (crate::api::render::UffRecords = "text/x-uff"))),
     responses((status = 200, description = "The identified decay",
         content(
             (FreeDecayResponse = "application/json"),

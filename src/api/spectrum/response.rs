@@ -41,7 +41,12 @@ pub struct ResponseSpectrumRequest {
     pub damping_ratios: Option<Vec<UnderdampedRatio>>,
 }
 
-impl crate::http::json::Records for ResponseSpectrumRequest {}
+impl crate::http::json::Records for ResponseSpectrumRequest {
+    const UFF: Option<crate::http::uff::Layout> = Some(crate::http::uff::Layout::Record {
+        at: "/record",
+        values: "values",
+    });
+}
 
 /// The spectra of one damping ratio, over the periods: each the largest
 /// magnitude at any time, during the record or after it.
@@ -114,7 +119,8 @@ impl Columnar for ResponseSpectrum {
     request_body(content(
         (ResponseSpectrumRequest = "application/json"),
         (ArrowStream = "application/vnd.apache.arrow.stream"),
-        (crate::api::render::CsvRecords = "text/csv"))),
+        (crate::api::render::CsvRecords = "text/csv"),
+        (crate::api::render::UffRecords = "text/x-uff"))),
     responses((status = 200, description = "The spectra",
         content(
             (ResponseSpectrum = "application/json"),

@@ -37,7 +37,12 @@ pub struct ShockSpectrumRequest {
     pub q: Option<QualityFactor>,
 }
 
-impl crate::http::json::Records for ShockSpectrumRequest {}
+impl crate::http::json::Records for ShockSpectrumRequest {
+    const UFF: Option<crate::http::uff::Layout> = Some(crate::http::uff::Layout::Record {
+        at: "/record",
+        values: "values",
+    });
+}
 
 /// The shock response spectrum: for each natural frequency the extremes of
 /// the oscillator's absolute acceleration ẍ, during the record (primary)
@@ -102,7 +107,8 @@ impl Columnar for ShockSpectrum {
     request_body(content(
         (ShockSpectrumRequest = "application/json"),
         (ArrowStream = "application/vnd.apache.arrow.stream"),
-        (crate::api::render::CsvRecords = "text/csv"))),
+        (crate::api::render::CsvRecords = "text/csv"),
+        (crate::api::render::UffRecords = "text/x-uff"))),
     responses((status = 200, description = "The spectrum",
         content(
             (ShockSpectrum = "application/json"),

@@ -165,6 +165,36 @@ fn records_split_forces_from_responses_with_their_rate_and_quantity() {
 }
 
 #[test]
+fn a_single_record_takes_its_rate_or_its_instants() {
+    let layout = Layout::Record {
+        at: "/signal",
+        values: "displacement",
+    };
+    let body = decode_request(record(12, &[1.0, 2.0]).as_bytes(), layout).unwrap();
+    assert_eq!(
+        body,
+        json!({"signal": {"displacement": [1.0, 2.0], "sample_rate_hz": 2.0}})
+    );
+    let uneven = decode_request(FORCE.as_bytes(), layout).unwrap();
+    assert_eq!(
+        uneven["signal"]["time_s"],
+        json!([0.0, 0.1, 0.25, 0.3, 0.5])
+    );
+    let given = format!(
+        "# request: {{\"signal\": {{\"time_s\": [0, 1]}}}}\n{}",
+        record(12, &[1.0, 2.0])
+    );
+    let body = decode_request(given.as_bytes(), layout).unwrap();
+    assert_eq!(
+        body,
+        json!({"signal": {"displacement": [1.0, 2.0], "time_s": [0, 1]}})
+    );
+    let two = format!("{}{}", record(12, &[1.0]), record(12, &[2.0]));
+    let error = text_of(decode_request(two.as_bytes(), layout).unwrap_err());
+    assert!(error.contains("one time record; the file has 2"), "{error}");
+}
+
+#[test]
 fn datasets_that_do_not_fit_the_layout_are_named_by_line() {
     let records = Layout::Records {
         inputs: None,

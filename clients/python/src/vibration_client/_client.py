@@ -144,7 +144,9 @@ class Client(Operations):
     def post_uff(self, path: str, uff: Union[str, bytes, os.PathLike], **request: Any) -> dict[str, Any]:
         """POSTs a universal file of datasets 58 (ASCII; a path, or its text
         or bytes) to an operation that takes one (`/v1/identify/frf`,
-        `/v1/identify/frf-estimate`, `/v1/identify/operational`), the rest
+        `/v1/identify/frf-estimate`, `/v1/identify/operational`, and with
+        one record `/v1/signal/features`, `/v1/identify/free-decay`,
+        `/v1/spectrum/shock`, `/v1/spectrum/response`), the rest
         of the request as keywords (sent on its `# request:` line); returns
         the answer as the operation's method does."""
         if isinstance(uff, os.PathLike) or (isinstance(uff, str) and "\n" not in uff):
