@@ -13,7 +13,9 @@
 //! - the general eigensolver (N = 400, 600): the service's multishift QR
 //!   shift count vs faer's default;
 //! - damped free response n = 50 × 10⁴ samples: blocked e^{Ah} stepping vs
-//!   one matrix-vector product per step.
+//!   one matrix-vector product per step;
+//! - 200 000 of glibc's `atan2` after a faer product, with the AVX upper
+//!   state cleared (`linalg::product`) and left dirty (faer called bare).
 
 use std::hint::black_box;
 
@@ -297,5 +299,47 @@ fn general_eigen(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, modal, sweeps, general_eigen, free_response);
+/// A sweep's 200 000 phases (`atan2`) right after a 200 × 200 by 200 × 256
+/// product: through [`linalg::product`], which clears the upper halves of
+/// the AVX registers on its way out (`linalg::avx`), and through faer
+/// bare, which leaves them dirty.
+fn avx_upper_state(c: &mut Criterion) {
+    let a = DMatrix::from_fn(200, 200, |i, j| 1.0 / (1 + i + j) as f64);
+    let b = DMatrix::from_fn(200, 256, |i, j| (i * j % 7) as f64);
+    let z: Vec<C64> = (0..200_000)
+        .map(|i| C64::new((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()))
+        .collect();
+    let phases = |z: &[C64]| z.iter().map(|c| c.im.atan2(c.re)).sum::<f64>();
+    let mut g = c.benchmark_group("atan2_x2e5_after_a_product");
+    g.bench_function("cleared", |bch| {
+        bch.iter(|| {
+            let p = linalg::product(linalg::view(&a), linalg::view(&b));
+            (p[(0, 0)], phases(black_box(&z)))
+        })
+    });
+    g.bench_function("dirty_faer_bare", |bch| {
+        bch.iter(|| {
+            let mut p = DMatrix::zeros(200, 256);
+            faer::linalg::matmul::matmul(
+                linalg::view_mut(&mut p),
+                faer::Accum::Replace,
+                linalg::view(&a),
+                linalg::view(&b),
+                1.0,
+                faer::Par::Seq,
+            );
+            (p[(0, 0)], phases(black_box(&z)))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    modal,
+    sweeps,
+    general_eigen,
+    free_response,
+    avx_upper_state
+);
 criterion_main!(benches);

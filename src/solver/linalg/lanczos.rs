@@ -26,6 +26,7 @@ pub fn largest(
 ) -> SolverResult<(Vec<f64>, Vec<f64>)> {
     let count = count.min(n);
     if count == 0 {
+        let _clean = super::avx::Clean;
         return Ok((Vec::new(), Vec::new()));
     }
     let m = n.min((2 * count + 1).max(count + 20));

@@ -11,6 +11,7 @@
 //! concurrency comes from serving requests side by side; every core above
 //! it (the measurements behind each threshold: docs/BENCHMARKS.md).
 
+pub mod avx;
 pub mod hessenberg;
 pub mod lanczos;
 pub mod lapack;
@@ -25,6 +26,7 @@ use faer::linalg::triangular_solve::{
 use faer::{Mat, MatMut, MatRef, Par};
 use nalgebra::{Complex, DMatrix};
 
+use self::avx::Clean;
 use super::{SolverError, SolverResult};
 
 /// Size from which the dense symmetric decompositions use every core.
@@ -110,6 +112,7 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
 /// matrix, A = U diag(s) Uᵀ: LAPACK's `dsyevd` where [`lapack::for_order`]
 /// has one, else (or if it fails) [`faer_sym_eigen`].
 pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
+    let _clean = Clean;
     if let Some(found) = lapack::for_order(a.nrows()).and_then(|l| l.sym_eigen(a).ok()) {
         return Ok(found);
     }
@@ -123,6 +126,7 @@ pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
 /// column), and splitting it made the whole decomposition slower
 /// (docs/BENCHMARKS.md, "Measurements behind the code").
 pub fn faer_sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
+    let _clean = Clean;
     use faer::linalg::evd::{
         ComputeEigenvectors, SelfAdjointEvdParams, self_adjoint_evd, self_adjoint_evd_scratch,
     };
@@ -148,6 +152,7 @@ pub fn faer_sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)
 /// Cholesky factor L (lower) of a symmetric positive definite matrix,
 /// M = L Lᵀ; `None` when M is not positive definite.
 pub fn cholesky(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let _clean = Clean;
     use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
     let n = m.nrows();
     let par = parallelism(n);
@@ -180,6 +185,7 @@ pub fn sym_gen_eigen(
     k: &DMatrix<f64>,
     m: &DMatrix<f64>,
 ) -> SolverResult<Option<(Vec<f64>, DMatrix<f64>)>> {
+    let _clean = Clean;
     if is_diagonal(m) {
         return scaled_by_diagonal_mass(k, m, sym_eigen);
     }
@@ -199,6 +205,7 @@ pub fn faer_sym_gen_eigen(
     k: &DMatrix<f64>,
     m: &DMatrix<f64>,
 ) -> SolverResult<Option<(Vec<f64>, DMatrix<f64>)>> {
+    let _clean = Clean;
     if is_diagonal(m) {
         return scaled_by_diagonal_mass(k, m, faer_sym_eigen);
     }
@@ -244,6 +251,7 @@ fn scaled_by_diagonal_mass(
 /// the multishift QR's shift count and deflation window of
 /// [`shift_count`]. A conjugate pair comes out as adjacent columns v, v̄.
 pub fn eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<C64>, DMatrix<C64>)> {
+    let _clean = Clean;
     use faer::linalg::evd::{ComputeEigenvectors, EvdParams, evd_real, evd_scratch};
     parallelism(0);
     let n = a.nrows();
@@ -331,6 +339,7 @@ extern "C" fn deflation_window(n: usize, active: usize) -> usize {
 
 /// Solves A X = B by LU with partial pivoting (real).
 pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> SolverResult<DMatrix<f64>> {
+    let _clean = Clean;
     use faer::linalg::solvers::Solve;
     parallelism(0);
     let lu = view(a).partial_piv_lu();
@@ -345,6 +354,7 @@ pub fn solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> SolverResult<DMatrix<f64>> {
 
 /// Solves A X = B by LU with partial pivoting (complex).
 pub fn solve_complex(a: &DMatrix<C64>, b: &DMatrix<C64>) -> SolverResult<DMatrix<C64>> {
+    let _clean = Clean;
     use faer::linalg::solvers::Solve;
     parallelism(0);
     let lu = view(a).partial_piv_lu();
@@ -366,6 +376,7 @@ pub fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// A·B of faer views (transposed or sub-matrices, without copies).
 pub fn product(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> DMatrix<f64> {
+    let _clean = Clean;
     let mut out = DMatrix::zeros(a.nrows(), b.ncols());
     faer::linalg::matmul::matmul(
         view_mut(&mut out),

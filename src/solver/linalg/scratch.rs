@@ -26,6 +26,7 @@ pub fn reserve() {
 
 /// C = A·A for an ORDER × ORDER matrix A, sequentially.
 fn product() {
+    let _clean = super::avx::Clean;
     let a = Mat::<f64>::from_fn(ORDER, ORDER, |i, j| (i + 2 * j) as f64);
     let mut c = Mat::<f64>::zeros(ORDER, ORDER);
     matmul(

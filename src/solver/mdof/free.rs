@@ -120,6 +120,7 @@ fn blocked(
     let dim = y0.len();
     let phi = linalg::expm(&(a * h));
     let first = if t0 == 0.0 {
+        let _clean = crate::solver::linalg::avx::Clean;
         y0.clone()
     } else {
         linalg::expm(&(a * t0)) * y0

@@ -172,6 +172,7 @@ pub fn lowest_modes(
     max_factor_nonzeros: usize,
     deadline: &Deadline,
 ) -> SolverResult<LowestModes> {
+    let _clean = crate::solver::linalg::avx::Clean;
     let n = model.masses.len();
     let count = count.min(n);
     deadline.check()?;

@@ -133,6 +133,7 @@ pub fn identify(y: &[Vec<f64>], fs: f64, s: &Settings, deadline: &Deadline) -> S
 
 /// The first `n` left singular vectors of `t` (faer's SVD).
 fn left_singular_vectors(t: &DMatrix<f64>, n: usize) -> SolverResult<DMatrix<f64>> {
+    let _clean = crate::solver::linalg::avx::Clean;
     crate::solver::linalg::parallelism(0);
     let svd = crate::solver::linalg::view(t)
         .thin_svd()
