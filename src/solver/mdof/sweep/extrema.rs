@@ -59,7 +59,8 @@ pub fn extrema(
 }
 
 /// [`extrema`] with the grid's evaluator `eval` (its rounding-noise floor)
-/// and `search` for the peak windows and the refinement.
+/// and `search` for the peak windows and the refinement. The outputs are
+/// searched independently, on rayon's threads.
 pub(super) fn search_extrema(
     eval: &Evaluator,
     search: &Evaluator,
@@ -68,34 +69,116 @@ pub(super) fn search_extrema(
     p: i32,
     deadline: &Deadline,
 ) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
-    let mut res = Vec::new();
-    let mut anti = Vec::new();
+    use rayon::prelude::*;
     let mut sorted = omegas.to_vec();
     sorted.sort_by(f64::total_cmp);
-    let points_within =
-        |a: f64, b: f64| sorted.partition_point(|&w| w <= b) - sorted.partition_point(|&w| w < a);
     let (lo, hi) = omegas
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
             (a.min(w), b.max(w))
         });
     let floor = NoiseFloor::of(eval, omegas, responses, p, deadline)?;
-    // grid extrema on rounding noise, reported where the grid has them
-    let (mut noisy_res, mut noisy_anti) = (Vec::new(), Vec::new());
-    for (o, series) in responses.iter().enumerate() {
+    let grid = Grid {
+        eval,
+        search,
+        omegas,
+        sorted: &sorted,
+        lo,
+        hi,
+        floor: &floor,
+        p,
+        deadline,
+    };
+    let found = responses
+        .par_iter()
+        .enumerate()
+        .map(|(o, series)| grid.output_extrema(o, series))
+        .collect::<SolverResult<Vec<Found>>>()?;
+    // grid extrema on rounding noise after the others, as they were found
+    let (mut res, mut anti, mut noisy_res, mut noisy_anti) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for f in found {
+        res.extend(f.res);
+        anti.extend(f.anti);
+        noisy_res.extend(f.noisy_res);
+        noisy_anti.extend(f.noisy_anti);
+    }
+    for (e, peak) in res
+        .iter_mut()
+        .map(|e| (e, true))
+        .chain(anti.iter_mut().map(|e| (e, false)))
+    {
+        e.at_noise = floor.covers(e, peak);
+    }
+    res.append(&mut noisy_res);
+    anti.append(&mut noisy_anti);
+    let key = |e: &Extremum| (e.output, e.omega);
+    res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
+    anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
+    Ok((res, anti))
+}
+
+/// What one output's search needs: the grid, its range and noise floor.
+struct Grid<'a> {
+    eval: &'a Evaluator,
+    search: &'a Evaluator,
+    omegas: &'a [f64],
+    sorted: &'a [f64],
+    lo: f64,
+    hi: f64,
+    floor: &'a NoiseFloor,
+    p: i32,
+    deadline: &'a Deadline,
+}
+
+/// One output's extrema; those on rounding noise apart.
+#[derive(Default)]
+struct Found {
+    res: Vec<Extremum>,
+    anti: Vec<Extremum>,
+    noisy_res: Vec<Extremum>,
+    noisy_anti: Vec<Extremum>,
+}
+
+impl Grid<'_> {
+    /// The grid points within [a, b].
+    fn points_within(&self, a: f64, b: f64) -> usize {
+        self.sorted.partition_point(|&w| w <= b) - self.sorted.partition_point(|&w| w < a)
+    }
+
+    /// Output `o`'s resonances and anti-resonances (see [`extrema`]).
+    fn output_extrema(&self, o: usize, series: &[Option<C64>]) -> SolverResult<Found> {
+        let Grid {
+            eval,
+            search,
+            omegas,
+            lo,
+            hi,
+            floor,
+            p,
+            deadline,
+            ..
+        } = *self;
+        let mut found = Found::default();
         deadline.check()?;
         if let Some(poles) = undamped_poles(search, o) {
             for &w in poles.iter().filter(|&&w| w >= lo && w <= hi) {
-                res.push(Extremum {
+                found.res.push(Extremum {
                     output: o,
                     omega: w,
                     amplitude: None,
                     at_noise: false,
                 });
             }
-            undamped_zeros(search, omegas, o, p, &mut anti);
-            continue;
+            undamped_zeros(search, omegas, o, p, &mut found.anti);
+            return Ok(found);
         }
+        let Found {
+            res,
+            anti,
+            noisy_res,
+            noisy_anti,
+        } = &mut found;
         let output = search.output(o, hi);
         let amp = |w: f64| output.at(w).map(|x| derivative(x, w, p).norm());
         // where the search runs on other modes (the low-rank path's
@@ -108,10 +191,8 @@ pub(super) fn search_extrema(
                 eval.at_output(o, w).map(|x| derivative(x, w, p).norm())
             }
         };
-        // this output's peaks so far are res[first..]
-        let first = res.len();
         let mut push_peak = |w: f64, amplitude: Option<f64>| {
-            if !res[first..]
+            if !res
                 .iter()
                 .any(|e: &Extremum| (e.omega - w).abs() <= SweepParams::DEFAULT.same_extremum * w)
             {
@@ -134,7 +215,8 @@ pub(super) fn search_extrema(
                 continue;
             }
             let (a, b) = ((w * (1.0 - delta)).max(lo), (w * (1.0 + delta)).min(hi));
-            if points_within(w * (1.0 - delta), w * (1.0 + delta)) >= SweepParams::DEFAULT.resolved
+            if self.points_within(w * (1.0 - delta), w * (1.0 + delta))
+                >= SweepParams::DEFAULT.resolved
             {
                 continue;
             }
@@ -196,20 +278,8 @@ pub(super) fn search_extrema(
                 });
             }
         }
+        Ok(found)
     }
-    for (e, peak) in res
-        .iter_mut()
-        .map(|e| (e, true))
-        .chain(anti.iter_mut().map(|e| (e, false)))
-    {
-        e.at_noise = floor.covers(e, peak);
-    }
-    res.append(&mut noisy_res);
-    anti.append(&mut noisy_anti);
-    let key = |e: &Extremum| (e.output, e.omega);
-    res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
-    anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
-    Ok((res, anti))
 }
 
 /// The natural frequencies that output `o` resonates at when the expansion
