@@ -122,8 +122,27 @@ pub fn resident_bytes() -> u64 {
     pages * page.max(0) as u64
 }
 
+/// Resident memory kept after a request: freed heap memory up to this is
+/// left for the next request to reuse.
+const KEEP_RESIDENT_BYTES: u64 = 256 << 20;
+
+/// The resident memory after a large request, in bytes: as it is while
+/// within [`KEEP_RESIDENT_BYTES`], so that the next request reuses the
+/// freed heap rather than fault fresh pages in; else measured again after
+/// the freed memory is handed back ([`trim`]). Trimming every time made
+/// each large request fault its whole working set in again
+/// (docs/BENCHMARKS.md, "Measurements behind the code").
+pub fn settle() -> u64 {
+    let resident = resident_bytes();
+    if resident <= KEEP_RESIDENT_BYTES {
+        return resident;
+    }
+    trim();
+    resident_bytes()
+}
+
 /// Hands freed heap memory back to the system (glibc's `malloc_trim`).
-pub fn trim() {
+fn trim() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: malloc_trim only walks the allocator's own free lists.
     unsafe {

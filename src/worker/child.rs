@@ -100,9 +100,7 @@ fn serve() -> std::io::Result<()> {
         let large = body.len() >= LARGE_BYTES;
         let (mut head, body) = runtime.block_on(answer(&router, head, body));
         if large || body.len() >= LARGE_BYTES {
-            // what a large request took, handed back and then measured
-            budget::trim();
-            head.resident_bytes = budget::resident_bytes();
+            head.resident_bytes = budget::settle();
         }
         protocol::write_frame(&mut output, &head, &body)?;
     }
@@ -110,7 +108,8 @@ fn serve() -> std::io::Result<()> {
 }
 
 /// A request or answer from this size on may have grown the heap: the
-/// worker then trims it and reports its resident memory.
+/// worker then settles it (`budget::settle`) and reports its resident
+/// memory.
 const LARGE_BYTES: usize = 1 << 20;
 
 /// Runs one request through the handlers; the answer's body as the
