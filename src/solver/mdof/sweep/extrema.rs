@@ -60,7 +60,7 @@ pub fn extrema(
 
 /// [`extrema`] with the grid's evaluator `eval` (its rounding-noise floor)
 /// and `search` for the peak windows and the refinement. The outputs are
-/// searched independently, on rayon's threads.
+/// searched independently, on every CPU ([`each_output`]).
 pub(super) fn search_extrema(
     eval: &Evaluator,
     search: &Evaluator,
@@ -69,7 +69,6 @@ pub(super) fn search_extrema(
     p: i32,
     deadline: &Deadline,
 ) -> SolverResult<(Vec<Extremum>, Vec<Extremum>)> {
-    use rayon::prelude::*;
     let mut sorted = omegas.to_vec();
     sorted.sort_by(f64::total_cmp);
     let (lo, hi) = omegas
@@ -89,11 +88,7 @@ pub(super) fn search_extrema(
         p,
         deadline,
     };
-    let found = responses
-        .par_iter()
-        .enumerate()
-        .map(|(o, series)| grid.output_extrema(o, series))
-        .collect::<SolverResult<Vec<Found>>>()?;
+    let found = each_output(responses.len(), |o| grid.output_extrema(o, &responses[o]))?;
     // grid extrema on rounding noise after the others, as they were found
     let (mut res, mut anti, mut noisy_res, mut noisy_anti) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -116,6 +111,57 @@ pub(super) fn search_extrema(
     res.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     anti.sort_by(|a, b| key(a).0.cmp(&key(b).0).then(a.omega.total_cmp(&b.omega)));
     Ok((res, anti))
+}
+
+/// `f(o)` for every output o < `count`, in order, on scoped threads, one
+/// per CPU (`available_parallelism`), each taking the next output from a
+/// shared counter (outputs differ in cost). A worker process's share of
+/// the CPUs (`--workers`) bounds its BLAS and rayon threads; this search
+/// spreads wider on purpose: alone it takes the idle cores, and under load
+/// the threads of concurrent searches share the cores by the scheduler
+/// (none spins). The first error wins; the others stop at their next
+/// output.
+fn each_output<T: Send>(
+    count: usize,
+    f: impl Fn(usize) -> SolverResult<T> + Sync,
+) -> SolverResult<Vec<T>> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(count);
+    if threads <= 1 {
+        return (0..count).map(f).collect();
+    }
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let slots: Vec<Mutex<Option<SolverResult<T>>>> = (0..count).map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                while !failed.load(Ordering::Relaxed) {
+                    let o = next.fetch_add(1, Ordering::Relaxed);
+                    if o >= count {
+                        break;
+                    }
+                    let r = f(o);
+                    failed.fetch_or(r.is_err(), Ordering::Relaxed);
+                    if let Ok(mut slot) = slots[o].lock() {
+                        *slot = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    let mut out = Vec::with_capacity(count);
+    for slot in slots {
+        match slot.into_inner().ok().flatten() {
+            Some(r) => out.push(r?),
+            // an output no thread reached: only after another's error
+            None => continue,
+        }
+    }
+    Ok(out)
 }
 
 /// What one output's search needs: the grid, its range and noise floor.
