@@ -113,9 +113,9 @@ pub(super) fn search_extrema(
     Ok((res, anti))
 }
 
-/// `f(o)` for every output o < `count`, in order, on scoped threads, one
-/// per CPU (`available_parallelism`), each taking the next output from a
-/// shared counter (outputs differ in cost). A worker process's share of
+/// `f(o)` for every output o < `count`, in order, on this thread and
+/// scoped ones, one per CPU in all (`available_parallelism`), each taking
+/// the next output from a shared counter (outputs differ in cost). A worker process's share of
 /// the CPUs (`--workers`) bounds its BLAS and rayon threads; this search
 /// spreads wider on purpose: alone it takes the idle cores, and under load
 /// the threads of concurrent searches share the cores by the scheduler
@@ -136,22 +136,26 @@ fn each_output<T: Send>(
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
     let slots: Vec<Mutex<Option<SolverResult<T>>>> = (0..count).map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| {
-                while !failed.load(Ordering::Relaxed) {
-                    let o = next.fetch_add(1, Ordering::Relaxed);
-                    if o >= count {
-                        break;
-                    }
-                    let r = f(o);
-                    failed.fetch_or(r.is_err(), Ordering::Relaxed);
-                    if let Ok(mut slot) = slots[o].lock() {
-                        *slot = Some(r);
-                    }
-                }
-            });
+    let work = || {
+        while !failed.load(Ordering::Relaxed) {
+            let o = next.fetch_add(1, Ordering::Relaxed);
+            if o >= count {
+                break;
+            }
+            let r = f(o);
+            failed.fetch_or(r.is_err(), Ordering::Relaxed);
+            if let Ok(mut slot) = slots[o].lock() {
+                *slot = Some(r);
+            }
         }
+    };
+    std::thread::scope(|scope| {
+        for _ in 1..threads {
+            // a thread that cannot start (the memory budget) leaves its
+            // outputs to the others
+            let _ = std::thread::Builder::new().spawn_scoped(scope, work);
+        }
+        work();
     });
     let mut out = Vec::with_capacity(count);
     for slot in slots {
@@ -453,6 +457,44 @@ fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut
                     at_noise: false,
                 });
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::each_output;
+    use crate::solver::SolverError;
+
+    /// Every output's result comes back at its index, whichever thread
+    /// computed it; none, one and many outputs.
+    #[test]
+    fn each_output_keeps_the_order() {
+        for count in [0, 1, 2, 97] {
+            let got = each_output(count, |o| Ok(o * o)).unwrap();
+            assert_eq!(
+                got,
+                (0..count).map(|o| o * o).collect::<Vec<_>>(),
+                "{count}"
+            );
+        }
+    }
+
+    /// An output's error is the answer, wherever it falls.
+    #[test]
+    fn each_output_returns_an_error() {
+        for bad in [0, 40, 96] {
+            let got = each_output(97, |o| {
+                if o == bad {
+                    Err(SolverError::NotConverged { what: "output" })
+                } else {
+                    Ok(o)
+                }
+            });
+            assert!(
+                matches!(got, Err(SolverError::NotConverged { what: "output" })),
+                "{bad}: {got:?}"
+            );
         }
     }
 }
