@@ -127,8 +127,9 @@ pub fn resident_bytes() -> u64 {
 const KEEP_RESIDENT_BYTES: u64 = 256 << 20;
 
 /// The resident memory after a large request, in bytes: as it is while
-/// within [`KEEP_RESIDENT_BYTES`], so that the next request reuses the
-/// freed heap rather than fault fresh pages in; else measured again after
+/// within [`KEEP_RESIDENT_BYTES`], so that a next request right behind it
+/// reuses the freed heap rather than fault fresh pages in (the worker
+/// hands it back once idle, [`trim_when_idle`]); else measured again after
 /// the freed memory is handed back ([`trim`]). Trimming every time made
 /// each large request fault its whole working set in again
 /// (docs/BENCHMARKS.md, "Measurements behind the code").
@@ -139,6 +140,22 @@ pub fn settle() -> u64 {
     }
     trim();
     resident_bytes()
+}
+
+/// Hands freed heap memory back ([`trim`]) once standard input (the
+/// server's requests) has had nothing to read for `idle`; returns at once
+/// when a request comes first.
+pub fn trim_when_idle(idle: std::time::Duration) {
+    let mut fd = libc::pollfd {
+        fd: libc::STDIN_FILENO,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ms = libc::c_int::try_from(idle.as_millis()).unwrap_or(libc::c_int::MAX);
+    // SAFETY: poll reads and writes the one pollfd it is given.
+    if unsafe { libc::poll(&mut fd, 1, ms) } == 0 {
+        trim();
+    }
 }
 
 /// Hands freed heap memory back to the system (glibc's `malloc_trim`).

@@ -99,10 +99,15 @@ fn serve() -> std::io::Result<()> {
     {
         let large = body.len() >= LARGE_BYTES;
         let (mut head, body) = runtime.block_on(answer(&router, head, body));
-        if large || body.len() >= LARGE_BYTES {
+        let settled = large || body.len() >= LARGE_BYTES;
+        if settled {
             head.resident_bytes = budget::settle();
         }
         protocol::write_frame(&mut output, &head, &body)?;
+        drop(body);
+        if settled && input.buffer().is_empty() {
+            budget::trim_when_idle(TRIM_WHEN_IDLE_FOR);
+        }
     }
     Ok(())
 }
@@ -111,6 +116,11 @@ fn serve() -> std::io::Result<()> {
 /// worker then settles it (`budget::settle`) and reports its resident
 /// memory.
 const LARGE_BYTES: usize = 1 << 20;
+
+/// After a large request, the freed memory the worker kept
+/// (`budget::settle`) is handed back once no request has come for this
+/// long: kept for back-to-back requests, not held while idle.
+const TRIM_WHEN_IDLE_FOR: Duration = Duration::from_millis(500);
 
 /// Runs one request through the handlers; the answer's body as the
 /// handler wrote it (one buffer, not copied).

@@ -6,7 +6,7 @@
 //! library's SSE-encoded math wrappers (glibc's `atan2`, `exp`, `sin`, …)
 //! pays a transition penalty: on the CI machine a sweep's 200 000 phases
 //! took longer than the sweep (docs/BENCHMARKS.md, "Measurements behind
-//! the code"). Every function here that calls faer clears them on its way
+//! the code"). Every solver function that calls faer clears them on its way
 //! out, early returns included, with a [`Clean`] guard.
 
 /// Clears the upper halves of the YMM registers (`vzeroupper`) where the
