@@ -8,7 +8,9 @@
 //!
 //! The shock response spectrum of 10⁵ samples on 200 natural frequencies
 //! against a plain loop of Smallwood's recursion, one frequency at a time,
-//! tracking |ẍ| only (the baseline).
+//! tracking |ẍ| only (the baseline); and the oscillators' set-up alone, on
+//! a 12-sample record at an ordinary and at an extreme ωn·dt (the measure
+//! behind `spectrum::SETUP_STEPS`).
 //!
 //! Run with `cargo bench --bench sdof`; compare the ratios printed by
 //! criterion for each group.
@@ -233,5 +235,41 @@ fn shock_spectrum(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sdof_sweep, linearize, shock_spectrum, end_to_end);
+/// The filters' set-up alone: 10⁴ oscillators on a 12-sample record, at an
+/// ordinary ωn·dt (1 Hz to 1 kHz at 10 kHz) and at an extreme one (7×10⁸ Hz
+/// at 1.2×10⁻⁷ Hz, ωn·dt ≈ 4×10¹⁶, the most squarings of the exponential).
+fn shock_spectrum_setup(c: &mut Criterion) {
+    let a = [
+        0.0, 1.0, 3.0, 2.0, -1.0, -4.0, -2.0, 1.0, 2.0, 1.0, 0.0, 0.0,
+    ];
+    let bank = |lo: f64, hi: f64| -> Vec<Sdof> {
+        vibration_service::solver::grid::logspace(lo, hi, 10_000)
+            .unwrap()
+            .into_iter()
+            .map(|f| Sdof::new(2.0 * std::f64::consts::PI * f, 0.05).unwrap())
+            .collect()
+    };
+    let mut g = c.benchmark_group("shock_spectrum_setup_1e4x12");
+    g.sample_size(10);
+    for (name, oscillators, fs) in [
+        ("ordinary", bank(1.0, 1000.0), 10_000.0),
+        ("extreme", bank(6.9e8, 7.9e8), 1.192_092_896e-7),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                spectrum::peaks(black_box(&a), 1.0 / fs, &oscillators, &Deadline::none()).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    sdof_sweep,
+    linearize,
+    shock_spectrum,
+    shock_spectrum_setup,
+    end_to_end
+);
 criterion_main!(benches);

@@ -350,4 +350,16 @@ async fn bad_spectrum_requests_name_their_fields() {
         .await
         .expect_problem(422, Some("/record/values"));
     assert!(p["type"].as_str().unwrap().ends_with(":cost"), "{p}");
+    // and so is a short record on a huge grid, counted by its oscillators'
+    // set-ups (510 511 of them at ωn·dt ≈ 4×10¹⁶ took over 10 s)
+    let short = json!({
+        "record": {"sample_rate_hz": 1.192092896e-07, "values": vec![0.0; 12]},
+        "frequencies": {"unit": "hz", "start": 689753007.643939, "end": 791690400.9575567,
+                        "points": 510511, "spacing": "log"}
+    });
+    let p = app
+        .post("/v1/spectrum/shock", &short)
+        .await
+        .expect_problem(422, Some("/record/values"));
+    assert!(p["detail"].as_str().unwrap().contains("set-up"), "{p}");
 }

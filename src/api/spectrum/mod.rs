@@ -12,9 +12,9 @@ use crate::api::rules::Rule;
 use crate::api::signal::SignalIn;
 use crate::http::validate::Check;
 use crate::solver::signal::Signal;
-use crate::solver::{grid, rad_s_to_hz};
+use crate::solver::{grid, rad_s_to_hz, spectrum};
 
-/// Most oscillator × sample steps of one spectrum (about 2 s of work).
+/// Most oscillator × sample steps of one spectrum ([`spectrum::work`]).
 pub const MAX_SPECTRUM_WORK: usize = 2_000_000_000;
 
 /// Samples per period of the highest natural frequency that ISO 18431-4
@@ -99,14 +99,16 @@ pub fn record(
     limits: &Limits,
 ) -> Option<(Signal, Vec<String>)> {
     let (signal, resampled) = record.sampled().signal(check, "/record", limits)?;
-    let work = oscillators.saturating_mul(signal.values.len());
+    let work = spectrum::work(oscillators, signal.values.len());
     if work > MAX_SPECTRUM_WORK {
         check.rule(
             Rule::Cost,
             "/record/values",
             format!(
-                "{oscillators} oscillators on {} samples is {work} steps, over {MAX_SPECTRUM_WORK}",
-                signal.values.len()
+                "{oscillators} oscillators on {} samples is {work} steps (each oscillator's \
+                 set-up counts as {} samples), over {MAX_SPECTRUM_WORK}",
+                signal.values.len(),
+                spectrum::SETUP_STEPS
             ),
         );
     }

@@ -66,6 +66,19 @@ const LANES: usize = 4;
 /// Oscillator × sample steps between two deadline checks.
 const CHECK_STEPS: usize = 1 << 20;
 
+/// An oscillator's set-up (its filter, from the exponential of a 4×4
+/// generator whose squarings grow with log₂ ωn·dt) in oscillator × sample
+/// steps: the worst case measured by `shock_spectrum_setup` in
+/// `benches/sdof.rs` (ωn·dt ≈ 4×10¹⁶), with a margin.
+pub const SETUP_STEPS: usize = 8_000;
+
+/// The work of `oscillators` oscillators on `samples` samples, in steps:
+/// oscillators × (samples + [`SETUP_STEPS`]), so that a short record on
+/// many oscillators is counted by its set-ups.
+pub fn work(oscillators: usize, samples: usize) -> usize {
+    oscillators.saturating_mul(samples.saturating_add(SETUP_STEPS))
+}
+
 /// One lane's step: [z, ż]' = Φ [z, ż] + γ₀ a_k + γ₁ a_{k+1}, and ẍ = c·[z, ż].
 #[derive(Debug, Clone, Copy, Default)]
 struct Filter {
@@ -110,7 +123,7 @@ pub fn peaks(
         ));
     }
     let mut out = Vec::with_capacity(oscillators.len());
-    let per_check = (CHECK_STEPS / (LANES * a.len().max(1))).max(1);
+    let per_check = (CHECK_STEPS / work(LANES, a.len())).max(1);
     for (i, chunk) in oscillators.chunks(LANES).enumerate() {
         if i % per_check == 0 {
             deadline.check()?;
