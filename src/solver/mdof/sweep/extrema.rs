@@ -115,12 +115,13 @@ pub(super) fn search_extrema(
 
 /// `f(o)` for every output o < `count`, in order, on this thread and
 /// scoped ones, one per CPU in all (`available_parallelism`), each taking
-/// the next output from a shared counter (outputs differ in cost). A worker process's share of
-/// the CPUs (`--workers`) bounds its BLAS and rayon threads; this search
-/// spreads wider on purpose: alone it takes the idle cores, and under load
-/// the threads of concurrent searches share the cores by the scheduler
-/// (none spins). The first error wins; the others stop at their next
-/// output.
+/// the next output from a shared counter (outputs differ in cost). The
+/// first error wins; the others stop at their next output.
+///
+/// A worker process's share of the CPUs (`--workers`) bounds its BLAS and
+/// rayon threads; this search spreads wider on purpose: alone it takes the
+/// idle cores, and under load the threads of concurrent searches share the
+/// cores by the scheduler (none spins).
 fn each_output<T: Send>(
     count: usize,
     f: impl Fn(usize) -> SolverResult<T> + Sync,
