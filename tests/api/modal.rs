@@ -352,3 +352,91 @@ async fn rigid_body_modes_follow_one_rule_on_both_paths() {
         }
     }
 }
+
+/// The springs of a lumped model as a table of columns: the list's springs
+/// in order, a spring to the ground with a null `j`.
+pub(crate) fn spring_table(model: &Value) -> Value {
+    let springs = model["springs"].as_array().unwrap();
+    let column = |f: &dyn Fn(&Value) -> Value| -> Value { springs.iter().map(f).collect() };
+    json!({
+        "masses": model["masses"],
+        "springs": {
+            "i": column(&|s| s["dofs"][0].clone()),
+            "j": column(&|s| s["dofs"].get(1).cloned().unwrap_or(Value::Null)),
+            "stiffness": column(&|s| s["stiffness"].clone()),
+            "damping": column(&|s| s["damping"].clone()),
+        }
+    })
+}
+
+#[tokio::test]
+async fn a_spring_table_is_its_list_of_springs() {
+    let app = spawn_app().await;
+    // damped (the dense path's complex modes), and 600 DOFs (the sparse path)
+    let small = chain(&[1.0, 2.0, 1.5, 3.0], &[4.0, 1.0, 2.0, 3.0, 5.0], 0.2);
+    let n = 600;
+    let large = chain(&vec![1.0; n], &vec![1.0; n + 1], 0.0);
+    for (model, modes) in [(small, None), (large, Some(3))] {
+        let body = |m: &Value| json!({"model": m, "modes": modes});
+        let listed = app.post("/v1/modal", &body(&model)).await.expect(200);
+        let tabled = app
+            .post("/v1/modal", &body(&spring_table(&model)))
+            .await
+            .expect(200);
+        assert_eq!(tabled, listed, "{}", model["masses"]);
+    }
+    // without `j` every spring goes to the ground: k/m of each DOF alone
+    let ground = json!({"masses": [1.0, 4.0], "springs": {"i": [0, 1], "stiffness": [9.0, 16.0]}});
+    let r = app
+        .post("/v1/modal", &json!({"model": ground}))
+        .await
+        .expect(200);
+    assert_eq!(freqs(&r), vec![2.0, 3.0]);
+}
+
+#[tokio::test]
+async fn a_spring_table_names_its_bad_entries() {
+    let app = spawn_app().await;
+    let table = |springs: Value| json!({"model": {"masses": [1.0, 2.0], "springs": springs}});
+    let cases = [
+        (
+            json!({"i": [0, 0], "j": [null], "stiffness": [1, 1]}),
+            "/model/springs/j",
+        ),
+        (
+            json!({"i": [0, 0], "j": [null, 1], "stiffness": [1, 1], "damping": [0]}),
+            "/model/springs/damping",
+        ),
+        (
+            json!({"i": [0, 3], "j": [null, 1], "stiffness": [1, 1]}),
+            "/model/springs/i/1",
+        ),
+        (
+            json!({"i": [0, 0], "j": [null, 2], "stiffness": [1, 1]}),
+            "/model/springs/j/1",
+        ),
+        (
+            json!({"i": [0, 1], "j": [null, 1], "stiffness": [1, 1]}),
+            "/model/springs/j/1",
+        ),
+        (
+            json!({"i": [0, 0], "j": [null, 1], "stiffness": [1, -1]}),
+            "/model/springs/stiffness/1",
+        ),
+        (
+            json!({"i": [0, -1], "stiffness": [1, 1]}),
+            "/model/springs/i/1",
+        ),
+        (json!({"j": [1], "stiffness": [1]}), "/model/springs/i"),
+        (
+            json!({"i": [0], "stiffness": [1], "k": [1]}),
+            "/model/springs/k",
+        ),
+        (json!(5), "/model/springs"),
+    ];
+    for (springs, pointer) in cases {
+        app.post("/v1/modal", &table(springs))
+            .await
+            .expect_problem(422, Some(pointer));
+    }
+}

@@ -104,10 +104,14 @@ fn schema_bounds_match_the_enforced_limits() {
     assert_eq!(s["DofIndex"]["maximum"], sparse - 1);
     assert_eq!(s["ModeRatios"]["maxItems"], sparse);
     assert_eq!(s["LumpedModel"]["properties"]["masses"]["maxItems"], sparse);
-    assert_eq!(
-        s["LumpedModel"]["properties"]["springs"]["maxItems"],
-        DEFAULT_MAX_SPRINGS as u64
-    );
+    let springs = DEFAULT_MAX_SPRINGS as u64;
+    assert_eq!(s["SpringList"]["maxItems"], springs);
+    for column in ["i", "j", "stiffness", "damping"] {
+        assert_eq!(
+            s["SpringTable"]["properties"][column]["maxItems"], springs,
+            "{column}"
+        );
+    }
 }
 
 /// Every size a client controls has a bound in the schema: arrays

@@ -5,29 +5,13 @@ use nalgebra::{DMatrix, DVector};
 use serde::Deserialize;
 use utoipa::ToSchema;
 
-use crate::api::common::Count;
 use crate::api::domain::{self, MagnitudeValue, Mass, PhaseValue, RatioValue, SignedValue};
+use crate::api::mdof::springs::{SpringsDoc, SpringsInput};
 use crate::http::validate::Check;
 use crate::solver::linalg::C64;
 use crate::solver::mdof::Model;
 use crate::solver::mdof::forced::complex_force;
 use crate::solver::mdof::model::{Spring, assemble};
-
-/// A spring (with an optional parallel dashpot) between two DOFs, or from one
-/// DOF to the ground.
-#[derive(Debug, Clone, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-#[schema(as = Spring)]
-pub struct SpringInput {
-    /// `[i, j]` between DOFs i and j (0-based, different), or `[i]` from DOF i
-    /// to the ground.
-    #[schema(value_type = Vec<DofIndexDoc>, min_items = 1, max_items = 2)]
-    pub dofs: Vec<Count>,
-    /// Stiffness k [N/m].
-    pub stiffness: MagnitudeValue,
-    /// Parallel dashpot c [N·s/m]; default 0.
-    pub damping: Option<MagnitudeValue>,
-}
 
 /// Rayleigh damping C += αM + βK.
 #[derive(Debug, Clone, Copy, Deserialize, ToSchema)]
@@ -119,7 +103,7 @@ crate::api::shapes::one_of! {
             stiffness: Vec<Vec<SignedValue>>,
             damping: Vec<Vec<SignedValue>>,
             masses: Vec<Mass>,
-            springs: Vec<SpringInput>,
+            springs: SpringsInput,
             rayleigh: Rayleigh,
             modal_damping: ModalDamping,
         }
@@ -144,9 +128,10 @@ crate::api::shapes::one_of! {
             /// --max-sparse-dofs (200 000) for the k lowest modes.
             #[schema(min_items = 1, max_items = 200000)]
             masses: Vec<Mass>,
-            /// Springs and dashpots: at most --max-springs (1 000 000).
-            #[schema(max_items = 1_000_000)]
-            springs: Vec<SpringInput>,
+            /// Springs and dashpots: a list of spring objects, or a table of
+            /// columns; at most --max-springs (1 000 000).
+            #[schema(value_type = SpringsDoc)]
+            springs: SpringsInput,
             rayleigh: Option<Rayleigh>,
             #[schema(value_type = Option<ModalDampingDoc>)]
             modal_damping: Option<ModalDamping>,
@@ -240,11 +225,7 @@ impl ModelInput {
                 d.damping.is_some() || d.rayleigh.is_some() || d.modal_damping.is_some()
             }
             ModelInput::Lumped(l) => {
-                l.rayleigh.is_some()
-                    || l.modal_damping.is_some()
-                    || l.springs
-                        .iter()
-                        .any(|s| s.damping.is_some_and(|c| c.get() != 0.0))
+                l.rayleigh.is_some() || l.modal_damping.is_some() || l.springs.has_damping()
             }
         }
     }
@@ -337,45 +318,7 @@ fn lumped_parts(
         );
         return None;
     }
-    let mut springs = Vec::new();
-    for (s, sp) in given.iter().enumerate() {
-        let sp_p = format!("{p}/springs/{s}");
-        let k = sp.stiffness.get();
-        let c = sp.damping.map_or(0.0, MagnitudeValue::get);
-        let idx: Vec<usize> = sp.dofs.iter().map(|d| d.0).collect();
-        for (t, &i) in idx.iter().enumerate() {
-            if i >= n {
-                check.rule(
-                    Rule::Indices,
-                    format!("{sp_p}/dofs/{t}"),
-                    format!("DOF {i} is out of range: the model has {n} DOFs (0-based)"),
-                );
-            }
-        }
-        match idx.as_slice() {
-            [i] => springs.push(Spring {
-                i: *i,
-                j: None,
-                stiffness: k,
-                damping: c,
-            }),
-            [i, j] if i != j => springs.push(Spring {
-                i: *i,
-                j: Some(*j),
-                stiffness: k,
-                damping: c,
-            }),
-            [_, _] => check.rule(
-                Rule::Indices,
-                format!("{sp_p}/dofs"),
-                "a spring joins two different DOFs (use one index for the ground)",
-            ),
-            _ => check.fail(
-                format!("{sp_p}/dofs"),
-                "one index (to the ground) or two (between DOFs)",
-            ),
-        }
-    }
+    let springs = given.check(check, &format!("{p}/springs"), n);
     check.is_ok().then(|| (domain::values(masses), springs))
 }
 

@@ -8,6 +8,7 @@ pub mod input;
 pub mod mac;
 pub mod modal;
 pub mod response;
+pub mod springs;
 pub mod warnings;
 
 use axum::extract::State;
