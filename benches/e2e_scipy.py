@@ -49,6 +49,16 @@ def springs(n, dashpot_on_first=0.0):
     return out
 
 
+def spring_table(n):
+    """The springs of `springs(n)` as a table of numpy columns (NaN for
+    the ground), the form for large models: the client sends its columns
+    (and the masses) as an Arrow body."""
+    i = np.concatenate([[0], np.arange(n - 1), [n - 1]])
+    j = np.concatenate([[np.nan], np.arange(1, n), [np.nan]])
+    k = np.concatenate([[2.0], 1.0 + np.arange(n - 1) % 3, [1.5]])
+    return {"i": i, "j": j, "stiffness": k}
+
+
 def dense(n, dashpot_on_first=0.0):
     """M, K, C of the chain, dense."""
     return chain(n, dashpot_on_first)
@@ -83,7 +93,7 @@ def modal_case():
 
 def sparse_case():
     n = 100_000
-    big = {"masses": masses(n), "springs": springs(n)}
+    big = {"masses": np.asarray(masses(n)), "springs": spring_table(n)}
     ms, ks = sparse_chain(n)
     return (
         "10 lowest modes of a 1e5-DOF chain",

@@ -140,7 +140,9 @@ and `pointer` the JSON pointer of the array it holds in the JSON answer; the sch
 metadata `vibration.answer` is the rest of the JSON answer as JSON text, and putting \
 each column at its pointer gives back the JSON answer. As a request body: each \
 column's name is the JSON pointer of the array it fills (`/signal/values`), of any \
-integer or float type; the schema metadata `vibration.request` is the rest of the JSON \
+integer or float type (a null or NaN entry is null), or a list of them whose rows' entries \
+are the array in turn (so that arrays of different lengths share one batch of one row); \
+the schema metadata `vibration.request` is the rest of the JSON \
 body; the body so assembled is checked like a JSON body, and may be up to \
 --max-arrow-body-bytes.";
 

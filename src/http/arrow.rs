@@ -23,7 +23,10 @@ use arrow_array::types::{
     Float32Type, Float64Type, Int8Type, Int16Type, Int32Type, Int64Type, UInt8Type, UInt16Type,
     UInt32Type, UInt64Type,
 };
-use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, RecordBatchOptions, UInt64Array};
+use arrow_array::{
+    Array, ArrayRef, Float64Array, GenericListArray, OffsetSizeTrait, RecordBatch,
+    RecordBatchOptions, UInt64Array,
+};
 use arrow_buffer::ScalarBuffer;
 use arrow_schema::{ArrowError, DataType, Field, Schema};
 use axum::http::StatusCode;
@@ -137,9 +140,26 @@ fn decode(bytes: &[u8]) -> Result<Value, ApiError> {
 }
 
 /// Appends the entries of a numeric array to `out` as JSON numbers (null
-/// for a null entry, or a number JSON cannot write); `None` for any other
-/// type.
+/// for a null entry, or a number JSON cannot write), or those of each row
+/// of a list of numbers in turn (a null row adds none), so that columns of
+/// different lengths fit one batch of one row; `None` for any other type.
 fn numbers(array: &dyn Array, out: &mut Vec<Value>) -> Option<()> {
+    match array.data_type() {
+        DataType::List(_) => rows(array.as_list::<i32>(), out),
+        DataType::LargeList(_) => rows(array.as_list::<i64>(), out),
+        _ => primitives(array, out),
+    }
+}
+
+/// [`numbers`] of each valid row of a list array, in order.
+fn rows<O: OffsetSizeTrait>(list: &GenericListArray<O>, out: &mut Vec<Value>) -> Option<()> {
+    (0..list.len())
+        .filter(|&k| list.is_valid(k))
+        .try_for_each(|k| primitives(list.value(k).as_ref(), out))
+}
+
+/// [`numbers`] of an array of numbers.
+fn primitives(array: &dyn Array, out: &mut Vec<Value>) -> Option<()> {
     macro_rules! push {
         ($t:ty, $conv:expr) => {{
             let a = array.as_primitive::<$t>();
@@ -170,7 +190,10 @@ fn numbers(array: &dyn Array, out: &mut Vec<Value>) -> Option<()> {
 }
 
 fn not_numeric(t: &DataType) -> String {
-    format!("is a column of {t}: the columns of a request must be numbers (integers or floats)")
+    format!(
+        "is a column of {t}: the columns of a request must be numbers (integers or floats), \
+         or lists of numbers"
+    )
 }
 
 /// Puts `value` at the JSON pointer `pointer` of `body`, making the objects
@@ -324,6 +347,48 @@ mod tests {
                 "signal": {"sample_rate": {"hz": 100}, "values": [1.0, 2.5]},
                 "frf": {"responses": [{"re": [1, null]}, {"im": [0.5, 2.0]}]}
             })
+        );
+    }
+
+    /// List columns: each valid row's numbers in turn (a null row adds
+    /// none), so that arrays of different lengths share one batch.
+    #[test]
+    fn list_columns_fill_their_pointers_with_their_rows() {
+        use arrow_array::types::Int64Type;
+        use arrow_array::{LargeListArray, ListArray};
+        let masses = ListArray::from_iter_primitive::<Float64Type, _, _>(vec![
+            Some(vec![Some(1.0), Some(2.0), Some(3.0)]),
+            None,
+            Some(vec![Some(4.0)]),
+        ]);
+        let j = LargeListArray::from_iter_primitive::<Int64Type, _, _>(vec![
+            Some(vec![None, Some(1)]),
+            Some(vec![]),
+            None,
+        ]);
+        let bytes = request(
+            vec![
+                ("/model/masses", Arc::new(masses)),
+                ("/model/springs/j", Arc::new(j)),
+            ],
+            None,
+        );
+        let body = decode_request(&bytes).unwrap();
+        assert_eq!(
+            body,
+            serde_json::json!({"model": {"masses": [1.0, 2.0, 3.0, 4.0], "springs": {"j": [null, 1]}}})
+        );
+        // a list of strings is still no column of numbers
+        let words = ListArray::new(
+            Arc::new(Field::new("item", DataType::Utf8, true)),
+            arrow_buffer::OffsetBuffer::new(vec![0, 1].into()),
+            Arc::new(arrow_array::StringArray::from(vec!["x"])),
+            None,
+        );
+        let e = decode_request(&request(vec![("/w", Arc::new(words))], None)).unwrap_err();
+        assert_eq!(
+            (e.problem.status, e.problem.errors[0].pointer.as_str()),
+            (422, "/w")
         );
     }
 

@@ -524,13 +524,13 @@ async fn bad_arrow_bodies_are_refused_with_what_is_wrong() {
         "{big}"
     );
     let elsewhere = arrow_body(vec![("/signal/values", values)], &rest);
-    app.post_raw("/v1/modal", ARROW, elsewhere)
+    app.post_raw("/v1/mdof/sweep", ARROW, elsewhere)
         .await
         .expect_problem(415, None);
     // where Arrow is not taken, an Arrow body gets the JSON limit, not its own
     let long = floats(&json!(vec![1.0; 1000]));
     let body = arrow_body(vec![("/signal/values", long)], &rest);
-    let big = app.post_raw("/v1/modal", ARROW, body).await;
+    let big = app.post_raw("/v1/mdof/sweep", ARROW, body).await;
     let problem = big.expect_problem(413, None);
     assert!(
         problem["detail"]
@@ -569,4 +569,45 @@ async fn forces_per_dof_come_as_one_column_each() {
         answer,
         app.post("/v1/mdof/response", &whole).await.expect(200)
     );
+}
+
+/// A large lumped model as columns of lists, each of its own length in one
+/// row (600 masses, 601 springs, a null `j` for the ground), gives the
+/// answer of its JSON twin, the spring table (itself the list of springs,
+/// `modal::a_spring_table_is_its_list_of_springs`).
+#[tokio::test]
+async fn a_model_comes_as_list_columns_of_its_own_lengths() {
+    use arrow_array::ListArray;
+    use arrow_array::types::Int64Type;
+    let app = spawn_app().await;
+    let n = 600;
+    let masses: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 / 7.0).collect();
+    let ks: Vec<f64> = (0..=n).map(|i| 1.0 + (i % 3) as f64).collect();
+    let model = crate::modal::spring_table(&crate::mdof::chain(&masses, &ks, 0.0));
+    let whole = json!({"model": model, "modes": 4});
+    let ints = |v: &Value| -> ArrayRef {
+        let row: Vec<Option<i64>> = v.as_array().unwrap().iter().map(Value::as_i64).collect();
+        Arc::new(ListArray::from_iter_primitive::<Int64Type, _, _>([Some(
+            row,
+        )]))
+    };
+    let reals = |v: &Value| -> ArrayRef {
+        let row: Vec<Option<f64>> = v.as_array().unwrap().iter().map(Value::as_f64).collect();
+        Arc::new(ListArray::from_iter_primitive::<Float64Type, _, _>([Some(
+            row,
+        )]))
+    };
+    let springs = &model["springs"];
+    let body = arrow_body(
+        vec![
+            ("/model/masses", reals(&model["masses"])),
+            ("/model/springs/i", ints(&springs["i"])),
+            ("/model/springs/j", ints(&springs["j"])),
+            ("/model/springs/stiffness", reals(&springs["stiffness"])),
+        ],
+        &json!({"modes": 4, "model": {"springs": {"damping": springs["damping"]}}}),
+    );
+    let answer = app.post_raw("/v1/modal", ARROW, body).await.expect(200);
+    assert_eq!(answer["method"], "sparse shift-invert Lanczos");
+    assert_eq!(answer, app.post("/v1/modal", &whole).await.expect(200));
 }

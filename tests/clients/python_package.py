@@ -130,6 +130,20 @@ forces = {"sample_rate": {"hz": 1000}, "dofs": [2, 0], "values": np.vstack([np.s
 sent = Client._arrow_body({"model": chain, "forces": forces})
 assert sent is not None and b"/forces/values/1" in sent, "records per DOF not sent as columns"
 same(arrow.mdof_response(model=chain, forces=forces, outputs=[1]), plain.mdof_response(model=chain, forces=forces, outputs=[1]), "forces")
+# a large model as a spring table of numpy arrays (NaN: to the ground):
+# masses and springs differ in length, so they go as list columns
+n = 3000
+i = np.concatenate([[0], np.arange(n - 1), [n - 1]])
+j = np.concatenate([[np.nan], np.arange(1, n), [np.nan]])
+big = {"masses": 1.0 + (np.arange(n) % 7) / 7.0,
+       "springs": {"i": i, "j": j, "stiffness": 1.0 + (np.arange(n + 1) % 3)}}
+sent = Client._arrow_body({"model": big, "modes": 3})
+assert sent is not None and b"/model/springs/j" in sent, "the spring table not sent as columns"
+listed = {"masses": big["masses"].tolist(),
+          "springs": [{"dofs": [int(a)] if b != b else [int(a), int(b)], "stiffness": float(k)}
+                      for a, b, k in zip(i, j, big["springs"]["stiffness"])]}
+same(arrow.modal(model=big, modes=3), plain_json("/v1/modal", {"model": listed, "modes": 3}), "spring table")
+same(plain.modal(model=big, modes=3), plain_json("/v1/modal", {"model": listed, "modes": 3}), "spring table json")
 ok("Arrow request bodies answer like JSON ones")
 
 # a universal file (tests/api/fixtures/chain3.uff, written by pyuff) with

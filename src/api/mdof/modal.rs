@@ -12,7 +12,7 @@ use super::*;
 use crate::api::AppState;
 use crate::api::common::{ComplexNumber, ComplexVector, Count, FrequencyOut, Limits};
 
-use crate::http::json::{ApiJson, Parsed};
+use crate::http::json::{ApiRecords, Parsed};
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
 use crate::solver::Deadline;
@@ -58,6 +58,9 @@ pub struct ModalRequest {
     /// limit (--max-answer-bytes) counts no shapes.
     pub shapes: Option<bool>,
 }
+
+/// A large model's masses and springs may come as Arrow or CSV columns.
+impl crate::http::json::Records for ModalRequest {}
 
 impl ModalRequest {
     /// Whether the answer carries the mode shapes.
@@ -387,8 +390,13 @@ impl Columnar for ModalResponse {
 /// Natural frequencies, mode shapes, and damped complex modes.
 ///
 /// JSON, or its mode shapes as `text/csv`, an Arrow stream or an SVG plot.
+/// A large lumped model may come as an Arrow stream (its masses and its
+/// springs' table as columns).
 #[utoipa::path(post, path = "/v1/modal", tag = "mdof",
-    request_body = ModalRequest,
+    request_body(content(
+        (ModalRequest = "application/json"),
+        (ArrowStream = "application/vnd.apache.arrow.stream"),
+        (crate::api::render::CsvRecords = "text/csv"))),
     responses((status = 200, description = "The modes",
         content(
             (ModalResponse = "application/json"),
@@ -398,7 +406,7 @@ impl Columnar for ModalResponse {
 pub async fn modal(
     State(app): State<AppState>,
     headers: HeaderMap,
-    ApiJson(req): ApiJson<ModalRequest>,
+    ApiRecords(req): ApiRecords<ModalRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| modal_of(req, limits, deadline);
     app.compute_negotiated(&headers, job, Some(figure)).await

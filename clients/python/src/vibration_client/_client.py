@@ -163,19 +163,27 @@ class Client(Operations):
 
     @staticmethod
     def _arrow_body(request: dict[str, Any]) -> Optional[bytes]:
-        """The request as an Arrow body: its long numeric arrays (all of one
-        length: one record batch) as columns named by their JSON pointers,
-        the rest as JSON; None when it has no such arrays."""
+        """The request as an Arrow body: its long numeric arrays as columns
+        named by their JSON pointers (NaN for null), the rest as JSON; None
+        when it has no such arrays. Arrays of one length are plain columns
+        of one record batch; of different lengths (a model's masses and
+        springs), list columns of one row, each row its array."""
         found: list[tuple[str, np.ndarray]] = []
         rest = _take_long_arrays(request, "", found)
-        lengths = {len(a) for _, a in found}
-        if not found or len(lengths) != 1:
+        if not found:
             return None
-        schema = pyarrow.schema(
-            [pyarrow.field(p, pyarrow.float64()) for p, _ in found],
-            metadata={"vibration.request": json.dumps(rest, default=_plain)},
-        )
-        batch = pyarrow.record_batch([pyarrow.array(a) for _, a in found], schema=schema)
+        metadata = {"vibration.request": json.dumps(rest, default=_plain)}
+        if len({len(a) for _, a in found}) == 1:
+            schema = pyarrow.schema([pyarrow.field(p, pyarrow.float64()) for p, _ in found], metadata=metadata)
+            columns = [pyarrow.array(a) for _, a in found]
+        else:
+            kind = pyarrow.large_list(pyarrow.float64())
+            schema = pyarrow.schema([pyarrow.field(p, kind) for p, _ in found], metadata=metadata)
+            columns = [
+                pyarrow.LargeListArray.from_arrays(np.array([0, len(a)], dtype=np.int64), pyarrow.array(a))
+                for _, a in found
+            ]
+        batch = pyarrow.record_batch(columns, schema=schema)
         sink = pyarrow.BufferOutputStream()
         with pyarrow.ipc.new_stream(sink, schema) as writer:
             writer.write_batch(batch)
@@ -183,8 +191,11 @@ class Client(Operations):
 
 
 def _plain(x: Any) -> Any:
-    """JSON for numpy values."""
+    """JSON for numpy values: NaN in a float array is null (as in answers,
+    where null comes back as NaN)."""
     if isinstance(x, np.ndarray):
+        if x.dtype.kind == "f" and np.isnan(x).any():
+            return [None if v != v else v for v in x.tolist()]
         return x.tolist()
     if isinstance(x, np.generic):
         return x.item()

@@ -204,7 +204,7 @@ class Operations:
         shapes: bool | None = None,
     ) -> dict[str, Any]:
         """Natural frequencies, mode shapes, and damped complex modes (`POST /v1/modal`)."""
-        return self._post("/v1/modal", {"model": model, "modes": modes, "normalization": normalization, "shapes": shapes}, columnar=True)
+        return self._post("/v1/modal", {"model": model, "modes": modes, "normalization": normalization, "shapes": shapes}, columnar=True, records=True)
 
     def modal_mac(
         self,
