@@ -30,14 +30,14 @@ pub mod spectrum;
 
 use std::sync::Arc;
 
+use crate::http::cors::{Cors, CorsLayer, Origins};
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
-use axum::http::{Extensions, HeaderName, Method, header};
+use axum::http::Extensions;
 use tower::ServiceBuilder;
 use tower_http::catch_panic::{CatchPanic, CatchPanicLayer};
 use tower_http::compression::predicate::{And, NotForContentType, Predicate, SizeAbove};
 use tower_http::compression::{Compression, CompressionLayer};
-use tower_http::cors::{AllowOrigin, Cors, CorsLayer};
 use utoipa::OpenApi;
 use utoipa::openapi::{self as oa, RefOr};
 use utoipa_axum::router::OpenApiRouter;
@@ -412,28 +412,7 @@ pub fn openapi_json() -> String {
 }
 
 fn cors(config: &ServeConfig) -> CorsLayer {
-    let origins = if config.cors_origins.iter().any(|o| o.trim() == "*") {
-        AllowOrigin::any()
-    } else {
-        AllowOrigin::list(
-            config
-                .cors_origins
-                .iter()
-                .filter_map(|o| o.trim().parse().ok()),
-        )
-    };
-    CorsLayer::new()
-        .allow_origin(origins)
-        .allow_methods([Method::GET, Method::POST, Method::OPTIONS])
-        .allow_headers([
-            header::CONTENT_TYPE,
-            header::ACCEPT,
-            header::AUTHORIZATION,
-            HeaderName::from_static("x-request-id"),
-        ])
-        .expose_headers([HeaderName::from_static("x-request-id"), header::RETRY_AFTER])
-        // browsers may cache a preflight for 10 minutes
-        .max_age(std::time::Duration::from_secs(600))
+    CorsLayer::new(Origins::of(&config.cors_origins))
 }
 
 /// The server's whole service, outermost first: the request id, CORS,

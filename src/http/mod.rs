@@ -9,6 +9,7 @@ pub mod arrow;
 pub mod assets;
 pub mod auth;
 pub mod compute;
+pub mod cors;
 pub mod csv;
 pub mod encoding;
 pub mod finite;
