@@ -210,6 +210,44 @@ pub fn in_process(path: &str, body: &[u8], extensions: &mut Extensions) -> bool 
     }
 }
 
+/// The descriptions of an operation's 400 and 415, from the media types
+/// its request body takes (JSON alone when it has none).
+struct BodyProblems {
+    unreadable: String,
+    unsupported: String,
+}
+
+fn body_problems(body: Option<&RefOr<oa::request_body::RequestBody>>) -> BodyProblems {
+    let types: Vec<&str> = match body {
+        Some(RefOr::T(b)) if !b.content.is_empty() => {
+            b.content.keys().map(String::as_str).collect()
+        }
+        _ => vec!["application/json"],
+    };
+    let name = |t: &str| match t {
+        "application/json" => "JSON",
+        crate::http::arrow::MEDIA_TYPE => "an Arrow IPC stream",
+        crate::http::csv::MEDIA_TYPE => "CSV",
+        crate::http::uff::MEDIA_TYPE => "a universal file",
+        _ => "its media type",
+    };
+    let unreadable = match types.as_slice() {
+        [one] => format!("The body is not valid {}", name(one)),
+        many => format!(
+            "The body cannot be read as its content type says: {}",
+            many.iter().map(|t| name(t)).collect::<Vec<_>>().join(", ")
+        ),
+    };
+    let unsupported = match types.as_slice() {
+        [one] => format!("The body is not {one}"),
+        many => format!("The body is none of {}", many.join(", ")),
+    };
+    BodyProblems {
+        unreadable,
+        unsupported,
+    }
+}
+
 fn problem_response(description: &str, retry_after: bool) -> RefOr<oa::Response> {
     let content = oa::ContentBuilder::new()
         .schema(Some(oa::Ref::from_schema_name("Problem")))
@@ -260,17 +298,12 @@ the documentation never do.",
                 Some(RefOr::T(ok)) if ok.content.len() > 1);
             let records = matches!(&op.request_body,
                 Some(RefOr::T(body)) if body.content.contains_key(crate::http::arrow::MEDIA_TYPE));
-            let (too_large, media) = if records {
-                (
-                    "The body exceeds --max-body-bytes (JSON) or --max-arrow-body-bytes (Arrow) (type body-too-large)",
-                    "The body is neither application/json nor application/vnd.apache.arrow.stream",
-                )
+            let too_large = if records {
+                "The body exceeds --max-body-bytes (JSON) or --max-arrow-body-bytes (Arrow) (type body-too-large)"
             } else {
-                (
-                    "The body exceeds --max-body-bytes (type body-too-large)",
-                    "The body is not application/json",
-                )
+                "The body exceeds --max-body-bytes (type body-too-large)"
             };
+            let media = body_problems(op.request_body.as_ref()).unsupported;
             if !auth::is_open(path) {
                 // optional: only with --auth-tokens configured
                 op.security = Some(vec![
@@ -301,14 +334,7 @@ accepted bearer token (type unauthorized; WWW-Authenticate: Bearer)",
             if path.starts_with("/v1/") {
                 r.insert(
                     "400".into(),
-                    problem_response(
-                        if records {
-                            "The body is not valid JSON, or not a readable Arrow IPC stream"
-                        } else {
-                            "The body is not valid JSON"
-                        },
-                        false,
-                    ),
+                    problem_response(&body_problems(op.request_body.as_ref()).unreadable, false),
                 );
                 r.insert(
                     "408".into(),
@@ -318,7 +344,7 @@ accepted bearer token (type unauthorized; WWW-Authenticate: Bearer)",
                     ),
                 );
                 r.insert("413".into(), problem_response(too_large, false));
-                r.insert("415".into(), problem_response(media, false));
+                r.insert("415".into(), problem_response(&media, false));
                 r.insert(
                     "422".into(),
                     problem_response(
