@@ -169,10 +169,10 @@ macro_rules! one_of {
 
         impl $raw {
             /// The names of the fields given (`null` included).
-            fn given(&self) -> Vec<&'static str> {
-                let mut out = Vec::new();
-                $( if self.$f.is_some() { out.push(stringify!($f)); } )*
-                out
+            fn given(&self) -> impl Iterator<Item = &'static str> {
+                [$((stringify!($f), self.$f.is_some())),*]
+                    .into_iter()
+                    .filter_map(|(name, given)| given.then_some(name))
             }
         }
 
@@ -198,12 +198,12 @@ macro_rules! one_of {
                 }
 
                 /// Takes this shape from the parsed fields.
-                fn from_fields<E: serde::de::Error>(raw: $raw, forms: &[String]) -> Result<Self, E> {
+                fn from_fields<E: serde::de::Error>(raw: $raw, forms: fn() -> Vec<String>) -> Result<Self, E> {
                     let fields = Self::fields();
                     for field in raw.given() {
                         if !fields.iter().any(|f| f.0 == field) {
                             let form = $crate::api::shapes::form(&fields);
-                            return Err($crate::api::shapes::foreign(field, &form, forms));
+                            return Err($crate::api::shapes::foreign(field, &form, &forms()));
                         }
                     }
                     Ok(Self {
@@ -213,7 +213,7 @@ macro_rules! one_of {
                                 if null {
                                     $crate::api::shapes::null(stringify!($vf))
                                 } else {
-                                    $crate::api::shapes::missing(stringify!($vf), forms)
+                                    $crate::api::shapes::missing(stringify!($vf), &forms())
                                 }
                             })?,
                         )*
@@ -232,25 +232,27 @@ macro_rules! one_of {
             #[allow(unreachable_code)]
             fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
                 let raw = <$raw as serde::Deserialize>::deserialize(d)?;
-                let forms = [$($crate::api::shapes::form(&$vs::fields())),*];
+                // the accepted shapes, written out only for a message
+                let forms: fn() -> Vec<String> =
+                    || vec![$($crate::api::shapes::form(&$vs::fields())),*];
                 $($(
                     if $crate::api::shapes::when::<$raw> $pred (&raw) {
-                        return $vs::from_fields(raw, &forms).map($name::$variant);
+                        return $vs::from_fields(raw, forms).map($name::$variant);
                     }
                 )?)*
                 $($(
                     if [$(matches!(raw.$key, Some(Some(_)))),+].contains(&true) {
-                        return $vs::from_fields(raw, &forms).map($name::$variant);
+                        return $vs::from_fields(raw, forms).map($name::$variant);
                     }
                 )?)*
                 $($(
                     if raw.kind.as_ref().and_then(|k| k.as_deref()) == Some($tag::VALUE) {
-                        return $vs::from_fields(raw, &forms).map($name::$variant);
+                        return $vs::from_fields(raw, forms).map($name::$variant);
                     }
                 )?)*
                 $(
                     $crate::api::shapes::one_of!(@fallback [$($pred)? $($($key)+)? $($tag)?] {
-                        return $vs::from_fields(raw, &forms).map($name::$variant);
+                        return $vs::from_fields(raw, forms).map($name::$variant);
                     });
                 )*
                 $crate::api::shapes::one_of!(@none raw forms [$($($tag)?)*])
@@ -297,13 +299,13 @@ macro_rules! one_of {
     (@none $raw:ident $forms:ident []) => {
         Err(serde::de::Error::custom(format_args!(
             "matches none of the accepted shapes: {}",
-            $crate::api::shapes::accepted(&$forms)
+            $crate::api::shapes::accepted(&$forms())
         )))
     };
     (@none $raw:ident $forms:ident [$($tag:ident)+]) => {{
         let kinds: &[&str] = &[$($tag::VALUE),+];
         Err(match &$raw.kind {
-            None => $crate::api::shapes::missing("kind", &$forms),
+            None => $crate::api::shapes::missing("kind", &$forms()),
             Some(_) => $crate::api::shapes::unknown_kind(kinds),
         })
     }};
