@@ -107,10 +107,11 @@ struct Given<'a> {
     place: Place<'a>,
 }
 
-/// Where a spring's indices are: its list item's `dofs`, or row s of the
-/// table's `i` and `j`.
+/// Where a spring's indices are: item s's `dofs` of the list at p, or row
+/// s of the table's `i` and `j`. Its pointers are written out only for a
+/// message.
 enum Place<'a> {
-    Item(&'a str),
+    Item(&'a str, usize),
     Row(&'a str, usize),
 }
 
@@ -118,8 +119,8 @@ impl Place<'_> {
     /// The pointer of index t of the spring's DOFs, or of them all.
     fn dofs(&self, t: Option<usize>) -> String {
         match (self, t) {
-            (Place::Item(p), Some(t)) => format!("{p}/dofs/{t}"),
-            (Place::Item(p), None) => format!("{p}/dofs"),
+            (Place::Item(p, s), Some(t)) => format!("{p}/{s}/dofs/{t}"),
+            (Place::Item(p, s), None) => format!("{p}/{s}/dofs"),
             (Place::Row(p, s), Some(0)) => format!("{p}/i/{s}"),
             (Place::Row(p, s), _) => format!("{p}/j/{s}"),
         }
@@ -159,13 +160,13 @@ impl SpringsInput {
         match self {
             SpringsInput::List(list) => {
                 for (s, sp) in list.iter().enumerate() {
-                    let item = format!("{p}/{s}");
+                    let place = Place::Item(p, s);
                     let dofs = match sp.dofs.as_slice() {
                         [i] => [Some(i.0), None],
                         [i, j] => [Some(i.0), Some(j.0)],
                         _ => {
                             check.fail(
-                                format!("{item}/dofs"),
+                                place.dofs(None),
                                 "one index (to the ground) or two (between DOFs)",
                             );
                             continue;
@@ -175,7 +176,7 @@ impl SpringsInput {
                         dofs,
                         stiffness: sp.stiffness.get(),
                         damping: sp.damping.map_or(0.0, MagnitudeValue::get),
-                        place: Place::Item(&item),
+                        place,
                     };
                     springs.extend(given.check(check, n));
                 }
