@@ -36,8 +36,19 @@ fn fresh() -> HeaderValue {
         t ^ std::process::id().rotate_left(16)
     });
     let n = NEXT.fetch_add(1, Ordering::Relaxed);
-    HeaderValue::try_from(format!("{prefix:08x}-{n:012x}"))
-        .unwrap_or_else(|_| HeaderValue::from_static("-"))
+    // `{prefix:08x}-{n:012x}`, written without the formatting machinery
+    let mut id = [b'-'; 21];
+    hex(&mut id[..8], u64::from(*prefix));
+    hex(&mut id[9..], n);
+    HeaderValue::from_bytes(&id).unwrap_or_else(|_| HeaderValue::from_static("-"))
+}
+
+/// The lowest `out.len()` hex digits of `v`, zero-padded, into `out`.
+fn hex(out: &mut [u8], mut v: u64) {
+    for digit in out.iter_mut().rev() {
+        *digit = b"0123456789abcdef"[(v & 0xf) as usize];
+        v >>= 4;
+    }
 }
 
 /// The id a request is given: the client's when [`is_safe`], else a new
@@ -185,6 +196,29 @@ mod tests {
             assert_eq!(with(bad), None, "{bad:?}");
         }
         assert_eq!(traceparent(&Request::builder().body(()).unwrap()), None);
+    }
+
+    #[test]
+    fn hex_digits_are_those_of_format() {
+        for v in [
+            0,
+            1,
+            0xf,
+            0x10,
+            0xdead_beef,
+            u64::from(u32::MAX),
+            0x0123_4567_89ab,
+        ] {
+            let mut out = [0; 12];
+            hex(&mut out, v);
+            assert_eq!(out, format!("{v:012x}").as_bytes(), "{v:#x}");
+        }
+        let mut short = [0; 8];
+        hex(&mut short, 0x1_2345_6789);
+        assert_eq!(&short, b"23456789", "only the lowest digits fit");
+        let id = fresh();
+        assert!(is_safe(id.as_bytes()), "{id:?}");
+        assert_eq!(id.len(), 21, "{id:?}");
     }
 
     #[test]
