@@ -213,6 +213,17 @@ impl ModelInput {
         check.is_ok().then_some(model)
     }
 
+    /// Whether the model as sent has at most `sizes` DOFs (masses, or rows
+    /// of M) and springs: counted, not checked.
+    pub fn within(&self, sizes: ModelSizes) -> bool {
+        match self {
+            ModelInput::Dense(d) => d.mass.len() <= sizes.dofs,
+            ModelInput::Lumped(l) => {
+                l.masses.len() <= sizes.dofs && l.springs.len() <= sizes.springs
+            }
+        }
+    }
+
     /// Whether this is a lumped model with more than `dofs` masses.
     pub fn lumped_above(&self, dofs: usize) -> bool {
         matches!(self, ModelInput::Lumped(l) if l.masses.len() > dofs)

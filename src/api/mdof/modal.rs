@@ -236,13 +236,15 @@ const SMALL: ModelSizes = ModelSizes {
 const SMALL_BODY: usize = 4096;
 
 /// Whether a `/v1/modal` body is answered on the server itself: at most
-/// [`SMALL_BODY`] bytes of a request whose model passes every check within
-/// [`SMALL`]. Its cost is then bounded by construction: dense
-/// eigenproblems of at most 8 DOFs (16 states when damped) with finite,
-/// checked entries, by faer's eigensolvers (n < 300: no LAPACK), whose QR
-/// iterations are capped (they answer no-convergence rather than loop).
-/// Anything else, invalid requests included, goes to a worker. A small
-/// request is left parsed in `extensions`, for the handler.
+/// [`SMALL_BODY`] bytes of a request that parses and whose model has at
+/// most [`SMALL`] DOFs and springs. Its cost is then bounded by
+/// construction: the handler's checks read at most those bytes, and what
+/// passes them is a dense eigenproblem of at most 8 DOFs (16 states when
+/// damped) with finite entries, solved by nalgebra's and faer's
+/// eigensolvers (n < 300: no LAPACK), whose QR iterations are capped (they
+/// answer no-convergence rather than loop). Anything else goes to a
+/// worker. A small request is left parsed in `extensions`, for the
+/// handler.
 pub fn is_small(body: &[u8], extensions: &mut Extensions) -> bool {
     if body.len() > SMALL_BODY {
         return false;
@@ -250,10 +252,7 @@ pub fn is_small(body: &[u8], extensions: &mut Extensions) -> bool {
     let Ok(req) = crate::http::json::parse::<ModalRequest>(body) else {
         return false;
     };
-    let small = req
-        .model
-        .check(&mut Check::new(), "/model", SMALL)
-        .is_some();
+    let small = req.model.within(SMALL);
     if small {
         extensions.insert(Parsed::new(req));
     }
