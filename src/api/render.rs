@@ -501,7 +501,7 @@ fn vary_on_accept(mut res: Response) -> Response {
 /// `max_bytes`: a 422.
 pub fn json<T: Serialize>(value: &T, gzip: bool, max_bytes: usize) -> Result<Response, ApiError> {
     let mut body = Bounded {
-        bytes: Vec::new(),
+        bytes: Vec::with_capacity(FIRST_BYTES.min(max_bytes)),
         max: max_bytes,
     };
     match finite_json::to_writer(&mut body, value) {
@@ -515,6 +515,10 @@ pub fn json<T: Serialize>(value: &T, gzip: bool, max_bytes: usize) -> Result<Res
         Err(WriteError::Json(e)) => Err(ApiError::internal(e.to_string())),
     }
 }
+
+/// What a JSON answer's buffer starts with: a small answer (a few modes,
+/// a problem) is written without growing it.
+const FIRST_BYTES: usize = 1024;
 
 /// A buffer that refuses to grow past `max` bytes.
 struct Bounded {
