@@ -1,5 +1,7 @@
 //! MDOF benchmarks, each beside an in-process baseline (and, for scipy, the
 //! companion script `benches/scipy_baseline.py` run in the same session):
+//! - symmetric eigenproblems of n = 2 … 32: the service's path (faer) vs
+//!   nalgebra's;
 //! - dense modal n = 100 … 1000: the service's path (LAPACK's dsygvd from
 //!   n = 300 when one is loaded) vs faer alone and nalgebra, and the whole
 //!   undamped modal analysis the endpoint runs;
@@ -334,8 +336,27 @@ fn avx_upper_state(c: &mut Criterion) {
     g.finish();
 }
 
+/// Symmetric eigenproblems of a few DOFs (the small `/v1/modal` requests
+/// answered on the server): the service's `sym_eigen` (faer) against
+/// nalgebra's unblocked implicit QR, which is faster there but less
+/// accurate on a rigid-body mode (docs/BENCHMARKS.md).
+fn small_sym_eigen(c: &mut Criterion) {
+    let mut g = c.benchmark_group("small_sym_eigen");
+    for n in [2, 4, 8, 16, 32] {
+        let (a, _) = dense_pair(n);
+        g.bench_function(format!("service_n{n}"), |b| {
+            b.iter(|| linalg::sym_eigen(black_box(&a)).unwrap())
+        });
+        g.bench_function(format!("nalgebra_n{n}"), |b| {
+            b.iter(|| nalgebra::SymmetricEigen::new(black_box(a.clone())))
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    small_sym_eigen,
     modal,
     sweeps,
     general_eigen,
