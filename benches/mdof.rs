@@ -1,7 +1,7 @@
 //! MDOF benchmarks, each beside an in-process baseline (and, for scipy, the
 //! companion script `benches/scipy_baseline.py` run in the same session):
-//! - symmetric eigenproblems of n = 2 … 32: the service's path (faer) vs
-//!   nalgebra's;
+//! - symmetric eigenproblems of n = 2 … 16: the service's path (cyclic
+//!   Jacobi up to 4) vs Jacobi, faer's and nalgebra's solvers;
 //! - dense modal n = 100 … 1000: the service's path (LAPACK's dsygvd from
 //!   n = 300 when one is loaded) vs faer alone and nalgebra, and the whole
 //!   undamped modal analysis the endpoint runs;
@@ -337,15 +337,22 @@ fn avx_upper_state(c: &mut Criterion) {
 }
 
 /// Symmetric eigenproblems of a few DOFs (the small `/v1/modal` requests
-/// answered on the server): the service's `sym_eigen` (faer) against
-/// nalgebra's unblocked implicit QR, which is faster there but less
-/// accurate on a rigid-body mode (docs/BENCHMARKS.md).
+/// answered on the server): the service's `sym_eigen` (cyclic Jacobi up to
+/// `JACOBI_UP_TO`) against faer's tridiagonal QR and nalgebra's unblocked
+/// implicit QR (faster than faer there, but less accurate on a rigid-body
+/// mode: docs/BENCHMARKS.md).
 fn small_sym_eigen(c: &mut Criterion) {
     let mut g = c.benchmark_group("small_sym_eigen");
-    for n in [2, 4, 8, 16, 32] {
+    for n in [2, 4, 8, 12, 16] {
         let (a, _) = dense_pair(n);
         g.bench_function(format!("service_n{n}"), |b| {
             b.iter(|| linalg::sym_eigen(black_box(&a)).unwrap())
+        });
+        g.bench_function(format!("jacobi_n{n}"), |b| {
+            b.iter(|| linalg::jacobi::sym_eigen(black_box(&a)).unwrap())
+        });
+        g.bench_function(format!("faer_n{n}"), |b| {
+            b.iter(|| linalg::faer_sym_eigen(black_box(&a)).unwrap())
         });
         g.bench_function(format!("nalgebra_n{n}"), |b| {
             b.iter(|| nalgebra::SymmetricEigen::new(black_box(a.clone())))

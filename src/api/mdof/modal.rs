@@ -240,9 +240,9 @@ const SMALL_BODY: usize = 4096;
 /// most [`SMALL`] DOFs and springs. Its cost is then bounded by
 /// construction: the handler's checks read at most those bytes, and what
 /// passes them is a dense eigenproblem of at most 8 DOFs (16 states when
-/// damped) with finite entries, solved by nalgebra's and faer's
-/// eigensolvers (n < 300: no LAPACK), whose QR iterations are capped (they
-/// answer no-convergence rather than loop). Anything else goes to a
+/// damped) with finite entries, solved by Jacobi sweeps and faer's
+/// eigensolvers (n < 300: no LAPACK), whose sweeps and QR iterations are
+/// capped (they answer no-convergence rather than loop). Anything else goes to a
 /// worker. A small request is left parsed in `extensions`, for the
 /// handler.
 pub fn is_small(body: &[u8], extensions: &mut Extensions) -> bool {

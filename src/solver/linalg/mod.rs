@@ -13,6 +13,7 @@
 
 pub mod avx;
 pub mod hessenberg;
+pub mod jacobi;
 pub mod lanczos;
 pub mod lapack;
 pub mod scratch;
@@ -108,11 +109,18 @@ pub fn is_diagonal(a: &DMatrix<f64>) -> bool {
         .all(|(idx, &v)| v == 0.0 || idx % (a.nrows() + 1) == 0)
 }
 
+/// Order up to which [`sym_eigen`] takes [`jacobi::sym_eigen`].
+pub const JACOBI_UP_TO: usize = 4;
+
 /// Eigenvalues (ascending) and orthonormal eigenvectors of a symmetric
-/// matrix, A = U diag(s) Uᵀ: LAPACK's `dsyevd` where [`lapack::for_order`]
-/// has one, else (or if it fails) [`faer_sym_eigen`].
+/// matrix, A = U diag(s) Uᵀ: [`jacobi::sym_eigen`] up to
+/// [`JACOBI_UP_TO`], LAPACK's `dsyevd` where [`lapack::for_order`] has
+/// one, else (or if it fails) [`faer_sym_eigen`].
 pub fn sym_eigen(a: &DMatrix<f64>) -> SolverResult<(Vec<f64>, DMatrix<f64>)> {
     let _clean = Clean;
+    if a.nrows() <= JACOBI_UP_TO {
+        return jacobi::sym_eigen(a);
+    }
     if let Some(found) = lapack::for_order(a.nrows()).and_then(|l| l.sym_eigen(a).ok()) {
         return Ok(found);
     }

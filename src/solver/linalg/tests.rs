@@ -3,7 +3,9 @@
 
 use super::*;
 
-fn spd(n: usize, seed: u64) -> DMatrix<f64> {
+/// A symmetric positive definite matrix of n from a seed: B Bᵀ + 0.1 n I,
+/// B's entries in (−½, ½).
+pub(crate) fn spd(n: usize, seed: u64) -> DMatrix<f64> {
     let mut s = seed;
     let mut rnd = || {
         s = s
