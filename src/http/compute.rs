@@ -9,6 +9,7 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::task::Poll;
 use std::time::Duration;
 
 use axum::body::{Body, Bytes};
@@ -114,11 +115,17 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
 type Limit = (usize, &'static str);
 
 /// The whole body, at most `limit` bytes (413 past it), within `timeout`
-/// (408 past it).
+/// (408 past it). A body that has already arrived whole (a small one
+/// usually comes with its headers) is taken without arming the timer.
 async fn read_body(body: Body, limit: Limit, timeout: Duration) -> Result<Bytes, ApiError> {
     let (limit, flag) = limit;
-    let limited = http_body_util::Limited::new(body, limit);
-    match tokio::time::timeout(timeout, limited.collect()).await {
+    let mut collect = std::pin::pin!(http_body_util::Limited::new(body, limit).collect());
+    let at_once = std::future::poll_fn(|cx| Poll::Ready(collect.as_mut().poll(cx))).await;
+    let collected = match at_once {
+        Poll::Ready(done) => Ok(done),
+        Poll::Pending => tokio::time::timeout(timeout, collect).await,
+    };
+    match collected {
         Err(_) => Err(ApiError::new(
             StatusCode::REQUEST_TIMEOUT,
             "body-timeout",
