@@ -4,6 +4,8 @@
 //! stalled body, a client that stops reading its answer), and a shutdown
 //! that ends within its grace period whatever the clients do.
 
+mod idle;
+
 use std::convert::Infallible;
 use std::future::Future;
 use std::pin::pin;
@@ -20,8 +22,9 @@ use hyper_util::server::graceful::GracefulShutdown;
 use hyper_util::service::TowerToHyperService;
 use tokio::net::TcpListener;
 use tokio::sync::Semaphore;
-use tokio_io_timeout::TimeoutStream;
 use tower::{Service, ServiceExt};
+
+use idle::IdleTimeout;
 
 /// The connection limits.
 #[derive(Debug, Clone, Copy)]
@@ -89,9 +92,7 @@ where
             continue;
         };
         let _ = stream.set_nodelay(true);
-        let mut io = TimeoutStream::new(stream);
-        io.set_read_timeout(Some(limits.idle_timeout));
-        io.set_write_timeout(Some(limits.idle_timeout));
+        let io = IdleTimeout::new(stream, limits.idle_timeout);
         // the peer address, for the rate limit (as axum's `ConnectInfo`)
         let app = app.clone().map_request(move |mut req: Request<Incoming>| {
             req.extensions_mut().insert(ConnectInfo(peer));
