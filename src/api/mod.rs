@@ -92,7 +92,7 @@ impl AppState {
     /// SVG.
     pub async fn compute_negotiated<T, F>(
         &self,
-        headers: &axum::http::HeaderMap,
+        accept: &render::Accept,
         job: F,
         figure: Option<fn(&T) -> render::Figure>,
     ) -> Result<axum::response::Response, ApiError>
@@ -100,7 +100,7 @@ impl AppState {
         T: render::Columnar + Send + 'static,
         F: FnOnce(&Limits, &Deadline) -> Result<T, ApiError> + Send + 'static,
     {
-        let format = render::negotiate(headers, figure.is_some())?;
+        let format = render::negotiate(accept, figure.is_some())?;
         let gzip = encoding::accepted();
         self.compute(move |limits, deadline| {
             let limits = Limits {

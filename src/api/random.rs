@@ -3,7 +3,6 @@
 //! ([`crate::solver::random`]).
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -15,7 +14,7 @@ use super::load::LoadPoint;
 use super::mdof::input::ModelInput;
 use super::mdof::response::distribution;
 use super::mdof::{checked_model, checked_outputs, mdof_pointer};
-use super::render::{ArrowStream, Column, Columnar, Table};
+use super::render::{Accept, ArrowStream, Column, Columnar, Table};
 use super::rules::Rule;
 use super::sdof::input::SdofInput;
 use crate::http::json::ApiJson;
@@ -257,11 +256,11 @@ impl Columnar for RandomResponse {
             (String = "image/svg+xml")))))]
 pub async fn response(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiJson(req): ApiJson<RandomResponseRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, deadline| respond(req, limits, deadline),
         Some(figure),
     )

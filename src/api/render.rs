@@ -1,6 +1,10 @@
 //! Content negotiation, and the CSV, Arrow and SVG forms of answers.
 
-use axum::http::{HeaderMap, StatusCode, header};
+use std::convert::Infallible;
+
+use axum::extract::FromRequestParts;
+use axum::http::request::Parts;
+use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::Response;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -146,11 +150,24 @@ the schema metadata `vibration.request` is the rest of the JSON \
 body; the body so assembled is checked like a JSON body, and may be up to \
 --max-arrow-body-bytes.";
 
+/// The request's `Accept` header, all that [`negotiate`] reads (an
+/// extractor, so that a handler need not copy every header of the request).
+#[derive(Debug, Clone, Default)]
+pub struct Accept(pub Option<HeaderValue>);
+
+impl<S: Send + Sync> FromRequestParts<S> for Accept {
+    type Rejection = Infallible;
+
+    async fn from_request_parts(parts: &mut Parts, _: &S) -> Result<Self, Infallible> {
+        Ok(Accept(parts.headers.get(header::ACCEPT).cloned()))
+    }
+}
+
 /// Picks the representation with the highest `q` in `Accept` among JSON,
 /// CSV, Arrow and (with `svg`) SVG; JSON when `Accept` is absent or `*/*`;
 /// 406 when none is acceptable.
-pub fn negotiate(headers: &HeaderMap, svg: bool) -> Result<Format, ApiError> {
-    let Some(accept) = headers.get(header::ACCEPT).and_then(|v| v.to_str().ok()) else {
+pub fn negotiate(accept: &Accept, svg: bool) -> Result<Format, ApiError> {
+    let Some(accept) = accept.0.as_ref().and_then(|v| v.to_str().ok()) else {
         return Ok(Format::Json);
     };
     let mut best: Option<(f64, Format)> = None;
@@ -562,17 +579,14 @@ pub fn answer_too_large(max_bytes: usize) -> ApiError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use axum::http::HeaderValue;
 
     fn accept(v: &str) -> Result<Format, ApiError> {
-        let mut h = HeaderMap::new();
-        h.insert(header::ACCEPT, HeaderValue::from_str(v).unwrap());
-        negotiate(&h, true)
+        negotiate(&Accept(Some(HeaderValue::from_str(v).unwrap())), true)
     }
 
     #[test]
     fn negotiation_honours_q_values() {
-        assert_eq!(negotiate(&HeaderMap::new(), true).unwrap(), Format::Json);
+        assert_eq!(negotiate(&Accept(None), true).unwrap(), Format::Json);
         assert_eq!(accept("image/svg+xml").unwrap(), Format::Svg);
         assert_eq!(
             accept("text/csv;q=0.9, image/svg+xml;q=0.5").unwrap(),
@@ -590,8 +604,7 @@ mod tests {
             Format::Csv
         );
         // no figure: SVG is not offered
-        let mut h = HeaderMap::new();
-        h.insert(header::ACCEPT, HeaderValue::from_static("image/svg+xml"));
+        let h = Accept(Some(HeaderValue::from_static("image/svg+xml")));
         let e = negotiate(&h, false).unwrap_err();
         assert_eq!(e.problem.status, 406);
         assert!(!e.problem.detail.contains("svg"), "{e:?}");

@@ -1,8 +1,7 @@
 //! `POST /v1/identify/free-decay`: ωn and ζ from a decay (5.3.2).
 
-use crate::api::render::{ArrowStream, Column, Columnar, Table};
+use crate::api::render::{Accept, ArrowStream, Column, Columnar, Table};
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -268,12 +267,12 @@ fn decay_of(
             (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn free_decay(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<FreeDecayRequest>,
 ) -> Result<Response, ApiError> {
     let job =
         move |limits: &Limits, deadline: &crate::solver::Deadline| decay_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&accept, job, None).await
 }
 
 impl Columnar for FreeDecayResponse {

@@ -2,7 +2,6 @@
 
 use crate::api::rules::Rule;
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -10,7 +9,7 @@ use utoipa::ToSchema;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, FrequencyUnit, Limits};
 use crate::api::domain::{self, FrequencyValue, ModeCount, ModelOrder, SignedValue};
-use crate::api::render::{ArrowStream, Column, Columnar, Table};
+use crate::api::render::{Accept, ArrowStream, Column, Columnar, Table};
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
 use crate::http::uff::Layout;
@@ -343,12 +342,12 @@ fn frf_of(
             (String = "image/svg+xml")))))]
 pub async fn frf(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<FrfRequest>,
 ) -> Result<Response, ApiError> {
     let job =
         move |limits: &Limits, deadline: &crate::solver::Deadline| frf_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, Some(figure)).await
+    app.compute_negotiated(&accept, job, Some(figure)).await
 }
 
 impl Columnar for FrfResponse {

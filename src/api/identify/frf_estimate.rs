@@ -2,7 +2,6 @@
 //! force and response records (Welch averaging, H1, H2 or Hv).
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -12,7 +11,7 @@ use crate::api::common::{
     ComplexVector, FrequencyOut, FrequencyUnit, Limits, PositiveFrequency, QuantityInput,
 };
 use crate::api::domain::{OverlapFraction, SegmentLength, SignedValue, TimeValue, UnitFraction};
-use crate::api::render::{ArrowStream, Column, Columnar, Table};
+use crate::api::render::{Accept, ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
@@ -531,9 +530,9 @@ fn answer(
             (ArrowStream = "application/vnd.apache.arrow.stream")))))]
 pub async fn frf_estimate(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<FrfEstimateRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| estimate_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, None).await
+    app.compute_negotiated(&accept, job, None).await
 }

@@ -3,7 +3,6 @@
 //! diagram, or frequency-domain decomposition with EFDD damping.
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -16,7 +15,7 @@ use crate::api::domain::{
     self, BlockRows, FrequencyValue, ModeCount, ModelOrder, OverlapFraction, SegmentLength,
     SignedValue, TimeValue, UnitFraction,
 };
-use crate::api::render::{ArrowStream, Column, Columnar, Table};
+use crate::api::render::{Accept, ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
@@ -449,11 +448,11 @@ fn pole_out(p: &DiagramPole) -> DiagramPoleOut {
             (String = "image/svg+xml")))))]
 pub async fn operational(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<OperationalRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| operational_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, Some(figure)).await
+    app.compute_negotiated(&accept, job, Some(figure)).await
 }
 
 /// SSI's stabilisation diagram (with `diagram`), FDD's singular values

@@ -9,7 +9,7 @@ use super::input::{ForceInput, ModelInput};
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{ComplexVector, Count, Frequency, FrequencyOut, Limits, TimeGrid};
-use crate::api::render::{ArrowStream, Columnar};
+use crate::api::render::{Accept, ArrowStream, Columnar};
 use nalgebra::DVector;
 
 use crate::http::json::ApiJson;
@@ -131,11 +131,11 @@ impl Columnar for MdofForcedResponse {
             (String = "image/svg+xml")))))]
 pub async fn forced_response(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiJson(req): ApiJson<MdofForcedRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, _| forced_of(req, limits),
         Some(figure),
     )

@@ -1,6 +1,6 @@
 //! `POST /v1/mdof/free-response`: free vibration of a many-DOF model (5.6).
 
-use crate::api::render::{ArrowStream, Columnar};
+use crate::api::render::{Accept, ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
@@ -194,11 +194,11 @@ impl Columnar for MdofFreeResponse {
             (String = "image/svg+xml")))))]
 pub async fn free_response(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiJson(req): ApiJson<MdofFreeRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| free_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, Some(figure)).await
+    app.compute_negotiated(&accept, job, Some(figure)).await
 }
 
 /// Each reported DOF's displacement and velocity against time.

@@ -269,11 +269,11 @@ fn sweep_figure(s: &MdofSweepResponse) -> Figure {
             (String = "text/csv")))))]
 pub async fn sweep(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiJson(req): ApiJson<MdofSweepRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, deadline| sweep_of(req, limits, deadline),
         Some(sweep_figure),
     )

@@ -2,7 +2,6 @@
 //! (complex) mode shapes, or of one set with itself (the AutoMAC).
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -10,7 +9,7 @@ use utoipa::ToSchema;
 use crate::api::AppState;
 use crate::api::common::Limits;
 use crate::api::domain::SignedValue;
-use crate::api::render::{Column, Columnar, Table};
+use crate::api::render::{Accept, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
@@ -162,11 +161,11 @@ fn mac_of(req: MacRequest, limits: &Limits, deadline: &Deadline) -> Result<MacRe
             (String = "image/svg+xml")))))]
 pub async fn mac(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiJson(req): ApiJson<MacRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| mac_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, Some(figure)).await
+    app.compute_negotiated(&accept, job, Some(figure)).await
 }
 
 /// The MAC matrix as a heat map, `a` down, `b` across.

@@ -12,7 +12,6 @@ pub mod springs;
 pub mod warnings;
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -21,7 +20,7 @@ use utoipa::ToSchema;
 use self::input::{ForceInput, ModelInput};
 use super::AppState;
 use super::common::{Count, FrequencyGrid, FrequencyOut, Limits};
-use super::render::{self, Column, Curve, Figure, Marker, Panel, Table};
+use super::render::{self, Accept, Column, Curve, Figure, Marker, Panel, Table};
 use super::rules::Rule;
 
 use crate::http::json::ApiJson;

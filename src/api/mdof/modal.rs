@@ -1,6 +1,6 @@
 //! `POST /v1/modal`: undamped and damped modes, dense or sparse (5.6.2).
 
-use crate::api::render::{ArrowStream, Columnar};
+use crate::api::render::{Accept, ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use axum::extract::State;
 use axum::http::Extensions;
@@ -404,11 +404,11 @@ impl Columnar for ModalResponse {
             (String = "image/svg+xml")))))]
 pub async fn modal(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<ModalRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| modal_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, Some(figure)).await
+    app.compute_negotiated(&accept, job, Some(figure)).await
 }
 
 /// Modes drawn in the figure of mode shapes at most.

@@ -3,7 +3,6 @@
 //! of the support.
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -16,7 +15,7 @@ use crate::api::common::PositiveFrequency;
 use crate::api::common::{Count, Limits, TimeGrid};
 use crate::api::domain::{SignedValue, TimeValue};
 use crate::api::load::{Load, LoadInput, LoadPoint, instants, load_pointer, periodic_rules};
-use crate::api::render::{ArrowStream, Columnar};
+use crate::api::render::{Accept, ArrowStream, Columnar};
 use crate::api::rules::Rule;
 use crate::api::sdof::response::SeriesPeak;
 use crate::http::json::ApiRecords;
@@ -322,11 +321,11 @@ fn pointer(param: &str) -> String {
             (String = "image/svg+xml")))))]
 pub async fn response(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<MdofResponseRequest>,
 ) -> Result<Response, ApiError> {
     let job = move |limits: &Limits, deadline: &Deadline| response_of(req, limits, deadline);
-    app.compute_negotiated(&headers, job, Some(figure)).await
+    app.compute_negotiated(&accept, job, Some(figure)).await
 }
 
 /// The load, and each reported DOF's displacement, velocity and

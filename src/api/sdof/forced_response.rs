@@ -1,7 +1,6 @@
 //! `POST /v1/sdof/forced-response`: the harmonic steady state and the full solution (5.4).
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -11,7 +10,7 @@ use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, TimeGrid};
 use crate::api::domain::SignedValue;
-use crate::api::render::{ArrowStream, Column, Columnar, Table};
+use crate::api::render::{Accept, ArrowStream, Column, Columnar, Table};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -144,11 +143,11 @@ impl Columnar for ForcedResponseResponse {
             (String = "image/svg+xml")))))]
 pub async fn forced_response(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiJson(req): ApiJson<ForcedResponseRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, deadline| {
             let mut check = Check::new();
             let system = req.system.check(&mut check, "/system");

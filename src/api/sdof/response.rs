@@ -3,7 +3,6 @@
 //! force or as an acceleration of the support.
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -13,7 +12,7 @@ use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyOut, TimeGrid};
 use crate::api::load::{Load, LoadInput, LoadPoint, load_pointer, periodic_rules};
-use crate::api::render::{ArrowStream, Column, Columnar, Table};
+use crate::api::render::{Accept, ArrowStream, Column, Columnar, Table};
 use crate::api::rules::Rule;
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
@@ -161,11 +160,11 @@ const STEADY: &str = "periodic steady state: the sum of each harmonic's answer";
             (String = "image/svg+xml")))))]
 pub async fn response(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<TimeResponseRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, deadline| {
             let mut check = Check::new();
             let system = req.system.check(&mut check, "/system");

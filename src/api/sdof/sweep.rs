@@ -1,7 +1,6 @@
 //! `POST /v1/sdof/sweep`: response curves, peaks and half-power points (5.4.3, 5.4.6).
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -10,7 +9,7 @@ use super::input::{SdofInput, SweepExcitation};
 use super::*;
 use crate::api::AppState;
 use crate::api::common::{FrequencyGrid, FrequencyOut, QuantityInput};
-use crate::api::render::{self, Column, Curve, Figure, Marker, Panel, Table};
+use crate::api::render::{self, Accept, Column, Curve, Figure, Marker, Panel, Table};
 use crate::http::json::ApiJson;
 use crate::http::problem::ApiError;
 use crate::http::validate::Check;
@@ -221,11 +220,11 @@ fn sweep_figure(s: &SweepResponse) -> Figure {
             (String = "text/csv")))))]
 pub async fn sweep(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, deadline| sweep_of(req, limits, deadline),
         Some(sweep_figure),
     )

@@ -4,7 +4,6 @@
 //! damping ratios.
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -12,7 +11,9 @@ use utoipa::ToSchema;
 use super::{METHOD, PeriodGrid, record};
 use crate::api::AppState;
 use crate::api::domain::{self, UnderdampedRatio};
-use crate::api::render::{self, ArrowStream, Column, Columnar, Curve, Figure, Panel, Table};
+use crate::api::render::{
+    self, Accept, ArrowStream, Column, Columnar, Curve, Figure, Panel, Table,
+};
 use crate::api::signal::SignalIn;
 use crate::http::json::ApiRecords;
 use crate::http::problem::ApiError;
@@ -129,11 +130,11 @@ impl Columnar for ResponseSpectrum {
             (String = "image/svg+xml")))))]
 pub async fn response(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<ResponseSpectrumRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, deadline| {
             let mut check = Check::new();
             let periods = req.periods.expand(&mut check, "/periods", limits);

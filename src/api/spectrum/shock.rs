@@ -2,7 +2,6 @@
 //! record (ISO 18431-4), on natural frequencies at one Q.
 
 use axum::extract::State;
-use axum::http::HeaderMap;
 use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -11,7 +10,9 @@ use super::{METHOD, record};
 use crate::api::AppState;
 use crate::api::common::FrequencyGrid;
 use crate::api::domain::QualityFactor;
-use crate::api::render::{self, ArrowStream, Column, Columnar, Curve, Figure, Panel, Table};
+use crate::api::render::{
+    self, Accept, ArrowStream, Column, Columnar, Curve, Figure, Panel, Table,
+};
 use crate::api::rules::Rule;
 use crate::api::signal::SignalIn;
 use crate::http::json::ApiRecords;
@@ -117,11 +118,11 @@ impl Columnar for ShockSpectrum {
             (String = "image/svg+xml")))))]
 pub async fn shock(
     State(app): State<AppState>,
-    headers: HeaderMap,
+    accept: Accept,
     ApiRecords(req): ApiRecords<ShockSpectrumRequest>,
 ) -> Result<Response, ApiError> {
     app.compute_negotiated(
-        &headers,
+        &accept,
         move |limits, deadline| {
             let mut check = Check::new();
             let omegas = req.frequencies.expand(&mut check, "/frequencies", limits);
