@@ -14,6 +14,10 @@ use tower::{Layer, Service};
 /// The header.
 pub const X_REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 
+/// The W3C trace context header (a constant name: looking a header up by
+/// `&str` parses the name again at every request).
+const TRACEPARENT: HeaderName = HeaderName::from_static("traceparent");
+
 /// Longest client-sent id that is kept.
 pub const MAX_LEN: usize = 64;
 
@@ -143,7 +147,7 @@ pub fn of<B>(req: &Request<B>) -> String {
 /// cannot put arbitrary text into the log line. A later version's header
 /// is read by its first four fields, as the specification says.
 pub fn traceparent<B>(req: &Request<B>) -> Option<String> {
-    let v = req.headers().get("traceparent")?.to_str().ok()?.trim();
+    let v = req.headers().get(TRACEPARENT)?.to_str().ok()?.trim();
     let mut parts = v.splitn(5, '-');
     let (version, trace, parent, flags) =
         (parts.next()?, parts.next()?, parts.next()?, parts.next()?);
