@@ -54,6 +54,13 @@ pub fn finite(quantity: &'static str, value: f64) -> SolverResult<f64> {
     }
 }
 
+/// `count` empty series, each with room for `len` values: one allocation
+/// each (`vec![Vec::with_capacity(len); count]` clones its element, and a
+/// clone does not keep the capacity, so all but one grow by doubling).
+pub fn empty_series<T>(count: usize, len: usize) -> Vec<Vec<T>> {
+    (0..count).map(|_| Vec::with_capacity(len)).collect()
+}
+
 /// Checks that every value of a series is finite (see [`finite`]).
 pub fn all_finite(quantity: &'static str, values: &[f64]) -> SolverResult<()> {
     if values.iter().all(|v| v.is_finite()) {
@@ -127,5 +134,18 @@ mod tests {
         assert_eq!(modulus(C64::new(0.0, -2.0)), 2.0);
         assert_eq!(modulus(C64::new(f64::INFINITY, 1.0)), f64::INFINITY);
         assert!(modulus(C64::new(f64::NAN, 1.0)).is_nan());
+    }
+
+    #[test]
+    fn empty_series_gives_every_series_its_room() {
+        let series: Vec<Vec<f64>> = empty_series(5, 1000);
+        assert_eq!(series.len(), 5);
+        for (i, s) in series.iter().enumerate() {
+            assert!(
+                s.is_empty() && s.capacity() >= 1000,
+                "series {i}: capacity {}",
+                s.capacity()
+            );
+        }
     }
 }

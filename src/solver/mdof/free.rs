@@ -42,8 +42,8 @@ pub fn free_response(
         Some(h) if times.len() > 2 * BLOCK => blocked(&a, &y0, times[0], h, times.len(), deadline)?,
         _ => walk(&a, &y0, times, deadline)?,
     };
-    let mut displacement = vec![Vec::with_capacity(times.len()); n];
-    let mut velocity = vec![Vec::with_capacity(times.len()); n];
+    let mut displacement = crate::solver::empty_series(n, times.len());
+    let mut velocity = crate::solver::empty_series(n, times.len());
     for col in states.column_iter() {
         for d in 0..n {
             displacement[d].push(col[d]);

@@ -237,7 +237,7 @@ pub fn response(
         })
         .collect();
     let mut cross = Vec::with_capacity(grid_hz.len());
-    let mut acceleration = vec![Vec::with_capacity(grid_hz.len()); outputs.len()];
+    let mut acceleration = crate::solver::empty_series(outputs.len(), grid_hz.len());
     for &f in grid_hz {
         let g = psd.at(f);
         let x = at(&frf, f)?;

@@ -45,7 +45,7 @@ pub fn evaluate(
     p: i32,
     deadline: &Deadline,
 ) -> SolverResult<Vec<Vec<Option<C64>>>> {
-    let mut out = vec![Vec::with_capacity(omegas.len()); outputs];
+    let mut out = crate::solver::empty_series(outputs, omegas.len());
     const BLOCK: usize = 256;
     for chunk in omegas.chunks(BLOCK) {
         deadline.check()?;
