@@ -9,7 +9,7 @@ use super::terms::{Term, ZERO};
 use super::{Coefficients, Evaluator};
 use crate::solver::linalg::C64;
 use crate::solver::optimize::{bisect, brent};
-use crate::solver::{Deadline, SolverResult};
+use crate::solver::{Deadline, SolverResult, modulus};
 
 /// A located resonance or anti-resonance of one output.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -231,7 +231,7 @@ impl Grid<'_> {
             noisy_anti,
         } = &mut found;
         let output = search.output(o, hi);
-        let amp = |w: f64| output.at(w).map(|x| derivative(x, w, p).norm());
+        let amp = |w: f64| output.at(w).map(|x| modulus(derivative(x, w, p)));
         // where the search runs on other modes (the low-rank path's
         // complex modes, or those the exact path declined), the amplitude
         // of what it finds comes from the grid's own evaluator
@@ -239,7 +239,7 @@ impl Grid<'_> {
             if std::ptr::eq(eval, search) {
                 amp(w)
             } else {
-                eval.at_output(o, w).map(|x| derivative(x, w, p).norm())
+                eval.at_output(o, w).map(|x| modulus(derivative(x, w, p)))
             }
         };
         let mut push_peak = |w: f64, amplitude: Option<f64>| {
@@ -286,7 +286,7 @@ impl Grid<'_> {
                 push_peak(peak, exact(peak));
             }
         }
-        let a: Vec<Option<f64>> = series.iter().map(|x| x.map(|v| v.norm())).collect();
+        let a: Vec<Option<f64>> = series.iter().map(|x| x.map(modulus)).collect();
         for k in 1..a.len().saturating_sub(1) {
             let (Some(l), Some(m), Some(r)) = (a[k - 1], a[k], a[k + 1]) else {
                 continue;
@@ -454,7 +454,7 @@ fn undamped_zeros(eval: &Evaluator, omegas: &[f64], o: usize, p: i32, anti: &mut
                 anti.push(Extremum {
                     output: o,
                     omega: w,
-                    amplitude: eval.at_output(o, w).map(|x| derivative(x, w, p).norm()),
+                    amplitude: eval.at_output(o, w).map(|x| modulus(derivative(x, w, p))),
                     at_noise: false,
                 });
             }

@@ -8,7 +8,7 @@ use super::extrema::Extremum;
 use super::grid::block_factors;
 use super::params::SweepParams;
 use crate::solver::linalg::{self, C64};
-use crate::solver::{Deadline, SolverResult};
+use crate::solver::{Deadline, SolverResult, modulus};
 
 /// Where each output's grid response is rounding noise: |X_o(ωⱼ)| <
 /// [`noise`](SweepParams::noise)·ωⱼᵖ Σₖ|B_ok zₖ(ωⱼ)|, the sums taken for the whole grid as one
@@ -53,7 +53,7 @@ impl NoiseFloor {
                         .column_mut(j)
                         .iter_mut()
                         .zip(&z)
-                        .for_each(|(a, zk)| *a = zk.norm()),
+                        .for_each(|(a, &zk)| *a = modulus(zk)),
                     None => z_abs.column_mut(j).fill(f64::NAN), // singular: not noise
                 }
             }
@@ -65,7 +65,7 @@ impl NoiseFloor {
             }
         }
         let noise = DMatrix::from_fn(responses.len(), sorted.len(), |o, j| {
-            responses[o][order[j]].is_some_and(|x| x.norm() < floor[(o, j)])
+            responses[o][order[j]].is_some_and(|x| modulus(x) < floor[(o, j)])
         });
         let mut rank = vec![0; order.len()];
         for (position, &j) in order.iter().enumerate() {
