@@ -242,9 +242,9 @@ const SMALL_BODY: usize = 4096;
 /// passes them is a dense eigenproblem of at most 8 DOFs (16 states when
 /// damped) with finite entries, solved by Jacobi sweeps and faer's
 /// eigensolvers (n < 300: no LAPACK), whose sweeps and QR iterations are
-/// capped (they answer no-convergence rather than loop). Anything else goes to a
-/// worker. A small request is left parsed in `extensions`, for the
-/// handler.
+/// capped (they answer no-convergence rather than loop). Anything else
+/// goes to a worker. A small request is left parsed in `extensions`, for
+/// the handler.
 pub fn is_small(body: &[u8], extensions: &mut Extensions) -> bool {
     if body.len() > SMALL_BODY {
         return false;
