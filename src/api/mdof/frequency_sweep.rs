@@ -124,17 +124,11 @@ fn sweep_of(
         frequency_rad_s: omegas,
         responses: outputs
             .iter()
-            .zip(&resp)
-            .map(|(&dof, series)| DofSweep {
+            .zip(sweep::polar(&resp).map_err(solver_err)?)
+            .map(|(&dof, p)| DofSweep {
                 dof,
-                amplitude: series
-                    .iter()
-                    .map(|x| x.map(crate::solver::modulus))
-                    .collect(),
-                phase_rad: series
-                    .iter()
-                    .map(|x| x.map(crate::solver::lag_phase))
-                    .collect(),
+                amplitude: p.amplitude,
+                phase_rad: p.phase,
             })
             .collect(),
         resonances: res.map(ext),

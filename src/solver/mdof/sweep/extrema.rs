@@ -122,7 +122,7 @@ pub(super) fn search_extrema(
 /// rayon threads; this search spreads wider on purpose: alone it takes the
 /// idle cores, and under load the threads of concurrent searches share the
 /// cores by the scheduler (none spins).
-fn each_output<T: Send>(
+pub(super) fn each_output<T: Send>(
     count: usize,
     f: impl Fn(usize) -> SolverResult<T> + Sync,
 ) -> SolverResult<Vec<T>> {

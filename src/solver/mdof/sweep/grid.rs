@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use super::Evaluator;
 use crate::solver::linalg::hessenberg::solve_shifted;
 use crate::solver::linalg::{self, C64};
-use crate::solver::{Deadline, SolverResult};
+use crate::solver::{Deadline, SolverResult, lag_phase, modulus};
 
 /// Multiplies a displacement response by (iω)ᵖ: velocity (p = 1) or
 /// acceleration (p = 2).
@@ -67,4 +67,31 @@ pub fn evaluate(
         }
     }
     Ok(out)
+}
+
+/// One output's response in polar form: |X| ([`modulus`]) and the lag
+/// phase arg X ([`lag_phase`]); `None` where the system is singular.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polar {
+    pub amplitude: Vec<Option<f64>>,
+    pub phase: Vec<Option<f64>>,
+}
+
+/// Responses of at least this many values in all are put in polar form on
+/// every CPU; below it, a thread's start costs more than it saves.
+pub const POLAR_THREADS_FROM: usize = 16_384;
+
+/// Every output's [`Polar`] form, output by output, on every CPU
+/// ([`each_output`](super::extrema::each_output)) from
+/// [`POLAR_THREADS_FROM`] values: the phases' atan2 is most of the time.
+pub fn polar(responses: &[Vec<Option<C64>>]) -> SolverResult<Vec<Polar>> {
+    let one = |series: &Vec<Option<C64>>| Polar {
+        amplitude: series.iter().map(|x| x.map(modulus)).collect(),
+        phase: series.iter().map(|x| x.map(lag_phase)).collect(),
+    };
+    let values: usize = responses.iter().map(Vec::len).sum();
+    if values < POLAR_THREADS_FROM {
+        return Ok(responses.iter().map(one).collect());
+    }
+    super::extrema::each_output(responses.len(), |o| Ok(one(&responses[o])))
 }

@@ -44,7 +44,7 @@ use crate::solver::linalg::{self, C64};
 
 pub use extrema::{Extremum, extrema};
 pub use fractions::{Fractions, OutputResponse};
-pub use grid::{derivative, evaluate};
+pub use grid::{Polar, derivative, evaluate, polar};
 pub use hessenberg::reduce_by_hessenberg;
 pub use low_rank_damping::LowRank;
 pub use params::SweepParams;

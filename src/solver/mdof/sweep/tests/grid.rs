@@ -97,3 +97,37 @@ fn batched_and_pointwise_evaluation_agree() {
         }
     }
 }
+
+/// The polar form, on threads (above `POLAR_THREADS_FROM`) or not, is each
+/// value's modulus and lag phase at its own output and frequency, a
+/// singular point staying `None`.
+#[test]
+fn polar_form_is_each_values_modulus_and_phase_in_place() {
+    use crate::solver::{lag_phase, modulus};
+    for (outputs, len) in [
+        (3, 10),
+        (
+            37,
+            1 + crate::solver::mdof::sweep::grid::POLAR_THREADS_FROM / 30,
+        ),
+    ] {
+        let responses: Vec<Vec<Option<C64>>> = (0..outputs)
+            .map(|o| {
+                (0..len)
+                    .map(|j| {
+                        let t = (o * len + j) as f64;
+                        (j % 17 != 5).then(|| C64::new((0.37 * t).sin() - 0.2, (0.11 * t).cos()))
+                    })
+                    .collect()
+            })
+            .collect();
+        let got = polar(&responses).unwrap();
+        assert_eq!(got.len(), outputs);
+        for (o, (p, series)) in got.iter().zip(&responses).enumerate() {
+            let amplitude: Vec<Option<f64>> = series.iter().map(|x| x.map(modulus)).collect();
+            let phase: Vec<Option<f64>> = series.iter().map(|x| x.map(lag_phase)).collect();
+            assert_eq!(p.amplitude, amplitude, "output {o} of {outputs} x {len}");
+            assert_eq!(p.phase, phase, "output {o} of {outputs} x {len}");
+        }
+    }
+}
