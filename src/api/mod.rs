@@ -3,7 +3,7 @@
 //!
 //! Handlers are stateless: each parses its request (422 naming every bad
 //! field), runs the solver and maps the result. On the server every POST
-//! is handed to a worker process (`http::compute::dispatch`), where the same
+//! is handed to a worker process (`http::compute::Dispatch`), where the same
 //! handlers run.
 
 pub mod common;
@@ -475,10 +475,7 @@ pub fn app(
     let (routes, _) = api_routes().split_for_parts();
     let doc = openapi();
     let router = routes
-        .route_layer(axum::middleware::from_fn_with_state(
-            front,
-            compute::dispatch,
-        ))
+        .route_layer(compute::DispatchLayer(Arc::new(front)))
         .merge(static_routes(doc))
         .fallback(service::not_found)
         .method_not_allowed_fallback(service::method_not_allowed)

@@ -1,5 +1,5 @@
 //! Where computations run: the server hands each POST to a worker process
-//! ([`dispatch`]); in the worker the handlers run it under the request's
+//! ([`Dispatch`]); in the worker the handlers run it under the request's
 //! [`Deadline`] ([`with_deadline`]).
 //!
 //! Admission comes after the body: a request takes one of the pool's
@@ -7,17 +7,19 @@
 //! `--body-timeout-secs`), so that slow or stalled senders hold a
 //! connection, never a place. With no place left the answer is 503 at once.
 
+use std::convert::Infallible;
+use std::pin::Pin;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::task::Poll;
+use std::task::{Context, Poll};
 use std::time::Duration;
 
 use axum::body::{Body, Bytes};
-use axum::extract::{MatchedPath, Request, State};
+use axum::extract::{MatchedPath, Request};
 use axum::http::{Extensions, Method, StatusCode};
-use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use http_body_util::BodyExt;
+use tower::{Layer, Service};
 
 use super::problem::ApiError;
 use crate::solver::Deadline;
@@ -65,14 +67,90 @@ impl Front {
     }
 }
 
+/// Layer of [`Dispatch`].
+#[derive(Clone)]
+pub struct DispatchLayer(pub Arc<Front>);
+
+impl<S> Layer<S> for DispatchLayer {
+    type Service = Dispatch<S>;
+
+    fn layer(&self, inner: S) -> Dispatch<S> {
+        Dispatch {
+            inner,
+            front: self.0.clone(),
+        }
+    }
+}
+
 /// Route middleware on the server: a POST's body is read (limit and
 /// timeout), admitted, and answered by a worker (or, when
-/// [`Front::in_process`] says so, by the route); other methods go on to
-/// the route.
-pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> Response {
-    if req.method() != Method::POST {
-        return next.run(req).await;
+/// [`Front::in_process`] says so, by the route); other methods go
+/// straight on to the route, with no clone of the route or the front and
+/// no boxed future (a `GET /health` is on this path).
+#[derive(Clone)]
+pub struct Dispatch<S> {
+    inner: S,
+    front: Arc<Front>,
+}
+
+impl<S> Service<Request> for Dispatch<S>
+where
+    S: Service<Request, Response = Response, Error = Infallible> + Clone + Send + 'static,
+    S::Future: Send + 'static,
+{
+    type Response = Response;
+    type Error = Infallible;
+    type Future = Dispatched<S::Future>;
+
+    fn poll_ready(&mut self, cx: &mut Context<'_>) -> Poll<Result<(), Infallible>> {
+        self.inner.poll_ready(cx)
     }
+
+    fn call(&mut self, req: Request) -> Self::Future {
+        if req.method() != Method::POST {
+            return Dispatched::Route {
+                inner: self.inner.call(req),
+            };
+        }
+        // the service that was made ready answers; its clone waits for the next call
+        let clone = self.inner.clone();
+        let route = std::mem::replace(&mut self.inner, clone);
+        let front = self.front.clone();
+        Dispatched::Post {
+            inner: Box::pin(async move { dispatch(&front, req, route).await }),
+        }
+    }
+}
+
+pin_project_lite::pin_project! {
+    /// The answer of [`Dispatch`]: the route's own future, or a POST's.
+    #[project = DispatchedProj]
+    pub enum Dispatched<F> {
+        Route { #[pin] inner: F },
+        Post { inner: Pin<Box<dyn Future<Output = Response> + Send>> },
+    }
+}
+
+impl<F> Future for Dispatched<F>
+where
+    F: Future<Output = Result<Response, Infallible>>,
+{
+    type Output = Result<Response, Infallible>;
+
+    fn poll(self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<Self::Output> {
+        match self.project() {
+            DispatchedProj::Route { inner } => inner.poll(cx),
+            DispatchedProj::Post { inner } => inner.as_mut().poll(cx).map(Ok),
+        }
+    }
+}
+
+/// A POST through [`Dispatch`]: its body whole, then the route in
+/// process or a worker.
+async fn dispatch<S>(front: &Front, req: Request, mut route: S) -> Response
+where
+    S: Service<Request, Response = Response, Error = Infallible>,
+{
     let takes_arrow = req
         .extensions()
         .get::<MatchedPath>()
@@ -91,7 +169,11 @@ pub async fn dispatch(State(front): State<Front>, req: Request, next: Next) -> R
     let in_process =
         path.is_some_and(|p| (front.in_process)(p.as_str(), &body, &mut parts.extensions));
     if in_process {
-        return next.run(Request::from_parts(parts, Body::from(body))).await;
+        let req = Request::from_parts(parts, Body::from(body));
+        return match route.call(req).await {
+            Ok(res) => res,
+            Err(never) => match never {},
+        };
     }
     let Some(_place) = front.pool.admit() else {
         front.pool.rejected();
