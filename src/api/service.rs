@@ -16,13 +16,13 @@ use crate::solver::linalg::lapack;
 pub struct Health {
     /// Always "ok" while the service answers.
     #[schema(example = "ok")]
-    pub status: String,
+    pub status: &'static str,
     /// Version of the service.
-    pub version: String,
+    pub version: &'static str,
     /// The LAPACK loaded for the dense symmetric eigenproblems from 300
     /// DOFs (`--lapack`); null when faer does all the work.
     #[schema(example = "libopenblas.so.0")]
-    pub lapack: Option<String>,
+    pub lapack: Option<&'static str>,
 }
 
 /// Liveness: answers at once, even while every worker is busy.
@@ -33,9 +33,9 @@ pub struct Health {
     responses((status = 200, description = "The service is up", body = Health)))]
 pub async fn health() -> Json<Health> {
     Json(Health {
-        status: "ok".into(),
-        version: env!("CARGO_PKG_VERSION").into(),
-        lapack: lapack::get().map(|l| l.name.clone()),
+        status: "ok",
+        version: env!("CARGO_PKG_VERSION"),
+        lapack: lapack::get().map(|l| l.name.as_str()),
     })
 }
 
